@@ -1,0 +1,99 @@
+"""MPC collision rule (SRD with a random rotation axis) and its cell thermostat."""
+
+import numbers
+
+import numpy as np
+from openmm import unit
+
+from ._units import require_positive, to_md
+
+
+class MBSThermostat:
+    """Cell-level Maxwell–Boltzmann scaling: after a collision, the kinetic energy of each
+    cell's relative velocities is redrawn from Gamma(3(N_c − 1)/2, k_B T) (HOOMD-blue's form).
+
+    Parameters
+    ----------
+    temperature : Quantity or float
+        Target temperature, K (> 0).
+    """
+
+    def __init__(self, temperature):
+        self.temperature = require_positive(to_md(temperature, unit.kelvin, "thermostat temperature"),
+                                            "thermostat temperature", " K")
+
+    def __eq__(self, other):
+        return isinstance(other, MBSThermostat) and other.temperature == self.temperature
+
+    def __repr__(self):
+        return f"MBSThermostat(temperature={self.temperature} K)"
+
+
+class SRDCollision:
+    """Stochastic rotation dynamics with a random axis per cell.
+
+    Every ``collision_interval`` MD steps the box is cut into cubic cells of edge ``cell_size``
+    on a grid shifted by a uniform random vector in [0, a)³; in each cell holding at least two
+    particles, which collides with probability P = 1 − w_cm, the velocities relative to the
+    cell's centre-of-mass velocity are rotated by ``rotation_angle`` about a random axis.
+
+    Parameters
+    ----------
+    cell_size : Quantity or float
+        Cell edge a, nm (> 0).
+    collision_interval : int
+        MD steps between collisions, a positive integer.
+    rotation_angle : Quantity or float
+        α in (0°, 180°]; a bare number is radians (OpenMM's convention).
+    thermostat : MBSThermostat or None
+        Cell thermostat applied to colliding cells; None (default) for none.
+    """
+
+    def __init__(self, cell_size, collision_interval, rotation_angle, thermostat=None):
+        self.cell_size = require_positive(to_md(cell_size, unit.nanometer, "cell_size"), "cell_size", " nm")
+        if (isinstance(collision_interval, bool) or not isinstance(collision_interval, numbers.Integral)
+                or collision_interval < 1):
+            raise ValueError(f"collision_interval: must be a positive integer number of MD steps, got {collision_interval!r}")
+        self.collision_interval = int(collision_interval)
+        self.rotation_angle = to_md(rotation_angle, unit.radian, "rotation_angle")
+        if not 0.0 < self.rotation_angle <= np.pi * (1 + 1e-12):
+            raise ValueError(f"rotation_angle: must be in (0°, 180°], got {np.degrees(self.rotation_angle):.6g}° "
+                             "(a bare number is read as radians; pass e.g. 130*unit.degree)")
+        if thermostat is not None and not isinstance(thermostat, MBSThermostat):
+            raise TypeError(f"thermostat: expected MBSThermostat or None, got {type(thermostat).__name__}")
+        self.thermostat = thermostat
+
+    def to_dict(self):
+        data = {"cell_size_nm": self.cell_size, "collision_interval_steps": self.collision_interval,
+                "rotation_angle_deg": float(np.degrees(self.rotation_angle)),
+                "thermostat": self.thermostat is not None}
+        if self.thermostat is not None:
+            data["thermostat_temperature_K"] = self.thermostat.temperature
+        return data
+
+    @classmethod
+    def from_dict(cls, data, default_temperature):
+        data = dict(data)
+        try:
+            cell_size = data.pop("cell_size_nm")
+            interval = data.pop("collision_interval_steps")
+            angle = data.pop("rotation_angle_deg")
+        except KeyError as missing:
+            raise ValueError(f"mpc: missing key {missing}") from None
+        use_thermostat = data.pop("thermostat", True)
+        temperature = data.pop("thermostat_temperature_K", default_temperature)
+        if data:
+            raise ValueError(f"mpc: unknown keys {sorted(data)}")
+        if not isinstance(use_thermostat, bool):
+            raise ValueError(f"mpc.thermostat: must be true or false, got {use_thermostat!r}")
+        if isinstance(angle, bool) or not isinstance(angle, numbers.Real):
+            raise ValueError(f"mpc.rotation_angle_deg: must be a number of degrees, got {angle!r}")
+        thermostat = MBSThermostat(temperature) if use_thermostat else None
+        return cls(cell_size, interval, angle * unit.degree, thermostat)
+
+    def __eq__(self, other):
+        return isinstance(other, SRDCollision) and other.to_dict() == self.to_dict()
+
+    def __repr__(self):
+        return (f"SRDCollision(cell_size={self.cell_size} nm, collision_interval={self.collision_interval}, "
+                f"rotation_angle={np.degrees(self.rotation_angle):.4g} deg, thermostat={self.thermostat!r})")

@@ -1,0 +1,1 @@
+"""Reference backend: stock OpenMM custom forces plus NumPy, driven from a reporter."""

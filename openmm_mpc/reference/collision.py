@@ -1,0 +1,130 @@
+"""The MPC collision (SRD, random axis) in vectorised NumPy.
+
+This is the executable definition of the collision: the native backend reproduces it from the
+same counter-based random numbers (openmm_mpc.philox), so the two can be compared exactly.
+"""
+
+import dataclasses
+
+import numpy as np
+
+from ..philox import DOMAIN_COLLISION, DOMAIN_GRID_SHIFT, GLOBAL_INDEX, gamma_variates, uniforms
+
+
+@dataclasses.dataclass
+class CollisionStats:
+    """What one collision did."""
+
+    occupied_cells: int
+    candidate_cells: int
+    collided_cells: int
+    collided_particles: int
+
+
+def grid_shift(seed, collision_index, cell_size):
+    """The random grid shift of collision ``collision_index``: uniform in [0, a)³, nm."""
+    return uniforms(seed, GLOBAL_INDEX, collision_index, 0, DOMAIN_GRID_SHIFT)[:3] * cell_size
+
+
+def assign_cells(positions, box_lengths, cell_size, shift):
+    """Flat cell index of each particle on the grid shifted by ``shift``, and the grid shape."""
+    box_lengths = np.asarray(box_lengths, dtype=float)
+    cells_per_edge = np.rint(box_lengths / cell_size).astype(np.int64)
+    shifted = np.mod(positions + shift, box_lengths)
+    indices = np.minimum((shifted / cell_size).astype(np.int64), cells_per_edge - 1)
+    flat = indices[:, 0] + cells_per_edge[0] * (indices[:, 1] + cells_per_edge[1] * indices[:, 2])
+    return flat, cells_per_edge, shifted
+
+
+def random_axes(u_cos, u_phi):
+    """Unit vectors uniform on the sphere from two uniforms each: cos θ = 2u − 1, φ = 2π u'."""
+    cos_theta = 2.0 * u_cos - 1.0
+    sin_theta = np.sqrt(np.maximum(0.0, 1.0 - cos_theta**2))
+    phi = 2.0 * np.pi * u_phi
+    return np.stack([sin_theta * np.cos(phi), sin_theta * np.sin(phi), cos_theta], axis=1)
+
+
+def rotate(vectors, axes, angle):
+    """Rotate each row of ``vectors`` by ``angle`` about the matching unit row of ``axes`` (Rodrigues)."""
+    cos_a, sin_a = np.cos(angle), np.sin(angle)
+    along = np.sum(vectors * axes, axis=1, keepdims=True)
+    return cos_a * vectors + sin_a * np.cross(axes, vectors) + (1.0 - cos_a) * along * axes
+
+
+def collide(positions, velocities, masses, box_lengths, collision, seed, collision_index,
+            geometry=None, weights=None, kT=None):
+    """One SRD collision step; returns the new velocities and a :class:`CollisionStats`.
+
+    Parameters
+    ----------
+    positions, velocities : numpy.ndarray, shape (N, 3)
+        nm and nm/ps; positions need not be wrapped.
+    masses : numpy.ndarray, shape (N,)
+        amu.
+    box_lengths : sequence of 3 float
+        nm; each a whole number of cells.
+    collision : openmm_mpc.mpc.SRDCollision
+        Cell size, rotation angle and thermostat.
+    seed, collision_index : int
+        Key and counter of the random numbers.
+    geometry : SlabGeometry or None
+        With a geometry, a cell's collision probability is 1 − w(x_cm) at its centre of mass;
+    weights : numpy.ndarray or None
+        otherwise 1 − (mass-weighted mean of the particles' ``weights``).
+    kT : float or None
+        k_B T of the thermostat, kJ/mol (required when ``collision.thermostat`` is set).
+    """
+    a = collision.cell_size
+    shift = grid_shift(seed, collision_index, a)
+    flat, cells_per_edge, shifted = assign_cells(positions, box_lengths, a, shift)
+    n_cells = int(np.prod(cells_per_edge))
+    counts = np.bincount(flat, minlength=n_cells)
+    cell_mass = np.bincount(flat, weights=masses, minlength=n_cells)
+    occupied = counts > 0
+
+    # Collision probability per cell; only cells with >= 2 particles and P > 0 are visited.
+    if geometry is not None:
+        x_cm = np.zeros(n_cells)
+        x_cm[occupied] = np.bincount(flat, weights=masses * shifted[:, 0], minlength=n_cells)[occupied] / cell_mass[occupied]
+        cell_weight = geometry.switching_weight(x_cm - shift[0], box_lengths[0])
+    else:
+        cell_weight = np.zeros(n_cells)
+        cell_weight[occupied] = np.bincount(flat, weights=masses * weights, minlength=n_cells)[occupied] / cell_mass[occupied]
+    probability = 1.0 - cell_weight
+    candidates = np.nonzero((counts >= 2) & (probability > 0.0))[0]
+    u = uniforms(seed, candidates.astype(np.uint64), collision_index, 0, DOMAIN_COLLISION)
+    accepted = u[2] < probability[candidates]
+    colliding = candidates[accepted]
+    stats = CollisionStats(int(occupied.sum()), int(candidates.size), int(colliding.size), 0)
+    new_velocities = np.array(velocities, dtype=float, copy=True)
+    if colliding.size == 0:
+        return new_velocities, stats
+
+    # Map each particle to its row in the list of colliding cells (-1: not colliding).
+    row_of_cell = np.full(n_cells, -1, dtype=np.int64)
+    row_of_cell[colliding] = np.arange(colliding.size)
+    particle_row = row_of_cell[flat]
+    members = np.nonzero(particle_row >= 0)[0]
+    rows = particle_row[members]
+    stats.collided_particles = int(members.size)
+
+    member_masses = masses[members]
+    momentum = np.stack([np.bincount(rows, weights=member_masses * velocities[members, k], minlength=colliding.size)
+                         for k in range(3)], axis=1)
+    cm_velocity = momentum / cell_mass[colliding][:, None]
+    axes = random_axes(u[0][accepted], u[1][accepted])
+    relative = rotate(velocities[members] - cm_velocity[rows], axes[rows], collision.rotation_angle)
+
+    if collision.thermostat is not None:
+        if kT is None:
+            raise ValueError("kT: required when the collision has a thermostat")
+        kinetic = 0.5 * np.bincount(rows, weights=member_masses * np.sum(relative**2, axis=1), minlength=colliding.size)
+        shape = 1.5 * (counts[colliding] - 1)
+        target = kT * gamma_variates(seed, colliding.astype(np.uint64), collision_index, DOMAIN_COLLISION, shape)
+        scale = np.ones(colliding.size)
+        positive = kinetic > 0.0
+        scale[positive] = np.sqrt(target[positive] / kinetic[positive])
+        relative *= scale[rows][:, None]
+
+    new_velocities[members] = cm_velocity[rows] + relative
+    return new_velocities, stats
