@@ -38,14 +38,23 @@ class LennardJones:
         Particle mass, amu (> 0).
     cutoff : Quantity or float or None
         r_c, nm (> 0); default None means 2.5 σ.
+    cap_distance : Quantity or float or None
+        Below this distance the pair force is held at its value there (the potential continues
+        linearly), so point-like MPC particles that overlap when they enter the buffer are pushed
+        apart by a bounded force, nm; default None means 0.8 σ, where U = 43 ε, a distance the LJ
+        liquid never reaches at the state points of interest. Must be in (0, cutoff).
     """
 
-    def __init__(self, sigma, epsilon, mass, cutoff=None):
+    def __init__(self, sigma, epsilon, mass, cutoff=None, cap_distance=None):
         self.sigma = require_positive(to_md(sigma, unit.nanometer, "sigma"), "sigma", " nm")
         self.epsilon = require_positive(energy_to_md(epsilon, "epsilon"), "epsilon", " kJ/mol")
         self.mass = require_positive(to_md(mass, unit.amu, "mass"), "mass", " amu")
         self.cutoff = 2.5 * self.sigma if cutoff is None else require_positive(
             to_md(cutoff, unit.nanometer, "cutoff"), "cutoff", " nm")
+        self.cap_distance = 0.8 * self.sigma if cap_distance is None else to_md(cap_distance, unit.nanometer,
+                                                                                 "cap_distance")
+        if not 0.0 < self.cap_distance < self.cutoff:
+            raise ValueError(f"cap_distance: must be in (0, cutoff = {self.cutoff} nm), got {self.cap_distance} nm")
 
     @classmethod
     def argon(cls):
@@ -54,18 +63,19 @@ class LennardJones:
 
     def to_dict(self):
         return {"sigma_nm": self.sigma, "epsilon_kJ_per_mol": self.epsilon, "mass_amu": self.mass,
-                "cutoff_nm": self.cutoff}
+                "cutoff_nm": self.cutoff, "cap_distance_nm": self.cap_distance}
 
     @classmethod
     def from_dict(cls, data):
-        return cls(*_take(data, "lennard_jones", ("sigma_nm", "epsilon_kJ_per_mol", "mass_amu"), ("cutoff_nm",)))
+        return cls(*_take(data, "lennard_jones", ("sigma_nm", "epsilon_kJ_per_mol", "mass_amu"),
+                         ("cutoff_nm", "cap_distance_nm")))
 
     def __eq__(self, other):
         return isinstance(other, LennardJones) and other.to_dict() == self.to_dict()
 
     def __repr__(self):
         return (f"LennardJones(sigma={self.sigma} nm, epsilon={self.epsilon} kJ/mol, mass={self.mass} amu, "
-                f"cutoff={self.cutoff} nm)")
+                f"cutoff={self.cutoff} nm, cap_distance={self.cap_distance} nm)")
 
 
 class StatePoint:

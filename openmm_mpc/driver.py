@@ -1,0 +1,98 @@
+"""The Python side of a coupled run: collisions (reference backend) and identity updates.
+
+OpenMM's Simulation calls a reporter between integrator steps with the current state and the
+Simulation itself; the driver is such a reporter, so a plain ``openmm.app.Simulation`` runs a
+coupled scene. It asks for the steps at which something is due (a collision, a refresh of the
+per-particle w, a random-walk update) and changes velocities or force parameters in the Context.
+Reporters appended after it still see the state from before its changes at that step.
+"""
+
+import numpy as np
+from openmm import unit
+
+from .reference.collision import collide
+
+
+class LJWeightSink:
+    """Pushes per-particle w into the reference backend's CustomNonbondedForce (only the changed ones)."""
+
+    def __init__(self, force):
+        self.force = force
+
+    def update(self, weights, changed, context):
+        # OpenMM has no vectorised setter: the loop runs over changed particles only.
+        for index in changed.tolist():
+            self.force.setParticleParameters(index, [weights[index]])
+        self.force.updateParametersInContext(context)
+
+
+class CouplingDriver:
+    """Reporter that performs what is due between MD steps.
+
+    Parameters
+    ----------
+    scene : Scene
+    masses : numpy.ndarray
+        Particle masses, amu.
+    weights : numpy.ndarray
+        Per-particle w currently held by the forces.
+    collide_here : bool
+        True for the reference backend (NumPy collision); False when a native force collides.
+    weight_sinks : list
+        Objects with ``update(weights, changed_indices, context)`` that receive new w.
+    """
+
+    def __init__(self, scene, masses, weights, collide_here, weight_sinks):
+        self.scene = scene
+        self.masses = masses
+        self.weights = np.array(weights, dtype=float)
+        self.collide_here = collide_here
+        self.weight_sinks = list(weight_sinks)
+        self.collision_count = 0
+        identity = scene.identity
+        self.refresh_interval = None
+        self.walk_interval = None
+        if identity.mode == "position" and self.weight_sinks:
+            self.refresh_interval = scene.run.weight_refresh_interval
+        elif identity.mode == "random_walk":
+            self.walk_interval = identity.update_interval
+        self.intervals = [interval for interval in
+                          (scene.collision.collision_interval if collide_here else None,
+                           self.refresh_interval, self.walk_interval) if interval]
+
+    @property
+    def needed(self):
+        """False when nothing is ever due (then the driver need not be attached)."""
+        return bool(self.intervals)
+
+    def describeNextReport(self, simulation):
+        step = simulation.currentStep
+        steps = min(interval - step % interval for interval in self.intervals)
+        return {"steps": steps, "periodic": False, "include": ["positions", "velocities"]}
+
+    def report(self, simulation, state):
+        step = simulation.currentStep
+        scene = self.scene
+        context = simulation.context
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        if self.collide_here and step % scene.collision.collision_interval == 0:
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            per_position = scene.identity.mode == "position"
+            new_velocities, _ = collide(
+                positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
+                step // scene.collision.collision_interval,
+                geometry=scene.geometry if per_position else None,
+                weights=None if per_position else self.weights, kT=scene.kT)
+            context.setVelocities(new_velocities)
+            self.collision_count += 1
+        new_weights = None
+        if self.walk_interval and step % self.walk_interval == 0:
+            new_weights = scene.identity.advance(self.weights, scene.run.seed, step // self.walk_interval)
+        elif self.refresh_interval and step % self.refresh_interval == 0:
+            new_weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+        if new_weights is not None:
+            changed = np.nonzero(new_weights != self.weights)[0]
+            self.weights = new_weights
+            if changed.size:
+                for sink in self.weight_sinks:
+                    sink.update(new_weights, changed, context)

@@ -1,0 +1,159 @@
+"""From a scene to an OpenMM System and a ready Simulation, on a chosen backend."""
+
+import numpy as np
+import openmm
+from openmm import app, unit
+
+from . import builder
+from .driver import CouplingDriver, LJWeightSink
+from .reference.forces import BufferForce, weighted_lj_force
+
+
+def native_available():
+    """True when the native plugin is built and imports."""
+    try:
+        from . import native
+    except ImportError:
+        return False
+    return native.is_available()
+
+
+def resolve_backend(requested):
+    if requested == "auto":
+        return "native" if native_available() else "reference"
+    if requested == "native" and not native_available():
+        raise ValueError("backend: 'native' was requested but the native plugin is not built or does not import; "
+                         "reinstall with a C++17 compiler available, or use backend='reference'")
+    return requested
+
+
+class CoupledModel:
+    """A scene turned into an OpenMM System, Topology and initial state.
+
+    Parameters
+    ----------
+    scene : Scene
+    backend : str or None
+        "auto", "reference" or "native"; None (default) takes the scene's run.backend.
+
+    Attributes
+    ----------
+    system : openmm.System
+    topology : openmm.app.Topology
+    positions, velocities : Quantity
+        Initial state (nm, nm/ps).
+    lj_force : openmm.Force or None
+        The weighted LJ force; None when no particle can ever have w > 0.
+    buffer_force : BufferForce or None
+        The tabulated buffer force; None when the scene has no buffer.
+    driver : CouplingDriver or None
+        The reporter that must be attached to a Simulation (``attach``); None when nothing is due.
+    """
+
+    def __init__(self, scene, backend=None):
+        self.scene = scene
+        self.backend = resolve_backend(scene.run.backend if backend is None else backend)
+        if self.backend == "native":
+            raise NotImplementedError("backend: the native backend is not wired into the model yet")
+        positions, velocities = builder.initial_state(scene)
+        self.positions = positions * unit.nanometer
+        self.velocities = velocities * unit.nanometer / unit.picosecond
+        self.masses = np.full(scene.n_particles, scene.lennard_jones.mass)
+        self.topology = builder.build_topology(scene)
+        self.system = builder.build_base_system(scene)
+        self.initial_weights = self._initial_weights(positions)
+
+        self.lj_force = None
+        sinks = []
+        if self.has_lj:
+            self.lj_force = weighted_lj_force(scene.lennard_jones, self.initial_weights)
+            self.system.addForce(self.lj_force)
+            if not self.weights_fixed:
+                sinks.append(LJWeightSink(self.lj_force))
+        self.buffer_force = None
+        if self.has_buffer:
+            self.buffer_force = BufferForce(scene.geometry, scene.box.lengths[0], scene.n_particles)
+            self.system.addForce(self.buffer_force.force)
+        driver = CouplingDriver(scene, self.masses, self.initial_weights, collide_here=self.has_mpc,
+                                weight_sinks=sinks)
+        self.driver = driver if driver.needed else None
+
+    # What the scene needs -------------------------------------------------------------------
+
+    def _initial_weights(self, positions):
+        identity = self.scene.identity
+        if identity.mode == "position":
+            return self.scene.geometry.switching_weight(positions[:, 0], self.scene.box.lengths[0])
+        return identity.initial_weights(self.scene.n_particles, self.scene.run.seed)
+
+    @property
+    def has_lj(self):
+        """Whether any particle can have w > 0."""
+        identity, geometry = self.scene.identity, self.scene.geometry
+        if identity.mode == "position":
+            return geometry.total_width > 0
+        return identity.mode == "random_walk" or identity.weight > 0
+
+    @property
+    def has_mpc(self):
+        """Whether any cell can have a collision probability > 0."""
+        identity, geometry = self.scene.identity, self.scene.geometry
+        if identity.mode == "position":
+            return geometry.atomistic_width < self.scene.box.lengths[0]
+        return identity.mode == "random_walk" or identity.weight < 1
+
+    @property
+    def weights_fixed(self):
+        """Whether w never changes during the run."""
+        identity, geometry = self.scene.identity, self.scene.geometry
+        if identity.mode == "constant":
+            return True
+        if identity.mode == "position":
+            return geometry.total_width == 0 or geometry.atomistic_width >= self.scene.box.lengths[0]
+        return False
+
+    @property
+    def has_buffer(self):
+        return self.scene.identity.mode == "position" and self.scene.geometry.buffer_width > 0
+
+    # Running --------------------------------------------------------------------------------
+
+    def weights(self):
+        """Current per-particle w as held by the driver (the initial ones when there is no driver)."""
+        return self.driver.weights if self.driver is not None else self.initial_weights
+
+    def current_weights(self, x):
+        """w of each particle: from its x (nm) in position mode, else the per-particle values."""
+        if self.scene.identity.mode == "position":
+            return self.scene.geometry.switching_weight(x, self.scene.box.lengths[0])
+        return self.weights()
+
+    def integrator(self):
+        """A new VerletIntegrator (leapfrog) at the scene's time step.
+
+        Leapfrog evaluates forces at the start of each step, right after the driver has refreshed
+        w from the same positions, so with a refresh interval of 1 the LJ force uses the exact w(x).
+        """
+        return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
+
+    def platform(self, name=None):
+        return openmm.Platform.getPlatformByName(name or self.scene.run.platform)
+
+    def attach(self, simulation):
+        """Make a Simulation built from this model's System run the coupling (idempotent)."""
+        if self.driver is not None and self.driver not in simulation.reporters:
+            simulation.reporters.insert(0, self.driver)
+        return simulation
+
+    def create_simulation(self, platform=None, properties=None, integrator=None):
+        """A plain openmm.app.Simulation with positions, velocities and the coupling driver set."""
+        simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(),
+                                    self.platform(platform), properties or {})
+        simulation.context.setPositions(self.positions)
+        simulation.context.setVelocities(self.velocities)
+        return self.attach(simulation)
+
+
+def build_model(scene, backend=None):
+    """Shorthand for :class:`CoupledModel`."""
+    return CoupledModel(scene, backend)

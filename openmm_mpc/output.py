@@ -1,0 +1,62 @@
+"""Writing run outputs: atomic files, the summary, the profile figure."""
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+
+def write_atomically(path, text):
+    """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
+    directory = os.path.dirname(os.path.abspath(path))
+    handle, temporary = tempfile.mkstemp(dir=directory, prefix=".tmp-")
+    try:
+        with os.fdopen(handle, "w") as stream:
+            stream.write(text)
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def write_json(path, data):
+    write_atomically(path, json.dumps(data, indent=2, default=_jsonable) + "\n")
+
+
+def _jsonable(value):
+    if isinstance(value, np.ndarray):
+        return [None if not np.isfinite(item) else float(item) for item in value.ravel()]
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def plot_profiles(path, profiles, scene):
+    """Density, temperature and mean w against x, with the targets, to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = profiles["x_nm"]
+    figure, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
+    axes[0].errorbar(x, profiles["number_density_nm3"], yerr=profiles["number_density_error"], fmt="o-", ms=3)
+    axes[0].axhline(scene.state.number_density, color="k", ls="--", lw=1, label="target")
+    axes[0].set_ylabel("number density (nm$^{-3}$)")
+    axes[1].errorbar(x, profiles["temperature_K"], yerr=profiles["temperature_error"], fmt="o-", ms=3, color="C3")
+    axes[1].axhline(scene.state.temperature, color="k", ls="--", lw=1, label="target")
+    axes[1].set_ylabel("temperature (K)")
+    fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
+    if scene.identity.mode == "position":
+        axes[2].plot(fine_x, scene.geometry.switching_weight(fine_x, scene.box.lengths[0]), "k-", lw=1, label="w(x)")
+    axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
+    axes[2].set_ylabel("identity w")
+    axes[2].set_xlabel("x (nm)")
+    for axis in axes:
+        axis.legend(loc="best", fontsize=8)
+    figure.suptitle(f"{scene.n_particles} particles, {scene.identity.mode} identity")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

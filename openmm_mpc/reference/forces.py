@@ -1,0 +1,119 @@
+"""Stock-OpenMM forces of the reference backend: weighted LJ and the tabulated buffer force."""
+
+import numpy as np
+import openmm
+from openmm import unit
+
+from .._units import to_md_array
+
+
+def lj_energy_and_force(lj, r):
+    """U_LJ(r) (kJ/mol) and −dU/dr (kJ/(mol nm)) of the unshifted LJ potential."""
+    s6 = (lj.sigma / r) ** 6
+    return 4 * lj.epsilon * (s6 * s6 - s6), 24 * lj.epsilon * (2 * s6 * s6 - s6) / r
+
+
+def weighted_lj_force(lj, weights):
+    """CustomNonbondedForce with energy w₁ w₂ [U(r) − U(r_c)], per-particle parameter ``w``.
+
+    w is a per-particle parameter, not a function of position, so the force is exactly
+    w_i w_j f_ij with no ∇w term; the driver refreshes w from positions between steps.
+    U is LJ above the cap distance and its linear continuation below it (constant force),
+    so MPC particles that overlap when they enter the buffer are pushed apart with a bounded force.
+    """
+    force = openmm.CustomNonbondedForce(
+        "w1*w2*(select(step(r - lj_cap), 4*lj_epsilon*(s6*s6 - s6), lj_cap_energy + lj_cap_force*(lj_cap - r))"
+        " - lj_energy_shift); s6 = (lj_sigma/r)^6")
+    cap_energy, cap_force = lj_energy_and_force(lj, lj.cap_distance)
+    force.addGlobalParameter("lj_sigma", lj.sigma)
+    force.addGlobalParameter("lj_epsilon", lj.epsilon)
+    force.addGlobalParameter("lj_energy_shift", lj_energy_and_force(lj, lj.cutoff)[0])
+    force.addGlobalParameter("lj_cap", lj.cap_distance)
+    force.addGlobalParameter("lj_cap_energy", cap_energy)
+    force.addGlobalParameter("lj_cap_force", cap_force)
+    force.addPerParticleParameter("w")
+    force.setNonbondedMethod(openmm.CustomNonbondedForce.CutoffPeriodic)
+    force.setCutoffDistance(lj.cutoff)
+    force.setUseLongRangeCorrection(False)  # a correction with many distinct w makes updates slow
+    for weight in weights:
+        force.addParticle([float(weight)])
+    force.setName("WeightedLennardJones")
+    return force
+
+
+class BufferForce:
+    """Tabulated force F(x) along x, acting only on particles strictly inside the buffers (0 < w < 1).
+
+    Built as a CustomCompoundBondForce with one one-particle bond per particle (CustomExternalForce
+    cannot hold tables). The table index k = floor(x/h) is a Discrete1DFunction lookup, whose
+    derivative is zero, and the energy φ_k − F_k d − ½ g_k d² (d = x − k h, g_k the slope) has
+    −dU/dx = F_k + g_k d: exactly the linear interpolation of the table, with a continuous
+    energy U = −∫F dx inside each buffer.
+
+    Parameters
+    ----------
+    geometry : SlabGeometry
+        Placed geometry (its centre set).
+    box_x : float
+        Box length along x, nm.
+    n_bins : int
+        Number of table intervals over [0, box_x). Default 1120 (0.01 nm for the default box).
+    """
+
+    def __init__(self, geometry, box_x, n_particles, n_bins=1120):
+        if n_bins < 2:
+            raise ValueError(f"n_bins: need at least 2 table intervals, got {n_bins}")
+        self.box_x = float(box_x)
+        self.n_bins = int(n_bins)
+        self.bin_width = self.box_x / self.n_bins
+        self.grid = np.arange(self.n_bins + 1) * self.bin_width
+        half = 0.5 * geometry.atomistic_width
+        expression = (
+            "inside*(phi(k) - fx(k)*d - 0.5*slope(k)*d^2);"
+            "d = xw - k*bin_width; k = floor(xw/bin_width); xw = x1 - box_x*floor(x1/box_x);"
+            "inside = step(s - half_width)*step(outer_edge - s)*(1 - delta(s - half_width))*(1 - delta(s - outer_edge));"
+            "s = abs(dx - box_x*floor(dx/box_x + 0.5)); dx = x1 - slab_center")
+        self.force = openmm.CustomCompoundBondForce(1, expression)
+        for name, value in (("bin_width", self.bin_width), ("box_x", self.box_x), ("half_width", half),
+                            ("outer_edge", half + geometry.buffer_width), ("slab_center", geometry.center)):
+            self.force.addGlobalParameter(name, value)
+        self._tables = {}
+        for name in ("phi", "fx", "slope"):
+            table = openmm.Discrete1DFunction(np.zeros(self.n_bins + 1))
+            self._tables[name] = table
+            self.force.addTabulatedFunction(name, table)
+        for index in range(n_particles):
+            self.force.addBond([index], [])
+        self.force.setUsesPeriodicBoundaryConditions(True)
+        self.force.setName("BufferForce")
+        self.table = np.zeros(self.n_bins + 1)
+
+    def set_table(self, x, force_x, context=None):
+        """Set F(x) from samples; linear interpolation (periodic) onto the internal grid.
+
+        Parameters
+        ----------
+        x : Quantity or array-like
+            Sample positions along x, nm (need not be sorted; wrapped into the box).
+        force_x : Quantity or array-like
+            F_x at those positions, kJ/(mol nm).
+        context : openmm.Context or None
+            If given, the new table is pushed into this running Context.
+        """
+        x = to_md_array(x, unit.nanometer, "x")
+        values = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
+        if x.shape != values.shape or x.ndim != 1 or x.size < 2:
+            raise ValueError(f"force_x: needs one value per x sample (got {values.shape} and {x.shape}, at least 2)")
+        table = np.interp(self.grid, np.mod(x, self.box_x), values, period=self.box_x)
+        slope = np.append(np.diff(table) / self.bin_width, 0.0)
+        # φ_k = −∫₀^{x_k} F dx of the piecewise-linear F (trapezoids are exact for it).
+        phi = -np.concatenate([[0.0], np.cumsum(0.5 * (table[1:] + table[:-1]) * self.bin_width)])
+        for name, values_k in (("phi", phi), ("fx", table), ("slope", slope)):
+            self._tables[name].setFunctionParameters(values_k)
+        self.table = table
+        if context is not None:
+            self.force.updateParametersInContext(context)
+
+    def force_on(self, x):
+        """F_x that the table gives at positions ``x`` (nm), ignoring the buffer mask: for checks."""
+        return np.interp(np.mod(x, self.box_x), self.grid, self.table)

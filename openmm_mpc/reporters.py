@@ -1,0 +1,91 @@
+"""Reporters for openmm.app.Simulation: profiles along x of density, temperature and mean w."""
+
+import numpy as np
+from openmm import unit
+
+from ._units import BOLTZMANN
+
+
+class ProfileReporter:
+    """Accumulates density, temperature and mean-w profiles along x, one sample per report.
+
+    Parameters
+    ----------
+    model : CoupledModel
+        Gives the box, the masses and the current per-particle w.
+    report_interval : int
+        MD steps between samples.
+    n_bins : int or None
+        Bins along x; default: the scene's ``profile_bin_count`` (about σ/2 wide).
+    start_step : int
+        Samples before this step are skipped (equilibration). Default 0.
+
+    Notes
+    -----
+    The temperature of a bin is Σ m v² / (3 k_B N_bin) with the velocities the integrator holds
+    (leapfrog: half-step velocities, which are what the collisions act on).
+    """
+
+    def __init__(self, model, report_interval, n_bins=None, start_step=0):
+        if report_interval < 1:
+            raise ValueError(f"report_interval: must be a positive integer, got {report_interval}")
+        self.model = model
+        self.report_interval = int(report_interval)
+        self.start_step = int(start_step)
+        scene = model.scene
+        self.box_x = scene.box.lengths[0]
+        self.n_bins = int(n_bins or scene.profile_bin_count)
+        self.edges = np.linspace(0.0, self.box_x, self.n_bins + 1)
+        self.bin_volume = self.box_x / self.n_bins * scene.box.lengths[1] * scene.box.lengths[2]
+        self.counts = []
+        self.twice_kinetic = []
+        self.weight_sums = []
+
+    def describeNextReport(self, simulation):
+        steps = self.report_interval - simulation.currentStep % self.report_interval
+        return {"steps": steps, "periodic": False, "include": ["positions", "velocities"]}
+
+    def report(self, simulation, state):
+        if simulation.currentStep < self.start_step:
+            return
+        x = np.mod(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 0], self.box_x)
+        velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        bins = np.minimum((x / self.box_x * self.n_bins).astype(np.int64), self.n_bins - 1)
+        weights = self.model.current_weights(x)
+        self.counts.append(np.bincount(bins, minlength=self.n_bins))
+        self.twice_kinetic.append(np.bincount(bins, weights=self.model.masses * np.sum(velocities**2, axis=1),
+                                              minlength=self.n_bins))
+        self.weight_sums.append(np.bincount(bins, weights=weights, minlength=self.n_bins))
+
+    @property
+    def n_samples(self):
+        return len(self.counts)
+
+    @property
+    def bin_centers(self):
+        """Bin centres along x, nm."""
+        return 0.5 * (self.edges[1:] + self.edges[:-1])
+
+    def profiles(self):
+        """Mean profiles and their standard errors over samples (samples taken as independent).
+
+        Returns
+        -------
+        dict with NumPy arrays: ``x_nm``, ``number_density_nm3``, ``number_density_error``,
+        ``temperature_K``, ``temperature_error``, ``mean_weight``.
+        """
+        if not self.counts:
+            raise RuntimeError("ProfileReporter: no samples yet; run the simulation past start_step first")
+        counts = np.array(self.counts, dtype=float)
+        kinetic = np.array(self.twice_kinetic)
+        weights = np.array(self.weight_sums)
+        samples = counts.shape[0]
+        density = counts / self.bin_volume
+        with np.errstate(invalid="ignore", divide="ignore"):
+            temperature = kinetic.sum(0) / (3.0 * BOLTZMANN * counts.sum(0))
+            per_sample_temperature = kinetic / (3.0 * BOLTZMANN * counts)
+            mean_weight = weights.sum(0) / counts.sum(0)
+        spread = lambda values: (np.nanstd(values, axis=0, ddof=1) / np.sqrt(samples)) if samples > 1 else np.full(self.n_bins, np.nan)
+        return {"x_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": spread(density),
+                "temperature_K": temperature, "temperature_error": spread(per_sample_temperature),
+                "mean_weight": mean_weight}
