@@ -15,7 +15,8 @@ class CosSquaredSwitching:
     def weight(self, depth):
         """Switching weight for a normalised depth ``depth`` (array-like, clipped to [0, 1])."""
         depth = np.clip(depth, 0.0, 1.0)
-        return np.cos(0.5 * np.pi * depth) ** 2
+        # cos²(π/2) is 3.7e-33 in floating point, not 0: the MPC side must be exactly w = 0.
+        return np.where(depth >= 1.0, 0.0, np.cos(0.5 * np.pi * depth) ** 2)
 
     def __eq__(self, other):
         return type(self) is type(other)

@@ -1,0 +1,175 @@
+"""Whole runs in openmm.app.Simulation: pure MPC, coupled scenes, the CLI and its outputs."""
+
+import json
+
+import mdtraj
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, build_model
+from openmm_mpc._units import BOLTZMANN
+from openmm_mpc.cli import main
+from openmm_mpc.reference.collision import collide
+from conftest import make_scene
+
+VELOCITY = unit.nanometer / unit.picosecond
+
+
+def pure_mpc(thermostat, **run):
+    return make_scene(box=(4.2, 2.8, 2.8), atomistic_width=0.0, buffer_width=0.0, thermostat=thermostat, **run)
+
+
+def kinetic_temperature(velocities, masses):
+    return np.sum(masses[:, None] * velocities**2) / (3 * len(masses) * BOLTZMANN)
+
+
+def test_pure_mpc_builds_no_lj_and_collides_at_the_right_steps():
+    scene = pure_mpc(thermostat=True)
+    model = build_model(scene)
+    assert model.lj_force is None and model.buffer_force is None and model.system.getNumForces() == 0
+    simulation = model.create_simulation(platform="Reference")
+    simulation.step(29)
+    before = simulation.context.getState(getPositions=True, getVelocities=True)
+    simulation.step(1)
+    after = simulation.context.getState(getVelocities=True)
+    positions = before.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    velocities = before.getVelocities(asNumpy=True).value_in_unit(VELOCITY)
+    # No forces: one more free-streaming step, then the collision of index 1 on the streamed state.
+    streamed = positions + velocities * scene.run.time_step
+    expected, _ = collide(streamed, velocities, model.masses, scene.box.lengths, scene.collision, scene.run.seed, 1,
+                          geometry=scene.geometry, kT=scene.kT)
+    got = after.getVelocities(asNumpy=True).value_in_unit(VELOCITY)
+    assert np.abs(got - expected).max() < 1e-10
+    assert np.abs(got - velocities).max() > 0.05
+    assert model.driver.collision_count == 1
+
+
+def test_pure_mpc_thermostat_holds_the_temperature():
+    """Start 1.5× too hot; the MBS thermostat brings the fluid to T and holds it within 1%."""
+    scene = pure_mpc(thermostat=True)
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    simulation.context.setVelocities(model.velocities * np.sqrt(1.5))
+    simulation.step(120)  # four collisions
+    samples = []
+    for _ in range(200):
+        simulation.step(30)
+        velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(VELOCITY)
+        samples.append(kinetic_temperature(velocities, model.masses))
+    # One sample of ~650 particles fluctuates by sqrt(2/3N) ≈ 3%; the mean of 200 samples, one
+    # collision apart and nearly independent, by ≈ 0.23%: 1% is > 4 standard errors.
+    assert np.mean(samples) == pytest.approx(scene.state.temperature, rel=0.01)
+
+
+def test_pure_mpc_without_thermostat_conserves_energy():
+    scene = pure_mpc(thermostat=False)
+    model = build_model(scene)
+    simulation = model.create_simulation(platform="Reference")
+    energy = lambda: simulation.context.getState(getEnergy=True).getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
+    initial = energy()
+    simulation.step(300)
+    assert model.driver.collision_count == 10
+    assert abs(energy() / initial - 1) < 1e-12
+
+
+def test_momentum_is_conserved_in_a_coupled_run():
+    scene = make_scene(platform="Reference")
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    momentum = lambda: np.sum(model.masses[:, None] * simulation.context.getState(getVelocities=True)
+                              .getVelocities(asNumpy=True).value_in_unit(VELOCITY), axis=0)
+    initial = momentum()
+    simulation.step(120)
+    thermal = np.sqrt(model.masses.sum() * scene.lennard_jones.mass * scene.kT)
+    # Pair forces are antisymmetric and collisions conserve cell momentum: rounding only.
+    assert np.linalg.norm(momentum() - initial) / thermal < 1e-10
+
+
+@pytest.mark.parametrize("identity", [ConstantIdentity(0.5), RandomWalkIdentity(0.05, update_interval=5)])
+def test_per_particle_identity_modes_run_and_keep_w_in_range(identity):
+    scene = make_scene(identity=identity)
+    model = build_model(scene)
+    assert model.buffer_force is None
+    simulation = model.create_simulation()
+    initial = model.weights().copy()
+    simulation.step(60)
+    weights = model.weights()
+    assert np.all((weights >= 0) & (weights <= 1))
+    held = np.array([model.lj_force.getParticleParameters(i)[0] for i in range(scene.n_particles)])
+    assert np.array_equal(held, weights)  # the force holds the driver's w
+    if identity.mode == "constant":
+        assert np.all(weights == 0.5)
+    else:
+        # 12 updates of σ = 0.05: the mean-square change is 12·0.05² unless reflected (smaller).
+        msd = np.mean((weights - initial) ** 2)
+        assert 0.5 * 12 * 0.05**2 < msd < 1.05 * 12 * 0.05**2
+    state = simulation.context.getState(getEnergy=True)
+    assert np.isfinite(state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole))
+
+
+def test_random_walk_reflects_into_the_unit_interval():
+    walk = RandomWalkIdentity(0.5)
+    weights = np.linspace(0, 1, 5001)
+    for index in range(20):
+        weights = walk.advance(weights, 3, index)
+        assert weights.min() >= 0.0 and weights.max() <= 1.0
+    # Reflecting walls keep the uniform distribution stationary.
+    assert abs(weights.mean() - 0.5) < 5 * np.sqrt(1 / 12 / 5001)
+
+
+def test_weight_refresh_keeps_lj_weights_equal_to_w_of_x():
+    scene = make_scene(platform="Reference")
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    simulation.step(7)
+    x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 0]
+    held = np.array([model.lj_force.getParticleParameters(i)[0] for i in range(scene.n_particles)])
+    assert np.array_equal(held, scene.geometry.switching_weight(x, scene.box.lengths[0]))
+
+
+def test_profile_reporter_counts_every_particle():
+    scene = make_scene()
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    reporter = ProfileReporter(model, 10)
+    simulation.reporters.append(reporter)
+    simulation.step(50)
+    profiles = reporter.profiles()
+    assert reporter.n_samples == 5
+    total = np.sum(profiles["number_density_nm3"]) * reporter.bin_volume
+    assert total == pytest.approx(scene.n_particles, rel=1e-12)
+    assert np.all(np.isfinite(profiles["temperature_K"]))
+
+
+def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--steps", "200", "--out", str(out), "--report-interval", "20", "--backend", "reference"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    for key in ("n_particles", "steps", "simulated_time_ps", "wall_seconds", "steps_per_second", "backend", "platform",
+                "density_profile", "temperature_profile", "max_density_deviation", "max_temperature_deviation",
+                "momentum_drift"):
+        assert summary[key] is not None, key
+    assert summary["steps"] == 200 and summary["simulated_time_ps"] == pytest.approx(2.0)
+    assert set(summary["density_profile"]) >= {"x_nm", "number_density_nm3"}
+    assert set(summary["temperature_profile"]) >= {"x_nm", "temperature_K"}
+    assert np.isfinite(summary["potential_energy_kJ_per_mol"]) and np.isfinite(summary["kinetic_energy_kJ_per_mol"])
+    assert summary["momentum_drift"] < 1e-6
+    for name in ("profiles.png", "scene.toml", "final_state.xml", "trajectory.h5"):
+        assert (out / name).stat().st_size > 0, name
+    trajectory = mdtraj.load(str(out / "trajectory.h5"))
+    assert trajectory.n_atoms == summary["n_particles"] and trajectory.n_frames == 10
+    with mdtraj.formats.HDF5TrajectoryFile(str(out / "trajectory.h5")) as handle:
+        frames = handle.read()
+    assert frames.velocities.shape == (10, summary["n_particles"], 3) and np.all(np.isfinite(frames.velocities))
+    state = openmm.XmlSerializer.deserialize((out / "final_state.xml").read_text())
+    assert state.getVelocities(asNumpy=True).shape == (summary["n_particles"], 3)
+
+
+def test_cli_reports_bad_input(tmp_path, capsys):
+    config = tmp_path / "bad.toml"
+    text = make_scene().to_toml().replace("time_step_ps = 0.01", "time_step_ps = -0.01")
+    config.write_text(text)
+    assert main(["run", "--config", str(config), "--out", str(tmp_path / "x")]) == 2
+    assert "time_step" in capsys.readouterr().err

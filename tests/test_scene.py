@@ -1,0 +1,111 @@
+"""Scene construction: every invalid value is refused with its parameter's name; TOML round trip; units."""
+
+import numpy as np
+import pytest
+from openmm import unit
+
+from openmm_mpc import (ConstantIdentity, LennardJones, MBSThermostat, PeriodicBox, RandomWalkIdentity, RunSettings,
+                        Scene, SlabGeometry, SRDCollision, StatePoint)
+from conftest import make_scene
+
+
+@pytest.mark.parametrize("build, name", [
+    (lambda: LennardJones(0.0, 1.0, 40.0), "sigma"),
+    (lambda: LennardJones(-0.3, 1.0, 40.0), "sigma"),
+    (lambda: LennardJones(0.34, 0.0, 40.0), "epsilon"),
+    (lambda: LennardJones(0.34, -5 * unit.kelvin, 40.0), "epsilon"),
+    (lambda: LennardJones(0.34, 1.0, 0.0), "mass"),
+    (lambda: LennardJones(0.34, 1.0, 40.0, cutoff=-1.0), "cutoff"),
+    (lambda: LennardJones(0.34, 1.0, 40.0, cutoff=0.8, cap_distance=0.9), "cap_distance"),
+    (lambda: StatePoint(150.0, 0.0), "number_density"),
+    (lambda: StatePoint(0.0, 20.0), "temperature"),
+    (lambda: StatePoint(-1.0, 20.0), "temperature"),
+    (lambda: RunSettings(time_step=0.0), "time_step"),
+    (lambda: RunSettings(time_step=-0.01), "time_step"),
+    (lambda: SRDCollision(0.0, 30, 2.0), "cell_size"),
+    (lambda: SRDCollision(0.7, 0, 2.0), "collision_interval"),
+    (lambda: SRDCollision(0.7, 2.5, 2.0), "collision_interval"),
+    (lambda: SRDCollision(0.7, 30, 0.0), "rotation_angle"),
+    (lambda: SRDCollision(0.7, 30, 190 * unit.degree), "rotation_angle"),
+    (lambda: SRDCollision(0.7, 30, 130.0), "rotation_angle"),  # 130 rad: a likely slip for degrees
+    (lambda: MBSThermostat(0.0), "thermostat temperature"),
+    (lambda: ConstantIdentity(1.5), "weight"),
+    (lambda: ConstantIdentity(-0.1), "weight"),
+    (lambda: RandomWalkIdentity(0.0), "step_size"),
+    (lambda: RandomWalkIdentity(0.1, update_interval=0), "update_interval"),
+    (lambda: SlabGeometry(-1.0, 1.0), "atomistic_width"),
+    (lambda: SlabGeometry(1.0, -1.0), "buffer_width"),
+    (lambda: PeriodicBox(4.9, 0.0, 2.1), "box y"),
+    (lambda: RunSettings(platform="GPU"), "platform"),
+    (lambda: RunSettings(backend="fast"), "backend"),
+    (lambda: RunSettings(seed=-1), "seed"),
+    (lambda: RunSettings(weight_refresh_interval=0), "weight_refresh_interval"),
+    (lambda: make_scene(box=(4.9, 1.4, 1.4)), "cutoff"),
+    (lambda: make_scene(atomistic_width=3.5, buffer_width=1.0), "geometry"),
+    (lambda: make_scene(box=(5.0, 2.1, 2.1)), "cell_size"),
+])
+def test_bad_input_names_the_parameter(build, name):
+    with pytest.raises(ValueError, match=name):
+        build()
+
+
+@pytest.mark.parametrize("build, name", [
+    (lambda: LennardJones(0.34 * unit.kelvin, 1.0, 40.0), "sigma"),
+    (lambda: StatePoint("hot", 20.0), "temperature"),
+    (lambda: SRDCollision(0.7, 30, 2.0, thermostat=150.0), "thermostat"),
+])
+def test_wrong_types_raise_type_error(build, name):
+    with pytest.raises(TypeError, match=name):
+        build()
+
+
+def test_unknown_identity_mode_and_geometry_in_toml(tmp_path):
+    data = Scene.default().to_dict()
+    data["identity"] = {"mode": "teleport"}
+    with pytest.raises(ValueError, match="identity.mode"):
+        Scene.from_dict(data)
+    data = Scene.default().to_dict()
+    data["geometry"]["kind"] = "sphere"
+    with pytest.raises(ValueError, match="geometry.kind"):
+        Scene.from_dict(data)
+    data = Scene.default().to_dict()
+    data["run"]["platform"] = "TPU"
+    with pytest.raises(ValueError, match="platform"):
+        Scene.from_dict(data)
+
+
+def test_units_are_converted():
+    lj = LennardJones(3.4 * unit.angstrom, 120 * unit.kelvin, 39.948 * unit.amu, cutoff=8.5 * unit.angstrom)
+    assert lj.sigma == pytest.approx(0.34)
+    assert lj.epsilon == pytest.approx(0.99774, rel=1e-4)  # ε = k_B · 120 K
+    assert lj.cutoff == pytest.approx(0.85)
+    run = RunSettings(time_step=10 * unit.femtosecond)
+    assert run.time_step == pytest.approx(0.01)
+    assert SRDCollision(7 * unit.angstrom, 30, np.pi / 2).rotation_angle == pytest.approx(np.pi / 2)
+
+
+@pytest.mark.parametrize("identity", [None, ConstantIdentity(0.5), RandomWalkIdentity(0.05, 2, 0.3)])
+def test_toml_round_trip(tmp_path, identity):
+    scene = make_scene(identity=identity, thermostat=identity is None)
+    path = tmp_path / "scene.toml"
+    scene.to_toml(path)
+    assert Scene.from_toml(path) == scene
+
+
+def test_default_scene_matches_the_brief():
+    scene = Scene.default()
+    assert 2000 <= scene.n_particles <= 4000
+    sigma = scene.lennard_jones.sigma
+    assert scene.state.number_density * sigma**3 == pytest.approx(0.8)
+    assert scene.state.temperature == 150.0
+    assert scene.geometry.buffer_width >= scene.lennard_jones.cutoff
+    assert scene.geometry.center == pytest.approx(scene.box.lengths[0] / 2)
+    assert scene.n_particles / np.prod(scene.cells_per_edge) == pytest.approx(7.0, abs=0.1)
+
+
+def test_replace_changes_run_settings_and_revalidates():
+    scene = make_scene()
+    changed = scene.replace(steps=10, seed=5)
+    assert changed.run.steps == 10 and changed.run.seed == 5 and scene.run.steps != 10
+    with pytest.raises(ValueError, match="time_step"):
+        scene.replace(time_step=-1.0)
