@@ -1,8 +1,121 @@
 """openmm-mpc: hybrid Lennard-Jones / Multi-Particle Collision fluids in OpenMM."""
 
-from setuptools import find_packages, setup
+import glob
+import os
+import shutil
+import subprocess
+import sys
+
+from setuptools import Extension, find_packages, setup
+from setuptools.command.build_ext import build_ext
 
 OPENMM_RELEASE = "8.6.1"  # the plugin and the package are built and run against exactly this release
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+NATIVE_EXTENSION = "openmm_mpc.native._openmm_mpc_native"
+SWIG_INTERFACE = os.path.join("plugin", "python", "openmm_mpc_native.i")
+
+
+def _openmm_paths():
+    """Include and library folders of the installed OpenMM wheel (OpenMM.libs next to the package)."""
+    import openmm
+
+    if openmm.__version__ != OPENMM_RELEASE:
+        raise RuntimeError(f"the native plugin needs openmm=={OPENMM_RELEASE}, found {openmm.__version__}")
+    root = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(openmm.__file__))), "OpenMM.libs")
+    include, lib = os.path.join(root, "include"), os.path.join(root, "lib")
+    if not os.path.isfile(os.path.join(include, "openmm", "internal", "CustomCPPForceImpl.h")):
+        raise RuntimeError(f"OpenMM headers not found under {include}")
+    return include, lib
+
+
+def _swig_command():
+    """The swig executable and its environment (the PyPI ``swig`` package, else swig on PATH)."""
+    env = dict(os.environ)
+    try:
+        import swig
+
+        executable = os.path.join(swig.BIN_DIR, "swig")
+        if os.path.isfile(executable):
+            env["SWIG_LIB"] = glob.glob(os.path.join(swig.SWIG_SHARE_DIR, "*"))[0]
+            return executable, env
+    except Exception:
+        pass
+    executable = shutil.which("swig") or shutil.which("swig4.0")
+    if executable is None:
+        raise RuntimeError("swig not found (pip install swig)")
+    return executable, env
+
+
+class OptionalNativeBuildExt(build_ext):
+    """Builds the SWIG-wrapped C++ plugin; on failure warns and installs the pure-Python package.
+
+    Set OPENMM_MPC_REQUIRE_NATIVE=1 to make a failed native build an error instead.
+    """
+
+    def finalize_options(self):
+        super().finalize_options()
+        if not self.parallel:
+            self.parallel = max(1, min(4, os.cpu_count() or 1))
+
+    def run(self):
+        try:
+            super().run()
+        except Exception as error:  # noqa: BLE001 - any failure leaves the package usable without the plugin
+            self._failed(error)
+
+    def build_extension(self, ext):
+        if ext.name != NATIVE_EXTENSION:
+            return super().build_extension(ext)
+        try:
+            self._build_native(ext)
+        except Exception as error:  # noqa: BLE001
+            self._failed(error)
+
+    def copy_extensions_to_source(self):
+        super().copy_extensions_to_source()
+        # in-place builds: the SWIG-generated Python module goes next to the extension too
+        build_py = self.get_finalized_command("build_py")
+        for ext in self.extensions:
+            if ext.name != NATIVE_EXTENSION:
+                continue
+            generated = os.path.join(self.build_lib, "openmm_mpc", "native", "openmm_mpc_native.py")
+            package_dir = build_py.get_package_dir("openmm_mpc.native")
+            if os.path.isfile(generated):
+                self.copy_file(generated, os.path.join(package_dir, "openmm_mpc_native.py"), level=self.verbose)
+
+    def _failed(self, error):
+        if os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0"):
+            raise
+        sys.stderr.write(f"\nWARNING: openmm-mpc native plugin not built ({error}); "
+                         "installing without it (openmm_mpc.native.is_available() will be False)\n\n")
+
+    def _build_native(self, ext):
+        include, lib = _openmm_paths()
+        output_dir = os.path.dirname(os.path.abspath(self.get_ext_fullpath(ext.name)))
+        os.makedirs(output_dir, exist_ok=True)
+        os.makedirs(self.build_temp, exist_ok=True)
+        wrapper = os.path.join(self.build_temp, "openmm_mpc_native_wrap.cpp")
+        swig, env = _swig_command()
+        subprocess.check_call([swig, "-python", "-c++", "-I" + include, "-Iplugin/src", "-outdir", output_dir,
+                               "-o", wrapper, SWIG_INTERFACE], cwd=HERE, env=env)
+        sources = sorted(glob.glob(os.path.join("plugin", "src", "*.cpp")))
+        ext.sources = [wrapper] + sources
+        import numpy
+
+        ext.include_dirs = [include, os.path.join("plugin", "src"), numpy.get_include()]
+        ext.library_dirs = [lib]
+        ext.libraries = ["OpenMM"]
+        if os.path.isfile(os.path.join(HERE, "plugin", "src", "WeightedLJKernel.cpp")):
+            ext.define_macros = [("OPENMM_MPC_HAVE_LJ_KERNEL", "1")]
+        # -ffp-contract=off: no fused multiply-adds, so the collision rounds like the NumPy reference.
+        ext.extra_compile_args = ["-std=c++17", "-O3", "-ffp-contract=off", "-fno-math-errno", "-Wno-unused-parameter",
+                                  "-Wno-unused-variable"]
+        # Installed: openmm_mpc/native/ and OpenMM.libs/ are both in site-packages; also the
+        # build-time location for in-place builds.
+        ext.extra_link_args = ["-Wl,-rpath,$ORIGIN/../../OpenMM.libs/lib", "-Wl,-rpath," + lib]
+        super().build_extension(ext)
+
 
 setup(
     name="openmm-mpc",
@@ -21,4 +134,7 @@ setup(
     ],
     extras_require={"test": ["pytest>=7"]},
     entry_points={"console_scripts": ["openmm-mpc=openmm_mpc.cli:main"]},
+    ext_modules=[Extension(NATIVE_EXTENSION, sources=[SWIG_INTERFACE], language="c++", optional=True)],
+    cmdclass={"build_ext": OptionalNativeBuildExt},
+    zip_safe=False,
 )
