@@ -1,0 +1,772 @@
+/*
+ * Weighted Lennard-Jones kernel: see WeightedLJKernel.h for the contract.
+ *
+ * Data layout (all in "sorted" order, i.e. active particles sorted by cell at the last build):
+ *   pos4[4k..4k+3]  = x, y, z (as given, not wrapped) and weight w of sorted particle k (k < Na); slot Na is a
+ *                     dummy particle (position 0, weight 0) that pads the neighbour lists to a
+ *                     multiple of 4, so that every SIMD group is full.
+ *   ref4            = positions at the last build (displacement test, minimum image).
+ * Pair separations are r_i - r_j - L rint((r_i - r_j)/L) from the caller's (unwrapped) coordinates,
+ * i.e. the same arithmetic as a brute-force minimum-image loop; wrapped coordinates are only used
+ * to assign cells at a list build.
+ *   nbStart/nbList  = CSR half list: for sorted i, the j > i with |r_ij| < cutoff + skin.
+ *   fbuf[t]         = per-thread force buffer (4 doubles per particle, incl. the dummy slot).
+ * Thread t computes the pair forces of i in [part[t], part[t+1]) (ranges balanced by pair count),
+ * so it only writes buffer entries >= part[t]; the reduction sums the buffers in thread order.
+ */
+
+#include "WeightedLJKernel.h"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <cstring>
+#include <limits>
+#include <mutex>
+#include <new>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#define WLJ_X86 1
+#endif
+
+namespace OpenMMMPC {
+
+namespace {
+
+// ------------------------------------------------------------------------------------------------
+// 64-byte aligned growable buffer (never shrinks; no allocation once large enough).
+template <class T>
+class AlignedBuffer {
+public:
+    AlignedBuffer() = default;
+    AlignedBuffer(const AlignedBuffer&) = delete;
+    AlignedBuffer& operator=(const AlignedBuffer&) = delete;
+    AlignedBuffer(AlignedBuffer&& o) noexcept : p(o.p), cap(o.cap) { o.p = nullptr; o.cap = 0; }
+    ~AlignedBuffer() { std::free(p); }
+    void reserve(size_t n) {
+        if (n <= cap) return;
+        size_t bytes = ((std::max<size_t>(n, 1) * sizeof(T) + 63) / 64) * 64;
+        void* q = std::aligned_alloc(64, bytes);
+        if (q == nullptr) throw std::bad_alloc();
+        std::free(p);
+        p = static_cast<T*>(q);
+        cap = bytes / sizeof(T);
+    }
+    T* data() { return p; }
+    const T* data() const { return p; }
+    T& operator[](size_t i) { return p[i]; }
+    const T& operator[](size_t i) const { return p[i]; }
+
+private:
+    T* p = nullptr;
+    size_t cap = 0;
+};
+
+// ------------------------------------------------------------------------------------------------
+// Minimal persistent thread pool: run(f) calls f(0) on the caller and f(1..n-1) on the workers,
+// and returns when all are done. Workers spin briefly, then block on a condition variable.
+class Pool {
+public:
+    explicit Pool(int n) : nthreads(n) {
+        for (int t = 1; t < n; ++t) workers.emplace_back([this, t] { workerLoop(t); });
+    }
+    ~Pool() {
+        {
+            std::lock_guard<std::mutex> lk(mtx);
+            quit = true;
+            generation.fetch_add(1, std::memory_order_release);
+        }
+        cvStart.notify_all();
+        for (auto& w : workers) w.join();
+    }
+    int size() const { return nthreads; }
+
+    template <class F>
+    void run(F& f) {
+        if (nthreads == 1) {
+            f(0);
+            return;
+        }
+        fn = [](void* c, int t) { (*static_cast<F*>(c))(t); };
+        ctx = &f;
+        remaining.store(nthreads - 1, std::memory_order_relaxed);
+        {
+            std::lock_guard<std::mutex> lk(mtx);
+            generation.fetch_add(1, std::memory_order_release);
+        }
+        cvStart.notify_all();
+        f(0);
+        for (int spin = 0; spin < kSpin; ++spin) {
+            if (remaining.load(std::memory_order_acquire) == 0) return;
+            pause();
+        }
+        std::unique_lock<std::mutex> lk(mtx);
+        cvDone.wait(lk, [this] { return remaining.load(std::memory_order_acquire) == 0; });
+    }
+
+private:
+    static constexpr int kSpin = 4000;
+    static void pause() {
+#ifdef WLJ_X86
+        _mm_pause();
+#endif
+    }
+    void workerLoop(int t) {
+        unsigned seen = 0;
+        while (true) {
+            unsigned g = generation.load(std::memory_order_acquire);
+            for (int spin = 0; g == seen && spin < kSpin; ++spin) {
+                pause();
+                g = generation.load(std::memory_order_acquire);
+            }
+            if (g == seen) {
+                std::unique_lock<std::mutex> lk(mtx);
+                cvStart.wait(lk, [&] { return generation.load(std::memory_order_acquire) != seen; });
+                g = generation.load(std::memory_order_acquire);
+            }
+            seen = g;
+            if (quit) return;
+            fn(ctx, t);
+            if (remaining.fetch_sub(1, std::memory_order_acq_rel) == 1) {
+                std::lock_guard<std::mutex> lk(mtx);
+                cvDone.notify_one();
+            }
+        }
+    }
+
+    int nthreads;
+    std::vector<std::thread> workers;
+    std::mutex mtx;
+    std::condition_variable cvStart, cvDone;
+    std::atomic<unsigned> generation{0};
+    std::atomic<int> remaining{0};
+    bool quit = false;  // written under mtx before the generation bump
+    void (*fn)(void*, int) = nullptr;
+    void* ctx = nullptr;
+};
+
+// ------------------------------------------------------------------------------------------------
+// The pair loop, written once with GCC vector extensions and compiled twice (AVX2 / baseline).
+typedef double v4d __attribute__((vector_size(32)));
+typedef long long v4l __attribute__((vector_size(32)));
+
+struct PairArgs {
+    const double* pos4;  // sorted, 4 doubles per particle, Na+1 entries
+    const int* nbStart;
+    const int* nbList;
+    double Lx, Ly, Lz, iLx, iLy, iLz;
+    double rc2, sig2, c48, c24, c4, uc, tiny;
+};
+
+static inline __attribute__((always_inline)) v4d splat(double a) { return v4d{a, a, a, a}; }
+
+static inline __attribute__((always_inline)) v4d load4(const double* p) {
+    v4d r;
+    std::memcpy(&r, p, sizeof(r));
+    return r;
+}
+
+static inline __attribute__((always_inline)) void store4(double* p, v4d v) { std::memcpy(p, &v, sizeof(v)); }
+
+// 4x4 transpose of rows r0..r3 into columns c0..c3.
+static inline __attribute__((always_inline)) void transpose4(v4d r0, v4d r1, v4d r2, v4d r3, v4d& c0, v4d& c1,
+                                                             v4d& c2, v4d& c3) {
+    const v4l m0{0, 4, 2, 6}, m1{1, 5, 3, 7}, lo{0, 1, 4, 5}, hi{2, 3, 6, 7};
+    v4d t0 = __builtin_shuffle(r0, r1, m0);  // a0 b0 a2 b2
+    v4d t1 = __builtin_shuffle(r0, r1, m1);  // a1 b1 a3 b3
+    v4d t2 = __builtin_shuffle(r2, r3, m0);  // c0 d0 c2 d2
+    v4d t3 = __builtin_shuffle(r2, r3, m1);  // c1 d1 c3 d3
+    c0 = __builtin_shuffle(t0, t2, lo);      // a0 b0 c0 d0
+    c1 = __builtin_shuffle(t1, t3, lo);      // a1 b1 c1 d1
+    c2 = __builtin_shuffle(t0, t2, hi);      // a2 b2 c2 d2
+    c3 = __builtin_shuffle(t1, t3, hi);      // a3 b3 c3 d3
+}
+
+// d - L * rint(d / L) with round-half-even via the 1.5*2^52 trick (exact for |d/L| < 2^51; identical
+// in the AVX2 and SSE2 builds, and equal to std::nearbyint in the default rounding mode).
+static inline __attribute__((always_inline)) v4d minImage(v4d d, v4d L, v4d invL, v4d magic) {
+    v4d k = (d * invL + magic) - magic;
+    return d - L * k;
+}
+
+static inline __attribute__((always_inline)) double hsum(v4d v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
+// out[0] = energy, out[1..6] = virial xx, xy, xz, yy, yz, zz (only if VIR).
+template <bool VIR>
+static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, int i0, int i1, double* fb,
+                                                           double* out) {
+    const double* pos = a.pos4;
+    const v4d Lx = splat(a.Lx), Ly = splat(a.Ly), Lz = splat(a.Lz);
+    const v4d iLx = splat(a.iLx), iLy = splat(a.iLy), iLz = splat(a.iLz), magic = splat(6755399441055744.0);
+    const v4d rc2 = splat(a.rc2), sig2 = splat(a.sig2), c48 = splat(a.c48), c24 = splat(a.c24);
+    const v4d c4 = splat(a.c4), uc = splat(a.uc), tiny = splat(a.tiny), one = splat(1.0);
+    v4d eacc = splat(0.0);
+    v4d vxx = eacc, vxy = eacc, vxz = eacc, vyy = eacc, vyz = eacc, vzz = eacc;
+    for (int i = i0; i < i1; ++i) {
+        const double* pi = pos + 4 * (size_t)i;
+        const v4d xi = splat(pi[0]), yi = splat(pi[1]), zi = splat(pi[2]), wi = splat(pi[3]);
+        v4d fxi = splat(0.0), fyi = fxi, fzi = fxi;
+        const int* nb = a.nbList + a.nbStart[i];
+        const int* ne = a.nbList + a.nbStart[i + 1];
+        for (; nb < ne; nb += 4) {
+            const int j0 = nb[0], j1 = nb[1], j2 = nb[2], j3 = nb[3];
+            double* p0 = fb + 4 * (size_t)j0;
+            double* p1 = fb + 4 * (size_t)j1;
+            double* p2 = fb + 4 * (size_t)j2;
+            double* p3 = fb + 4 * (size_t)j3;
+            v4d X, Y, Z, W;
+            transpose4(load4(pos + 4 * (size_t)j0), load4(pos + 4 * (size_t)j1), load4(pos + 4 * (size_t)j2),
+                       load4(pos + 4 * (size_t)j3), X, Y, Z, W);
+            const v4d dx = minImage(xi - X, Lx, iLx, magic);
+            const v4d dy = minImage(yi - Y, Ly, iLy, magic);
+            const v4d dz = minImage(zi - Z, Lz, iLz, magic);
+            v4d r2 = dx * dx + dy * dy + dz * dz;
+            const v4l inside = r2 < rc2;
+            r2 = r2 > tiny ? r2 : tiny;  // keeps the dummy/padding lanes finite
+            const v4d inv = one / r2;
+            const v4d s2 = sig2 * inv;
+            const v4d s6 = s2 * s2 * s2;
+            const v4d ww = wi * W;
+            const v4d fs = (v4d)((v4l)(ww * (s6 * (c48 * s6 - c24)) * inv) & inside);
+            eacc += (v4d)((v4l)(ww * (c4 * (s6 * (s6 - one)) - uc)) & inside);
+            const v4d fx = fs * dx, fy = fs * dy, fz = fs * dz;
+            fxi += fx;
+            fyi += fy;
+            fzi += fz;
+            if (VIR) {
+                vxx += fx * dx;
+                vxy += fx * dy;
+                vxz += fx * dz;
+                vyy += fy * dy;
+                vyz += fy * dz;
+                vzz += fz * dz;
+            }
+            v4d q0, q1, q2, q3;
+            transpose4(fx, fy, fz, splat(0.0), q0, q1, q2, q3);
+            store4(p0, load4(p0) - q0);
+            store4(p1, load4(p1) - q1);
+            store4(p2, load4(p2) - q2);
+            store4(p3, load4(p3) - q3);
+        }
+        double* pf = fb + 4 * (size_t)i;
+        pf[0] += hsum(fxi);
+        pf[1] += hsum(fyi);
+        pf[2] += hsum(fzi);
+    }
+    out[0] = hsum(eacc);
+    if (VIR) {
+        // F_ij = fs r_ij, so W_ab = sum fs dx_a dx_b.
+        out[1] = hsum(vxx);
+        out[2] = hsum(vxy);
+        out[3] = hsum(vxz);
+        out[4] = hsum(vyy);
+        out[5] = hsum(vyz);
+        out[6] = hsum(vzz);
+    }
+}
+
+static void pairDefault(const PairArgs& a, int i0, int i1, double* fb, double* out, bool vir) {
+    if (vir)
+        pairBody<true>(a, i0, i1, fb, out);
+    else
+        pairBody<false>(a, i0, i1, fb, out);
+}
+
+#ifdef WLJ_X86
+__attribute__((target("avx2"))) static void pairAVX2(const PairArgs& a, int i0, int i1, double* fb, double* out,
+                                                     bool vir) {
+    if (vir)
+        pairBody<true>(a, i0, i1, fb, out);
+    else
+        pairBody<false>(a, i0, i1, fb, out);
+}
+static bool detectAVX2() {
+    const char* off = std::getenv("OPENMM_MPC_LJ_NO_AVX2");  // for testing the baseline path
+    if (off != nullptr && off[0] != '\0' && off[0] != '0') return false;
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx2");
+}
+#endif
+
+static bool haveAVX2() {
+#ifdef WLJ_X86
+    static const bool v = detectAVX2();
+    return v;
+#else
+    return false;
+#endif
+}
+
+static inline double wrap(double x, double L, double invL) {
+    double y = x - L * std::floor(x * invL);
+    if (y >= L) y -= L;  // rounding at the upper edge
+    if (y < 0.0) y += L;
+    if (y >= L || y < 0.0) y = 0.0;  // only for |x| so large that y lost all precision
+    return y;
+}
+
+// round-to-nearest image for arbitrary differences (displacement test)
+// Same arithmetic as the vector minImage (IEEE semantics: no -ffast-math, so it is not folded).
+static inline double minImageAny(double d, double L, double invL) {
+    const double k = (d * invL + 6755399441055744.0) - 6755399441055744.0;
+    return d - L * k;
+}
+
+struct alignas(64) ThreadAcc {
+    double out[8];
+    double maxDisp2;
+    int changed;
+    int invalidWeight;
+    int invalidPos;
+};
+
+} // namespace
+
+// ================================================================================================
+struct WeightedLJKernel::Impl {
+    // parameters
+    double sigma, epsilon, cutoff, skin;
+    double rc2, sig2, c48, c24, c4, uc, tiny;
+    int numThreads;
+    std::unique_ptr<Pool> pool;
+
+    // state of the last build
+    bool valid = false;
+    int N = -1;        // number of particles at the last build
+    int Na = 0;        // active particles
+    double box[3] = {0, 0, 0};
+    int ncell[3] = {1, 1, 1};
+    long long rebuilds = 0;
+    long long listPairs = 0;
+
+    std::vector<int> slot;    // N: sorted index or -1
+    std::vector<int> orig;    // Na: original index
+    std::vector<int> cellOf;  // Na: cell of sorted particle
+    std::vector<int> cellStart;
+    std::vector<int> cellCount;
+    AlignedBuffer<double> pos4;  // (Na+1)*4
+    AlignedBuffer<double> ref4;  // Na*4 (w unused)
+    std::vector<int> nbStart;    // Na+1
+    std::vector<int> nbList;     // padded
+    std::vector<int> nbCount;    // Na, padded counts
+    std::vector<std::vector<int>> tlList;  // per-thread build lists
+    std::vector<AlignedBuffer<double>> fbuf;
+    std::vector<int> part;        // numThreads+1, compute partition (sorted i)
+    std::vector<int> buildPart;   // numThreads+1
+    std::vector<ThreadAcc> acc;
+    std::vector<int> tmpActive;   // scratch for rebuild
+    std::vector<double> tmpPos;   // scratch for rebuild (3 per active)
+
+    Impl(double sigma_, double epsilon_, double cutoff_, double skin_, int nt)
+        : sigma(sigma_), epsilon(epsilon_), cutoff(cutoff_), skin(skin_) {
+        if (!(sigma > 0.0) || !std::isfinite(sigma)) throw std::invalid_argument("WeightedLJKernel: sigma must be > 0");
+        if (!(epsilon >= 0.0) || !std::isfinite(epsilon))
+            throw std::invalid_argument("WeightedLJKernel: epsilon must be >= 0");
+        if (!(cutoff > 0.0) || !std::isfinite(cutoff))
+            throw std::invalid_argument("WeightedLJKernel: cutoff must be > 0");
+        if (!(skin >= 0.0) || !std::isfinite(skin)) throw std::invalid_argument("WeightedLJKernel: skin must be >= 0");
+        rc2 = cutoff * cutoff;
+        sig2 = sigma * sigma;
+        c48 = 48.0 * epsilon;
+        c24 = 24.0 * epsilon;
+        c4 = 4.0 * epsilon;
+        double s6c = std::pow(sig2 / rc2, 3);
+        uc = c4 * (s6c * (s6c - 1.0));
+        tiny = 1e-40 * sig2;
+        setThreads(nt);
+    }
+
+    void setThreads(int nt) {
+        if (nt <= 0) nt = std::max(1u, std::thread::hardware_concurrency());
+        if (pool && pool->size() == nt) return;
+        pool.reset();
+        pool.reset(new Pool(nt));
+        numThreads = nt;
+        acc.assign(nt, ThreadAcc());
+        tlList.resize(nt);
+        fbuf.clear();
+        fbuf.resize(nt);
+        part.assign(nt + 1, 0);
+        buildPart.assign(nt + 1, 0);
+        valid = false;
+    }
+
+    // --------------------------------------------------------------------------------------------
+    void chooseCells() {
+        const double rl = cutoff + skin;
+        long long n[3];
+        for (int d = 0; d < 3; ++d) n[d] = std::max(1LL, (long long)std::floor(box[d] / rl));
+        // do not use (many) more cells than particles
+        const long long cap = std::max(27LL, 2LL * Na);
+        while (n[0] * n[1] * n[2] > cap) {
+            int d = (n[0] >= n[1] && n[0] >= n[2]) ? 0 : (n[1] >= n[2] ? 1 : 2);
+            n[d] = std::max(1LL, n[d] / 2);
+        }
+        for (int d = 0; d < 3; ++d) ncell[d] = (int)n[d];
+    }
+
+    inline int cellIndex(double x, double y, double z) const {
+        int c[3];
+        const double p[3] = {x, y, z};
+        for (int d = 0; d < 3; ++d) {
+            int k = (int)(p[d] * (ncell[d] / box[d]));
+            if (k >= ncell[d]) k = ncell[d] - 1;
+            if (k < 0) k = 0;
+            c[d] = k;
+        }
+        return (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
+    }
+
+    // Builds the sorted arrays, cell list and Verlet list from scratch.
+    void rebuild(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights) {
+        const int n = (int)positions.size();
+        const double invL[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+        // 1. active set, wrapped positions
+        tmpActive.clear();
+        tmpPos.clear();
+        for (int i = 0; i < n; ++i) {
+            if (weights[i] > 0.0) {
+                tmpActive.push_back(i);
+                tmpPos.push_back(wrap(positions[i][0], box[0], invL[0]));
+                tmpPos.push_back(wrap(positions[i][1], box[1], invL[1]));
+                tmpPos.push_back(wrap(positions[i][2], box[2], invL[2]));
+            }
+        }
+        Na = (int)tmpActive.size();
+        N = n;
+        chooseCells();
+        const int nc = ncell[0] * ncell[1] * ncell[2];
+        // 2. counting sort by cell
+        cellCount.assign(nc, 0);
+        cellStart.assign(nc + 1, 0);
+        std::vector<int>& cellTmp = nbCount;  // reuse as scratch: cell of active particle a
+        cellTmp.resize(std::max(Na, 1));
+        for (int a = 0; a < Na; ++a) {
+            int c = cellIndex(tmpPos[3 * a], tmpPos[3 * a + 1], tmpPos[3 * a + 2]);
+            cellTmp[a] = c;
+            cellCount[c]++;
+        }
+        for (int c = 0; c < nc; ++c) cellStart[c + 1] = cellStart[c] + cellCount[c];
+        slot.assign(n, -1);
+        orig.resize(Na);
+        cellOf.resize(Na);
+        pos4.reserve(4 * (size_t)(Na + 1));
+        ref4.reserve(4 * (size_t)(Na + 1));
+        std::fill(cellCount.begin(), cellCount.end(), 0);
+        for (int a = 0; a < Na; ++a) {
+            const int c = cellTmp[a];
+            const int k = cellStart[c] + cellCount[c]++;
+            const int i = tmpActive[a];
+            orig[k] = i;
+            slot[i] = k;
+            cellOf[k] = c;
+            double* p = &pos4[4 * (size_t)k];
+            p[0] = positions[i][0];
+            p[1] = positions[i][1];
+            p[2] = positions[i][2];
+            p[3] = weights[i];
+            double* r = &ref4[4 * (size_t)k];
+            r[0] = p[0];
+            r[1] = p[1];
+            r[2] = p[2];
+            r[3] = 0.0;
+        }
+        {
+            double* p = &pos4[4 * (size_t)Na];  // dummy
+            p[0] = p[1] = p[2] = p[3] = 0.0;
+        }
+        // 3. neighbour lists, in parallel over contiguous ranges of sorted i
+        nbCount.assign(Na, 0);
+        for (int t = 0; t <= numThreads; ++t) buildPart[t] = (int)((long long)Na * t / numThreads);
+        auto build = [this](int t) { buildRange(t); };
+        pool->run(build);
+        // 4. CSR
+        nbStart.resize(Na + 1);
+        nbStart[0] = 0;
+        for (int k = 0; k < Na; ++k) nbStart[k + 1] = nbStart[k] + nbCount[k];
+        nbList.resize(std::max<size_t>(nbStart[Na], 1));
+        auto concat = [this](int t) {
+            const int off = nbStart[buildPart[t]];
+            if (!tlList[t].empty()) std::memcpy(nbList.data() + off, tlList[t].data(), tlList[t].size() * sizeof(int));
+        };
+        pool->run(concat);
+        // 5. compute partition balanced by list length (+ a per-particle overhead)
+        const long long total = (long long)nbStart[Na] + 8LL * Na;
+        part[0] = 0;
+        for (int t = 1; t < numThreads; ++t) {
+            const long long target = total * t / numThreads;
+            // smallest k with nbStart[k] + 8k >= target
+            int lo = part[t - 1], hi = Na;
+            while (lo < hi) {
+                int mid = (lo + hi) / 2;
+                if ((long long)nbStart[mid] + 8LL * mid >= target)
+                    hi = mid;
+                else
+                    lo = mid + 1;
+            }
+            part[t] = lo;
+        }
+        part[numThreads] = Na;
+        for (int t = 0; t < numThreads; ++t) fbuf[t].reserve(4 * (size_t)(Na + 1));
+        valid = true;
+        rebuilds++;
+    }
+
+    void buildRange(int t) {
+        std::vector<int>& out = tlList[t];
+        out.clear();
+        long long pairs = 0;
+        const int k0 = buildPart[t], k1 = buildPart[t + 1];
+        const double rl = cutoff + skin;
+        const double rl2 = rl * rl;
+        const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
+        int offs[3][3], noff[3];
+        for (int d = 0; d < 3; ++d) {
+            if (ncell[d] >= 3) {
+                noff[d] = 3;
+                offs[d][0] = -1;
+                offs[d][1] = 0;
+                offs[d][2] = 1;
+            } else if (ncell[d] == 2) {
+                noff[d] = 2;
+                offs[d][0] = 0;
+                offs[d][1] = 1;
+            } else {
+                noff[d] = 1;
+                offs[d][0] = 0;
+            }
+        }
+        const double* p4 = pos4.data();
+        const double invL[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+        for (int i = k0; i < k1; ++i) {
+            const size_t before = out.size();
+            const int c = cellOf[i];
+            const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+            const double xi = p4[4 * (size_t)i], yi = p4[4 * (size_t)i + 1], zi = p4[4 * (size_t)i + 2];
+            for (int a = 0; a < noff[2]; ++a) {
+                const int zz = (cz + offs[2][a] + nz) % nz;
+                for (int b = 0; b < noff[1]; ++b) {
+                    const int yy = (cy + offs[1][b] + ny) % ny;
+                    for (int e = 0; e < noff[0]; ++e) {
+                        const int xx = (cx + offs[0][e] + nx) % nx;
+                        const int cc = (zz * ny + yy) * nx + xx;
+                        int jb = cellStart[cc];
+                        const int je = cellStart[cc + 1];
+                        if (je <= i + 1) continue;
+                        if (jb <= i) jb = i + 1;
+                        for (int j = jb; j < je; ++j) {
+                            const double dx = minImageAny(xi - p4[4 * (size_t)j], box[0], invL[0]);
+                            const double dy = minImageAny(yi - p4[4 * (size_t)j + 1], box[1], invL[1]);
+                            const double dz = minImageAny(zi - p4[4 * (size_t)j + 2], box[2], invL[2]);
+                            if (dx * dx + dy * dy + dz * dz < rl2) out.push_back(j);
+                        }
+                    }
+                }
+            }
+            const size_t cnt = out.size() - before;
+            pairs += (long long)cnt;
+            size_t padded = (cnt + 3) & ~(size_t)3;
+            for (size_t q = cnt; q < padded; ++q) out.push_back(Na);
+            nbCount[i] = (int)padded;
+        }
+        acc[t].out[7] = (double)pairs;
+    }
+
+    // --------------------------------------------------------------------------------------------
+    double compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
+                   const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial) {
+        const int n = (int)positions.size();
+        if ((int)weights.size() != n)
+            throw std::invalid_argument("WeightedLJKernel::compute: weights.size() != positions.size()");
+        if ((int)forces.size() != n)
+            throw std::invalid_argument("WeightedLJKernel::compute: forces.size() != positions.size()");
+        for (int d = 0; d < 3; ++d)
+            if (!(boxLengths[d] > 0.0) || !std::isfinite(boxLengths[d]))
+                throw std::invalid_argument("WeightedLJKernel::compute: box edge lengths must be > 0");
+        const double minEdge = std::min(boxLengths[0], std::min(boxLengths[1], boxLengths[2]));
+        if (cutoff > 0.5 * minEdge)
+            throw std::invalid_argument("WeightedLJKernel::compute: cutoff " + std::to_string(cutoff) +
+                                        " nm exceeds half the smallest box edge " + std::to_string(minEdge) + " nm");
+
+        bool need = !valid || n != N || boxLengths[0] != box[0] || boxLengths[1] != box[1] || boxLengths[2] != box[2];
+        const double invL[3] = {1.0 / boxLengths[0], 1.0 / boxLengths[1], 1.0 / boxLengths[2]};
+
+        // Phase A: validate, detect active-set changes, refresh positions/weights, max displacement.
+        for (int t = 0; t < numThreads; ++t) {
+            acc[t].changed = 0;
+            acc[t].invalidWeight = 0;
+            acc[t].invalidPos = 0;
+            acc[t].maxDisp2 = 0.0;
+        }
+        const bool haveList = !need;
+        auto phaseA = [&](int t) {
+            const int i0 = (int)((long long)n * t / numThreads), i1 = (int)((long long)n * (t + 1) / numThreads);
+            int changed = 0, badW = 0, badP = 0;
+            double md2 = 0.0;
+            const double L0 = boxLengths[0], L1 = boxLengths[1], L2 = boxLengths[2];
+            for (int i = i0; i < i1; ++i) {
+                const double w = weights[i];
+                if (!(w >= 0.0 && w <= 1.0)) badW = 1;
+                const bool active = w > 0.0;
+                if (active) {
+                    const OpenMM::Vec3& r = positions[i];
+                    if (!(std::isfinite(r[0]) && std::isfinite(r[1]) && std::isfinite(r[2]))) {
+                        badP = 1;
+                        continue;
+                    }
+                    if (!haveList) continue;
+                    const int s = slot[i];
+                    if (s < 0) {
+                        changed = 1;
+                        continue;
+                    }
+                    double* p = &pos4[4 * (size_t)s];
+                    p[0] = r[0];
+                    p[1] = r[1];
+                    p[2] = r[2];
+                    p[3] = w;
+                    const double* q = &ref4[4 * (size_t)s];
+                    const double dx = minImageAny(p[0] - q[0], L0, invL[0]);
+                    const double dy = minImageAny(p[1] - q[1], L1, invL[1]);
+                    const double dz = minImageAny(p[2] - q[2], L2, invL[2]);
+                    md2 = std::max(md2, dx * dx + dy * dy + dz * dz);
+                } else if (haveList && slot[i] >= 0) {
+                    changed = 1;
+                }
+            }
+            acc[t].changed = changed;
+            acc[t].invalidWeight = badW;
+            acc[t].invalidPos = badP;
+            acc[t].maxDisp2 = md2;
+        };
+        pool->run(phaseA);
+        double md2 = 0.0;
+        for (int t = 0; t < numThreads; ++t) {
+            if (acc[t].invalidWeight)
+                throw std::invalid_argument("WeightedLJKernel::compute: weights must lie in [0, 1]");
+            if (acc[t].invalidPos)
+                throw std::invalid_argument("WeightedLJKernel::compute: non-finite position of an active particle");
+            if (acc[t].changed) need = true;
+            md2 = std::max(md2, acc[t].maxDisp2);
+        }
+        const double half = 0.5 * skin;
+        if (md2 > half * half) need = true;
+        if (need) {
+            valid = false;
+            box[0] = boxLengths[0];
+            box[1] = boxLengths[1];
+            box[2] = boxLengths[2];
+            rebuild(positions, weights);
+            listPairs = 0;
+            for (int t = 0; t < numThreads; ++t) listPairs += (long long)acc[t].out[7];
+        }
+
+        if (Na < 2) {
+            if (virial) std::fill(virial, virial + 9, 0.0);
+            return 0.0;
+        }
+
+        // Phase B: pair forces into per-thread buffers.
+        PairArgs pa;
+        pa.pos4 = pos4.data();
+        pa.nbStart = nbStart.data();
+        pa.nbList = nbList.data();
+        pa.Lx = box[0];
+        pa.Ly = box[1];
+        pa.Lz = box[2];
+        pa.iLx = 1.0 / box[0];
+        pa.iLy = 1.0 / box[1];
+        pa.iLz = 1.0 / box[2];
+        pa.rc2 = rc2;
+        pa.sig2 = sig2;
+        pa.c48 = c48;
+        pa.c24 = c24;
+        pa.c4 = c4;
+        pa.uc = uc;
+        pa.tiny = tiny;
+        const bool vir = virial != nullptr;
+        const bool avx2 = haveAVX2();
+        auto phaseB = [&](int t) {
+            double* fb = fbuf[t].data();
+            const int b = part[t];
+            std::memset(fb + 4 * (size_t)b, 0, 4 * sizeof(double) * (size_t)(Na + 1 - b));
+            double* out = acc[t].out;
+            for (int q = 0; q < 7; ++q) out[q] = 0.0;
+#ifdef WLJ_X86
+            if (avx2)
+                pairAVX2(pa, b, part[t + 1], fb, out, vir);
+            else
+#endif
+                pairDefault(pa, b, part[t + 1], fb, out, vir);
+        };
+        pool->run(phaseB);
+
+        // Phase C: reduce buffers in thread order and add into the caller's forces.
+        auto phaseC = [&](int t) {
+            const int k0 = (int)((long long)Na * t / numThreads), k1 = (int)((long long)Na * (t + 1) / numThreads);
+            for (int k = k0; k < k1; ++k) {
+                double fx = 0.0, fy = 0.0, fz = 0.0;
+                for (int s = 0; s < numThreads && part[s] <= k; ++s) {
+                    const double* f = fbuf[s].data() + 4 * (size_t)k;
+                    fx += f[0];
+                    fy += f[1];
+                    fz += f[2];
+                }
+                OpenMM::Vec3& F = forces[orig[k]];
+                F[0] += fx;
+                F[1] += fy;
+                F[2] += fz;
+            }
+        };
+        pool->run(phaseC);
+
+        double energy = 0.0;
+        double v[6] = {0, 0, 0, 0, 0, 0};
+        for (int t = 0; t < numThreads; ++t) {
+            energy += acc[t].out[0];
+            if (vir)
+                for (int q = 0; q < 6; ++q) v[q] += acc[t].out[1 + q];
+        }
+        if (vir) {
+            virial[0] = v[0];
+            virial[1] = v[1];
+            virial[2] = v[2];
+            virial[3] = v[1];
+            virial[4] = v[3];
+            virial[5] = v[4];
+            virial[6] = v[2];
+            virial[7] = v[4];
+            virial[8] = v[5];
+        }
+        return energy;
+    }
+};
+
+// ================================================================================================
+WeightedLJKernel::WeightedLJKernel(double sigma, double epsilon, double cutoff, double skin, int numThreads)
+    : impl(new Impl(sigma, epsilon, cutoff, skin, numThreads)) {}
+
+WeightedLJKernel::~WeightedLJKernel() = default;
+WeightedLJKernel::WeightedLJKernel(WeightedLJKernel&&) noexcept = default;
+WeightedLJKernel& WeightedLJKernel::operator=(WeightedLJKernel&&) noexcept = default;
+
+double WeightedLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
+                                 const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial) {
+    return impl->compute(positions, weights, boxLengths, forces, virial);
+}
+
+void WeightedLJKernel::setNumThreads(int numThreads) { impl->setThreads(numThreads); impl->valid = false; }
+int WeightedLJKernel::getNumThreads() const { return impl->numThreads; }
+long long WeightedLJKernel::getNumRebuilds() const { return impl->rebuilds; }
+int WeightedLJKernel::getNumActive() const { return impl->Na; }
+long long WeightedLJKernel::getNumListPairs() const { return impl->listPairs; }
+void WeightedLJKernel::forceRebuild() { impl->valid = false; }
+bool WeightedLJKernel::usesAVX2() { return haveAVX2(); }
+
+} // namespace OpenMMMPC

@@ -1,0 +1,89 @@
+#ifndef OPENMM_MPC_WEIGHTED_LJ_KERNEL_H_
+#define OPENMM_MPC_WEIGHTED_LJ_KERNEL_H_
+
+/*
+ * Weighted Lennard-Jones pair force for the AdResS-style LJ/MPC coupling.
+ *
+ *   f_ij = w_i w_j f_ij^LJ,   U = sum_{i<j, r<rc} w_i w_j (U_LJ(r) - U_LJ(rc)),
+ *   U_LJ = 4 eps [(sigma/r)^12 - (sigma/r)^6], orthorhombic periodic box, minimum image,
+ *   no gradient-of-w terms.
+ *
+ * Particles with w <= 0 are "inactive": they are not in the neighbour structure and cost nothing
+ * in the pair loop; their force entries are never touched.
+ *
+ * Implementation: cell list + Verlet half list (i<j) with skin over the active particles only,
+ * particles re-sorted by cell at every list build, double precision throughout, 4-wide SIMD pair
+ * loop (AVX2 at run time when the CPU has it, SSE2 otherwise; both give bit-identical results),
+ * std::thread pool with per-thread force buffers reduced in a fixed order.
+ *
+ * The neighbour list is rebuilt when
+ *   - it was never built, or N or the number of threads changed,
+ *   - the set of active particles (w > 0) changed,
+ *   - the box edge lengths changed (exact comparison),
+ *   - any active particle moved by more than skin/2 (minimum-image displacement, so re-wrapping
+ *     of positions by the caller does not trigger a rebuild) since the last build,
+ *   - forceRebuild() was called.
+ * Weights may change freely between calls without a rebuild as long as the active set is kept.
+ *
+ * Thread safety: one instance must not be used by two threads at the same time (compute() uses
+ * internal scratch state); separate instances are independent.
+ */
+
+#include "openmm/Vec3.h"
+
+#include <memory>
+#include <vector>
+
+namespace OpenMMMPC {
+
+class WeightedLJKernel {
+public:
+    /**
+     * sigma, epsilon: LJ parameters (nm, kJ/mol); cutoff r_c (nm) > 0; skin (nm) >= 0 (Verlet
+     * list radius is cutoff + skin); numThreads >= 1 (<= 0 means std::thread::hardware_concurrency()).
+     * Throws std::invalid_argument on bad parameters.
+     */
+    WeightedLJKernel(double sigma, double epsilon, double cutoff, double skin, int numThreads);
+    ~WeightedLJKernel();
+    WeightedLJKernel(const WeightedLJKernel&) = delete;
+    WeightedLJKernel& operator=(const WeightedLJKernel&) = delete;
+    WeightedLJKernel(WeightedLJKernel&&) noexcept;
+    WeightedLJKernel& operator=(WeightedLJKernel&&) noexcept;
+
+    /**
+     * positions (nm, may be unwrapped), weights (N, in [0,1]), box edge lengths (nm).
+     * ADDS w_i w_j f_ij (kJ/mol/nm) into forces (size N, caller-zeroed or accumulated);
+     * returns sum w_i w_j (U(r) - U(rc)) in kJ/mol; if virial != nullptr, writes the 3x3 pair
+     * virial W_ab = sum_{i<j} r_ij,a F_ij,b (kJ/mol, row-major 9 doubles; r_ij = r_i - r_j
+     * minimum image, F_ij force on i from j).
+     * Throws std::invalid_argument if sizes differ, a weight is outside [0,1] or NaN, an active
+     * particle has a non-finite position, a box edge is not positive, or cutoff > half the
+     * smallest box edge. On a throw, forces and virial are not modified.
+     */
+    double compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
+                   const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial);
+
+    /** Changes the number of worker threads (incl. the calling thread); forces a list rebuild. */
+    void setNumThreads(int numThreads);
+    int getNumThreads() const;
+
+    // ---- diagnostics (cheap, for tests and benchmarks) ----
+    /** Number of neighbour-list builds so far. */
+    long long getNumRebuilds() const;
+    /** Number of active particles at the last list build. */
+    int getNumActive() const;
+    /** Number of (i<j) pairs in the current Verlet list (without SIMD padding). */
+    long long getNumListPairs() const;
+    /** Invalidates the neighbour list; the next compute() rebuilds it. */
+    void forceRebuild();
+    /** True if the 4-wide pair loop runs with AVX2 on this CPU (else SSE2). */
+    static bool usesAVX2();
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl;
+};
+
+} // namespace OpenMMMPC
+
+#endif
