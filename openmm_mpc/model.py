@@ -18,9 +18,12 @@ def native_available():
     return native.is_available()
 
 
+NATIVE_WIRED = False  # set when the model builds native forces
+
+
 def resolve_backend(requested):
     if requested == "auto":
-        return "native" if native_available() else "reference"
+        return "native" if NATIVE_WIRED and native_available() else "reference"
     if requested == "native" and not native_available():
         raise ValueError("backend: 'native' was requested but the native plugin is not built or does not import; "
                          "reinstall with a C++17 compiler available, or use backend='reference'")
