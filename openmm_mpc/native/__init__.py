@@ -238,7 +238,9 @@ def as_native(force):
         if isinstance(force, cls):
             return force
         if cls.isinstance(force):
-            return cls.cast(force)
+            casted = cls.cast(force)
+            casted._openmm_mpc_source = force  # a second view of the same object: keep its owner alive
+            return casted
     raise TypeError(f"force: not an openmm-mpc native force ({type(force).__name__})")
 
 

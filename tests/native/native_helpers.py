@@ -1,0 +1,46 @@
+"""Helpers of the native-backend tests (each test module skips itself without the plugin)."""
+
+import numpy as np
+import openmm
+
+from openmm_mpc._units import BOLTZMANN
+
+KT = BOLTZMANN * 150.0
+ARGON_MASS = 39.948
+
+
+def fluid(box, n_per_cell=7, cell=0.7, seed=0, mixed_masses=False, drift=(0.3, -0.1, 0.05), spread=1.0):
+    """Random positions (spread over ``spread`` box lengths on each side: unwrapped), Maxwell velocities."""
+    box = np.asarray(box, dtype=float)
+    rng = np.random.default_rng(seed)
+    n = int(round(n_per_cell * np.prod(box / cell)))
+    positions = rng.uniform(-spread + 1, spread, (n, 3)) * box if spread > 1 else rng.uniform(0, 1, (n, 3)) * box
+    masses = rng.uniform(20, 60, n) if mixed_masses else np.full(n, ARGON_MASS)
+    velocities = rng.normal(size=(n, 3)) * np.sqrt(KT / masses)[:, None] + np.asarray(drift)
+    return positions, velocities, masses
+
+
+def make_system(masses, box, forces=()):
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(openmm.Vec3(box[0], 0, 0), openmm.Vec3(0, box[1], 0), openmm.Vec3(0, 0, box[2]))
+    for m in masses:
+        system.addParticle(float(m))
+    for force in forces:
+        system.addForce(force)
+    return system
+
+
+def make_context(system, positions, velocities=None, platform="Reference", threads=None, dt=0.002):
+    integrator = openmm.VerletIntegrator(dt)
+    properties = {"Threads": str(threads)} if (platform == "CPU" and threads) else {}
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform), properties)
+    context.setPositions(positions)
+    if velocities is not None:
+        context.setVelocities(velocities)
+    return context, integrator
+
+
+def state_arrays(context):
+    state = context.getState(getPositions=True, getVelocities=True)
+    return (state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer),
+            state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond))

@@ -1,0 +1,157 @@
+"""The native SRD collision against the NumPy definition (openmm_mpc.reference.collision.collide)."""
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
+from openmm_mpc.reference.collision import assign_cells, collide, grid_shift
+
+native = pytest.importorskip("openmm_mpc.native")
+if not native.is_available():
+    pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
+
+from native_helpers import KT, fluid, make_context, make_system, state_arrays  # noqa: E402
+
+BOX = np.array([9.8, 4.2, 4.2])  # 14 x 6 x 6 cells of 0.7 nm
+SEED = 2**40 + 987654321
+GEOMETRY = SlabGeometry(2.1, 1.4, center=4.0)  # buffers wrap nowhere; MPC region on both sides
+
+
+def per_particle_weights(n, seed=3):
+    rng = np.random.default_rng(seed)
+    weights = rng.uniform(0, 1, n)
+    weights[: n // 4] = 0.0
+    weights[n // 4: n // 2] = 1.0
+    return weights
+
+
+def rule(thermostat):
+    return SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0) if thermostat else None)
+
+
+def source(mode, n):
+    return {"geometry": GEOMETRY} if mode == "geometry" else {"weights": per_particle_weights(n)}
+
+
+@pytest.mark.parametrize("thermostat", [False, True])
+@pytest.mark.parametrize("mode", ["geometry", "weights"])
+def test_matches_numpy_collision(mode, thermostat):
+    positions, velocities, masses = fluid(BOX, mixed_masses=True, spread=2.0)  # unwrapped positions
+    kw = source(mode, len(masses))
+    for collision_index in (1, 77, 2**32 + 5):
+        expected, ref_stats = collide(positions, velocities, masses, BOX, rule(thermostat), SEED, collision_index,
+                                      kT=KT, **kw)
+        force = native.collision_force(rule(thermostat), SEED, **kw)
+        got, stats = native.collide(force, positions, velocities, masses, BOX, collision_index)
+        assert ref_stats.collided_cells > 100
+        assert stats == {"occupied_cells": ref_stats.occupied_cells, "candidate_cells": ref_stats.candidate_cells,
+                         "collided_cells": ref_stats.collided_cells, "collided_particles": ref_stats.collided_particles}
+        assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(expected))
+
+
+@pytest.mark.parametrize("mode", ["geometry", "weights"])
+def test_identical_across_thread_counts(mode):
+    positions, velocities, masses = fluid(BOX, seed=5)
+    force = native.collision_force(rule(True), SEED, **source(mode, len(masses)))
+    results = [native.collide(force, positions, velocities, masses, BOX, 9, num_threads=t)[0] for t in (1, 2, 3, 8)]
+    for other in results[1:]:
+        np.testing.assert_array_equal(other, results[0])
+    assert not np.array_equal(results[0], velocities)
+
+
+@pytest.mark.parametrize("thermostat", [False, True])
+def test_momentum_conserved_per_cell(thermostat):
+    positions, velocities, masses = fluid(BOX, mixed_masses=True, seed=7)
+    force = native.collision_force(rule(thermostat), SEED, weights=np.zeros(len(masses)))
+    new, stats = native.collide(force, positions, velocities, masses, BOX, 3)
+    assert stats["collided_cells"] > 0.9 * stats["candidate_cells"] > 0
+    flat, cells, _ = assign_cells(positions, BOX, 0.7, grid_shift(SEED, 3, 0.7))
+    n_cells = int(np.prod(cells))
+    for k in range(3):
+        before = np.bincount(flat, masses * velocities[:, k], n_cells)
+        after = np.bincount(flat, masses * new[:, k], n_cells)
+        assert np.max(np.abs(after - before)) < 1e-12 * np.max(np.abs(before))
+    if not thermostat:  # a rotation keeps the kinetic energy of every cell
+        ke_before = np.bincount(flat, masses * np.sum(velocities**2, 1), n_cells)
+        ke_after = np.bincount(flat, masses * np.sum(new**2, 1), n_cells)
+        assert np.max(np.abs(ke_after - ke_before)) < 1e-11 * np.max(ke_before)
+
+
+def test_cells_with_zero_probability_are_skipped():
+    positions, velocities, masses = fluid(BOX, seed=11)
+    force = native.collision_force(rule(False), SEED, weights=np.ones(len(masses)))
+    new, stats = native.collide(force, positions, velocities, masses, BOX, 1)
+    assert stats["candidate_cells"] == 0 and stats["collided_cells"] == 0
+    np.testing.assert_array_equal(new, velocities)
+
+
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+@pytest.mark.parametrize("mode", ["geometry", "weights"])
+def test_collisions_in_context_at_the_right_steps(platform, mode):
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=13)
+    interval = 3
+    srd = SRDCollision(0.7, interval, 120 * unit.degree, MBSThermostat(150.0))
+    kw = source(mode, len(masses))
+    force = native.collision_force(srd, SEED, **kw)
+    system = make_system(masses, BOX, [force])
+    context, integrator = make_context(system, positions, velocities, platform=platform, threads=2)
+    assert force.getLastCollisionStats(context)[0] == -1
+    v_prev = velocities
+    for step in range(1, 3 * interval + 1):
+        x_before, v_before = state_arrays(context)
+        integrator.step(1)
+        _, v_after = state_arrays(context)
+        step_count = step - 1  # updateContextState runs at the start of the step, before the count increases
+        if step_count > 0 and step_count % interval == 0:
+            expected, ref_stats = collide(x_before, v_before, masses, BOX, srd, SEED, step_count // interval, kT=KT,
+                                          **kw)
+            assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+            last = force.getLastCollisionStats(context)
+            assert last == [step_count // interval, ref_stats.occupied_cells, ref_stats.candidate_cells,
+                            ref_stats.collided_cells, ref_stats.collided_particles]
+        else:
+            # no forces: Verlet keeps the velocities, up to its (x_new - x)/dt velocity rounding
+            assert np.max(np.abs(v_after - v_before)) <= 1e-10 * np.max(np.abs(v_before))
+        v_prev = v_after
+    assert not np.array_equal(v_prev, velocities)
+
+
+def test_weights_update_in_context():
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=17)
+    force = native.mpc_collision_force(0.7, 1, 2.0, SEED, weights=np.ones(len(masses)))
+    system = make_system(masses, BOX, [force])
+    context, integrator = make_context(system, positions, velocities)
+    integrator.step(2)  # collision 1 at the start of step 2: all w = 1, nothing collides
+    assert force.getLastCollisionStats(context)[3] == 0
+    native.set_particle_weights(force, np.zeros(len(masses)), context)
+    integrator.step(1)
+    assert force.getLastCollisionStats(context)[3] > 0
+
+
+def test_step_count_restart_continues_the_stream():
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=19)
+    srd = SRDCollision(0.7, 2, 130 * unit.degree)
+    force = native.collision_force(srd, SEED, geometry=GEOMETRY)
+    context, integrator = make_context(make_system(masses, BOX, [force]), positions, velocities)
+    context.setStepCount(40)  # a restart at step 40: the next step performs collision 20
+    integrator.step(1)
+    _, v_after = state_arrays(context)
+    expected, _ = collide(positions, velocities, masses, BOX, srd, SEED, 20, geometry=GEOMETRY)
+    assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+
+
+def test_deserialized_force_collides_identically():
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=23)
+    force = native.collision_force(SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0)), SEED,
+                                   weights=per_particle_weights(len(masses)))
+    copy = openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(force))
+    assert native.as_native(copy).getSeed() == SEED
+    results = []
+    for f in (force, copy):
+        context, integrator = make_context(make_system(masses, BOX, [f]), positions, velocities)
+        integrator.step(3)
+        results.append(state_arrays(context)[1])
+    np.testing.assert_array_equal(results[0], results[1])
+    assert not np.array_equal(results[0], velocities)
