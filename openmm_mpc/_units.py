@@ -70,3 +70,10 @@ def require_positive(value, name, what=""):
     if not value > 0:
         raise ValueError(f"{name}: must be > 0{what}, got {value}")
     return value
+
+
+def viscosity_to_md(value, name):
+    """Shear viscosity in amu/(nm ps); a quantity in Pa s is converted (openmm.unit's amu is per mole)."""
+    if unit.is_quantity(value) and value.unit.is_compatible(unit.pascal * unit.second):
+        return to_md(value, unit.pascal * unit.second, name) / PASCAL_SECOND_PER_MD_VISCOSITY
+    return to_md(value, unit.amu / (unit.nanometer * unit.picosecond), name)

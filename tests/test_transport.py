@@ -1,0 +1,146 @@
+"""Transport: SRD formulas, estimators on synthetic data with known answers, matching."""
+
+import numpy as np
+import pytest
+from openmm import unit
+
+from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY
+from openmm_mpc.transport import MatchingError, match_mpc_to_targets, srd_transport
+from openmm_mpc.transport.estimators import (einstein_diffusion, green_kubo_diffusion, green_kubo_viscosity,
+                                             shear_wave_rate, transverse_current_viscosity, yeh_hummer_correction)
+
+N_ARGON = 0.8 / 0.34**3
+
+
+def test_srd_values_of_physics_notes():
+    """physics.md §2: M = 7, a ≈ 0.70 nm, Δt ≈ 0.30 ps, α ≈ 126.5° meet D = 0.0056 nm²/ps, η = 104.8 amu/(nm ps)."""
+    a = (7 / N_ARGON) ** (1 / 3)
+    result = srd_transport(a * unit.nanometer, 0.30039 * unit.picosecond, 126.5 * unit.degree, 7, 39.948, 150)
+    assert result.diffusion == pytest.approx(0.0056, rel=2e-3)
+    assert result.shear_viscosity == pytest.approx(104.8, rel=2e-3)
+    assert result.shear_viscosity_pascal_second == pytest.approx(1.74e-4, rel=2e-3)
+    assert result.schmidt_number == pytest.approx(result.kinematic_viscosity / result.diffusion)
+    assert result.mean_free_path == pytest.approx(0.30039 * np.sqrt(BOLTZMANN * 150 / 39.948))
+
+
+def test_srd_closed_forms_by_hand():
+    """α = 90°, no fluctuations, reduced units (a = m = k_B T = 1 via T = 1/k_B): by hand,
+    D = Δt/2 (3M/(M−1) − 1), ν_kin = Δt/2 (5M/(3(M−1)) − 1) (2 − cos α − cos 2α = 3), ν_col = (M−1)/(18 M Δt)."""
+    M, dt = 10.0, 0.1
+    result = srd_transport(1.0, dt, np.pi / 2, M, 1.0, 1.0 / BOLTZMANN, fluctuations=False)
+    assert result.diffusion == pytest.approx(0.05 * (30 / 9 - 1), rel=1e-12)
+    assert result.kinematic_viscosity_kinetic == pytest.approx(0.05 * (50 / 27 - 1), rel=1e-12)
+    assert result.kinematic_viscosity_collisional == pytest.approx(9 / (18 * 10 * 0.1), rel=1e-12)
+    assert result.shear_viscosity == pytest.approx(M * result.kinematic_viscosity, rel=1e-12)
+
+
+def test_fluctuation_terms_vanish_for_large_m():
+    for M, tolerance in ((5, 0.02), (20, 1e-8), (40, 1e-16)):
+        with_terms = srd_transport(0.7, 0.3, 2.2, M, 39.948, 150)
+        without = srd_transport(0.7, 0.3, 2.2, M, 39.948, 150, fluctuations=False)
+        assert abs(with_terms.shear_viscosity / without.shear_viscosity - 1) <= tolerance
+    assert srd_transport(0.7, 0.3, 2.2, 5, 39.948, 150).diffusion != srd_transport(
+        0.7, 0.3, 2.2, 5, 39.948, 150, fluctuations=False).diffusion
+
+
+def ornstein_uhlenbeck(n_steps, n_series, dt, tau, variance, rng):
+    """Exact AR(1) discretisation of an OU process: ⟨x(0)x(t)⟩ = variance · exp(−t/τ)."""
+    decay = np.exp(-dt / tau)
+    noise = rng.normal(size=(n_steps,) + n_series) * np.sqrt(variance * (1 - decay**2))
+    series = np.empty((n_steps,) + n_series)
+    series[0] = rng.normal(size=n_series) * np.sqrt(variance)
+    for step in range(1, n_steps):
+        series[step] = decay * series[step - 1] + noise[step]
+    return series
+
+
+def test_green_kubo_and_einstein_diffusion_of_ou_velocities():
+    rng = np.random.default_rng(0)
+    dt, tau, variance = 0.05, 0.4, 0.3
+    velocities = ornstein_uhlenbeck(20000, (100, 3), dt, tau, variance, rng)
+    exact = variance * tau  # ∫ variance e^(−t/τ) dt
+    # Green–Kubo up to 12 τ (truncation e^-12 negligible); trapezoid bias (dt/τ)²/12 = 1.3e-3.
+    gk = green_kubo_diffusion(velocities, dt, max_lag=96, n_blocks=5)
+    assert abs(gk.value - exact) < 4 * gk.error + 2e-3 * exact
+    assert gk.error < 0.03 * exact
+    positions = np.concatenate([np.zeros((1, 100, 3)), np.cumsum(velocities[:-1] * dt, axis=0)])
+    # MSD slope at lags ≫ τ: D (the intercept absorbs the ballistic start).
+    einstein = einstein_diffusion(positions, dt, fit_start=100, fit_end=300, n_blocks=5)
+    assert abs(einstein.value - exact) < 4 * einstein.error + 0.02 * exact
+
+
+def test_green_kubo_viscosity_of_ou_stress():
+    """With σ_xy an OU process of variance s² and time τ, η = V s² τ / (k_B T)."""
+    rng = np.random.default_rng(1)
+    dt, tau, variance, volume, temperature = 0.01, 0.1, 2.0, 100.0, 150.0
+    stress = ornstein_uhlenbeck(100000, (3,), dt, tau, variance, rng)
+    estimate = green_kubo_viscosity(stress, dt, volume, temperature, max_lag=120, n_blocks=5)
+    exact = volume * variance * tau / (BOLTZMANN * temperature)
+    assert abs(estimate.value - exact) < 4 * estimate.error + 2e-3 * exact
+    assert estimate.error < 0.05 * exact
+
+
+def test_transverse_current_viscosity_recovers_the_decay_rate():
+    """Velocities u_y = A(t) cos(k x) with A an OU process of rate ν k²: the estimator returns ν."""
+    rng = np.random.default_rng(2)
+    box = np.array([4.0, 2.0, 2.0])
+    k = 2 * np.pi / box[0]
+    nu = 0.13
+    n, frames, dt = 400, 6000, 0.05
+    positions = np.broadcast_to(rng.uniform(size=(n, 3)) * box, (frames, n, 3))
+    amplitude = ornstein_uhlenbeck(frames, (2,), dt, 1 / (nu * k**2), 1.0, rng)
+    velocities = np.zeros((frames, n, 3))
+    velocities[:, :, 1] = amplitude[:, :1] * np.cos(k * positions[0, :, 0])
+    velocities[:, :, 2] = amplitude[:, 1:] * np.cos(k * positions[0, :, 0])
+    estimate = transverse_current_viscosity(positions, velocities, np.ones(n), box, dt, max_lag=80)
+    assert abs(estimate.value - nu) < 4 * estimate.error + 0.02 * nu
+    assert estimate.error < 0.1 * nu
+
+
+def test_shear_wave_rate_and_yeh_hummer():
+    times = np.linspace(0, 5, 50)
+    rate, error = shear_wave_rate(times, 2.0 * np.exp(-0.7 * times))
+    assert rate == pytest.approx(0.7, rel=1e-12) and error < 1e-12
+    # Water-like numbers in SI: ξ k_B T / (6π η L), T = 300 K, η = 1e-3 Pa s, L = 3 nm,
+    # = 2.837297 · 1.380649e-23 · 300 / (6π · 1e-3 · 3e-9) m²/s = 2.0782e-10 m²/s = 2.0782e-4 nm²/ps.
+    si = 2.837297 * 1.380649e-23 * 300 / (6 * np.pi * 1e-3 * 3e-9) * 1e18 / 1e12
+    eta = 1e-3 / PASCAL_SECOND_PER_MD_VISCOSITY
+    assert yeh_hummer_correction(300, eta, 3.0) == pytest.approx(si, rel=1e-6)
+
+
+def test_matching_round_trip():
+    """Parameters → analytic D, η → matching (same box, same time step) → the same D and η."""
+    box = [11.2, 3.5, 3.5]
+    truth = srd_transport(0.7, 0.25, 110 * unit.degree, N_ARGON * 0.343, 39.948, 150)
+    matched = match_mpc_to_targets(N_ARGON, 150, 39.948, 0.01, diffusion=truth.diffusion,
+                                   shear_viscosity=truth.shear_viscosity, box_lengths=box, tolerance=1e-3)
+    assert matched.cell_size == pytest.approx(0.7)
+    assert matched.diffusion == pytest.approx(truth.diffusion, rel=1e-3)
+    assert matched.shear_viscosity == pytest.approx(truth.shear_viscosity, rel=1e-3)
+    assert matched.collision_interval == 25 and np.degrees(matched.rotation_angle) == pytest.approx(110, abs=0.5)
+
+
+def test_matching_seed_targets_within_two_percent():
+    matched = match_mpc_to_targets(N_ARGON * unit.nanometer**-3, 150 * unit.kelvin, 39.948 * unit.amu,
+                                   10 * unit.femtosecond, box_lengths=[11.2, 3.5, 3.5])
+    data = matched.to_json()
+    assert abs(data["D_nm2_per_ps"] / 0.0056 - 1) < 0.02 and abs(data["eta_Pa_s"] / 1.74e-4 - 1) < 0.02
+    assert data["particles_per_cell"] >= 5
+    assert data["collision_time_ps"] == pytest.approx(0.01 * data["collision_interval_steps"])
+
+
+def test_infeasible_targets_raise_and_name_the_constraint():
+    with pytest.raises(MatchingError, match="particles_per_cell"):
+        match_mpc_to_targets(N_ARGON, 150, 39.948, 0.01, min_particles_per_cell=15)
+    with pytest.raises(MatchingError, match="box_lengths"):
+        match_mpc_to_targets(N_ARGON, 150, 39.948, 0.01, box_lengths=[1.0, 1.0, 1.3])
+
+
+def test_default_scene_uses_the_matched_parameters():
+    from openmm_mpc import Scene
+    scene = Scene.default()
+    matched = match_mpc_to_targets(scene.state.number_density, scene.state.temperature, scene.lennard_jones.mass,
+                                   scene.run.time_step, box_lengths=scene.box.lengths)
+    assert matched.cell_size == pytest.approx(scene.collision.cell_size, rel=1e-12)
+    assert matched.collision_interval == scene.collision.collision_interval
+    assert np.degrees(matched.rotation_angle) == pytest.approx(np.degrees(scene.collision.rotation_angle), abs=0.05)
