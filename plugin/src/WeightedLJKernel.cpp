@@ -356,12 +356,14 @@ struct WeightedLJKernel::Impl {
     std::vector<int> nbList;     // padded
     std::vector<int> nbCount;    // Na, padded counts
     std::vector<std::vector<int>> tlList;  // per-thread build lists
+    std::vector<size_t> tlUsed;            // used entries of tlList[t]
     std::vector<AlignedBuffer<double>> fbuf;
     std::vector<int> part;        // numThreads+1, compute partition (sorted i)
     std::vector<int> buildPart;   // numThreads+1
     std::vector<ThreadAcc> acc;
     std::vector<int> tmpActive;   // scratch for rebuild
     std::vector<double> tmpPos;   // scratch for rebuild (3 per active)
+    std::vector<double> wx, wy, wz;  // Na: wrapped positions at the last build (sorted order)
 
     Impl(double sigma_, double epsilon_, double cutoff_, double skin_, int nt)
         : sigma(sigma_), epsilon(epsilon_), cutoff(cutoff_), skin(skin_) {
@@ -390,6 +392,7 @@ struct WeightedLJKernel::Impl {
         numThreads = nt;
         acc.assign(nt, ThreadAcc());
         tlList.resize(nt);
+        tlUsed.assign(nt, 0);
         fbuf.clear();
         fbuf.resize(nt);
         part.assign(nt + 1, 0);
@@ -456,6 +459,9 @@ struct WeightedLJKernel::Impl {
         slot.assign(n, -1);
         orig.resize(Na);
         cellOf.resize(Na);
+        wx.resize(Na);
+        wy.resize(Na);
+        wz.resize(Na);
         pos4.reserve(4 * (size_t)(Na + 1));
         ref4.reserve(4 * (size_t)(Na + 1));
         std::fill(cellCount.begin(), cellCount.end(), 0);
@@ -471,6 +477,9 @@ struct WeightedLJKernel::Impl {
             p[1] = positions[i][1];
             p[2] = positions[i][2];
             p[3] = weights[i];
+            wx[k] = tmpPos[3 * a];
+            wy[k] = tmpPos[3 * a + 1];
+            wz[k] = tmpPos[3 * a + 2];
             double* r = &ref4[4 * (size_t)k];
             r[0] = p[0];
             r[1] = p[1];
@@ -493,7 +502,7 @@ struct WeightedLJKernel::Impl {
         nbList.resize(std::max<size_t>(nbStart[Na], 1));
         auto concat = [this](int t) {
             const int off = nbStart[buildPart[t]];
-            if (!tlList[t].empty()) std::memcpy(nbList.data() + off, tlList[t].data(), tlList[t].size() * sizeof(int));
+            if (tlUsed[t] > 0) std::memcpy(nbList.data() + off, tlList[t].data(), tlUsed[t] * sizeof(int));
         };
         pool->run(concat);
         // 5. compute partition balanced by list length (+ a per-particle overhead)
@@ -519,6 +528,96 @@ struct WeightedLJKernel::Impl {
     }
 
     void buildRange(int t) {
+        if (ncell[0] >= 3 && ncell[1] >= 3 && ncell[2] >= 3)
+            buildRangeShift(t);
+        else
+            buildRangeSmall(t);
+    }
+
+    // Grid of at least 3 cells per edge: each of the 27 neighbour cells is a distinct cell with one
+    // periodic shift, so candidates are tested with wrapped coordinates and no minimum image.
+    void buildRangeShift(int t) {
+        std::vector<int>& out = tlList[t];
+        long long pairs = 0;
+        const int k0 = buildPart[t], k1 = buildPart[t + 1];
+        const double rl = cutoff + skin;
+        const double rl2 = rl * rl;
+        const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
+        const double* X = wx.data();
+        const double* Y = wy.data();
+        const double* Z = wz.data();
+        // worst case per particle: all particles of 27 cells
+        size_t used = 0;
+        if (out.size() < 64) out.resize(64);
+        for (int i = k0; i < k1; ++i) {
+            const size_t before = used;
+            const int c = cellOf[i];
+            const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+            const double xi = X[i], yi = Y[i], zi = Z[i];
+            for (int oz = -1; oz <= 1; ++oz) {
+                int zz = cz + oz;
+                double sz = 0.0;
+                if (zz < 0) {
+                    zz += nz;
+                    sz = -box[2];
+                } else if (zz >= nz) {
+                    zz -= nz;
+                    sz = box[2];
+                }
+                for (int oy = -1; oy <= 1; ++oy) {
+                    int yy = cy + oy;
+                    double sy = 0.0;
+                    if (yy < 0) {
+                        yy += ny;
+                        sy = -box[1];
+                    } else if (yy >= ny) {
+                        yy -= ny;
+                        sy = box[1];
+                    }
+                    // the three cells of one x-row: shifts differ only in x
+                    for (int ox = -1; ox <= 1; ++ox) {
+                        int xx = cx + ox;
+                        double sx = 0.0;
+                        if (xx < 0) {
+                            xx += nx;
+                            sx = -box[0];
+                        } else if (xx >= nx) {
+                            xx -= nx;
+                            sx = box[0];
+                        }
+                        const int cc = (zz * ny + yy) * nx + xx;
+                        int jb = cellStart[cc];
+                        const int je = cellStart[cc + 1];
+                        if (je <= i + 1) continue;
+                        if (jb <= i) jb = i + 1;
+                        if (out.size() < used + (size_t)(je - jb) + 4) out.resize(2 * (used + (je - jb)) + 64);
+                        int* o = out.data() + used;
+                        size_t cnt = 0;
+                        // image of cell cc next to i is at x_j + s, so r_ij = (x_i - s) - x_j
+                        const double ax = xi - sx, ay = yi - sy, az = zi - sz;
+                        for (int j = jb; j < je; ++j) {
+                            const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
+                            o[cnt] = j;
+                            cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
+                        }
+                        used += cnt;
+                    }
+                }
+            }
+            const size_t cnt = used - before;
+            pairs += (long long)cnt;
+            const size_t padded = (cnt + 3) & ~(size_t)3;
+            if (out.size() < before + padded) out.resize(2 * (before + padded) + 64);
+            for (size_t q = cnt; q < padded; ++q) out[before + q] = Na;
+            used = before + padded;
+            nbCount[i] = (int)padded;
+        }
+        tlUsed[t] = used;
+        acc[t].out[7] = (double)pairs;
+    }
+
+    // Fewer than 3 cells on some edge: distinct neighbour cells only, minimum image per candidate.
+    void buildRangeSmall(int t) {
         std::vector<int>& out = tlList[t];
         out.clear();
         long long pairs = 0;
@@ -575,6 +674,7 @@ struct WeightedLJKernel::Impl {
             for (size_t q = cnt; q < padded; ++q) out.push_back(Na);
             nbCount[i] = (int)padded;
         }
+        tlUsed[t] = out.size();
         acc[t].out[7] = (double)pairs;
     }
 
