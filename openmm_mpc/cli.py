@@ -1,6 +1,11 @@
-"""Command line: ``python -m openmm_mpc run`` runs a scene (the built-in default unless --config)."""
+"""Command line of openmm-mpc.
+
+``python -m openmm_mpc run`` runs a scene (the built-in default unless --config);
+``match`` prints MPC parameters matched to the LJ fluid's D and η; ``transport`` measures them.
+"""
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -12,7 +17,10 @@ from openmm import app, unit
 from .model import build_model
 from .output import plot_profiles, write_atomically, write_json
 from .reporters import ProfileReporter
-from .scene import BACKENDS, PLATFORMS, Scene
+from .mpc import SRDCollision
+from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
+from .transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S, match_mpc_to_targets
+from .transport.measure import FLUIDS, measure_transport
 
 
 def _parser():
@@ -27,6 +35,30 @@ def _parser():
     run.add_argument("--seed", type=int, help="random seed (default: the scene's run.seed)")
     run.add_argument("--report-interval", type=int, help="steps between frames and profile samples")
     run.add_argument("--threads", type=int, help="CPU platform threads (default: OpenMM's choice)")
+
+    match = commands.add_parser("match", help="MPC parameters whose analytic D and eta equal the LJ fluid's")
+    match.add_argument("--config", help="scene TOML giving density, temperature, mass, time step and box "
+                                        "(default: the built-in default scene)")
+    match.add_argument("--target-D", type=float, default=SEED_DIFFUSION, help="target D, nm^2/ps (default 0.0056)")
+    match.add_argument("--target-eta", type=float, default=SEED_VISCOSITY_PA_S, help="target eta, Pa s (default 1.74e-4)")
+    match.add_argument("--min-particles-per-cell", type=float, default=5.0)
+    match.add_argument("--tolerance", type=float, default=0.02, help="largest relative miss of D or eta (default 0.02)")
+    match.add_argument("--free-cell-size", action="store_true",
+                       help="do not require the cell size to divide the scene's box (the written scene's box is "
+                            "then rounded to whole cells)")
+    match.add_argument("--json", action="store_true", help="print one JSON object")
+    match.add_argument("--write-scene", metavar="FILE.toml", help="write the scene with the matched MPC parameters")
+
+    transport = commands.add_parser("transport", help="measure D and eta of a scene's fluid by simulation")
+    transport.add_argument("--config", help="scene TOML (default: the built-in default scene)")
+    transport.add_argument("--fluid", choices=FLUIDS, default="mpc", help="which fluid to measure (default mpc)")
+    transport.add_argument("--frames", type=int, default=3000)
+    transport.add_argument("--frame-interval", type=int, default=20, help="MD steps between frames (default 20)")
+    transport.add_argument("--equilibration", type=int, default=1000, help="MD steps before sampling")
+    transport.add_argument("--max-lag", type=float, help="Green-Kubo integration limit, ps (default: a fifth of a block)")
+    transport.add_argument("--blocks", type=int, default=5)
+    transport.add_argument("--backend", choices=BACKENDS)
+    transport.add_argument("--out", help="write the result JSON here")
     return parser
 
 
@@ -118,11 +150,53 @@ def summarise(scene, model, simulation, profiles, initial, final, wall, steps):
     return data
 
 
+def match(args):
+    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    matched = match_mpc_to_targets(scene.state.number_density, scene.state.temperature, scene.lennard_jones.mass,
+                                   scene.run.time_step, diffusion=args.target_D,
+                                   shear_viscosity=args.target_eta * unit.pascal * unit.second,
+                                   box_lengths=None if args.free_cell_size else scene.box.lengths,
+                                   min_particles_per_cell=args.min_particles_per_cell, tolerance=args.tolerance)
+    data = matched.to_json()
+    if args.json:
+        print(json.dumps(data))
+    else:
+        for key, value in data.items():
+            print(f"{key:28s} {value:.6g}" if isinstance(value, float) else f"{key:28s} {value}")
+    if args.write_scene:
+        a = matched.cell_size
+        lengths = [max(1, round(length / a)) * a for length in scene.box.lengths]
+        thermostat = scene.collision.thermostat
+        matched_scene = scene.replace(
+            box=PeriodicBox(*lengths),
+            collision=SRDCollision(a, matched.collision_interval, matched.rotation_angle * unit.radian, thermostat))
+        matched_scene.to_toml(args.write_scene)
+        if lengths != list(scene.box.lengths):
+            print(f"openmm-mpc: box rounded to whole cells: {lengths} nm", file=sys.stderr)
+    return data
+
+
+def transport(args):
+    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    if args.backend:
+        scene = scene.replace(backend=args.backend)
+    result = measure_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,
+                               equilibration=args.equilibration, max_lag_ps=args.max_lag, n_blocks=args.blocks)
+    print(json.dumps(result, indent=2))
+    if args.out:
+        write_json(args.out, result)
+    return result
+
+
 def main(argv=None):
     args = _parser().parse_args(argv)
     try:
         if args.command == "run":
             run(args)
+        elif args.command == "match":
+            match(args)
+        elif args.command == "transport":
+            transport(args)
     except (ValueError, TypeError) as error:
         print(f"openmm-mpc: error: {error}", file=sys.stderr)
         return 2

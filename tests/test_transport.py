@@ -144,3 +144,21 @@ def test_default_scene_uses_the_matched_parameters():
     assert matched.cell_size == pytest.approx(scene.collision.cell_size, rel=1e-12)
     assert matched.collision_interval == scene.collision.collision_interval
     assert np.degrees(matched.rotation_angle) == pytest.approx(np.degrees(scene.collision.rotation_angle), abs=0.05)
+
+
+def test_cli_match_json_has_the_documented_keys(capsys, tmp_path):
+    import json
+    from openmm_mpc import Scene
+    from openmm_mpc.cli import main
+    out = tmp_path / "matched.toml"
+    assert main(["match", "--json", "--write-scene", str(out)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    for key in ("cell_size_nm", "particles_per_cell", "collision_interval_steps", "collision_time_ps",
+                "rotation_angle_deg", "D_nm2_per_ps", "eta_Pa_s", "target_D_nm2_per_ps", "target_eta_Pa_s",
+                "schmidt_number", "temperature_K", "mass_amu"):
+        assert key in data, key
+    scene = Scene.from_toml(out)
+    assert scene.collision.collision_interval == data["collision_interval_steps"]
+    assert np.degrees(scene.collision.rotation_angle) == pytest.approx(data["rotation_angle_deg"])
+    assert main(["match", "--min-particles-per-cell", "15"]) == 2
+    assert "particles per cell" in capsys.readouterr().err
