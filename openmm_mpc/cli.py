@@ -15,8 +15,9 @@ import openmm
 from openmm import app, unit
 
 from .model import build_model
-from .output import plot_profiles, write_atomically, write_json
+from .output import plot_iterations, plot_profiles, write_atomically, write_json
 from .reporters import ProfileReporter
+from .thermoforce import run_iteration, write_table
 from .mpc import SRDCollision
 from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
 from .transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S, match_mpc_to_targets
@@ -48,6 +49,17 @@ def _parser():
                             "then rounded to whole cells)")
     match.add_argument("--json", action="store_true", help="print one JSON object")
     match.add_argument("--write-scene", metavar="FILE.toml", help="write the scene with the matched MPC parameters")
+
+    equilibrate = commands.add_parser("equilibrate", help="iterate the buffer force to a flat density and save it")
+    equilibrate.add_argument("--config", help="scene TOML (default: the built-in default scene)")
+    equilibrate.add_argument("--out", default="runs/equilibrate", help="output directory (default: runs/equilibrate)")
+    equilibrate.add_argument("--iterations", type=int, default=12, help="most iterations (default 12)")
+    equilibrate.add_argument("--equilibration-steps", type=int, default=500, help="steps after each update (default 500)")
+    equilibrate.add_argument("--sampling-steps", type=int, default=3000, help="steps sampled per iteration (default 3000)")
+    equilibrate.add_argument("--tolerance", type=float, default=0.02, help="flatness target, max |rho/rho0 - 1|")
+    equilibrate.add_argument("--relaxation", type=float, default=0.5, help="under-relaxation factor in (0, 1]")
+    equilibrate.add_argument("--backend", choices=BACKENDS)
+    equilibrate.add_argument("--seed", type=int)
 
     transport = commands.add_parser("transport", help="measure D and eta of a scene's fluid by simulation")
     transport.add_argument("--config", help="scene TOML (default: the built-in default scene)")
@@ -176,6 +188,36 @@ def match(args):
     return data
 
 
+def equilibrate(args):
+    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    changes = {key: value for key, value in (("backend", args.backend), ("seed", args.seed)) if value is not None}
+    scene = scene.replace(**changes) if changes else scene
+    os.makedirs(args.out, exist_ok=True)
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    progress = lambda line: print(f"openmm-mpc: {line}", file=sys.stderr)
+    iteration = run_iteration(model, simulation, iterations=args.iterations, equilibration_steps=args.equilibration_steps,
+                              sampling_steps=args.sampling_steps, progress=progress, relaxation=args.relaxation,
+                              tolerance=args.tolerance)
+    table = os.path.join(args.out, "thermodynamic_force.csv")
+    final = iteration.history[-1] if iteration.converged else None
+    write_table(table, iteration.grid, final.force if final else iteration.force)
+    scene.replace(buffer_force_table=table).to_toml(os.path.join(args.out, "scene.toml"))
+    x = model.buffer_force.grid
+    write_json(os.path.join(args.out, "iterations.json"), {
+        "converged": iteration.converged, "tolerance": args.tolerance, "relaxation": args.relaxation,
+        "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
+        "profile_x_nm": ProfileReporter(model, 1).bin_centers,
+        "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
+                        "max_density_deviation_in_buffer": item.max_density_deviation_in_buffer,
+                        "density_nm3": item.density, "density_error_nm3": item.density_error}
+                       for item in iteration.history]})
+    plot_iterations(os.path.join(args.out, "thermodynamic_force.png"), iteration, model)
+    print(f"openmm-mpc: {'converged' if iteration.converged else 'NOT converged'} after {len(iteration.history)} "
+          f"iterations; table in {table}", file=sys.stderr)
+    return iteration
+
+
 def transport(args):
     scene = Scene.from_toml(args.config) if args.config else Scene.default()
     if args.backend:
@@ -195,6 +237,8 @@ def main(argv=None):
             run(args)
         elif args.command == "match":
             match(args)
+        elif args.command == "equilibrate":
+            equilibrate(args)
         elif args.command == "transport":
             transport(args)
     except (ValueError, TypeError) as error:

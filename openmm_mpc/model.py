@@ -7,6 +7,7 @@ from openmm import app, unit
 from . import builder
 from .driver import CouplingDriver, LJWeightSink
 from .reference.forces import BufferForce, weighted_lj_force
+from .thermoforce import read_table
 
 
 def native_available():
@@ -76,6 +77,8 @@ class CoupledModel:
         self.buffer_force = None
         if self.has_buffer:
             self.buffer_force = BufferForce(scene.geometry, scene.box.lengths[0], scene.n_particles)
+            if scene.buffer_force_table is not None:
+                self.buffer_force.set_table(*read_table(scene.buffer_force_table))
             self.system.addForce(self.buffer_force.force)
         driver = CouplingDriver(scene, self.masses, self.initial_weights, collide_here=self.has_mpc,
                                 weight_sinks=sinks)

@@ -60,3 +60,31 @@ def plot_profiles(path, profiles, scene):
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
+
+
+def plot_iterations(path, iteration, model):
+    """Density profile of each iteration and the final force table, to a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .reporters import ProfileReporter
+
+    scene = model.scene
+    x = ProfileReporter(model, 1).bin_centers
+    figure, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
+    colors = plt.cm.viridis(np.linspace(0, 1, len(iteration.history)))
+    for item, color in zip(iteration.history, colors):
+        axes[0].plot(x, item.density / scene.state.number_density, color=color, lw=1,
+                     label=f"{item.iteration}: {item.max_density_deviation:.3f}")
+    axes[0].axhline(1.0, color="k", ls="--", lw=1)
+    axes[0].set_ylabel(r"$\rho(x)/\rho_0$ (smoothed)")
+    axes[0].legend(fontsize=7, ncol=3, title="iteration: max deviation", title_fontsize=7)
+    final = iteration.history[-1].force if iteration.converged else iteration.force
+    axes[1].plot(iteration.grid, final, "k-", lw=1)
+    axes[1].set_ylabel("F$_{th}$ (kJ mol$^{-1}$ nm$^{-1}$)")
+    axes[1].set_xlabel("x (nm)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)

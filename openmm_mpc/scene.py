@@ -8,8 +8,8 @@ settings (:class:`RunSettings`). :class:`Scene` checks how the parts fit togethe
 """
 
 import dataclasses
-import math
 import numbers
+import os
 import tomllib
 
 import numpy as np
@@ -218,6 +218,9 @@ class Scene:
         Default PositionIdentity.
     run : RunSettings
         Default RunSettings().
+    buffer_force_table : str or None
+        CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
+        applied in the buffers from the start; None (default) for no force.
     """
 
     lennard_jones: LennardJones
@@ -227,6 +230,7 @@ class Scene:
     collision: SRDCollision
     identity: object = dataclasses.field(default_factory=PositionIdentity)
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
+    buffer_force_table: object = None
 
     def __post_init__(self):
         for name, kind in (("lennard_jones", LennardJones), ("state", StatePoint), ("box", PeriodicBox),
@@ -248,6 +252,13 @@ class Scene:
             if abs(cells - round(cells)) > 1e-6 * max(1.0, cells) or round(cells) < 1:
                 raise ValueError(f"cell_size: box {axis} = {length} nm is not a whole number of MPC cells of "
                                  f"{a} nm ({cells:.6g} cells); choose a cell size that divides every box edge")
+        if self.buffer_force_table is not None:
+            if self.identity.mode != "position" or self.geometry.buffer_width == 0:
+                raise ValueError("buffer_force_table: the scene has no buffer (needs position identity and "
+                                 "buffer_width > 0)")
+            self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
+            if not os.path.isfile(self.buffer_force_table):
+                raise ValueError(f"buffer_force_table: no such file {self.buffer_force_table}")
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
 
@@ -289,13 +300,17 @@ class Scene:
     # TOML ---------------------------------------------------------------------------------
 
     def to_dict(self):
-        return {"lennard_jones": self.lennard_jones.to_dict(), "state": self.state.to_dict(),
+        data = {"lennard_jones": self.lennard_jones.to_dict(), "state": self.state.to_dict(),
                 "box": self.box.to_dict(), "geometry": self.geometry.to_dict(), "mpc": self.collision.to_dict(),
                 "identity": self.identity.to_dict(), "run": self.run.to_dict()}
+        if self.buffer_force_table is not None:
+            data["buffer"] = {"table": self.buffer_force_table}
+        return data
 
     @classmethod
-    def from_dict(cls, data):
-        sections = {"lennard_jones", "state", "box", "geometry", "mpc", "identity", "run"}
+    def from_dict(cls, data, base_directory=None):
+        """A scene from a dict of TOML sections; a relative table path is taken from ``base_directory``."""
+        sections = {"lennard_jones", "state", "box", "geometry", "mpc", "identity", "run", "buffer"}
         unknown = set(data) - sections
         if unknown:
             raise ValueError(f"scene: unknown sections {sorted(unknown)}; allowed: {sorted(sections)}")
@@ -306,7 +321,8 @@ class Scene:
         return cls(lennard_jones=LennardJones.from_dict(data["lennard_jones"]), state=state,
                    box=PeriodicBox.from_dict(data["box"]), geometry=geometry_from_dict(data["geometry"]),
                    collision=SRDCollision.from_dict(data["mpc"], state.temperature),
-                   identity=identity_from_dict(data.get("identity", {})), run=RunSettings.from_dict(data.get("run", {})))
+                   identity=identity_from_dict(data.get("identity", {})), run=RunSettings.from_dict(data.get("run", {})),
+                   buffer_force_table=_table_path(data.get("buffer", {}), base_directory))
 
     def to_toml(self, path=None):
         """The fully resolved scene as TOML text (MD units, named in each key); written to ``path`` if given."""
@@ -320,7 +336,7 @@ class Scene:
     def from_toml(cls, path):
         """Load a scene from a TOML file; sections missing from the file raise ValueError."""
         with open(path, "rb") as stream:
-            return cls.from_dict(tomllib.load(stream))
+            return cls.from_dict(tomllib.load(stream), os.path.dirname(os.path.abspath(path)))
 
     # The default --------------------------------------------------------------------------
 
@@ -340,6 +356,18 @@ class Scene:
                    geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
                    collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature)),
                    identity=PositionIdentity(), run=RunSettings())
+
+
+def _table_path(section, base_directory):
+    section = dict(section)
+    table = section.pop("table", None)
+    if section:
+        raise ValueError(f"buffer: unknown keys {sorted(section)}; allowed: ['table']")
+    if table is None:
+        return None
+    if not isinstance(table, str):
+        raise ValueError(f"buffer.table: must be a file path string, got {table!r}")
+    return table if os.path.isabs(table) or base_directory is None else os.path.join(base_directory, table)
 
 
 def _non_negative_int(value, name):

@@ -1,0 +1,159 @@
+"""The thermodynamic (buffer) force: its table on disk and its iteration to a flat density.
+
+F^(k+1)(x) = F^k(x) − c ∇ρ^k(x)  (Fritsch et al., PRL 108, 170602 (2012); physics.md §6),
+with ρ the number density profile along x, smoothed and made mirror-symmetric about the slab
+centre before it is differentiated, the force kept only inside the buffers, and
+c = relaxation / (n0² κ_T). A density excess ∇ρ pushes particles down the gradient with the
+force that balances the pressure gradient ∇p = ∇ρ / (n κ_T) of a fluid of compressibility κ_T.
+"""
+
+import dataclasses
+import os
+
+import numpy as np
+from openmm import unit
+from scipy.ndimage import gaussian_filter1d
+
+from ._units import BOLTZMANN, require_positive, to_md, to_md_array
+
+TABLE_HEADER = "x_nm,force_kJ_per_mol_nm"
+
+
+def write_table(path, x, force_x):
+    """Write a force table as CSV with its units in the header (atomically)."""
+    from .output import write_atomically
+
+    x = to_md_array(x, unit.nanometer, "x")
+    force_x = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
+    lines = [TABLE_HEADER] + [f"{a:.10g},{b:.10g}" for a, b in zip(x, force_x)]
+    write_atomically(path, "\n".join(lines) + "\n")
+
+
+def read_table(path):
+    """Read a table written by :func:`write_table`: (x, F) as Quantities (nm, kJ/(mol nm))."""
+    with open(path) as stream:
+        header = stream.readline().strip()
+    if header != TABLE_HEADER:
+        raise ValueError(f"buffer_force_table: {path} does not start with the header {TABLE_HEADER!r}")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return data[:, 0] * unit.nanometer, data[:, 1] * unit.kilojoule_per_mole / unit.nanometer
+
+
+def mirror_symmetric(profile, bin_centers, center, box_x):
+    """Average a periodic profile with its mirror image about x = center (linear interpolation)."""
+    mirrored_x = np.mod(2.0 * center - bin_centers, box_x)
+    mirrored = np.interp(mirrored_x, bin_centers, profile, period=box_x)
+    return 0.5 * (profile + mirrored)
+
+
+@dataclasses.dataclass
+class IterationResult:
+    """One step of the iteration: the profile it measured and the force it produced."""
+
+    iteration: int
+    max_density_deviation: float
+    max_density_deviation_in_buffer: float
+    density: np.ndarray
+    density_error: np.ndarray
+    force: np.ndarray
+
+
+class ThermodynamicForceIteration:
+    """Iterates the buffer force of a running coupled simulation until the density is flat.
+
+    Parameters
+    ----------
+    model : CoupledModel
+        Must have a buffer (position identity with buffer_width > 0).
+    compressibility : Quantity or float or None
+        κ_T in nm³ mol/kJ; None (default) takes the ideal-gas value 1/(n0 k_B T), the more
+        compressible of the two fluids, so that the update does not overshoot where the LJ
+        liquid is stiffer.
+    relaxation : float
+        Under-relaxation factor in (0, 1]; default 0.5.
+    smoothing : Quantity or float
+        Standard deviation of the Gaussian smoothing of ρ before differentiating, nm; default 0.2 nm.
+    tolerance : float
+        Stop when max |ρ(x)/ρ0 − 1| over the (smoothed, symmetrised) profile is below it; default 0.02.
+    """
+
+    def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02):
+        if model.buffer_force is None:
+            raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
+        scene = model.scene
+        self.model = model
+        self.n0 = scene.state.number_density
+        kT = BOLTZMANN * scene.state.temperature
+        self.compressibility = (1.0 / (self.n0 * kT) if compressibility is None else require_positive(
+            to_md(compressibility, unit.nanometer**3 * unit.mole / unit.kilojoule, "compressibility"), "compressibility"))
+        if not 0.0 < relaxation <= 1.0:
+            raise ValueError(f"relaxation: must be in (0, 1], got {relaxation}")
+        self.relaxation = float(relaxation)
+        self.smoothing = require_positive(to_md(smoothing, unit.nanometer, "smoothing"), "smoothing", " nm")
+        if not tolerance > 0:
+            raise ValueError(f"tolerance: must be > 0, got {tolerance}")
+        self.tolerance = float(tolerance)
+        self.prefactor = self.relaxation / (self.n0**2 * self.compressibility)
+        self.grid = model.buffer_force.grid
+        self.force = model.buffer_force.table.copy()
+        self.history = []
+
+    def update(self, reporter, context):
+        """Apply one iteration from the profile accumulated in ``reporter`` (a ProfileReporter)."""
+        scene = self.model.scene
+        box_x = scene.box.lengths[0]
+        profile = reporter.profiles()
+        x = profile["x_nm"]
+        bin_width = x[1] - x[0]
+        density = mirror_symmetric(profile["number_density_nm3"], x, scene.geometry.center, box_x)
+        smooth = gaussian_filter1d(density, self.smoothing / bin_width, mode="wrap")
+        deviation = np.abs(smooth / self.n0 - 1)
+        buffer_bins = scene.geometry.in_buffer(x, box_x)
+        result = IterationResult(len(self.history), float(deviation.max()),
+                                 float(deviation[buffer_bins].max()) if buffer_bins.any() else 0.0,
+                                 smooth, profile["number_density_error"], self.force.copy())
+        self.history.append(result)
+        if result.max_density_deviation > self.tolerance:
+            # Not flat yet: the force that was measured is kept in the history, the next one applied.
+            gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
+            in_buffer = scene.geometry.in_buffer(self.grid, box_x)
+            step = np.interp(self.grid, x, gradient, period=box_x)
+            self.force = np.where(in_buffer, self.force - self.prefactor * step, 0.0)
+            self.model.buffer_force.set_table(self.grid, self.force, context)
+        return result
+
+    @property
+    def converged(self):
+        return bool(self.history) and self.history[-1].max_density_deviation <= self.tolerance
+
+
+def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sampling_steps=2000, sample_interval=20,
+                  progress=None, **options):
+    """Iterate the buffer force in ``simulation`` until flat or ``iterations`` are done; returns the iteration.
+
+    Each iteration runs ``equilibration_steps`` with the current force, then samples the profile
+    every ``sample_interval`` steps for ``sampling_steps``, then updates the force.
+    """
+    from .reporters import ProfileReporter
+
+    iteration = ThermodynamicForceIteration(model, **options)
+    for index in range(iterations):
+        simulation.step(equilibration_steps)
+        reporter = ProfileReporter(model, sample_interval)
+        simulation.reporters.append(reporter)
+        simulation.step(sampling_steps)
+        simulation.reporters.remove(reporter)
+        result = iteration.update(reporter, simulation.context)
+        if progress:
+            progress(f"iteration {index}: max |rho/rho0 - 1| = {result.max_density_deviation:.4f} "
+                     f"(buffer {result.max_density_deviation_in_buffer:.4f})")
+        if iteration.converged:
+            break
+    return iteration
+
+
+def table_path_relative_to(path, base_directory):
+    """A table path as stored in a scene: relative to the scene file's directory where possible."""
+    if base_directory is None:
+        return os.path.abspath(path)
+    return os.path.relpath(os.path.abspath(path), os.path.abspath(base_directory))

@@ -1,0 +1,96 @@
+"""The thermodynamic force: table files, the update rule, mirror symmetry, scenes that name a table."""
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+from openmm_mpc import Scene, build_model
+from openmm_mpc._units import BOLTZMANN
+from openmm_mpc.thermoforce import ThermodynamicForceIteration, mirror_symmetric, read_table, write_table
+from conftest import make_scene
+
+
+class FakeProfiles:
+    """Stands in for a ProfileReporter with a prescribed density profile."""
+
+    def __init__(self, x, density):
+        self.x, self.density = x, density
+
+    def profiles(self):
+        return {"x_nm": self.x, "number_density_nm3": self.density, "number_density_error": np.zeros_like(self.x)}
+
+
+def test_table_round_trip_with_units(tmp_path):
+    path = tmp_path / "force.csv"
+    x = np.linspace(0, 4.9, 50)
+    write_table(path, x * unit.nanometer, np.sin(x) * unit.kilocalorie_per_mole / unit.angstrom)
+    read_x, read_force = read_table(path)
+    assert np.allclose(read_x.value_in_unit(unit.nanometer), x, rtol=1e-9)
+    assert np.allclose(read_force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer), 41.84 * np.sin(x), rtol=1e-9)
+    (tmp_path / "bad.csv").write_text("x,F\n0,1\n")
+    with pytest.raises(ValueError, match="header"):
+        read_table(tmp_path / "bad.csv")
+
+
+def test_mirror_symmetry_about_the_slab_centre():
+    x = (np.arange(40) + 0.5) * 0.1
+    profile = 1.0 + 0.3 * x
+    symmetric = mirror_symmetric(profile, x, 2.0, 4.0)
+    assert np.allclose(symmetric, symmetric[::-1], atol=1e-12)  # centre 2.0 is the box middle
+    assert np.allclose(mirror_symmetric(symmetric, x, 2.0, 4.0), symmetric, atol=1e-12)
+
+
+def test_update_is_minus_c_grad_rho_inside_the_buffer_only():
+    scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
+    model = build_model(scene)
+    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    iteration = ThermodynamicForceIteration(model, relaxation=0.5, smoothing=0.05, tolerance=1e-6)
+    n0 = scene.state.number_density
+    assert iteration.prefactor == pytest.approx(0.5 * BOLTZMANN * scene.state.temperature / n0)
+    x = (np.arange(196) + 0.5) * 0.05
+    # Symmetric triangular bump about the centre: gradient ±g on either side, flat at the top.
+    distance = np.abs(x - scene.geometry.center)
+    g = 2.0
+    density = n0 + g * np.clip(3.0 - distance, 0.0, 2.0)
+    result = iteration.update(FakeProfiles(x, density), context)
+    assert result.max_density_deviation == pytest.approx(4.0 / n0, rel=0.02)
+    grid = iteration.grid
+    grid_distance = np.abs(grid - scene.geometry.center)
+    inside = scene.geometry.in_buffer(grid, scene.box.lengths[0])
+    assert np.all(iteration.force[~inside] == 0.0)
+    # Away from the kinks at distance 1 and 3 by the smoothing kernel (truncated at 4σ = 0.2 nm),
+    # the central-difference stencil (0.05 nm) and the bin-to-grid interpolation (0.05 nm): ∇ρ = ∓g.
+    interior = inside & (grid_distance > 1.35) & (grid_distance < 1.9)
+    expected = -iteration.prefactor * np.where(grid > scene.geometry.center, -g, g)
+    assert np.allclose(iteration.force[interior], expected[interior], rtol=1e-6)
+    # The force pushes particles away from the density excess, outwards on both sides.
+    assert np.all(np.sign(iteration.force[interior]) == np.sign(grid[interior] - scene.geometry.center))
+
+
+def test_converged_profile_leaves_the_force_unchanged():
+    scene = make_scene()
+    model = build_model(scene)
+    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    iteration = ThermodynamicForceIteration(model, tolerance=0.02)
+    x = (np.arange(28) + 0.5) * 0.175
+    iteration.update(FakeProfiles(x, np.full(28, scene.state.number_density * 1.01)), context)
+    assert iteration.converged and np.all(iteration.force == 0.0)
+
+
+def test_scene_naming_a_table_applies_it(tmp_path):
+    scene = make_scene()
+    path = tmp_path / "force.csv"
+    x = np.linspace(0, scene.box.lengths[0], 30)
+    write_table(path, x, np.full(30, 3.0))
+    named = scene.replace(buffer_force_table=str(path))
+    toml = tmp_path / "scene.toml"
+    named.to_toml(toml)
+    loaded = Scene.from_toml(toml)
+    assert loaded.buffer_force_table == str(path)
+    model = build_model(loaded)
+    assert np.allclose(model.buffer_force.table, 3.0)
+    with pytest.raises(ValueError, match="buffer_force_table"):
+        scene.replace(buffer_force_table=str(tmp_path / "missing.csv"))
+    with pytest.raises(ValueError, match="buffer_force_table"):
+        make_scene(buffer_width=0.0).replace(buffer_force_table=str(path))
