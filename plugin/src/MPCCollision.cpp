@@ -13,6 +13,15 @@ namespace {
 
 /** np.mod (Python-style remainder, sign of the divisor) for doubles. */
 inline double numpyMod(double a, double b) {
+    // Fast paths (b > 0): fmod(a, b) = a exactly when |a| < b, and NumPy then adds b to a negative a.
+    if (b > 0.0) {
+        if (a >= 0.0 && a < b)
+            return a == 0.0 ? 0.0 : a;
+        if (a < 0.0 && a > -b)
+            return a + b;
+        if (a >= b && a < 2.0 * b)
+            return a - b; // = fmod(a, b) exactly (Sterbenz), positive or +0
+    }
     double mod = std::fmod(a, b);
     if (mod != 0.0) {
         if ((b < 0) != (mod < 0))
@@ -62,6 +71,25 @@ double OpenMMMPC::gammaVariate(uint64_t seed, uint32_t index, uint32_t step, uin
     throw OpenMM::OpenMMException("gammaVariate: draw not accepted after " + std::to_string(maxRounds) + " rounds");
 }
 
+namespace {
+
+/** Rodrigues rotation of r about the unit axis, written like reference/collision.py:rotate. */
+inline void rotateRelative(const double r[3], const double axis[3], double cosA, double sinA, double out[3]) {
+    const double along = r[0] * axis[0] + r[1] * axis[1] + r[2] * axis[2];
+    const double cross[3] = {axis[1] * r[2] - axis[2] * r[1], axis[2] * r[0] - axis[0] * r[2], axis[0] * r[1] - axis[1] * r[0]};
+    const double alongFactor = (1.0 - cosA) * along;
+    for (int k = 0; k < 3; k++)
+        out[k] = cosA * r[k] + sinA * cross[k] + alongFactor * axis[k];
+}
+
+} // namespace
+
+// The work is organised in passes over the particles in index order, with all random access going
+// to per-cell arrays (small enough to stay in cache), so no particle data is gathered by cell.
+// Per-cell sums run over the particles in increasing index order, as NumPy's bincount does, so the
+// sums round identically. With threads, each thread owns a range of cells for the sums (and scans
+// all particles), and a range of particles for the per-particle updates: the result does not
+// depend on the number of threads.
 CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const double* positions, double* velocities,
                                     const double* masses, const double* weights, const double box[3],
                                     long long collisionIndex, OpenMM::ThreadPool* pool) {
@@ -79,71 +107,67 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             throw OpenMM::OpenMMException("MPCCollisionForce: the periodic box must hold at least one cell along each axis");
     }
     const int64_t numCells = cells[0] * cells[1] * cells[2];
-    if (numCells > (int64_t) 0xFFFFFFFFu)
-        throw OpenMM::OpenMMException("MPCCollisionForce: more than 2^32 - 1 cells");
+    if (numCells >= (int64_t) 0xFFFFFFFFu)
+        throw OpenMM::OpenMMException("MPCCollisionForce: more than 2^32 - 2 cells");
     const uint32_t step = (uint32_t) collisionIndex;
+    const bool geometry = params.useGeometry, thermostat = params.thermostat;
+    const int maxThreads = (pool == nullptr ? 1 : std::max(1, pool->getNumThreads()));
 
-    // Cell of each particle on the shifted grid.
+    // Pass 1 (particles): cell of each particle on the shifted grid (and its shifted x).
     cellOfParticle.resize(n);
-    shiftedX.resize(n);
+    if (geometry)
+        shiftedX.resize(n);
     parallel(pool, [&](int thread, int numThreads) {
         int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
         for (int i = begin; i < end; i++) {
             int64_t index[3];
             for (int k = 0; k < 3; k++) {
                 double s = numpyMod(positions[3 * i + k] + shift[k], box[k]);
-                if (k == 0)
+                if (k == 0 && geometry)
                     shiftedX[i] = s;
                 index[k] = std::min((int64_t) (s / a), cells[k] - 1);
             }
-            cellOfParticle[i] = index[0] + cells[0] * (index[1] + cells[1] * index[2]);
+            cellOfParticle[i] = (uint32_t) (index[0] + cells[0] * (index[1] + cells[1] * index[2]));
         }
     });
 
-    // Stable counting sort: members of each cell in increasing particle order (NumPy's bincount order).
-    cellStart.assign(numCells + 1, 0);
-    for (int i = 0; i < n; i++)
-        cellStart[cellOfParticle[i] + 1]++;
-    for (int64_t c = 0; c < numCells; c++)
-        cellStart[c + 1] += cellStart[c];
-    order.resize(n);
-    {
-        std::vector<int64_t> next(cellStart.begin(), cellStart.end() - 1);
-        for (int i = 0; i < n; i++)
-            order[next[cellOfParticle[i]]++] = i;
-    }
+    // Pass 2 (cells owned by threads, particles scanned in order): counts, mass, x or w sums, momentum.
+    sums.assign(numCells, CellSums());
+    parallel(pool, [&](int thread, int numThreads) {
+        const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
+        const bool all = (numThreads == 1);
+        for (int i = 0; i < n; i++) {
+            const uint32_t c = cellOfParticle[i];
+            if (!all && (c < c0 || c >= c1))
+                continue;
+            CellSums& cs = sums[c];
+            const double m = masses[i];
+            cs.count++;
+            cs.mass += m;
+            cs.weighted += m * (geometry ? shiftedX[i] : weights[i]);
+            for (int k = 0; k < 3; k++)
+                cs.momentum[k] += m * velocities[3 * i + k];
+        }
+    });
 
+    // Pass 3 (cells): probability, acceptance, axis and centre-of-mass velocity of colliding cells.
     const double cosA = std::cos(params.rotationAngle), sinA = std::sin(params.rotationAngle);
-    const int maxThreads = (pool == nullptr ? 1 : std::max(1, pool->getNumThreads()));
+    rotations.resize(numCells);
     std::vector<CollisionStats> threadStats(maxThreads);
     parallel(pool, [&](int thread, int numThreads) {
         CollisionStats& stats = threadStats[thread];
-        std::vector<double> relative;
-        int64_t begin = numCells * thread / numThreads, end = numCells * (thread + 1) / numThreads;
-        for (int64_t c = begin; c < end; c++) {
-            const int64_t first = cellStart[c], count = cellStart[c + 1] - first;
-            if (count == 0)
+        const int64_t c0 = numCells * thread / numThreads, c1 = numCells * (thread + 1) / numThreads;
+        for (int64_t c = c0; c < c1; c++) {
+            CellRotation& rot = rotations[c];
+            rot.scale = 0.0; // 0: the cell does not collide
+            const CellSums& cs = sums[c];
+            if (cs.count == 0)
                 continue;
             stats.occupiedCells++;
-            if (count < 2)
+            if (cs.count < 2)
                 continue;
-            const int* members = &order[first];
-            double cellMass = 0.0;
-            for (int64_t j = 0; j < count; j++)
-                cellMass += masses[members[j]];
-            double cellWeight;
-            if (params.useGeometry) {
-                double sum = 0.0;
-                for (int64_t j = 0; j < count; j++)
-                    sum += masses[members[j]] * shiftedX[members[j]];
-                cellWeight = params.geometry.weight(sum / cellMass - shift[0], box[0]);
-            }
-            else {
-                double sum = 0.0;
-                for (int64_t j = 0; j < count; j++)
-                    sum += masses[members[j]] * weights[members[j]];
-                cellWeight = sum / cellMass;
-            }
+            const double cellWeight = geometry ? params.geometry.weight(cs.weighted / cs.mass - shift[0], box[0])
+                                               : cs.weighted / cs.mass;
             const double probability = 1.0 - cellWeight;
             if (!(probability > 0.0))
                 continue;
@@ -153,51 +177,74 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             if (!(u[2] < probability))
                 continue;
             stats.collidedCells++;
-            stats.collidedParticles += count;
-
-            double momentum[3] = {0.0, 0.0, 0.0};
-            for (int64_t j = 0; j < count; j++) {
-                const int i = members[j];
-                for (int k = 0; k < 3; k++)
-                    momentum[k] += masses[i] * velocities[3 * i + k];
-            }
-            double vcm[3];
+            stats.collidedParticles += cs.count;
             for (int k = 0; k < 3; k++)
-                vcm[k] = momentum[k] / cellMass;
+                rot.vcm[k] = cs.momentum[k] / cs.mass;
             const double cosTheta = 2.0 * u[0] - 1.0;
             const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
             const double phi = (2.0 * M_PI) * u[1];
-            const double axis[3] = {sinTheta * std::cos(phi), sinTheta * std::sin(phi), cosTheta};
-
-            relative.resize(3 * count);
-            double kinetic = 0.0;
-            for (int64_t j = 0; j < count; j++) {
-                const int i = members[j];
-                const double r[3] = {velocities[3 * i] - vcm[0], velocities[3 * i + 1] - vcm[1], velocities[3 * i + 2] - vcm[2]};
-                const double along = r[0] * axis[0] + r[1] * axis[1] + r[2] * axis[2];
-                const double cross[3] = {axis[1] * r[2] - axis[2] * r[1], axis[2] * r[0] - axis[0] * r[2],
-                                         axis[0] * r[1] - axis[1] * r[0]};
-                const double alongFactor = (1.0 - cosA) * along;
-                double* out = &relative[3 * j];
-                for (int k = 0; k < 3; k++)
-                    out[k] = cosA * r[k] + sinA * cross[k] + alongFactor * axis[k];
-                kinetic += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
-            }
-            double scale = 1.0;
-            if (params.thermostat) {
-                kinetic = 0.5 * kinetic;
-                const double shape = 1.5 * (double) (count - 1);
-                const double target = params.kT * gammaVariate(params.seed, (uint32_t) c, step, DOMAIN_COLLISION, shape);
-                if (kinetic > 0.0)
-                    scale = std::sqrt(target / kinetic);
-            }
-            for (int64_t j = 0; j < count; j++) {
-                const int i = members[j];
-                for (int k = 0; k < 3; k++)
-                    velocities[3 * i + k] = vcm[k] + (params.thermostat ? relative[3 * j + k] * scale : relative[3 * j + k]);
-            }
+            rot.axis[0] = sinTheta * std::cos(phi);
+            rot.axis[1] = sinTheta * std::sin(phi);
+            rot.axis[2] = cosTheta;
+            rot.scale = 1.0;
         }
     });
+
+    if (thermostat) {
+        // Pass 4 (cells owned by threads): kinetic energy of the rotated relative velocities.
+        kinetic.assign(numCells, 0.0);
+        parallel(pool, [&](int thread, int numThreads) {
+            const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
+            const bool all = (numThreads == 1);
+            for (int i = 0; i < n; i++) {
+                const uint32_t c = cellOfParticle[i];
+                if ((!all && (c < c0 || c >= c1)) || rotations[c].scale == 0.0)
+                    continue;
+                const CellRotation& rot = rotations[c];
+                const double r[3] = {velocities[3 * i] - rot.vcm[0], velocities[3 * i + 1] - rot.vcm[1],
+                                     velocities[3 * i + 2] - rot.vcm[2]};
+                double out[3];
+                rotateRelative(r, rot.axis, cosA, sinA, out);
+                kinetic[c] += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+            }
+        });
+        // Pass 5 (cells): the MBS scale factor from a Gamma(3 (N_c - 1) / 2, kT) kinetic energy.
+        parallel(pool, [&](int thread, int numThreads) {
+            const int64_t c0 = numCells * thread / numThreads, c1 = numCells * (thread + 1) / numThreads;
+            for (int64_t c = c0; c < c1; c++) {
+                CellRotation& rot = rotations[c];
+                if (rot.scale == 0.0)
+                    continue;
+                const double cellKinetic = 0.5 * kinetic[c];
+                const double shape = 1.5 * (double) (sums[c].count - 1);
+                const double target = params.kT * gammaVariate(params.seed, (uint32_t) c, step, DOMAIN_COLLISION, shape);
+                rot.scale = cellKinetic > 0.0 ? std::sqrt(target / cellKinetic) : 1.0;
+                if (rot.scale == 0.0)
+                    rot.scale = -0.0; // a zero target: still a colliding cell (the flag is scale != +0.0 bitwise)
+            }
+        });
+    }
+
+    // Pass 6 (particles): new velocities of the members of colliding cells.
+    parallel(pool, [&](int thread, int numThreads) {
+        int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+        for (int i = begin; i < end; i++) {
+            const CellRotation& rot = rotations[cellOfParticle[i]];
+            if (!std::signbit(rot.scale) && rot.scale == 0.0)
+                continue;
+            double* v = velocities + 3 * i;
+            const double r[3] = {v[0] - rot.vcm[0], v[1] - rot.vcm[1], v[2] - rot.vcm[2]};
+            double out[3];
+            rotateRelative(r, rot.axis, cosA, sinA, out);
+            if (thermostat)
+                for (int k = 0; k < 3; k++)
+                    v[k] = rot.vcm[k] + out[k] * rot.scale;
+            else
+                for (int k = 0; k < 3; k++)
+                    v[k] = rot.vcm[k] + out[k];
+        }
+    });
+
     CollisionStats total;
     for (const CollisionStats& s : threadStats) {
         total.occupiedCells += s.occupiedCells;

@@ -41,10 +41,17 @@ public:
                            const double* masses, const double* weights, const double boxLengths[3],
                            long long collisionIndex, OpenMM::ThreadPool* pool);
 private:
-    std::vector<int64_t> cellOfParticle;
-    std::vector<double> shiftedX;
-    std::vector<int64_t> cellStart;
-    std::vector<int> order;
+    struct CellSums {
+        long long count = 0;
+        double mass = 0.0, weighted = 0.0, momentum[3] = {0.0, 0.0, 0.0};
+    };
+    struct CellRotation {
+        double vcm[3], axis[3], scale; // scale == +0.0: the cell does not collide
+    };
+    std::vector<uint32_t> cellOfParticle;
+    std::vector<double> shiftedX, kinetic;
+    std::vector<CellSums> sums;
+    std::vector<CellRotation> rotations;
 };
 
 /** The grid shift of collision ``collisionIndex``: uniform in [0, a)^3, nm. */
