@@ -23,6 +23,7 @@
 #include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <mutex>
 #include <new>
@@ -101,13 +102,24 @@ public:
             generation.fetch_add(1, std::memory_order_release);
         }
         cvStart.notify_all();
-        f(0);
-        for (int spin = 0; spin < kSpin; ++spin) {
-            if (remaining.load(std::memory_order_acquire) == 0) return;
-            pause();
+        try {
+            f(0);
+        } catch (...) {
+            std::lock_guard<std::mutex> lk(mtx);
+            if (!error) error = std::current_exception();
+        }
+        bool done = false;
+        for (int spin = 0; spin < kSpin && !done; ++spin) {
+            done = remaining.load(std::memory_order_acquire) == 0;
+            if (!done) pause();
         }
         std::unique_lock<std::mutex> lk(mtx);
-        cvDone.wait(lk, [this] { return remaining.load(std::memory_order_acquire) == 0; });
+        if (!done) cvDone.wait(lk, [this] { return remaining.load(std::memory_order_acquire) == 0; });
+        if (error) {
+            std::exception_ptr e = error;
+            error = nullptr;
+            std::rethrow_exception(e);
+        }
     }
 
 private:
@@ -132,7 +144,12 @@ private:
             }
             seen = g;
             if (quit) return;
-            fn(ctx, t);
+            try {
+                fn(ctx, t);
+            } catch (...) {
+                std::lock_guard<std::mutex> lk(mtx);
+                if (!error) error = std::current_exception();
+            }
             if (remaining.fetch_sub(1, std::memory_order_acq_rel) == 1) {
                 std::lock_guard<std::mutex> lk(mtx);
                 cvDone.notify_one();
@@ -147,6 +164,7 @@ private:
     std::atomic<unsigned> generation{0};
     std::atomic<int> remaining{0};
     bool quit = false;  // written under mtx before the generation bump
+    std::exception_ptr error;  // first exception thrown by a task, rethrown by run()
     void (*fn)(void*, int) = nullptr;
     void* ctx = nullptr;
 };
@@ -342,6 +360,7 @@ struct WeightedLJKernel::Impl {
     int Na = 0;        // active particles
     double box[3] = {0, 0, 0};
     int ncell[3] = {1, 1, 1};
+    int cellMode = 0;
     long long rebuilds = 0;
     long long listPairs = 0;
 
@@ -401,17 +420,32 @@ struct WeightedLJKernel::Impl {
     }
 
     // --------------------------------------------------------------------------------------------
+    // cellMode 2: cells of edge >= rl/2, at least 5 per edge, 5x5x5 stencil pruned per particle;
+    // cellMode 1: cells of edge >= rl, at least 3 per edge, 27 cells with per-cell-pair shifts;
+    // cellMode 0: small box (some edge has < 3 cells of edge rl): distinct cells, minimum image.
     void chooseCells() {
         const double rl = cutoff + skin;
+        long long m[3];
+        for (int d = 0; d < 3; ++d) m[d] = std::max(1LL, (long long)std::floor(box[d] / (0.5 * rl)));
+        const long long cap2 = std::max(125LL, 2LL * Na);  // not (many) more cells than particles
+        while (m[0] * m[1] * m[2] > cap2) {
+            int d = (m[0] >= m[1] && m[0] >= m[2]) ? 0 : (m[1] >= m[2] ? 1 : 2);
+            m[d] = std::max(1LL, (m[d] * 3) / 4);
+        }
+        if (m[0] >= 5 && m[1] >= 5 && m[2] >= 5) {
+            cellMode = 2;
+            for (int d = 0; d < 3; ++d) ncell[d] = (int)m[d];
+            return;
+        }
         long long n[3];
         for (int d = 0; d < 3; ++d) n[d] = std::max(1LL, (long long)std::floor(box[d] / rl));
-        // do not use (many) more cells than particles
         const long long cap = std::max(27LL, 2LL * Na);
         while (n[0] * n[1] * n[2] > cap) {
             int d = (n[0] >= n[1] && n[0] >= n[2]) ? 0 : (n[1] >= n[2] ? 1 : 2);
             n[d] = std::max(1LL, n[d] / 2);
         }
         for (int d = 0; d < 3; ++d) ncell[d] = (int)n[d];
+        cellMode = (n[0] >= 3 && n[1] >= 3 && n[2] >= 3) ? 1 : 0;
     }
 
     inline int cellIndex(double x, double y, double z) const {
@@ -528,10 +562,129 @@ struct WeightedLJKernel::Impl {
     }
 
     void buildRange(int t) {
-        if (ncell[0] >= 3 && ncell[1] >= 3 && ncell[2] >= 3)
+        if (cellMode == 2)
+            buildRangeSub(t);
+        else if (cellMode == 1)
             buildRangeShift(t);
         else
             buildRangeSmall(t);
+    }
+
+    // List radius with a relative margin of 1e-10 so that rounding can never drop a needed pair.
+    double listRadius2() const {
+        const double rl = (cutoff + skin) * (1.0 + 1e-10);
+        return rl * rl;
+    }
+
+    void buildRangeSub(int t) {
+        std::vector<int>& out = tlList[t];
+        long long pairs = 0;
+        const int k0 = buildPart[t], k1 = buildPart[t + 1];
+        const double rl2 = listRadius2();
+        const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
+        const double hx = box[0] / nx, hy = box[1] / ny, hz = box[2] / nz;
+        const double* X = wx.data();
+        const double* Y = wy.data();
+        const double* Z = wz.data();
+        size_t used = 0;
+        if (out.size() < 64) out.resize(64);
+        // squared lower bound of the distance along one edge to the cells at offsets -2..2
+        auto edge = [](double x, int c, double h, double* e) {
+            double lo = x - c * h;
+            lo = lo < 0.0 ? 0.0 : (lo > h ? h : lo);
+            const double hi = h - lo;
+            e[0] = (lo + h) * (lo + h);
+            e[1] = lo * lo;
+            e[2] = 0.0;
+            e[3] = hi * hi;
+            e[4] = (hi + h) * (hi + h);
+        };
+        for (int i = k0; i < k1; ++i) {
+            const size_t before = used;
+            const int c = cellOf[i];
+            const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+            const double xi = X[i], yi = Y[i], zi = Z[i];
+            double ex[5], ey[5], ez[5];
+            edge(xi, cx, hx, ex);
+            edge(yi, cy, hy, ey);
+            edge(zi, cz, hz, ez);
+            for (int oz = -2; oz <= 2; ++oz) {
+                const double rz = ez[oz + 2];
+                if (rz >= rl2) continue;
+                int zz = cz + oz;
+                double sz = 0.0;
+                if (zz < 0) {
+                    zz += nz;
+                    sz = -box[2];
+                } else if (zz >= nz) {
+                    zz -= nz;
+                    sz = box[2];
+                }
+                for (int oy = -2; oy <= 2; ++oy) {
+                    const double ryz = rz + ey[oy + 2];
+                    if (ryz >= rl2) continue;
+                    int yy = cy + oy;
+                    double sy = 0.0;
+                    if (yy < 0) {
+                        yy += ny;
+                        sy = -box[1];
+                    } else if (yy >= ny) {
+                        yy -= ny;
+                        sy = box[1];
+                    }
+                    int oxa = -2, oxb = 2;
+                    while (oxa <= 0 && ryz + ex[oxa + 2] >= rl2) ++oxa;
+                    while (oxb >= 0 && ryz + ex[oxb + 2] >= rl2) --oxb;
+                    const int row = (zz * ny + yy) * nx;
+                    const double ay = yi - sy, az = zi - sz;
+                    // up to three contiguous segments: wrapped below 0, inside, wrapped above nx
+                    for (int seg = 0; seg < 3; ++seg) {
+                        int a = cx + oxa, b = cx + oxb;  // cell x range (unwrapped)
+                        double sx = 0.0;
+                        if (seg == 0) {
+                            if (a >= 0) continue;
+                            b = std::min(b, -1);
+                            a += nx;
+                            b += nx;
+                            sx = -box[0];
+                        } else if (seg == 1) {
+                            a = std::max(a, 0);
+                            b = std::min(b, nx - 1);
+                        } else {
+                            if (b < nx) continue;
+                            a = std::max(a, nx);
+                            a -= nx;
+                            b -= nx;
+                            sx = box[0];
+                        }
+                        if (a > b) continue;
+                        int jb = cellStart[row + a];
+                        const int je = cellStart[row + b + 1];
+                        if (je <= i + 1) continue;
+                        if (jb <= i) jb = i + 1;
+                        if (out.size() < used + (size_t)(je - jb) + 4) out.resize(2 * (used + (je - jb)) + 64);
+                        int* o = out.data() + used;
+                        size_t cnt = 0;
+                        const double ax = xi - sx;
+                        for (int j = jb; j < je; ++j) {
+                            const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
+                            o[cnt] = j;
+                            cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
+                        }
+                        used += cnt;
+                    }
+                }
+            }
+            const size_t cnt = used - before;
+            pairs += (long long)cnt;
+            const size_t padded = (cnt + 3) & ~(size_t)3;
+            if (out.size() < before + padded) out.resize(2 * (before + padded) + 64);
+            for (size_t q = cnt; q < padded; ++q) out[before + q] = Na;
+            used = before + padded;
+            nbCount[i] = (int)padded;
+        }
+        tlUsed[t] = used;
+        acc[t].out[7] = (double)pairs;
     }
 
     // Grid of at least 3 cells per edge: each of the 27 neighbour cells is a distinct cell with one
@@ -540,8 +693,7 @@ struct WeightedLJKernel::Impl {
         std::vector<int>& out = tlList[t];
         long long pairs = 0;
         const int k0 = buildPart[t], k1 = buildPart[t + 1];
-        const double rl = cutoff + skin;
-        const double rl2 = rl * rl;
+        const double rl2 = listRadius2();
         const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
         const double* X = wx.data();
         const double* Y = wy.data();
@@ -622,8 +774,7 @@ struct WeightedLJKernel::Impl {
         out.clear();
         long long pairs = 0;
         const int k0 = buildPart[t], k1 = buildPart[t + 1];
-        const double rl = cutoff + skin;
-        const double rl2 = rl * rl;
+        const double rl2 = listRadius2();
         const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
         int offs[3][3], noff[3];
         for (int d = 0; d < 3; ++d) {
@@ -866,6 +1017,7 @@ int WeightedLJKernel::getNumThreads() const { return impl->numThreads; }
 long long WeightedLJKernel::getNumRebuilds() const { return impl->rebuilds; }
 int WeightedLJKernel::getNumActive() const { return impl->Na; }
 long long WeightedLJKernel::getNumListPairs() const { return impl->listPairs; }
+int WeightedLJKernel::getCellMode() const { return impl->cellMode; }
 void WeightedLJKernel::forceRebuild() { impl->valid = false; }
 bool WeightedLJKernel::usesAVX2() { return haveAVX2(); }
 

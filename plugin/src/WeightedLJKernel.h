@@ -74,6 +74,9 @@ public:
     int getNumActive() const;
     /** Number of (i<j) pairs in the current Verlet list (without SIMD padding). */
     long long getNumListPairs() const;
+    /** Cell-list variant of the last build: 2 = cells >= (rc+skin)/2 with a pruned 5x5x5 stencil,
+        1 = cells >= rc+skin with 27 neighbour cells, 0 = small box (< 3 cells on some edge). */
+    int getCellMode() const;
     /** Invalidates the neighbour list; the next compute() rebuilds it. */
     void forceRebuild();
     /** True if the 4-wide pair loop runs with AVX2 on this CPU (else SSE2). */

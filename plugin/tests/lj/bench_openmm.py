@@ -52,12 +52,37 @@ def build(n, L, rc):
     return system
 
 
+def reference_check(system, x, L, rc, e_kernel, f_kernel):
+    """Kernel (w = 1) vs OpenMM Reference platform (double precision, unshifted LJ)."""
+    ctx = openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    ctx.setPositions(x)
+    st = ctx.getState(getForces=True, getEnergy=True)
+    f_ref = st.getForces(asNumpy=True).value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
+    e_ref = st.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
+    rms = np.sqrt(np.mean(np.sum(f_ref**2, axis=1)))
+    dF = np.linalg.norm(f_ref - f_kernel, axis=1)
+    # the kernel shifts each pair by -U(rc); OpenMM does not: count the pairs within rc
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.mod(x, L), boxsize=L)
+    npairs = len(tree.query_pairs(rc, output_type="ndarray"))
+    s6 = (SIGMA / rc) ** 6
+    uc = 4 * EPS * (s6 * s6 - s6)
+    e_shifted = e_ref - npairs * uc
+    print(f"Reference platform (double) vs kernel: max|dF|/rms|F| = {dF.max() / rms:.2e}, "
+          f"energy {e_shifted:.9f} vs {e_kernel:.9f} kJ/mol (rel. diff {abs(e_shifted - e_kernel) / abs(e_kernel):.1e}, "
+          f"{npairs} pairs within rc)")
+    del ctx
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("config")
     ap.add_argument("--threads", default="2")
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--no-reference-check", action="store_true",
+                    help="skip the double-precision comparison with OpenMM's Reference platform")
     args = ap.parse_args()
     n, L, e_kernel, x, f_kernel = load(args.config)
     rc = 2.5 * SIGMA
@@ -75,6 +100,12 @@ def main():
           f"N={n}, L={L:.4f} nm")
     print(f"forces OpenMM CPU (single precision) vs kernel: max|dF|/rms|F| = {dF.max() / rms:.2e}")
 
+    if not args.no_reference_check:
+        reference_check(system, x, L, rc, e_kernel, f_kernel)
+
+    # relax the random start a little so that the MD steps are representative
+    openmm.LocalEnergyMinimizer.minimize(ctx, 10.0, 50)
+    ctx.setVelocitiesToTemperature(150.0, 1)
     integ.step(20)  # warm up
     step_ms = []
     for _ in range(args.repeats):

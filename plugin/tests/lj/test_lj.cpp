@@ -204,7 +204,7 @@ static void testStatic(const char* name, double rhoStar, Vec3 L, double dmin, do
         f[i] -= Vec3(sentinel, -sentinel, 2 * sentinel);
     }
     Err er = compare(ref, f, e, vir);
-    std::printf("%-34s N=%5d active=%5d threads=%d pairs=%7lld  dF=%.2e dFrel=%.2e dU=%.2e dW=%.2e  U=%.6f\n", name, n,
+    std::printf("%-34s mode %d N=%5d active=%5d threads=%d pairs=%7lld  dF=%.2e dFrel=%.2e dU=%.2e dW=%.2e  U=%.6f\n", name, k.getCellMode(), n,
                 k.getNumActive(), threads, k.getNumListPairs(), er.force, er.forceRel, er.energy, er.virial, e);
     checkErr(er, name);
     CHECK(zeroOk, "%s: w = 0 particles got a nonzero force", name);
@@ -506,9 +506,10 @@ int main(int argc, char** argv) {
     std::printf("pair loop: %s\n", WeightedLJKernel::usesAVX2() ? "AVX2 (runtime dispatch)" : "SSE2 baseline");
     testBruteForceFD();
     Params p;
-    testStatic("orthorhombic box, 3x3x4 cells", 0.8, Vec3(3.0, 3.4, 3.8), 0.85 * 0.34, 0.3, 2, p, 1);
+    testStatic("orthorhombic box", 0.8, Vec3(3.0, 3.4, 3.8), 0.85 * 0.34, 0.3, 2, p, 1);
     testStatic("orthorhombic box, 1 thread", 0.8, Vec3(3.0, 3.4, 3.8), 0.85 * 0.34, 0.3, 1, p, 2);
     testStatic("75% inactive", 0.8, Vec3(4.4, 4.2, 4.0), 0.85 * 0.34, 0.75, 2, p, 3);
+    testStatic("few active: 27-cell mode", 0.8, Vec3(3.0, 3.1, 3.2), 0.85 * 0.34, 0.85, 2, p, 10);
     testStatic("box L = 2 rc (1 cell per edge)", 0.8, Vec3(1.7, 1.75, 1.8), 0.85 * 0.34, 0.2, 2, p, 4);
     testStatic("2 cells on one edge", 0.8, Vec3(1.9, 2.3, 3.0), 0.85 * 0.34, 0.2, 2, p, 5);
     testStatic("dense, 3 threads", 1.0, Vec3(3.0, 3.0, 3.0), 0.8 * 0.34, 0.1, 3, p, 6);
