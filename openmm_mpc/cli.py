@@ -17,6 +17,7 @@ from openmm import app, unit
 from .model import build_model
 from .output import plot_iterations, plot_profiles, write_atomically, write_json
 from .reporters import ProfileReporter
+from .checkpoint import CheckpointReporter, load_checkpoint
 from .thermoforce import run_iteration, write_table
 from .mpc import SRDCollision
 from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
@@ -36,6 +37,9 @@ def _parser():
     run.add_argument("--seed", type=int, help="random seed (default: the scene's run.seed)")
     run.add_argument("--report-interval", type=int, help="steps between frames and profile samples")
     run.add_argument("--threads", type=int, help="CPU platform threads (default: OpenMM's choice)")
+    run.add_argument("--checkpoint-every", type=int, metavar="N", help="write a checkpoint into --out every N steps")
+    run.add_argument("--resume", metavar="DIR", help="continue the run in DIR (its scene.toml and checkpoint) up to "
+                                                    "--steps in total, writing the same outputs there")
 
     match = commands.add_parser("match", help="MPC parameters whose analytic D and eta equal the LJ fluid's")
     match.add_argument("--config", help="scene TOML giving density, temperature, mass, time step and box "
@@ -83,6 +87,13 @@ def _scene_from_args(args):
 
 
 def run(args):
+    if args.resume:
+        if args.config:
+            raise ValueError("resume: --config cannot be combined with --resume (the run's own scene.toml is used)")
+        args.config = os.path.join(args.resume, "scene.toml")
+        args.out = args.resume
+        if not os.path.isfile(args.config):
+            raise ValueError(f"resume: {args.config} does not exist")
     scene = _scene_from_args(args)
     os.makedirs(args.out, exist_ok=True)
     scene.to_toml(os.path.join(args.out, "scene.toml"))
@@ -92,41 +103,66 @@ def run(args):
 
     steps = scene.run.steps
     interval = scene.run.report_interval
+    from mdtraj.formats import HDF5TrajectoryFile
     from mdtraj.reporters import HDF5Reporter
 
-    trajectory_path = os.path.join(args.out, "trajectory.h5")
-    if os.path.exists(trajectory_path):
-        os.unlink(trajectory_path)
-    trajectory = HDF5Reporter(trajectory_path, interval, velocities=True, enforcePeriodicBox=False)
     profile_start = steps // 5  # the first fifth is equilibration (the lattice melts)
     profiles = ProfileReporter(model, interval, start_step=profile_start)
+    trajectory_path = os.path.join(args.out, "trajectory.h5")
+    if args.resume:
+        start_step = load_checkpoint(args.resume, model, simulation, profiles)
+        _truncate_trajectory(trajectory_path, start_step, interval)
+        trajectory_file = HDF5TrajectoryFile(trajectory_path, "a")
+    else:
+        start_step = 0
+        if os.path.exists(trajectory_path):
+            os.unlink(trajectory_path)
+        trajectory_file = trajectory_path
+    trajectory = HDF5Reporter(trajectory_file, interval, velocities=True, enforcePeriodicBox=False)
     progress = app.StateDataReporter(sys.stderr, max(1, steps // 20), step=True, time=True, temperature=True,
                                      speed=True, remainingTime=True, totalSteps=steps, separator="  ")
     simulation.reporters += [trajectory, profiles, progress]
+    if args.checkpoint_every:
+        simulation.reporters.append(CheckpointReporter(args.out, model, args.checkpoint_every, profiles))
     print(f"openmm-mpc: {scene.n_particles} particles, backend {model.backend}, platform "
-          f"{simulation.context.getPlatform().getName()}, {steps} steps -> {args.out}", file=sys.stderr)
+          f"{simulation.context.getPlatform().getName()}, steps {start_step} to {steps} -> {args.out}", file=sys.stderr)
 
     initial = simulation.context.getState(getVelocities=True)
     start = time.perf_counter()
-    simulation.step(steps)
+    simulation.step(max(0, steps - start_step))
     wall = time.perf_counter() - start
     trajectory.close()
 
     final = simulation.context.getState(getPositions=True, getVelocities=True, getEnergy=True)
     write_atomically(os.path.join(args.out, "final_state.xml"), openmm.XmlSerializer.serialize(final))
-    summary = summarise(scene, model, simulation, profiles, initial, final, wall, steps)
-    summary["profile_start_step"] = profile_start
+    summary = summarise(scene, model, simulation, profiles, initial, final, wall, steps - start_step)
+    summary.update({"steps": steps, "resumed_from_step": start_step if args.resume else None,
+                    "profile_start_step": profile_start})
     write_json(os.path.join(args.out, "summary.json"), summary)
     if profiles.n_samples:
         plot_profiles(os.path.join(args.out, "profiles.png"), profiles.profiles(), scene)
-    print(f"openmm-mpc: {summary['steps_per_second']:.1f} steps/s; max density deviation "
-          f"{summary['max_density_deviation']:.3f}, max temperature deviation {summary['max_temperature_deviation']:.3f}",
-          file=sys.stderr)
+    if summary["max_density_deviation"] is not None:
+        print(f"openmm-mpc: {summary['steps_per_second']:.1f} steps/s; max density deviation "
+              f"{summary['max_density_deviation']:.3f}, max temperature deviation "
+              f"{summary['max_temperature_deviation']:.3f}", file=sys.stderr)
     return summary
 
 
+def _truncate_trajectory(path, start_step, interval):
+    """Drop frames written after the checkpoint we resume from (a killed run may have written some)."""
+    import tables
+
+    if not os.path.exists(path):
+        return
+    keep = start_step // interval
+    with tables.open_file(path, "a") as handle:
+        for node in handle.walk_nodes("/", classname="EArray"):
+            if node.nrows > keep:
+                node.truncate(keep)
+
+
 def summarise(scene, model, simulation, profiles, initial, final, wall, steps):
-    """The run's summary.json content."""
+    """The run's summary.json content (``steps``: the steps this process ran, for the speed)."""
     masses = model.masses[:, None]
     momentum_unit = unit.nanometer / unit.picosecond
     initial_momentum = np.sum(masses * initial.getVelocities(asNumpy=True).value_in_unit(momentum_unit), axis=0)
@@ -134,7 +170,7 @@ def summarise(scene, model, simulation, profiles, initial, final, wall, steps):
     thermal_momentum = np.sqrt(model.masses.sum() * scene.lennard_jones.mass * scene.kT)  # √N · m √(k_B T / m)
     data = {
         "n_particles": scene.n_particles, "steps": steps,
-        "simulated_time_ps": steps * scene.run.time_step, "wall_seconds": wall,
+        "simulated_time_ps": simulation.currentStep * scene.run.time_step, "wall_seconds": wall,
         "steps_per_second": steps / wall if wall > 0 else None,
         "backend": model.backend, "platform": simulation.context.getPlatform().getName(),
         "potential_energy_kJ_per_mol": final.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole),
