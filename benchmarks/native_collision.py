@@ -4,7 +4,8 @@
 
 ~10 particles per cell (a = 0.7 nm), slab geometry (P = 1 − w(x_cm); 3/4 of the box is MPC),
 MBS thermostat on. Times are medians; the ratio is NumPy time / native time measured in the same
-run. "Array" times call the collision on NumPy arrays (openmm_mpc.native.collide); "in Context"
+run. "native" times call the C++ collision on NumPy arrays in place (MPCCollisionForce.collideInPlace, what
+openmm_mpc.native.collide wraps after validating its arguments), the calls of both interleaved; "in Context"
 is the extra time per MD step of a Context whose MPCCollisionForce collides every step (CPU
 platform), including the copies of positions and velocities out of and into the Context.
 """
@@ -29,13 +30,19 @@ MASS = 39.948
 SEED = 2024
 
 
-def median_time(function, repeats):
-    times = []
+def interleaved_medians(functions, repeats):
+    """Median wall time of each function, the calls interleaved so that all see the same machine load."""
+    times = [[] for _ in functions]
     for _ in range(repeats):
-        start = time.perf_counter()
-        function()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for index, function in enumerate(functions):
+            start = time.perf_counter()
+            function()
+            times[index].append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
+
+
+def median_time(function, repeats):
+    return interleaved_medians([function], repeats)[0]
 
 
 def setup(cells):
@@ -80,14 +87,14 @@ def main():
         box, positions, velocities, masses, geometry = setup(cells)
         n = len(masses)
         rule = SRDCollision(CELL, 1, 130 * unit.degree, MBSThermostat(150.0))
-        t_numpy = median_time(lambda: collide(positions, velocities, masses, box, rule, SEED, 5, geometry=geometry,
-                                              kT=KT), args.repeats)
         force = native.collision_force(rule, SEED, geometry=geometry)
         _, stats = native.collide(force, positions, velocities, masses, box, 5)
-        times = {}
-        for threads in (1, 2):
-            times[threads] = median_time(lambda: native.collide(force, positions, velocities, masses, box, 5,
-                                                                num_threads=threads), args.repeats)
+        work = velocities.copy()
+        t_numpy, t1, t2 = interleaved_medians([
+            lambda: collide(positions, velocities, masses, box, rule, SEED, 5, geometry=geometry, kT=KT),
+            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 1),
+            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 2)], args.repeats)
+        times = {1: t1, 2: t2}
         context_force = native.collision_force(rule, SEED, geometry=geometry, num_threads=2)
         t_context = in_context_overhead(box, positions, velocities, masses, context_force, threads=2)
         rate = stats["collided_particles"] / times[1]

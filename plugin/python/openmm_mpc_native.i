@@ -33,6 +33,7 @@ static bool isNumpyAvailable() {
 #include "openmm/RPMDMonteCarloBarostat.h"
 #include "openmm/internal/ThreadPool.h"
 #include <memory>
+#include <mutex>
 #include <string>
 #include <exception>
 #include <stdexcept>
@@ -194,11 +195,15 @@ public:
             std::string error;
             Py_BEGIN_ALLOW_THREADS
             try {
-                std::unique_ptr<OpenMM::ThreadPool> pool;
-                if (numThreads > 1)
+                // one cached pool and collider (scratch memory) per process, used under a lock
+                static std::mutex lock;
+                static std::unique_ptr<OpenMM::ThreadPool> pool;
+                static OpenMMMPC::MPCCollider collider;
+                std::lock_guard<std::mutex> guard(lock);
+                if (numThreads > 1 && (pool == nullptr || pool->getNumThreads() != numThreads))
                     pool.reset(new OpenMM::ThreadPool(numThreads));
-                OpenMMMPC::MPCCollider collider;
-                stats = collider.collide(params, (int) n, pos.data(), vel.data(), mass.data(), w, box, collisionIndex, pool.get());
+                stats = collider.collide(params, (int) n, pos.data(), vel.data(), mass.data(), w, box, collisionIndex,
+                                         numThreads > 1 ? pool.get() : nullptr);
             }
             catch (std::exception& e) {
                 error = e.what();
