@@ -1,5 +1,7 @@
 """Reporters for openmm.app.Simulation: profiles along x of density, temperature and mean w."""
 
+import warnings
+
 import numpy as np
 from openmm import unit
 
@@ -85,7 +87,12 @@ class ProfileReporter:
             temperature = kinetic.sum(0) / (3.0 * BOLTZMANN * counts.sum(0))
             per_sample_temperature = kinetic / (3.0 * BOLTZMANN * counts)
             mean_weight = weights.sum(0) / counts.sum(0)
-        spread = lambda values: (np.nanstd(values, axis=0, ddof=1) / np.sqrt(samples)) if samples > 1 else np.full(self.n_bins, np.nan)
+        def spread(values):
+            if samples < 2:
+                return np.full(self.n_bins, np.nan)
+            with warnings.catch_warnings():  # a bin empty in all but one sample has no spread: NaN
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.sum(np.isfinite(values), axis=0))
         return {"x_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": spread(density),
                 "temperature_K": temperature, "temperature_error": spread(per_sample_temperature),
                 "mean_weight": mean_weight}
