@@ -18,6 +18,7 @@ from .model import build_model
 from .output import plot_iterations, plot_profiles, write_atomically, write_json
 from .reporters import ProfileReporter
 from .checkpoint import CheckpointReporter, load_checkpoint
+from .guard import InstabilityError, StabilityGuard
 from .thermoforce import run_iteration, write_table
 from .mpc import SRDCollision
 from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
@@ -121,7 +122,8 @@ def run(args):
     trajectory = HDF5Reporter(trajectory_file, interval, velocities=True, enforcePeriodicBox=False)
     progress = app.StateDataReporter(sys.stderr, max(1, steps // 20), step=True, time=True, temperature=True,
                                      speed=True, remainingTime=True, totalSteps=steps, separator="  ")
-    simulation.reporters += [trajectory, profiles, progress]
+    guard = StabilityGuard(model, interval=min(interval, 100))
+    simulation.reporters += [guard, trajectory, profiles, progress]
     if args.checkpoint_every:
         simulation.reporters.append(CheckpointReporter(args.out, model, args.checkpoint_every, profiles))
     print(f"openmm-mpc: {scene.n_particles} particles, backend {model.backend}, platform "
@@ -129,7 +131,12 @@ def run(args):
 
     initial = simulation.context.getState(getVelocities=True)
     start = time.perf_counter()
-    simulation.step(max(0, steps - start_step))
+    try:
+        simulation.step(max(0, steps - start_step))
+    except (InstabilityError, openmm.OpenMMException) as error:
+        trajectory.close()
+        saved = guard.write_last_good_state(os.path.join(args.out, "last_good_state.xml"))
+        raise InstabilityError(f"{error}" + (f" (written to {args.out}/last_good_state.xml)" if saved else "")) from None
     wall = time.perf_counter() - start
     trajectory.close()
 
@@ -280,4 +287,7 @@ def main(argv=None):
     except (ValueError, TypeError) as error:
         print(f"openmm-mpc: error: {error}", file=sys.stderr)
         return 2
+    except InstabilityError as error:
+        print(f"openmm-mpc: run stopped: {error}", file=sys.stderr)
+        return 3
     return 0

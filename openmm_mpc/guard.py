@@ -1,0 +1,101 @@
+"""Early detection of a run going unstable, with a message that says where and why."""
+
+import numpy as np
+import openmm
+from openmm import unit
+
+from ._units import BOLTZMANN
+
+
+class InstabilityError(RuntimeError):
+    """The run went unstable; the message names the step, the particle, its region and a likely cause."""
+
+
+class StabilityGuard:
+    """A Simulation reporter that checks the state every ``interval`` steps and keeps the last good one.
+
+    It raises :class:`InstabilityError` when a coordinate or velocity is not finite, when a particle
+    moves faster than ``max_speed_factor`` thermal speeds √(k_B T/m) (a Maxwell–Boltzmann speed
+    beyond 15 is a chance of ~1e-48 per particle: it means a blow-up in progress), or when the
+    kinetic temperature leaves ``temperature_range`` × T.
+
+    Parameters
+    ----------
+    model : CoupledModel
+    interval : int
+        MD steps between checks (default 100).
+    max_speed_factor : float
+        Default 15.
+    temperature_range : (float, float)
+        Allowed kinetic temperature as fractions of the scene's T (default (0.5, 2.0)).
+    """
+
+    def __init__(self, model, interval=100, max_speed_factor=15.0, temperature_range=(0.5, 2.0)):
+        if interval < 1:
+            raise ValueError(f"interval: must be a positive number of steps, got {interval}")
+        self.model = model
+        self.interval = int(interval)
+        self.max_speed_factor = float(max_speed_factor)
+        self.temperature_range = tuple(temperature_range)
+        self.last_good_step = None
+        self.last_good_state = None
+
+    def describeNextReport(self, simulation):
+        return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
+                "include": ["positions", "velocities"]}
+
+    def region_of(self, x):
+        """'LJ region', 'buffer (w = …)' or 'MPC region' for a particle at x (nm)."""
+        scene = self.model.scene
+        if scene.identity.mode != "position":
+            return f"{scene.identity.mode} identity"
+        weight = float(scene.geometry.switching_weight(np.array([x]), scene.box.lengths[0])[0])
+        return "LJ region (w = 1)" if weight == 1.0 else "MPC region (w = 0)" if weight == 0.0 else f"buffer (w = {weight:.2f})"
+
+    def check(self, step, positions, velocities):
+        """Raise InstabilityError if the arrays (nm, nm/ps) show a blow-up at ``step``."""
+        scene = self.model.scene
+        bad = ~np.all(np.isfinite(positions), axis=1) | ~np.all(np.isfinite(velocities), axis=1)
+        if bad.any():
+            particle = int(np.nonzero(bad)[0][0])
+            raise InstabilityError(self._message(step, particle, positions, "non-finite position or velocity",
+                                                 "the time step is too large for the forces present"))
+        thermal_speed = np.sqrt(BOLTZMANN * scene.state.temperature / self.model.masses)
+        ratio = np.linalg.norm(velocities, axis=1) / thermal_speed
+        if ratio.max() > self.max_speed_factor:
+            particle = int(np.argmax(ratio))
+            raise InstabilityError(self._message(
+                step, particle, positions, f"speed {ratio[particle]:.1f} thermal speeds",
+                "a strong repulsion between overlapping particles (MPC particles overlap when they enter the "
+                "buffer, or the time step is too large): reduce run.time_step, raise lennard_jones.cap_distance "
+                "(a lower force cap), or widen geometry.buffer_width"))
+        temperature = np.sum(self.model.masses[:, None] * velocities**2) / (3 * len(velocities) * BOLTZMANN)
+        low, high = (fraction * scene.state.temperature for fraction in self.temperature_range)
+        if not low <= temperature <= high:
+            particle = int(np.argmax(ratio))
+            raise InstabilityError(self._message(
+                step, particle, positions, f"kinetic temperature {temperature:.1f} K outside [{low:.0f}, {high:.0f}] K "
+                f"(fastest particle shown)", "heating in the buffer without enough thermostatting, or a blow-up starting"))
+
+    def _message(self, step, particle, positions, what, cause):
+        x = positions[particle, 0] % self.model.scene.box.lengths[0] if np.isfinite(positions[particle, 0]) else float("nan")
+        where = self.region_of(x) if np.isfinite(x) else "unknown region"
+        kept = (f"; last good state at step {self.last_good_step} kept" if self.last_good_step is not None
+                else "; no good state was recorded yet")
+        return f"unstable at step {step}: particle {particle} in the {where} at x = {x:.3f} nm: {what}. Likely cause: {cause}{kept}"
+
+    def report(self, simulation, state):
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        self.check(simulation.currentStep, positions, velocities)
+        self.last_good_step = simulation.currentStep
+        self.last_good_state = state
+
+    def write_last_good_state(self, path):
+        """Write the last state that passed the checks as OpenMM XML; returns False if there is none."""
+        if self.last_good_state is None:
+            return False
+        from .output import write_atomically
+
+        write_atomically(path, openmm.XmlSerializer.serialize(self.last_good_state))
+        return True
