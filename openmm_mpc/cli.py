@@ -63,6 +63,8 @@ def _parser():
     equilibrate.add_argument("--sampling-steps", type=int, default=3000, help="steps sampled per iteration (default 3000)")
     equilibrate.add_argument("--tolerance", type=float, default=0.02, help="flatness target, max |rho/rho0 - 1|")
     equilibrate.add_argument("--relaxation", type=float, default=0.5, help="under-relaxation factor in (0, 1]")
+    equilibrate.add_argument("--compressibility", type=float,
+                             help="kappa_T of the fluid, nm^3 mol/kJ (default: the ideal gas's 1/(n kT))")
     equilibrate.add_argument("--backend", choices=BACKENDS)
     equilibrate.add_argument("--seed", type=int)
 
@@ -241,7 +243,7 @@ def equilibrate(args):
     progress = lambda line: print(f"openmm-mpc: {line}", file=sys.stderr)
     iteration = run_iteration(model, simulation, iterations=args.iterations, equilibration_steps=args.equilibration_steps,
                               sampling_steps=args.sampling_steps, progress=progress, relaxation=args.relaxation,
-                              tolerance=args.tolerance)
+                              tolerance=args.tolerance, compressibility=args.compressibility)
     table = os.path.join(args.out, "thermodynamic_force.csv")
     final = iteration.history[-1] if iteration.converged else None
     write_table(table, iteration.grid, final.force if final else iteration.force)
