@@ -114,41 +114,43 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
     const int maxThreads = (pool == nullptr ? 1 : std::max(1, pool->getNumThreads()));
 
     // Pass 1 (particles): cell of each particle on the shifted grid (and its shifted x).
-    cellOfParticle.resize(n);
-    if (geometry)
-        shiftedX.resize(n);
-    parallel(pool, [&](int thread, int numThreads) {
-        int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
-        for (int i = begin; i < end; i++) {
-            int64_t index[3];
-            for (int k = 0; k < 3; k++) {
-                double s = numpyMod(positions[3 * i + k] + shift[k], box[k]);
-                if (k == 0 && geometry)
-                    shiftedX[i] = s;
-                index[k] = std::min((int64_t) (s / a), cells[k] - 1);
-            }
-            cellOfParticle[i] = (uint32_t) (index[0] + cells[0] * (index[1] + cells[1] * index[2]));
-        }
-    });
-
     // Pass 2 (cells owned by threads, particles scanned in order): counts, mass, x or w sums, momentum.
-    sums.assign(numCells, CellSums());
-    parallel(pool, [&](int thread, int numThreads) {
-        const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
-        const bool all = (numThreads == 1);
-        for (int i = 0; i < n; i++) {
-            const uint32_t c = cellOfParticle[i];
-            if (!all && (c < c0 || c >= c1))
-                continue;
-            CellSums& cs = sums[c];
-            const double m = masses[i];
-            cs.count++;
-            cs.mass += m;
-            cs.weighted += m * (geometry ? shiftedX[i] : weights[i]);
-            for (int k = 0; k < 3; k++)
-                cs.momentum[k] += m * velocities[3 * i + k];
+    auto cellOf = [&](int i, double& x) -> uint32_t {
+        int64_t index[3];
+        for (int k = 0; k < 3; k++) {
+            double s = numpyMod(positions[3 * i + k] + shift[k], box[k]);
+            if (k == 0)
+                x = s;
+            index[k] = std::min((int64_t) (s / a), cells[k] - 1);
         }
-    });
+        return (uint32_t) (index[0] + cells[0] * (index[1] + cells[1] * index[2]));
+    };
+    auto accumulate = [&](CellSums& cs, int i, double x) {
+        const double m = masses[i];
+        cs.count++;
+        cs.mass += m;
+        cs.weighted += m * (geometry ? x : weights[i]);
+        for (int k = 0; k < 3; k++)
+            cs.momentum[k] += m * velocities[3 * i + k];
+    };
+    cellOfParticle.resize(n);
+    sums.assign(numCells, CellSums());
+    {
+        shiftedX.resize(n);
+        parallel(pool, [&](int thread, int numThreads) {
+            int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+            for (int i = begin; i < end; i++)
+                cellOfParticle[i] = cellOf(i, shiftedX[i]);
+        });
+        parallel(pool, [&](int thread, int numThreads) {
+            const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
+            for (int i = 0; i < n; i++) {
+                const uint32_t c = cellOfParticle[i];
+                if (c >= c0 && c < c1)
+                    accumulate(sums[c], i, shiftedX[i]);
+            }
+        });
+    }
 
     // Pass 3 (cells): probability, acceptance, axis and centre-of-mass velocity of colliding cells.
     const double cosA = std::cos(params.rotationAngle), sinA = std::sin(params.rotationAngle);
@@ -193,6 +195,7 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
     if (thermostat) {
         // Pass 4 (cells owned by threads): kinetic energy of the rotated relative velocities.
         kinetic.assign(numCells, 0.0);
+        rotated.resize(3 * (size_t) n);
         parallel(pool, [&](int thread, int numThreads) {
             const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
             const bool all = (numThreads == 1);
@@ -203,7 +206,7 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
                 const CellRotation& rot = rotations[c];
                 const double r[3] = {velocities[3 * i] - rot.vcm[0], velocities[3 * i + 1] - rot.vcm[1],
                                      velocities[3 * i + 2] - rot.vcm[2]};
-                double out[3];
+                double* out = &rotated[3 * i];
                 rotateRelative(r, rot.axis, cosA, sinA, out);
                 kinetic[c] += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
             }
@@ -233,15 +236,18 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             if (!std::signbit(rot.scale) && rot.scale == 0.0)
                 continue;
             double* v = velocities + 3 * i;
-            const double r[3] = {v[0] - rot.vcm[0], v[1] - rot.vcm[1], v[2] - rot.vcm[2]};
-            double out[3];
-            rotateRelative(r, rot.axis, cosA, sinA, out);
-            if (thermostat)
+            if (thermostat) {
+                const double* out = &rotated[3 * i]; // rotated in pass 4
                 for (int k = 0; k < 3; k++)
                     v[k] = rot.vcm[k] + out[k] * rot.scale;
-            else
+            }
+            else {
+                const double r[3] = {v[0] - rot.vcm[0], v[1] - rot.vcm[1], v[2] - rot.vcm[2]};
+                double out[3];
+                rotateRelative(r, rot.axis, cosA, sinA, out);
                 for (int k = 0; k < 3; k++)
                     v[k] = rot.vcm[k] + out[k];
+            }
         }
     });
 

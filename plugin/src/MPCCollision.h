@@ -49,7 +49,7 @@ private:
         double vcm[3], axis[3], scale; // scale == +0.0: the cell does not collide
     };
     std::vector<uint32_t> cellOfParticle;
-    std::vector<double> shiftedX, kinetic;
+    std::vector<double> shiftedX, kinetic, rotated;
     std::vector<CellSums> sums;
     std::vector<CellRotation> rotations;
 };
