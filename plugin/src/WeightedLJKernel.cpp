@@ -215,8 +215,72 @@ static inline __attribute__((always_inline)) v4d minImage(v4d d, v4d L, v4d invL
 
 static inline __attribute__((always_inline)) double hsum(v4d v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 
+// Gather of 4 particle rows (x, y, z, w) into columns, and scatter-subtract of 4 force rows.
+// Generic version (any target; lowered to SSE2 in the baseline build).
+struct GSGeneric {
+    static inline __attribute__((always_inline)) void gather(const double* pos, int j0, int j1, int j2, int j3, v4d& X,
+                                                             v4d& Y, v4d& Z, v4d& W) {
+        transpose4(load4(pos + 4 * (size_t)j0), load4(pos + 4 * (size_t)j1), load4(pos + 4 * (size_t)j2),
+                   load4(pos + 4 * (size_t)j3), X, Y, Z, W);
+    }
+    static inline __attribute__((always_inline)) void scatterSub(double* fb, int j0, int j1, int j2, int j3, v4d fx,
+                                                                 v4d fy, v4d fz) {
+        v4d q0, q1, q2, q3;
+        transpose4(fx, fy, fz, splat(0.0), q0, q1, q2, q3);
+        double* p0 = fb + 4 * (size_t)j0;
+        double* p1 = fb + 4 * (size_t)j1;
+        double* p2 = fb + 4 * (size_t)j2;
+        double* p3 = fb + 4 * (size_t)j3;
+        store4(p0, load4(p0) - q0);
+        store4(p1, load4(p1) - q1);
+        store4(p2, load4(p2) - q2);
+        store4(p3, load4(p3) - q3);
+    }
+};
+
+#ifdef WLJ_X86
+// AVX version: 128-bit halves + in-lane unpacks, no cross-lane permutes (slow on some AMD cores).
+// Pure data movement, so results are bitwise those of GSGeneric.
+struct GSAVX {
+    static inline __attribute__((target("avx2"))) void gather(const double* pos, int j0, int j1, int j2,
+                                                                           int j3, v4d& X, v4d& Y, v4d& Z, v4d& W) {
+        const double* p0 = pos + 4 * (size_t)j0;
+        const double* p1 = pos + 4 * (size_t)j1;
+        const double* p2 = pos + 4 * (size_t)j2;
+        const double* p3 = pos + 4 * (size_t)j3;
+        const __m256d A = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0)), _mm_loadu_pd(p2), 1);
+        const __m256d B = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p1)), _mm_loadu_pd(p3), 1);
+        const __m256d C = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p0 + 2)), _mm_loadu_pd(p2 + 2), 1);
+        const __m256d D = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(p1 + 2)), _mm_loadu_pd(p3 + 2), 1);
+        X = (v4d)_mm256_unpacklo_pd(A, B);
+        Y = (v4d)_mm256_unpackhi_pd(A, B);
+        Z = (v4d)_mm256_unpacklo_pd(C, D);
+        W = (v4d)_mm256_unpackhi_pd(C, D);
+    }
+    static inline __attribute__((target("avx2"))) void scatterSub(double* fb, int j0, int j1, int j2,
+                                                                               int j3, v4d fx, v4d fy, v4d fz) {
+        const __m256d P = _mm256_unpacklo_pd((__m256d)fx, (__m256d)fy);  // fx0 fy0 | fx2 fy2
+        const __m256d Q = _mm256_unpackhi_pd((__m256d)fx, (__m256d)fy);  // fx1 fy1 | fx3 fy3
+        const __m256d R = _mm256_unpacklo_pd((__m256d)fz, _mm256_setzero_pd());  // fz0 0 | fz2 0
+        const __m256d S = _mm256_unpackhi_pd((__m256d)fz, _mm256_setzero_pd());  // fz1 0 | fz3 0
+        double* p0 = fb + 4 * (size_t)j0;
+        double* p1 = fb + 4 * (size_t)j1;
+        double* p2 = fb + 4 * (size_t)j2;
+        double* p3 = fb + 4 * (size_t)j3;
+        _mm_storeu_pd(p0, _mm_sub_pd(_mm_loadu_pd(p0), _mm256_castpd256_pd128(P)));
+        _mm_storeu_pd(p0 + 2, _mm_sub_pd(_mm_loadu_pd(p0 + 2), _mm256_castpd256_pd128(R)));
+        _mm_storeu_pd(p1, _mm_sub_pd(_mm_loadu_pd(p1), _mm256_castpd256_pd128(Q)));
+        _mm_storeu_pd(p1 + 2, _mm_sub_pd(_mm_loadu_pd(p1 + 2), _mm256_castpd256_pd128(S)));
+        _mm_storeu_pd(p2, _mm_sub_pd(_mm_loadu_pd(p2), _mm256_extractf128_pd(P, 1)));
+        _mm_storeu_pd(p2 + 2, _mm_sub_pd(_mm_loadu_pd(p2 + 2), _mm256_extractf128_pd(R, 1)));
+        _mm_storeu_pd(p3, _mm_sub_pd(_mm_loadu_pd(p3), _mm256_extractf128_pd(Q, 1)));
+        _mm_storeu_pd(p3 + 2, _mm_sub_pd(_mm_loadu_pd(p3 + 2), _mm256_extractf128_pd(S, 1)));
+    }
+};
+#endif
+
 // out[0] = energy, out[1..6] = virial xx, xy, xz, yy, yz, zz (only if VIR).
-template <bool VIR>
+template <bool VIR, class GS>
 static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, int i0, int i1, double* fb,
                                                            double* out) {
     const double* pos = a.pos4;
@@ -234,13 +298,8 @@ static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, in
         const int* ne = a.nbList + a.nbStart[i + 1];
         for (; nb < ne; nb += 4) {
             const int j0 = nb[0], j1 = nb[1], j2 = nb[2], j3 = nb[3];
-            double* p0 = fb + 4 * (size_t)j0;
-            double* p1 = fb + 4 * (size_t)j1;
-            double* p2 = fb + 4 * (size_t)j2;
-            double* p3 = fb + 4 * (size_t)j3;
             v4d X, Y, Z, W;
-            transpose4(load4(pos + 4 * (size_t)j0), load4(pos + 4 * (size_t)j1), load4(pos + 4 * (size_t)j2),
-                       load4(pos + 4 * (size_t)j3), X, Y, Z, W);
+            GS::gather(pos, j0, j1, j2, j3, X, Y, Z, W);
             const v4d dx = minImage(xi - X, Lx, iLx, magic);
             const v4d dy = minImage(yi - Y, Ly, iLy, magic);
             const v4d dz = minImage(zi - Z, Lz, iLz, magic);
@@ -265,12 +324,7 @@ static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, in
                 vyz += fy * dz;
                 vzz += fz * dz;
             }
-            v4d q0, q1, q2, q3;
-            transpose4(fx, fy, fz, splat(0.0), q0, q1, q2, q3);
-            store4(p0, load4(p0) - q0);
-            store4(p1, load4(p1) - q1);
-            store4(p2, load4(p2) - q2);
-            store4(p3, load4(p3) - q3);
+            GS::scatterSub(fb, j0, j1, j2, j3, fx, fy, fz);
         }
         double* pf = fb + 4 * (size_t)i;
         pf[0] += hsum(fxi);
@@ -291,18 +345,19 @@ static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, in
 
 static void pairDefault(const PairArgs& a, int i0, int i1, double* fb, double* out, bool vir) {
     if (vir)
-        pairBody<true>(a, i0, i1, fb, out);
+        pairBody<true, GSGeneric>(a, i0, i1, fb, out);
     else
-        pairBody<false>(a, i0, i1, fb, out);
+        pairBody<false, GSGeneric>(a, i0, i1, fb, out);
 }
 
 #ifdef WLJ_X86
-__attribute__((target("avx2"))) static void pairAVX2(const PairArgs& a, int i0, int i1, double* fb, double* out,
+// flatten: inlines pairBody and the GSAVX helpers into this AVX2 function.
+__attribute__((target("avx2"), flatten)) static void pairAVX2(const PairArgs& a, int i0, int i1, double* fb, double* out,
                                                      bool vir) {
     if (vir)
-        pairBody<true>(a, i0, i1, fb, out);
+        pairBody<true, GSAVX>(a, i0, i1, fb, out);
     else
-        pairBody<false>(a, i0, i1, fb, out);
+        pairBody<false, GSAVX>(a, i0, i1, fb, out);
 }
 static bool detectAVX2() {
     const char* off = std::getenv("OPENMM_MPC_LJ_NO_AVX2");  // for testing the baseline path
