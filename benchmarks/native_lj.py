@@ -71,15 +71,19 @@ def context(box, positions, velocities, forces, threads):
     return ctx, integrator
 
 
-def time_per_step(ctx, integrator, steps, repeats):
-    integrator.step(steps)  # warm up (neighbour lists, thread pools)
-    times = []
+def time_per_step(runs, steps, repeats):
+    """Median seconds per step of each (context, integrator), blocks interleaved across the runs so that
+    all see the same machine load."""
+    for ctx, integrator in runs:
+        integrator.step(steps)  # warm up (neighbour lists, thread pools)
+    times = [[] for _ in runs]
     for _ in range(repeats):
-        start = time.perf_counter()
-        integrator.step(steps)
-        ctx.getState(getEnergy=False)  # make sure the steps are done
-        times.append((time.perf_counter() - start) / steps)
-    return statistics.median(times)
+        for index, (ctx, integrator) in enumerate(runs):
+            start = time.perf_counter()
+            integrator.step(steps)
+            ctx.getState(getEnergy=False)
+            times[index].append((time.perf_counter() - start) / steps)
+    return [statistics.median(t) for t in times]
 
 
 def main():
@@ -101,31 +105,35 @@ def main():
     print(f"N = {args.n}, box = {box:.3f} nm, CPU platform, {args.threads} threads, median of {args.repeats} x "
           f"{args.steps} steps")
 
-    t_nb = time_per_step(*context(box, positions, velocities, [nonbonded()], args.threads), args.steps, args.repeats)
-    ones = native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, weights=np.ones(args.n))
-    t_w = time_per_step(*context(box, positions, velocities, [ones], args.threads), args.steps, args.repeats)
-    whole = native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, geometry=SlabGeometry(2 * box, 0.0, center=0.5 * box))
-    t_g = time_per_step(*context(box, positions, velocities, [whole], args.threads), args.steps, args.repeats)
-    print(f"pure LJ: NonbondedForce {1e3 * t_nb:.2f} ms/step; WeightedLJForce w=1 per particle {1e3 * t_w:.2f} ms/step "
-          f"(ratio {t_w / t_nb:.2f}), w=1 from slab geometry {1e3 * t_g:.2f} ms/step (ratio {t_g / t_nb:.2f}); "
-          f"target <= 1.5")
-
+    runs = {"nonbonded": context(box, positions, velocities, [nonbonded()], args.threads),
+            "weighted w=1": context(box, positions, velocities,
+                                    [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, weights=np.ones(args.n))],
+                                    args.threads),
+            "weighted slab w=1": context(box, positions, velocities,
+                                         [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF,
+                                                                   geometry=SlabGeometry(2 * box, 0.0, center=0.5 * box))],
+                                         args.threads)}
+    active = {}
     for fraction in (0.25, 0.5):
-        buffer_width = 0.1 * box
-        atomistic_width = fraction * box - buffer_width  # w > 0 over a width f·L (two buffers of 0.05 L... each)
-        atomistic_width = fraction * box - 2 * (0.5 * buffer_width)
-        geometry = SlabGeometry(atomistic_width, 0.5 * buffer_width, center=0.5 * box)
-        w = geometry.switching_weight(np.mod(positions[:, 0], box), box)
-        active = float(np.mean(w > 0))
+        # a slab whose w > 0 region (atomistic part plus two buffers of 0.05 L) is a fraction f of the box
+        buffer_width = 0.05 * box
+        geometry = SlabGeometry(fraction * box - 2 * buffer_width, buffer_width, center=0.5 * box)
+        active[fraction] = float(np.mean(geometry.switching_weight(np.mod(positions[:, 0], box), box) > 0))
         cells = int(round(box / 0.7))
         forces = [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, geometry=geometry),
                   native.buffer_force(np.zeros(101), geometry),
                   native.mpc_collision_force(box / cells, 30, 130 * unit.degree, 7, geometry=geometry,
                                              temperature=TEMPERATURE)]
-        t_c = time_per_step(*context(box, positions, velocities, forces, args.threads), args.steps, args.repeats)
-        print(f"coupled f = {fraction} (measured fraction with w > 0: {active:.3f}): {1e3 * t_c:.2f} ms/step, speedup "
-              f"over all-LJ NonbondedForce {t_nb / t_c:.2f}; target >= {0.8 / fraction:.1f}")
-
+        runs[f"coupled {fraction}"] = context(box, positions, velocities, forces, args.threads)
+    t = dict(zip(runs, time_per_step(list(runs.values()), args.steps, args.repeats)))
+    t_nb = t["nonbonded"]
+    print(f"pure LJ: NonbondedForce {1e3 * t_nb:.2f} ms/step; WeightedLJForce w=1 per particle "
+          f"{1e3 * t['weighted w=1']:.2f} ms/step (ratio {t['weighted w=1'] / t_nb:.2f}), w=1 from slab geometry "
+          f"{1e3 * t['weighted slab w=1']:.2f} ms/step (ratio {t['weighted slab w=1'] / t_nb:.2f}); target <= 1.5")
+    for fraction in (0.25, 0.5):
+        t_c = t[f"coupled {fraction}"]
+        print(f"coupled f = {fraction} (measured fraction with w > 0: {active[fraction]:.3f}): {1e3 * t_c:.2f} ms/step, "
+              f"speedup over all-LJ NonbondedForce {t_nb / t_c:.2f}; target >= {0.8 / fraction:.1f}")
 
 if __name__ == "__main__":
     main()
