@@ -6,7 +6,7 @@ from openmm import app, unit
 
 from . import builder
 from .driver import CouplingDriver, LJWeightSink
-from .reference.forces import BufferForce, weighted_lj_force
+from .reference.forces import BufferForce, plain_lj_force, weighted_lj_force
 from .thermoforce import read_table
 
 
@@ -69,7 +69,11 @@ class CoupledModel:
 
         self.lj_force = None
         sinks = []
-        if self.has_lj:
+        if self.fully_atomistic:
+            # w ≡ 1 for ever: plain OpenMM LJ (forces identical; the energy is not shifted at r_c).
+            self.lj_force = plain_lj_force(scene.lennard_jones, scene.n_particles)
+            self.system.addForce(self.lj_force)
+        elif self.has_lj:
             self.lj_force = weighted_lj_force(scene.lennard_jones, self.initial_weights)
             self.system.addForce(self.lj_force)
             if not self.weights_fixed:
@@ -99,6 +103,11 @@ class CoupledModel:
         if identity.mode == "position":
             return geometry.total_width > 0
         return identity.mode == "random_walk" or identity.weight > 0
+
+    @property
+    def fully_atomistic(self):
+        """Whether every particle has w = 1 for the whole run (no MPC anywhere)."""
+        return self.weights_fixed and not self.has_mpc
 
     @property
     def has_mpc(self):

@@ -41,6 +41,18 @@ def weighted_lj_force(lj, weights):
     return force
 
 
+def plain_lj_force(lj, n_particles):
+    """Stock NonbondedForce LJ for scenes with w ≡ 1: cut (not shifted) at r_c, no dispersion correction."""
+    force = openmm.NonbondedForce()
+    force.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
+    force.setCutoffDistance(lj.cutoff)
+    force.setUseDispersionCorrection(False)
+    for _ in range(n_particles):
+        force.addParticle(0.0, lj.sigma, lj.epsilon)
+    force.setName("LennardJones")
+    return force
+
+
 class BufferForce:
     """Tabulated force F(x) along x, acting only on particles strictly inside the buffers (0 < w < 1).
 
