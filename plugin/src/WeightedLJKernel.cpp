@@ -391,6 +391,18 @@ static inline double minImageAny(double d, double L, double invL) {
     return d - L * k;
 }
 
+// Appends to o the j in [jb, je) with |(a - r_j)|^2 < rl2 (branch-free); returns how many.
+__attribute__((noinline)) static size_t testRange(const double* __restrict X, const double* __restrict Y, const double* __restrict Z,
+                               int jb, int je, double ax, double ay, double az, double rl2, int* __restrict o) {
+    size_t cnt = 0;
+    for (int j = jb; j < je; ++j) {
+        const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
+        o[cnt] = j;
+        cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
+    }
+    return cnt;
+}
+
 struct alignas(64) ThreadAcc {
     double out[8];
     double maxDisp2;
@@ -687,46 +699,48 @@ struct WeightedLJKernel::Impl {
                         yy -= ny;
                         sy = box[1];
                     }
+                    // rows are stored in (z, y) order: a row before i's row holds only j < i
+                    const int rowIdx = zz * ny + yy;
+                    const int myRow = cz * ny + cy;
+                    if (rowIdx < myRow) continue;
                     int oxa = -2, oxb = 2;
                     while (oxa <= 0 && ryz + ex[oxa + 2] >= rl2) ++oxa;
                     while (oxb >= 0 && ryz + ex[oxb + 2] >= rl2) --oxb;
-                    const int row = (zz * ny + yy) * nx;
+                    const int row = rowIdx * nx;
                     const double ay = yi - sy, az = zi - sz;
+                    const int a0 = cx + oxa, b0 = cx + oxb;  // cell x range, unwrapped
                     // up to three contiguous segments: wrapped below 0, inside, wrapped above nx
-                    for (int seg = 0; seg < 3; ++seg) {
-                        int a = cx + oxa, b = cx + oxb;  // cell x range (unwrapped)
-                        double sx = 0.0;
-                        if (seg == 0) {
-                            if (a >= 0) continue;
-                            b = std::min(b, -1);
-                            a += nx;
-                            b += nx;
-                            sx = -box[0];
-                        } else if (seg == 1) {
-                            a = std::max(a, 0);
-                            b = std::min(b, nx - 1);
-                        } else {
-                            if (b < nx) continue;
-                            a = std::max(a, nx);
-                            a -= nx;
-                            b -= nx;
-                            sx = box[0];
+                    int segA[3], segB[3];
+                    double segS[3];
+                    int nseg = 0;
+                    if (a0 < 0) {
+                        segA[nseg] = a0 + nx;
+                        segB[nseg] = std::min(b0, -1) + nx;
+                        segS[nseg++] = -box[0];
+                    }
+                    {
+                        const int a = std::max(a0, 0), b = std::min(b0, nx - 1);
+                        if (a <= b) {
+                            segA[nseg] = a;
+                            segB[nseg] = b;
+                            segS[nseg++] = 0.0;
                         }
-                        if (a > b) continue;
-                        int jb = cellStart[row + a];
-                        const int je = cellStart[row + b + 1];
-                        if (je <= i + 1) continue;
-                        if (jb <= i) jb = i + 1;
+                    }
+                    if (b0 >= nx) {
+                        segA[nseg] = std::max(a0, nx) - nx;
+                        segB[nseg] = b0 - nx;
+                        segS[nseg++] = box[0];
+                    }
+                    for (int sg = 0; sg < nseg; ++sg) {
+                        int jb = cellStart[row + segA[sg]];
+                        const int je = cellStart[row + segB[sg] + 1];
+                        if (rowIdx == myRow) {
+                            if (je <= i + 1) continue;
+                            if (jb <= i) jb = i + 1;
+                        }
+                        if (jb >= je) continue;
                         if (out.size() < used + (size_t)(je - jb) + 4) out.resize(2 * (used + (je - jb)) + 64);
-                        int* o = out.data() + used;
-                        size_t cnt = 0;
-                        const double ax = xi - sx;
-                        for (int j = jb; j < je; ++j) {
-                            const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
-                            o[cnt] = j;
-                            cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
-                        }
-                        used += cnt;
+                        used += testRange(X, Y, Z, jb, je, xi - segS[sg], ay, az, rl2, out.data() + used);
                     }
                 }
             }
@@ -798,16 +812,8 @@ struct WeightedLJKernel::Impl {
                         if (je <= i + 1) continue;
                         if (jb <= i) jb = i + 1;
                         if (out.size() < used + (size_t)(je - jb) + 4) out.resize(2 * (used + (je - jb)) + 64);
-                        int* o = out.data() + used;
-                        size_t cnt = 0;
                         // image of cell cc next to i is at x_j + s, so r_ij = (x_i - s) - x_j
-                        const double ax = xi - sx, ay = yi - sy, az = zi - sz;
-                        for (int j = jb; j < je; ++j) {
-                            const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
-                            o[cnt] = j;
-                            cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
-                        }
-                        used += cnt;
+                        used += testRange(X, Y, Z, jb, je, xi - sx, yi - sy, zi - sz, rl2, out.data() + used);
                     }
                 }
             }
