@@ -26,7 +26,8 @@ try:
     from . import openmm_mpc_native as _native
 except ImportError as error:  # not built on this machine
     _native = None
-    _IMPORT_ERROR = error
+    _IMPORT_ERROR = ImportError(f"the compiled extension openmm_mpc.native._openmm_mpc_native is missing or does not "
+                                f"load (the optional native build failed or was skipped at install time): {error}")
 else:
     _IMPORT_ERROR = None
 
