@@ -134,23 +134,49 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             cs.momentum[k] += m * velocities[3 * i + k];
     };
     cellOfParticle.resize(n);
+    shiftedX.resize(n);
     sums.assign(numCells, CellSums());
-    {
-        shiftedX.resize(n);
-        parallel(pool, [&](int thread, int numThreads) {
-            int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+    // With T threads, thread t owns the cells [numCells t / T, numCells (t + 1) / T). Pass 1 sorts each
+    // chunk's particles by owner (in index order), so that every owner visits its particles in
+    // increasing index order: chunk 0's, then chunk 1's, ...
+    const int numLists = maxThreads * maxThreads;
+    if ((int) ownerLists.size() < numLists)
+        ownerLists.resize(numLists);
+    parallel(pool, [&](int thread, int numThreads) {
+        int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+        if (numThreads == 1) {
             for (int i = begin; i < end; i++)
                 cellOfParticle[i] = cellOf(i, shiftedX[i]);
-        });
-        parallel(pool, [&](int thread, int numThreads) {
-            const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
-            for (int i = 0; i < n; i++) {
-                const uint32_t c = cellOfParticle[i];
-                if (c >= c0 && c < c1)
-                    accumulate(sums[c], i, shiftedX[i]);
-            }
-        });
-    }
+            return;
+        }
+        std::vector<int>* lists = &ownerLists[thread * numThreads];
+        for (int t = 0; t < numThreads; t++)
+            lists[t].clear();
+        for (int i = begin; i < end; i++) {
+            const uint32_t c = cellOf(i, shiftedX[i]);
+            cellOfParticle[i] = c;
+            lists[(int) ((((int64_t) c + 1) * numThreads - 1) / numCells)].push_back(i);
+        }
+    });
+    // forEachOwned(thread, numThreads, f): f(i) for the particles in the thread's cells, in index order
+    auto forEachOwned = [&](int thread, int numThreads, const std::function<void(int)>& f) {
+        if (numThreads == 1) {
+            for (int i = 0; i < n; i++)
+                f(i);
+            return;
+        }
+        for (int chunk = 0; chunk < numThreads; chunk++)
+            for (int i : ownerLists[chunk * numThreads + thread])
+                f(i);
+    };
+    parallel(pool, [&](int thread, int numThreads) {
+        if (numThreads == 1) {
+            for (int i = 0; i < n; i++)
+                accumulate(sums[cellOfParticle[i]], i, shiftedX[i]);
+            return;
+        }
+        forEachOwned(thread, numThreads, [&](int i) { accumulate(sums[cellOfParticle[i]], i, shiftedX[i]); });
+    });
 
     // Pass 3 (cells): probability, acceptance, axis and centre-of-mass velocity of colliding cells.
     const double cosA = std::cos(params.rotationAngle), sinA = std::sin(params.rotationAngle);
@@ -196,20 +222,24 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
         // Pass 4 (cells owned by threads): kinetic energy of the rotated relative velocities.
         kinetic.assign(numCells, 0.0);
         rotated.resize(3 * (size_t) n);
+        auto kineticOf = [&](int i) {
+            const uint32_t c = cellOfParticle[i];
+            const CellRotation& rot = rotations[c];
+            if (rot.scale == 0.0)
+                return;
+            const double r[3] = {velocities[3 * i] - rot.vcm[0], velocities[3 * i + 1] - rot.vcm[1],
+                                 velocities[3 * i + 2] - rot.vcm[2]};
+            double* out = &rotated[3 * i];
+            rotateRelative(r, rot.axis, cosA, sinA, out);
+            kinetic[c] += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+        };
         parallel(pool, [&](int thread, int numThreads) {
-            const uint32_t c0 = (uint32_t) (numCells * thread / numThreads), c1 = (uint32_t) (numCells * (thread + 1) / numThreads);
-            const bool all = (numThreads == 1);
-            for (int i = 0; i < n; i++) {
-                const uint32_t c = cellOfParticle[i];
-                if ((!all && (c < c0 || c >= c1)) || rotations[c].scale == 0.0)
-                    continue;
-                const CellRotation& rot = rotations[c];
-                const double r[3] = {velocities[3 * i] - rot.vcm[0], velocities[3 * i + 1] - rot.vcm[1],
-                                     velocities[3 * i + 2] - rot.vcm[2]};
-                double* out = &rotated[3 * i];
-                rotateRelative(r, rot.axis, cosA, sinA, out);
-                kinetic[c] += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
+            if (numThreads == 1) {
+                for (int i = 0; i < n; i++)
+                    kineticOf(i);
+                return;
             }
+            forEachOwned(thread, numThreads, kineticOf);
         });
         // Pass 5 (cells): the MBS scale factor from a Gamma(3 (N_c - 1) / 2, kT) kinetic energy.
         parallel(pool, [&](int thread, int numThreads) {

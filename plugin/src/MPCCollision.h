@@ -52,6 +52,7 @@ private:
     std::vector<double> shiftedX, kinetic, rotated;
     std::vector<CellSums> sums;
     std::vector<CellRotation> rotations;
+    std::vector<std::vector<int> > ownerLists; ///< [chunk * T + owner]: particles of a chunk in the owner's cells
 };
 
 /** The grid shift of collision ``collisionIndex``: uniform in [0, a)^3, nm. */
