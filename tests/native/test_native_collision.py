@@ -155,3 +155,33 @@ def test_deserialized_force_collides_identically():
         results.append(state_arrays(context)[1])
     np.testing.assert_array_equal(results[0], results[1])
     assert not np.array_equal(results[0], velocities)
+
+
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_checkpoint_restart_continues_exactly(platform):
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=29)
+    force = native.collision_force(SRDCollision(0.7, 2, 130 * unit.degree, MBSThermostat(150.0)), SEED,
+                                   geometry=GEOMETRY)
+    context, integrator = make_context(make_system(masses, BOX, [force]), positions, velocities, platform=platform)
+    integrator.step(5)
+    checkpoint = context.createCheckpoint()
+    integrator.step(6)
+    first = state_arrays(context)
+    context.loadCheckpoint(checkpoint)
+    integrator.step(6)
+    second = state_arrays(context)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+    assert force.getLastCollisionStats(context)[0] == 5  # collisions 3, 4, 5 at step counts 6, 8, 10
+
+
+def test_works_with_langevin_middle():
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=31)
+    force = native.collision_force(SRDCollision(0.7, 1, 130 * unit.degree), SEED, weights=np.zeros(len(masses)))
+    system = make_system(masses, BOX, [force])
+    integrator = openmm.LangevinMiddleIntegrator(150.0, 0.1, 0.002)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("Reference"))
+    context.setPositions(positions)
+    context.setVelocities(velocities)
+    integrator.step(3)
+    assert force.getLastCollisionStats(context)[0] == 2
