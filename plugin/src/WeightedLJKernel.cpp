@@ -450,6 +450,11 @@ struct WeightedLJKernel::Impl {
     std::vector<int> tmpActive;   // scratch for rebuild
     std::vector<double> tmpPos;   // scratch for rebuild (3 per active)
     std::vector<double> wx, wy, wz;  // Na: wrapped positions at the last build (sorted order)
+    std::vector<std::vector<int>> tlExtra;  // per-thread scratch of phase A
+    std::vector<int> extraOrig;             // active particles not in the list (original index)
+    std::vector<double> extraPos;           // their x, y, z, w
+    int numExtra = 0, numLeavers = 0;
+    int maxExtras() const { return Na / 32 + 16; }
 
     Impl(double sigma_, double epsilon_, double cutoff_, double skin_, int nt)
         : sigma(sigma_), epsilon(epsilon_), cutoff(cutoff_), skin(skin_) {
@@ -479,6 +484,7 @@ struct WeightedLJKernel::Impl {
         acc.assign(nt, ThreadAcc());
         tlList.resize(nt);
         tlUsed.assign(nt, 0);
+        tlExtra.resize(nt);
         fbuf.clear();
         fbuf.resize(nt);
         part.assign(nt + 1, 0);
@@ -890,6 +896,110 @@ struct WeightedLJKernel::Impl {
         acc[t].out[7] = (double)pairs;
     }
 
+    // One pair, the same arithmetic as a lane of the SIMD loop. Adds the force on a to fa, on b to fb.
+    inline void pairScalar(const double* a, const double* b, double* fa, double* fbj, double* out, bool vir) const {
+        const double invL[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+        const double dx = minImageAny(a[0] - b[0], box[0], invL[0]);
+        const double dy = minImageAny(a[1] - b[1], box[1], invL[1]);
+        const double dz = minImageAny(a[2] - b[2], box[2], invL[2]);
+        double r2 = dx * dx + dy * dy + dz * dz;
+        if (!(r2 < rc2)) return;
+        r2 = r2 > tiny ? r2 : tiny;
+        const double inv = 1.0 / r2;
+        const double s2 = sig2 * inv;
+        const double s6 = s2 * s2 * s2;
+        const double ww = a[3] * b[3];
+        const double fs = ww * (s6 * (c48 * s6 - c24)) * inv;
+        out[0] += ww * (c4 * (s6 * (s6 - 1.0)) - uc);
+        const double fx = fs * dx, fy = fs * dy, fz = fs * dz;
+        fa[0] += fx;
+        fa[1] += fy;
+        fa[2] += fz;
+        fbj[0] -= fx;
+        fbj[1] -= fy;
+        fbj[2] -= fz;
+        if (vir) {
+            out[1] += fx * dx;
+            out[2] += fx * dy;
+            out[3] += fx * dz;
+            out[4] += fy * dy;
+            out[5] += fy * dz;
+            out[6] += fz * dz;
+        }
+    }
+
+    // Pairs of the extras with the listed particles (cell search around the extra's current
+    // position: listed particles are < skin/2 from where they were binned, and the stencil reaches
+    // cutoff + skin) and among themselves (all pairs).
+    void computeExtras(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights, double* fb,
+                       double* out, bool vir) {
+        const double invL[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+        const double rl2 = listRadius2();
+        const int nx = ncell[0], ny = ncell[1], nz = ncell[2];
+        const int span = cellMode == 2 ? 2 : 1;
+        const double* p4 = pos4.data();
+        extraPos.resize(4 * (size_t)numExtra);
+        for (int e = 0; e < numExtra; ++e) {
+            const int i = extraOrig[e];
+            extraPos[4 * e] = positions[i][0];
+            extraPos[4 * e + 1] = positions[i][1];
+            extraPos[4 * e + 2] = positions[i][2];
+            extraPos[4 * e + 3] = weights[i];
+        }
+        for (int e = 0; e < numExtra; ++e) {
+            const double* a = &extraPos[4 * e];
+            double* fa = fb + 4 * (size_t)(Na + 1 + e);
+            const double w3[3] = {wrap(a[0], box[0], invL[0]), wrap(a[1], box[1], invL[1]), wrap(a[2], box[2], invL[2])};
+            const int c = Na > 0 ? cellIndex(w3[0], w3[1], w3[2]) : 0;
+            const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
+            const int cc[3] = {cx, cy, cz};
+            // distinct cell offsets per edge (all cells if the grid is small)
+            int offs[3][5], noff[3];
+            double lb[3][5];  // squared lower bound of the distance along the edge
+            for (int d = 0; d < 3; ++d) {
+                const int nd = ncell[d];
+                const double h = box[d] / nd;
+                double lo = w3[d] - cc[d] * h;
+                lo = lo < 0.0 ? 0.0 : (lo > h ? h : lo);
+                const double hi = h - lo;
+                noff[d] = 0;
+                if (nd >= 2 * span + 1) {
+                    for (int o = -span; o <= span; ++o) {
+                        offs[d][noff[d]] = o;
+                        double g = 0.0;
+                        if (o > 0) g = hi + (o - 1) * h;
+                        if (o < 0) g = lo + (-o - 1) * h;
+                        lb[d][noff[d]++] = g * g;
+                    }
+                } else {
+                    for (int o = 0; o < nd; ++o) {
+                        offs[d][noff[d]] = o - cc[d];
+                        lb[d][noff[d]++] = 0.0;
+                    }
+                }
+            }
+            if (Na > 0) {
+                for (int a2 = 0; a2 < noff[2]; ++a2) {
+                    if (lb[2][a2] >= rl2) continue;
+                    const int zz = ((cz + offs[2][a2]) % nz + nz) % nz;
+                    for (int b2 = 0; b2 < noff[1]; ++b2) {
+                        if (lb[2][a2] + lb[1][b2] >= rl2) continue;
+                        const int yy = ((cy + offs[1][b2]) % ny + ny) % ny;
+                        for (int e2 = 0; e2 < noff[0]; ++e2) {
+                            if (lb[2][a2] + lb[1][b2] + lb[0][e2] >= rl2) continue;
+                            const int xx = ((cx + offs[0][e2]) % nx + nx) % nx;
+                            const int cell = (zz * ny + yy) * nx + xx;
+                            for (int j = cellStart[cell]; j < cellStart[cell + 1]; ++j)
+                                pairScalar(a, p4 + 4 * (size_t)j, fa, fb + 4 * (size_t)j, out, vir);
+                        }
+                    }
+                }
+            }
+            for (int e2 = 0; e2 < e; ++e2)
+                pairScalar(a, &extraPos[4 * e2], fa, fb + 4 * (size_t)(Na + 1 + e2), out, vir);
+        }
+    }
+
     // --------------------------------------------------------------------------------------------
     double compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
                    const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial) {
@@ -909,18 +1019,25 @@ struct WeightedLJKernel::Impl {
         bool need = !valid || n != N || boxLengths[0] != box[0] || boxLengths[1] != box[1] || boxLengths[2] != box[2];
         const double invL[3] = {1.0 / boxLengths[0], 1.0 / boxLengths[1], 1.0 / boxLengths[2]};
 
-        // Phase A: validate, detect active-set changes, refresh positions/weights, max displacement.
+        // Phase A: validate, refresh positions/weights of listed particles, max displacement, and
+        // collect the active-set changes since the last build:
+        //   "leavers" (listed, now w == 0) keep their slot with weight 0 and their last position, so
+        //     their list pairs contribute exactly zero; their force entries are not touched;
+        //   "extras" (active now, not listed) get their pairs from a cell search at every call.
+        // Many changes trigger a rebuild instead.
         for (int t = 0; t < numThreads; ++t) {
             acc[t].changed = 0;
             acc[t].invalidWeight = 0;
             acc[t].invalidPos = 0;
             acc[t].maxDisp2 = 0.0;
+            tlExtra[t].clear();
         }
         const bool haveList = !need;
         auto phaseA = [&](int t) {
             const int i0 = (int)((long long)n * t / numThreads), i1 = (int)((long long)n * (t + 1) / numThreads);
-            int changed = 0, badW = 0, badP = 0;
+            int leavers = 0, badW = 0, badP = 0;
             double md2 = 0.0;
+            std::vector<int>& ext = tlExtra[t];
             const double L0 = boxLengths[0], L1 = boxLengths[1], L2 = boxLengths[2];
             for (int i = i0; i < i1; ++i) {
                 const double w = weights[i];
@@ -935,7 +1052,7 @@ struct WeightedLJKernel::Impl {
                     if (!haveList) continue;
                     const int s = slot[i];
                     if (s < 0) {
-                        changed = 1;
+                        ext.push_back(i);  // capacity is kept between calls
                         continue;
                     }
                     double* p = &pos4[4 * (size_t)s];
@@ -949,26 +1066,32 @@ struct WeightedLJKernel::Impl {
                     const double dz = minImageAny(p[2] - q[2], L2, invL[2]);
                     md2 = std::max(md2, dx * dx + dy * dy + dz * dz);
                 } else if (haveList && slot[i] >= 0) {
-                    changed = 1;
+                    pos4[4 * (size_t)slot[i] + 3] = 0.0;
+                    ++leavers;
                 }
             }
-            acc[t].changed = changed;
+            acc[t].changed = leavers;
             acc[t].invalidWeight = badW;
             acc[t].invalidPos = badP;
             acc[t].maxDisp2 = md2;
         };
         pool->run(phaseA);
         double md2 = 0.0;
+        int leavers = 0;
+        extraOrig.clear();
         for (int t = 0; t < numThreads; ++t) {
             if (acc[t].invalidWeight)
                 throw std::invalid_argument("WeightedLJKernel::compute: weights must lie in [0, 1]");
             if (acc[t].invalidPos)
                 throw std::invalid_argument("WeightedLJKernel::compute: non-finite position of an active particle");
-            if (acc[t].changed) need = true;
+            leavers += acc[t].changed;
             md2 = std::max(md2, acc[t].maxDisp2);
+            extraOrig.insert(extraOrig.end(), tlExtra[t].begin(), tlExtra[t].end());
         }
         const double half = 0.5 * skin;
         if (md2 > half * half) need = true;
+        const int E = (int)extraOrig.size();
+        if (E > maxExtras() || leavers > Na / 4 + 16) need = true;
         if (need) {
             valid = false;
             box[0] = boxLengths[0];
@@ -977,12 +1100,17 @@ struct WeightedLJKernel::Impl {
             rebuild(positions, weights);
             listPairs = 0;
             for (int t = 0; t < numThreads; ++t) listPairs += (long long)acc[t].out[7];
+            extraOrig.clear();
+            leavers = 0;
         }
-
-        if (Na < 2) {
+        numExtra = (int)extraOrig.size();
+        numLeavers = leavers;
+        if (Na + numExtra == 0) {
             if (virial) std::fill(virial, virial + 9, 0.0);
             return 0.0;
         }
+        const int nslots = Na + 1 + numExtra;  // sorted particles, dummy, extras
+        fbuf[0].reserve(4 * (size_t)nslots);
 
         // Phase B: pair forces into per-thread buffers.
         PairArgs pa;
@@ -1007,7 +1135,8 @@ struct WeightedLJKernel::Impl {
         auto phaseB = [&](int t) {
             double* fb = fbuf[t].data();
             const int b = part[t];
-            std::memset(fb + 4 * (size_t)b, 0, 4 * sizeof(double) * (size_t)(Na + 1 - b));
+            const int e = (t == 0) ? nslots : Na + 1;
+            std::memset(fb + 4 * (size_t)b, 0, 4 * sizeof(double) * (size_t)(e - b));
             double* out = acc[t].out;
             for (int q = 0; q < 7; ++q) out[q] = 0.0;
 #ifdef WLJ_X86
@@ -1019,10 +1148,18 @@ struct WeightedLJKernel::Impl {
         };
         pool->run(phaseB);
 
-        // Phase C: reduce buffers in thread order and add into the caller's forces.
+        // Extras (entered the active set since the last build): cell search, on the caller thread,
+        // into thread 0's buffer (slots Na+1+e).
+        double extraOut[7] = {0, 0, 0, 0, 0, 0, 0};
+        if (numExtra > 0) computeExtras(positions, weights, fbuf[0].data(), extraOut, vir);
+
+        // Phase C: reduce buffers in thread order and add into the caller's forces; listed particles
+        // with w == 0 now (leavers) are skipped, their contributions are exactly zero anyway.
         auto phaseC = [&](int t) {
             const int k0 = (int)((long long)Na * t / numThreads), k1 = (int)((long long)Na * (t + 1) / numThreads);
             for (int k = k0; k < k1; ++k) {
+                const int i = orig[k];
+                if (numLeavers > 0 && weights[i] == 0.0) continue;
                 double fx = 0.0, fy = 0.0, fz = 0.0;
                 for (int s = 0; s < numThreads && part[s] <= k; ++s) {
                     const double* f = fbuf[s].data() + 4 * (size_t)k;
@@ -1030,13 +1167,23 @@ struct WeightedLJKernel::Impl {
                     fy += f[1];
                     fz += f[2];
                 }
-                OpenMM::Vec3& F = forces[orig[k]];
+                OpenMM::Vec3& F = forces[i];
                 F[0] += fx;
                 F[1] += fy;
                 F[2] += fz;
             }
         };
         pool->run(phaseC);
+        for (int e = 0; e < numExtra; ++e) {
+            const double* f = fbuf[0].data() + 4 * (size_t)(Na + 1 + e);
+            OpenMM::Vec3& F = forces[extraOrig[e]];
+            F[0] += f[0];
+            F[1] += f[1];
+            F[2] += f[2];
+        }
+        acc[0].out[0] += extraOut[0];
+        if (vir)
+            for (int q = 1; q < 7; ++q) acc[0].out[q] += extraOut[q];
 
         double energy = 0.0;
         double v[6] = {0, 0, 0, 0, 0, 0};
@@ -1076,7 +1223,8 @@ double WeightedLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, con
 void WeightedLJKernel::setNumThreads(int numThreads) { impl->setThreads(numThreads); impl->valid = false; }
 int WeightedLJKernel::getNumThreads() const { return impl->numThreads; }
 long long WeightedLJKernel::getNumRebuilds() const { return impl->rebuilds; }
-int WeightedLJKernel::getNumActive() const { return impl->Na; }
+int WeightedLJKernel::getNumActive() const { return impl->Na - impl->numLeavers + impl->numExtra; }
+int WeightedLJKernel::getNumUnlisted() const { return impl->numExtra; }
 long long WeightedLJKernel::getNumListPairs() const { return impl->listPairs; }
 int WeightedLJKernel::getCellMode() const { return impl->cellMode; }
 void WeightedLJKernel::forceRebuild() { impl->valid = false; }

@@ -18,12 +18,17 @@
  *
  * The neighbour list is rebuilt when
  *   - it was never built, or N or the number of threads changed,
- *   - the set of active particles (w > 0) changed,
+ *   - the set of active particles (w > 0) changed by more than a few particles (more than
+ *     Na/32 + 16 joined, or more than Na/4 + 16 left, Na = active count at the last build),
  *   - the box edge lengths changed (exact comparison),
  *   - any active particle moved by more than skin/2 (minimum-image displacement, so re-wrapping
  *     of positions by the caller does not trigger a rebuild) since the last build,
  *   - forceRebuild() was called.
- * Weights may change freely between calls without a rebuild as long as the active set is kept.
+ * Weights may change freely between calls without a rebuild. Small changes of the active set, as
+ * happen at every step when particles cross the edge of a w > 0 slab, do not rebuild either:
+ * a particle whose w dropped to 0 keeps its list entries with weight 0 (they contribute exactly
+ * zero, its force entry is not touched) until the next build; a particle that became active is
+ * handled by a cell search at every call until the next build (exact, same formula).
  *
  * Thread safety: one instance must not be used by two threads at the same time (compute() uses
  * internal scratch state); separate instances are independent.
@@ -70,8 +75,11 @@ public:
     // ---- diagnostics (cheap, for tests and benchmarks) ----
     /** Number of neighbour-list builds so far. */
     long long getNumRebuilds() const;
-    /** Number of active particles at the last list build. */
+    /** Number of active particles (w > 0) at the last call. */
     int getNumActive() const;
+    /** Active particles at the last call that joined the active set after the last list build
+        (handled by a per-call cell search until the next build). */
+    int getNumUnlisted() const;
     /** Number of (i<j) pairs in the current Verlet list (without SIMD padding). */
     long long getNumListPairs() const;
     /** Cell-list variant of the last build: 2 = cells >= (rc+skin)/2 with a pruned 5x5x5 stencil,

@@ -393,12 +393,25 @@ static void testRebuildLogic() {
     w[5] = 0.3;  // weight change, same active set
     k.compute(x, w, L, f, nullptr);
     CHECK(k.getNumRebuilds() == 2, "weight change with same active set rebuilt");
-    w[5] = 0.0;
+    w[5] = 0.0;  // one particle leaves: no rebuild
     k.compute(x, w, L, f, nullptr);
-    CHECK(k.getNumRebuilds() == 3, "active-set change did not rebuild");
+    CHECK(k.getNumRebuilds() == 2, "a single leaver rebuilt the list");
+    CHECK(k.getNumActive() == n - 1, "active count after a leaver");
+    w[5] = 0.7;  // and comes back (still listed)
+    k.compute(x, w, L, f, nullptr);
+    CHECK(k.getNumRebuilds() == 2 && k.getNumUnlisted() == 0, "a returning leaver");
+    for (int i = 0; i < 150; ++i) w[i] = 0.0;  // 150 of 400 leave: > Na/4 + 16 -> rebuild
+    k.compute(x, w, L, f, nullptr);
+    CHECK(k.getNumRebuilds() == 3, "many leavers did not rebuild");
+    w[0] = 1.0;  // one joins: handled without rebuild
+    k.compute(x, w, L, f, nullptr);
+    CHECK(k.getNumRebuilds() == 3 && k.getNumUnlisted() == 1, "a single new active particle");
+    for (int i = 1; i < 60; ++i) w[i] = 0.5;  // 60 join: > Na/32 + 16 -> rebuild
+    k.compute(x, w, L, f, nullptr);
+    CHECK(k.getNumRebuilds() == 4 && k.getNumUnlisted() == 0, "many new active particles did not rebuild");
     k.forceRebuild();
     k.compute(x, w, L, f, nullptr);
-    CHECK(k.getNumRebuilds() == 4, "forceRebuild");
+    CHECK(k.getNumRebuilds() == 5, "forceRebuild");
     // skin = 0 still exact (rebuild on any move)
     WeightedLJKernel k0(p.sigma, p.eps, p.rc, 0.0, 2);
     std::vector<Vec3> f0(n);
@@ -425,6 +438,77 @@ static void testAccumulateAndNullVirial() {
     CHECK(er.force <= TOL, "forces are not accumulated: %.3e", er.force);
     CHECK(e1 == e2, "energy differs between identical calls");
     std::printf("%-34s ok (dF=%.2e)\n", "accumulation, virial == nullptr", er.force);
+}
+
+
+// Slab geometry: w(x) recomputed from the positions at every step (cos^2 buffer), so particles join
+// and leave the active set all the time; every step checked against brute force; a leaver with a
+// non-finite position must not matter.
+static void testSlabCrossing(int threads) {
+    Params p;
+    Vec3 L(4.2, 3.6, 3.6);
+    const int n = 1100;
+    std::mt19937_64 rng(321 + threads);
+    std::vector<Vec3> x = randomConfig(n, L, 0.85 * p.sigma, rng);
+    scramble(x, L, rng);
+    WeightedLJKernel k(p.sigma, p.eps, p.rc, p.skin, threads);
+    std::normal_distribution<double> g(0.0, 0.004 / std::sqrt(3.0));
+    const double xc = 0.5 * L[0], dat = 1.0, dhy = 0.6;
+    auto weight = [&](double xx) {
+        double d = xx - xc;
+        d -= L[0] * std::round(d / L[0]);
+        const double s = std::fabs(d);
+        if (s < dat / 2) return 1.0;
+        if (s < dat / 2 + dhy) {
+            const double c = std::cos(M_PI * (s - dat / 2) / (2 * dhy));
+            return c * c;
+        }
+        return 0.0;
+    };
+    Err worst;
+    int maxUnlisted = 0, stepsWithUnlisted = 0, steps = 150;
+    const long long r0 = k.getNumRebuilds();
+    bool zeroOk = true;
+    for (int s = 0; s < steps; ++s) {
+        for (int i = 0; i < n; ++i)
+            for (int a = 0; a < 3; ++a) x[i][a] += g(rng);
+        // drift the whole slab content along x so that many particles cross the buffer edges
+        for (int i = 0; i < n; ++i) x[i][0] += 0.002;
+        std::vector<double> w(n);
+        for (int i = 0; i < n; ++i) w[i] = weight(x[i][0]);
+        std::vector<Vec3> xin = x;
+        if (s == 60)  // an inactive particle (maybe a leaver) with a NaN position
+            for (int i = 0; i < n; ++i)
+                if (w[i] == 0) {
+                    xin[i] = Vec3(NAN, NAN, NAN);
+                    break;
+                }
+        std::vector<Vec3> f(n);
+        double vir[9];
+        double e = k.compute(xin, w, L, f, vir);
+        maxUnlisted = std::max(maxUnlisted, k.getNumUnlisted());
+        if (k.getNumUnlisted() > 0) stepsWithUnlisted++;
+        std::vector<Vec3> xref = x;
+        Result ref = brute(xref, w, L, p);
+        Err er = compare(ref, f, e, vir);
+        for (int i = 0; i < n; ++i)
+            if (w[i] == 0 && !(f[i] == Vec3())) zeroOk = false;
+        worst.force = std::max(worst.force, er.force);
+        worst.forceRel = std::max(worst.forceRel, er.forceRel);
+        worst.energy = std::max(worst.energy, er.energy);
+        worst.virial = std::max(worst.virial, er.virial);
+        char what[64];
+        std::snprintf(what, sizeof(what), "slab step %d", s);
+        checkErr(er, what);
+    }
+    const long long rebuilds = k.getNumRebuilds() - r0;
+    std::printf("%-34s threads=%d steps=%d rebuilds=%lld steps with unlisted=%d (max %d)  worst dF=%.2e "
+                "dFrel=%.2e dU=%.2e dW=%.2e\n",
+                "slab w(x), particles crossing", threads, steps, rebuilds, stepsWithUnlisted, maxUnlisted,
+                worst.force, worst.forceRel, worst.energy, worst.virial);
+    CHECK(zeroOk, "slab: w = 0 particle got a force");
+    CHECK(stepsWithUnlisted > steps / 4, "slab test did not exercise unlisted particles (%d)", stepsWithUnlisted);
+    CHECK(rebuilds < steps / 3, "slab: too many rebuilds (%lld)", rebuilds);
 }
 
 template <class F>
@@ -531,6 +615,8 @@ int main(int argc, char** argv) {
     testAccumulateAndNullVirial();
     testTrajectory(1);
     testTrajectory(2);
+    testSlabCrossing(1);
+    testSlabCrossing(2);
     testErrors();
     std::printf("\n%d checks, %d failures\n", checks, failures);
     if (failures) {
