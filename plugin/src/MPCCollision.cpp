@@ -3,6 +3,7 @@
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ThreadPool.h"
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <functional>
 #include <string>
@@ -87,9 +88,9 @@ inline void rotateRelative(const double r[3], const double axis[3], double cosA,
 // The work is organised in passes over the particles in index order, with all random access going
 // to per-cell arrays (small enough to stay in cache), so no particle data is gathered by cell.
 // Per-cell sums run over the particles in increasing index order, as NumPy's bincount does, so the
-// sums round identically. With threads, each thread owns a range of cells for the sums (and scans
-// all particles), and a range of particles for the per-particle updates: the result does not
-// depend on the number of threads.
+// sums round identically. With threads, each thread owns a range of cells for the sums (and visits
+// the particles in them in index order), and a range of particles for the per-particle updates:
+// the result does not depend on the number of threads.
 CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const double* positions, double* velocities,
                                     const double* masses, const double* weights, const double box[3],
                                     long long collisionIndex, OpenMM::ThreadPool* pool) {
@@ -115,10 +116,15 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
 
     // Pass 1 (particles): cell of each particle on the shifted grid (and its shifted x).
     // Pass 2 (cells owned by threads, particles scanned in order): counts, mass, x or w sums, momentum.
+    std::atomic<bool> nonFinite(false);
     auto cellOf = [&](int i, double& x) -> uint32_t {
         int64_t index[3];
         for (int k = 0; k < 3; k++) {
             double s = numpyMod(positions[3 * i + k] + shift[k], box[k]);
+            if (!(s >= 0.0 && s <= box[k])) { // NaN or infinite position
+                nonFinite = true;
+                s = 0.0;
+            }
             if (k == 0)
                 x = s;
             index[k] = std::min((int64_t) (s / a), cells[k] - 1);
@@ -158,6 +164,8 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             lists[(int) ((((int64_t) c + 1) * numThreads - 1) / numCells)].push_back(i);
         }
     });
+    if (nonFinite)
+        throw OpenMM::OpenMMException("MPCCollisionForce: a particle position is not finite");
     // forEachOwned(thread, numThreads, f): f(i) for the particles in the thread's cells, in index order
     auto forEachOwned = [&](int thread, int numThreads, const std::function<void(int)>& f) {
         if (numThreads == 1) {
