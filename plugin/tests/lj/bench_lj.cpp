@@ -67,9 +67,24 @@ struct Timing {
     int active;
 };
 
-static Timing run(const std::vector<Vec3>& x0, const std::vector<double>& w, double L, double skin, int threads,
-                  int calls, bool virial, unsigned seed) {
+// slab weight function of the coupled box (atomistic width L/8, cos^2 hybrid layers L/16 wide), ~25% w > 0
+static double slabWeight(double x, double L) {
+    const double xc = 0.5 * L, dat = L / 8, dhy = L / 16;
+    double d = x - xc;
+    d -= L * std::round(d / L);
+    const double s = std::fabs(d);
+    if (s < dat / 2) return 1.0;
+    if (s < dat / 2 + dhy) {
+        const double c = std::cos(M_PI * (s - dat / 2) / (2 * dhy));
+        return c * c;
+    }
+    return 0.0;
+}
+
+static Timing run(const std::vector<Vec3>& x0, const std::vector<double>& w0, double L, double skin, int threads,
+                  int calls, bool virial, bool slabUpdate, unsigned seed) {
     std::vector<Vec3> x = x0;
+    std::vector<double> w = w0;
     const int n = (int)x.size();
     std::mt19937_64 rng(seed);
     std::normal_distribution<double> g(0.0, 0.005 / std::sqrt(3.0));
@@ -84,6 +99,8 @@ static Timing run(const std::vector<Vec3>& x0, const std::vector<double>& w, dou
     double total = 0;
     for (int c = 0; c < calls; ++c) {
         for (int i = 0; i < n; ++i) x[i] += Vec3(g(rng), g(rng), g(rng));  // not timed
+        if (slabUpdate)
+            for (int i = 0; i < n; ++i) w[i] = slabWeight(x[i][0], L);  // not timed
         std::fill(f.begin(), f.end(), Vec3());
         auto a = std::chrono::steady_clock::now();
         k.compute(x, w, box, f, virial ? vir : nullptr);
@@ -176,6 +193,7 @@ int main(int argc, char** argv) {
         const char* name;
         std::vector<double> w;
         bool virial;
+        bool slabUpdate = false;
     };
     std::vector<Case> cases;
     cases.push_back({"w = 1 (all active)", std::vector<double>(n, 1.0), false});
@@ -193,19 +211,11 @@ int main(int argc, char** argv) {
         cases.push_back({"25% active (slab x < L/4)", w, false});
     }
     {
-        // coupled-box-like slab: atomistic width L/8, hybrid width L/16 each side (cos^2), ~25% w > 0
         std::vector<double> w(n, 0.0);
-        const double xc = 0.5 * L, dat = L / 8, dhy = L / 16;
-        for (int i = 0; i < n; ++i) {
-            const double s = std::fabs(x[i][0] - xc);
-            if (s < dat / 2)
-                w[i] = 1.0;
-            else if (s < dat / 2 + dhy) {
-                const double c = std::cos(M_PI * (s - dat / 2) / (2 * dhy));
-                w[i] = c * c;
-            }
-        }
+        for (int i = 0; i < n; ++i) w[i] = slabWeight(x[i][0], L);
         cases.push_back({"slab w(x): 1/8 atomistic + 2x1/16 hybrid", w, false});
+        cases.push_back({"slab w(x) recomputed every call (crossing)", w, false, true});
+        cases.push_back({"  the same, with virial", w, true, true});
     }
 
     for (size_t ci = 0; ci < cases.size(); ++ci) {
@@ -216,7 +226,7 @@ int main(int argc, char** argv) {
             Timing last{};
             long long reb = 0;
             for (int r = 0; r < repeats; ++r) {
-                Timing t = run(x, c.w, L, skin, threads, calls, c.virial, 100 + r);
+                Timing t = run(x, c.w, L, skin, threads, calls, c.virial, c.slabUpdate, 100 + r);
                 ms.push_back(t.msPerCall);
                 first.push_back(t.msFirst);
                 reb += t.rebuilds;
