@@ -2,6 +2,7 @@
 #   make -C plugin/tests/lj test      # correctness tests (brute force comparison)
 #   make -C plugin/tests/lj bench     # C++ benchmark, N = 32,000
 #   make -C plugin/tests/lj bench-all # C++ benchmark + OpenMM NonbondedForce (CPU, 2 threads) on the same configuration
+#   make -C plugin/tests/lj bench-vs-openmm  # kernel and NonbondedForce interleaved in one process (ratio)
 OPENMM ?= /work/venv/lib/python3.11/site-packages/OpenMM.libs
 PYTHON ?= /work/venv/bin/python
 CXX ?= g++
@@ -32,6 +33,14 @@ test: $(BUILD)/test_lj
 	OPENMM_MPC_LJ_NO_AVX2=1 ./$(BUILD)/test_lj --dump $(BUILD)/dump_sse2.bin
 	cmp $(BUILD)/dump_default.bin $(BUILD)/dump_sse2.bin && echo "AVX2 and SSE2 pair loops agree bitwise"
 
+# interleaved kernel vs OpenMM NonbondedForce in one C++ process (links libOpenMM of the wheel)
+$(BUILD)/bench_vs_openmm: bench_vs_openmm.cpp $(BUILD)/WeightedLJKernel.o $(SRC)/WeightedLJKernel.h
+	$(CXX) $(CXXFLAGS) $(INC) -DWLJ_OPENMM_PLUGIN_DIR='"$(OPENMM)/lib/plugins"' bench_vs_openmm.cpp $(BUILD)/WeightedLJKernel.o -o $@ \
+	    -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
+
+bench-vs-openmm: $(BUILD)/bench_vs_openmm
+	./$(BUILD)/bench_vs_openmm
+
 bench: $(BUILD)/bench_lj
 	./$(BUILD)/bench_lj
 
@@ -42,4 +51,4 @@ bench-all: $(BUILD)/bench_lj
 clean:
 	rm -rf $(BUILD)
 
-.PHONY: all test bench bench-all clean
+.PHONY: all test bench bench-all bench-vs-openmm clean
