@@ -17,6 +17,12 @@
 
 #include "WeightedLJKernel.h"
 
+// The 32-byte vector helpers below are static and always inlined, so no vector crosses a call ABI;
+// silence GCC's note about the AVX calling convention in the baseline build.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -190,10 +196,10 @@ static inline __attribute__((always_inline)) v4d load4(const double* p) {
     return r;
 }
 
-static inline __attribute__((always_inline)) void store4(double* p, v4d v) { std::memcpy(p, &v, sizeof(v)); }
+static inline __attribute__((always_inline)) void store4(double* p, const v4d& v) { std::memcpy(p, &v, sizeof(v)); }
 
 // 4x4 transpose of rows r0..r3 into columns c0..c3.
-static inline __attribute__((always_inline)) void transpose4(v4d r0, v4d r1, v4d r2, v4d r3, v4d& c0, v4d& c1,
+static inline __attribute__((always_inline)) void transpose4(const v4d& r0, const v4d& r1, const v4d& r2, const v4d& r3, v4d& c0, v4d& c1,
                                                              v4d& c2, v4d& c3) {
     const v4l m0{0, 4, 2, 6}, m1{1, 5, 3, 7}, lo{0, 1, 4, 5}, hi{2, 3, 6, 7};
     v4d t0 = __builtin_shuffle(r0, r1, m0);  // a0 b0 a2 b2
@@ -208,12 +214,12 @@ static inline __attribute__((always_inline)) void transpose4(v4d r0, v4d r1, v4d
 
 // d - L * rint(d / L) with round-half-even via the 1.5*2^52 trick (exact for |d/L| < 2^51; identical
 // in the AVX2 and SSE2 builds, and equal to std::nearbyint in the default rounding mode).
-static inline __attribute__((always_inline)) v4d minImage(v4d d, v4d L, v4d invL, v4d magic) {
+static inline __attribute__((always_inline)) v4d minImage(const v4d& d, const v4d& L, const v4d& invL, const v4d& magic) {
     v4d k = (d * invL + magic) - magic;
     return d - L * k;
 }
 
-static inline __attribute__((always_inline)) double hsum(v4d v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+static inline __attribute__((always_inline)) double hsum(const v4d& v) { return (v[0] + v[1]) + (v[2] + v[3]); }
 
 // Gather of 4 particle rows (x, y, z, w) into columns, and scatter-subtract of 4 force rows.
 // Generic version (any target; lowered to SSE2 in the baseline build).
@@ -223,8 +229,8 @@ struct GSGeneric {
         transpose4(load4(pos + 4 * (size_t)j0), load4(pos + 4 * (size_t)j1), load4(pos + 4 * (size_t)j2),
                    load4(pos + 4 * (size_t)j3), X, Y, Z, W);
     }
-    static inline __attribute__((always_inline)) void scatterSub(double* fb, int j0, int j1, int j2, int j3, v4d fx,
-                                                                 v4d fy, v4d fz) {
+    static inline __attribute__((always_inline)) void scatterSub(double* fb, int j0, int j1, int j2, int j3, const v4d& fx,
+                                                                 const v4d& fy, const v4d& fz) {
         v4d q0, q1, q2, q3;
         transpose4(fx, fy, fz, splat(0.0), q0, q1, q2, q3);
         double* p0 = fb + 4 * (size_t)j0;
@@ -258,7 +264,7 @@ struct GSAVX {
         W = (v4d)_mm256_unpackhi_pd(C, D);
     }
     static inline __attribute__((target("avx2"))) void scatterSub(double* fb, int j0, int j1, int j2,
-                                                                               int j3, v4d fx, v4d fy, v4d fz) {
+                                                                               int j3, const v4d& fx, const v4d& fy, const v4d& fz) {
         const __m256d P = _mm256_unpacklo_pd((__m256d)fx, (__m256d)fy);  // fx0 fy0 | fx2 fy2
         const __m256d Q = _mm256_unpackhi_pd((__m256d)fx, (__m256d)fy);  // fx1 fy1 | fx3 fy3
         const __m256d R = _mm256_unpacklo_pd((__m256d)fz, _mm256_setzero_pd());  // fz0 0 | fz2 0
