@@ -397,11 +397,27 @@ static inline double minImageAny(double d, double L, double invL) {
     return d - L * k;
 }
 
-// Appends to o the j in [jb, je) with |(a - r_j)|^2 < rl2 (branch-free); returns how many.
-__attribute__((noinline)) static size_t testRange(const double* __restrict X, const double* __restrict Y, const double* __restrict Z,
-                               int jb, int je, double ax, double ay, double az, double rl2, int* __restrict o) {
+// Appends to o the j in [jb, je) with |(a - r_j)|^2 < rl2 (branch-free, 4 candidates at a time);
+// returns how many. o must have room for je - jb entries.
+__attribute__((noinline)) static size_t testRange(const double* __restrict X, const double* __restrict Y,
+                                                  const double* __restrict Z, int jb, int je, double ax, double ay,
+                                                  double az, double rl2, int* __restrict o) {
     size_t cnt = 0;
-    for (int j = jb; j < je; ++j) {
+    int j = jb;
+    const v4d axv = splat(ax), ayv = splat(ay), azv = splat(az), rlv = splat(rl2);
+    for (; j + 4 <= je; j += 4) {
+        const v4d dx = axv - load4(X + j), dy = ayv - load4(Y + j), dz = azv - load4(Z + j);
+        const v4l m = (dx * dx + dy * dy + dz * dz) < rlv;  // -1 where inside
+        o[cnt] = j;
+        cnt -= (size_t)m[0];
+        o[cnt] = j + 1;
+        cnt -= (size_t)m[1];
+        o[cnt] = j + 2;
+        cnt -= (size_t)m[2];
+        o[cnt] = j + 3;
+        cnt -= (size_t)m[3];
+    }
+    for (; j < je; ++j) {
         const double dx = ax - X[j], dy = ay - Y[j], dz = az - Z[j];
         o[cnt] = j;
         cnt += (dx * dx + dy * dy + dz * dz < rl2) ? 1 : 0;
