@@ -1,18 +1,22 @@
 /*
  * Weighted Lennard-Jones kernel: see WeightedLJKernel.h for the contract.
  *
- * Data layout (all in "sorted" order, i.e. active particles sorted by cell at the last build):
- *   pos4[4k..4k+3]  = x, y, z (as given, not wrapped) and weight w of sorted particle k (k < Na); slot Na is a
- *                     dummy particle (position 0, weight 0) that pads the neighbour lists to a
- *                     multiple of 4, so that every SIMD group is full.
+ * Data layout (all in "sorted" order, i.e. the particles active at the last build, sorted by cell):
+ *   pos4[4k..4k+3]  = x, y, z (as given by the caller, not wrapped) and weight w of sorted particle
+ *                     k < Na; slot Na is a dummy particle (position 0, weight 0) that pads each
+ *                     neighbour list to a multiple of 4, so that every SIMD group is full.
  *   ref4            = positions at the last build (displacement test, minimum image).
- * Pair separations are r_i - r_j - L rint((r_i - r_j)/L) from the caller's (unwrapped) coordinates,
- * i.e. the same arithmetic as a brute-force minimum-image loop; wrapped coordinates are only used
- * to assign cells at a list build.
- *   nbStart/nbList  = CSR half list: for sorted i, the j > i with |r_ij| < cutoff + skin.
- *   fbuf[t]         = per-thread force buffer (4 doubles per particle, incl. the dummy slot).
- * Thread t computes the pair forces of i in [part[t], part[t+1]) (ranges balanced by pair count),
- * so it only writes buffer entries >= part[t]; the reduction sums the buffers in thread order.
+ *   wx, wy, wz      = wrapped positions at the last build (cell assignment and list build only).
+ *   nbStart/nbList  = CSR half list: for sorted i, the j > i with |r_ij| < (cutoff + skin)(1 + 1e-10).
+ *   fbuf[t]         = per-thread force buffer (4 doubles per slot: sorted particles, dummy, and in
+ *                     thread 0's buffer also the "extras", see below).
+ * Pair separations are r_i - r_j - L rint((r_i - r_j)/L) from the caller's coordinates, i.e. the
+ * same arithmetic as a brute-force minimum-image loop.
+ * Thread t computes the pair forces of i in [part[t], part[t+1]) (ranges balanced by pair count), so
+ * it only writes buffer entries >= part[t]; the reduction sums the buffers in thread order.
+ * Active-set changes between builds: a particle whose w became 0 ("leaver") keeps its slot with
+ * weight 0 and its last position; a particle whose w became > 0 ("extra") is handled by a cell
+ * search at every call (computeExtras) until the next build.
  */
 
 #include "WeightedLJKernel.h"
