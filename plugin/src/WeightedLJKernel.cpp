@@ -29,6 +29,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdlib>
@@ -119,9 +120,14 @@ public:
             if (!error) error = std::current_exception();
         }
         bool done = false;
-        for (int spin = 0; spin < kSpin && !done; ++spin) {
-            done = remaining.load(std::memory_order_acquire) == 0;
-            if (!done) pause();
+        {
+            const auto t0 = std::chrono::steady_clock::now();
+            for (int spin = 0; !done; ++spin) {
+                done = remaining.load(std::memory_order_acquire) == 0;
+                if (done) break;
+                pause();
+                if ((spin & 63) == 63 && std::chrono::steady_clock::now() - t0 > kSpinTime) break;
+            }
         }
         std::unique_lock<std::mutex> lk(mtx);
         if (!done) cvDone.wait(lk, [this] { return remaining.load(std::memory_order_acquire) == 0; });
@@ -133,7 +139,9 @@ public:
     }
 
 private:
-    static constexpr int kSpin = 4000;
+    // spin this long before blocking (phases of one compute() follow each other within microseconds;
+    // between calls the workers sleep and leave the cores to the rest of OpenMM)
+    static constexpr std::chrono::microseconds kSpinTime{50};
     static void pause() {
 #ifdef WLJ_X86
         _mm_pause();
@@ -143,9 +151,11 @@ private:
         unsigned seen = 0;
         while (true) {
             unsigned g = generation.load(std::memory_order_acquire);
-            for (int spin = 0; g == seen && spin < kSpin; ++spin) {
+            const auto t0 = std::chrono::steady_clock::now();
+            for (int spin = 0; g == seen; ++spin) {
                 pause();
                 g = generation.load(std::memory_order_acquire);
+                if ((spin & 63) == 63 && std::chrono::steady_clock::now() - t0 > kSpinTime) break;
             }
             if (g == seen) {
                 std::unique_lock<std::mutex> lk(mtx);

@@ -9,6 +9,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 using OpenMM::Vec3;
@@ -511,6 +512,45 @@ static void testSlabCrossing(int threads) {
     CHECK(rebuilds < steps / 3, "slab: too many rebuilds (%lld)", rebuilds);
 }
 
+// Separate instances are independent: two kernels (2 threads each) used at the same time from two
+// threads give the same results as sequential use.
+static void testConcurrentInstances() {
+    Params p;
+    Vec3 L(3.5, 3.5, 3.5);
+    const int n = 800;
+    std::mt19937_64 rng(55);
+    std::vector<Vec3> x = randomConfig(n, L, 0.85 * p.sigma, rng);
+    std::vector<double> wA = randomWeights(n, rng, 0.3, 0.3), wB = randomWeights(n, rng, 0.6, 0.2);
+    std::vector<Vec3> fA(n), fB(n), gA(n), gB(n);
+    double eA = 0, eB = 0, hA = 0, hB = 0;
+    {
+        WeightedLJKernel a(p.sigma, p.eps, p.rc, p.skin, 2), b(p.sigma, p.eps, p.rc, p.skin, 2);
+        eA = a.compute(x, wA, L, fA, nullptr);
+        eB = b.compute(x, wB, L, fB, nullptr);
+    }
+    {
+        WeightedLJKernel a(p.sigma, p.eps, p.rc, p.skin, 2), b(p.sigma, p.eps, p.rc, p.skin, 2);
+        std::thread ta([&] {
+            for (int r = 0; r < 20; ++r) {
+                std::fill(gA.begin(), gA.end(), Vec3());
+                hA = a.compute(x, wA, L, gA, nullptr);
+            }
+        });
+        std::thread tb([&] {
+            for (int r = 0; r < 20; ++r) {
+                std::fill(gB.begin(), gB.end(), Vec3());
+                hB = b.compute(x, wB, L, gB, nullptr);
+            }
+        });
+        ta.join();
+        tb.join();
+    }
+    bool same = eA == hA && eB == hB;
+    for (int i = 0; i < n; ++i) same = same && fA[i] == gA[i] && fB[i] == gB[i];
+    CHECK(same, "concurrent use of separate instances changed the results");
+    std::printf("%-34s %s\n", "two instances in two threads", same ? "ok (bitwise)" : "DIFFER");
+}
+
 template <class F>
 static bool throwsInvalid(F f) {
     try {
@@ -617,6 +657,7 @@ int main(int argc, char** argv) {
     testTrajectory(2);
     testSlabCrossing(1);
     testSlabCrossing(2);
+    testConcurrentInstances();
     testErrors();
     std::printf("\n%d checks, %d failures\n", checks, failures);
     if (failures) {
