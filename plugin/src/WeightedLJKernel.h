@@ -31,7 +31,18 @@
  * handled by a cell search at every call until the next build (exact, same formula).
  *
  * Thread safety: one instance must not be used by two threads at the same time (compute() uses
- * internal scratch state); separate instances are independent.
+ * internal scratch state); separate instances are independent. The instance owns numThreads - 1
+ * worker threads (the caller is thread 0); they spin for at most 50 us after a task and then sleep.
+ *
+ * Accuracy: double precision throughout, same arithmetic as a brute-force minimum-image loop on the
+ * caller's coordinates; results depend on the thread count only through the summation order
+ * (~1e-16 relative). Positions are used as given: |x| must stay far below 2^51 box lengths. Two
+ * active particles at (almost) the same point give huge but finite forces (r^2 is clamped at
+ * 1e-40 sigma^2).
+ *
+ * Cost (argon, rho* = 0.8, rc = 2.5 sigma, 2 cores): ~1e-8 s per list pair and core; a list build
+ * costs ~2-3 force calls. Passing virial == nullptr saves ~5%. skin ~0.1 nm (0.3 sigma) is a good
+ * default for dt of 2-10 fs.
  */
 
 #include "openmm/Vec3.h"
