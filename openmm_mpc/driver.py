@@ -40,9 +40,11 @@ class CouplingDriver:
         True for the reference backend (NumPy collision); False when a native force collides.
     weight_sinks : list
         Objects with ``update(weights, changed_indices, context)`` that receive new w.
+    refresh_from_position : bool
+        Position identity with a force that holds per-particle w: refresh it from w(x).
     """
 
-    def __init__(self, scene, masses, weights, collide_here, weight_sinks):
+    def __init__(self, scene, masses, weights, collide_here, weight_sinks, refresh_from_position=True):
         self.scene = scene
         self.masses = masses
         self.weights = np.array(weights, dtype=float)
@@ -52,7 +54,7 @@ class CouplingDriver:
         identity = scene.identity
         self.refresh_interval = None
         self.walk_interval = None
-        if identity.mode == "position" and self.weight_sinks:
+        if identity.mode == "position" and self.weight_sinks and refresh_from_position:
             self.refresh_interval = scene.run.weight_refresh_interval
         elif identity.mode == "random_walk":
             self.walk_interval = identity.update_interval
@@ -75,16 +77,8 @@ class CouplingDriver:
         scene = self.scene
         context = simulation.context
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-        if self.collide_here and step % scene.collision.collision_interval == 0:
-            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-            per_position = scene.identity.mode == "position"
-            new_velocities, _ = collide(
-                positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
-                step // scene.collision.collision_interval,
-                geometry=scene.geometry if per_position else None,
-                weights=None if per_position else self.weights, kT=scene.kT)
-            context.setVelocities(new_velocities)
-            self.collision_count += 1
+        # Identity updates first: a collision at this step uses the weights updated at this step,
+        # as the native collision force does (it collides at the start of the next step).
         new_weights = None
         if self.walk_interval and step % self.walk_interval == 0:
             new_weights = scene.identity.advance(self.weights, scene.run.seed, step // self.walk_interval)
@@ -96,3 +90,13 @@ class CouplingDriver:
             if changed.size:
                 for sink in self.weight_sinks:
                     sink.update(new_weights, changed, context)
+        if self.collide_here and step % scene.collision.collision_interval == 0:
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            per_position = scene.identity.mode == "position"
+            new_velocities, _ = collide(
+                positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
+                step // scene.collision.collision_interval,
+                geometry=scene.geometry if per_position else None,
+                weights=None if per_position else self.weights, kT=scene.kT)
+            context.setVelocities(new_velocities)
+            self.collision_count += 1

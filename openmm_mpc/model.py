@@ -6,6 +6,7 @@ from openmm import app, unit
 
 from . import builder
 from .driver import CouplingDriver, LJWeightSink
+from .native.backend import NativeWeightSink
 from .reference.forces import BufferForce, plain_lj_force, weighted_lj_force
 from .thermoforce import read_table
 
@@ -19,16 +20,24 @@ def native_available():
     return native.is_available()
 
 
-NATIVE_WIRED = False  # set when the model builds native forces
-
-
 def resolve_backend(requested):
     if requested == "auto":
-        return "native" if NATIVE_WIRED and native_available() else "reference"
+        return "native" if native_available() else "reference"
     if requested == "native" and not native_available():
         raise ValueError("backend: 'native' was requested but the native plugin is not built or does not import; "
                          "reinstall with a C++17 compiler available, or use backend='reference'")
     return requested
+
+
+def native_lj_force(scene, weights):
+    """The C++ weighted LJ force: w(x) from the slab geometry, or the given per-particle weights."""
+    from .native import weighted_lj_force as native_weighted_lj
+
+    lj = scene.lennard_jones
+    force = native_weighted_lj(lj.sigma, lj.epsilon, lj.cutoff, cap_distance=lj.cap_distance,
+                               geometry=scene.geometry if weights is None else None, weights=weights)
+    force.setName("WeightedLennardJones")
+    return force
 
 
 class CoupledModel:
@@ -47,7 +56,9 @@ class CoupledModel:
     positions, velocities : Quantity
         Initial state (nm, nm/ps).
     lj_force : openmm.Force or None
-        The weighted LJ force; None when no particle can ever have w > 0.
+        The weighted LJ force (NonbondedForce when w ≡ 1); None when no particle can ever have w > 0.
+    collision_force : openmm.Force or None
+        Native backend: the MPC collision force (the reference backend collides in the driver).
     buffer_force : BufferForce or None
         The tabulated buffer force; None when the scene has no buffer.
     driver : CouplingDriver or None
@@ -57,8 +68,6 @@ class CoupledModel:
     def __init__(self, scene, backend=None):
         self.scene = scene
         self.backend = resolve_backend(scene.run.backend if backend is None else backend)
-        if self.backend == "native":
-            raise NotImplementedError("backend: the native backend is not wired into the model yet")
         positions, velocities = builder.initial_state(scene)
         self.positions = positions * unit.nanometer
         self.velocities = velocities * unit.nanometer / unit.picosecond
@@ -67,25 +76,50 @@ class CoupledModel:
         self.system = builder.build_base_system(scene)
         self.initial_weights = self._initial_weights(positions)
 
-        self.lj_force = None
+        native = self.backend == "native"
+        per_position = scene.identity.mode == "position"
         sinks = []
+        self.lj_force = None
         if self.fully_atomistic:
             # w ≡ 1 for ever: plain OpenMM LJ (forces identical; the energy is not shifted at r_c).
             self.lj_force = plain_lj_force(scene.lennard_jones, scene.n_particles)
-            self.system.addForce(self.lj_force)
+        elif self.has_lj and native:
+            # Position mode: the C++ force evaluates w(x) itself at every evaluation (nothing to refresh).
+            self.lj_force = native_lj_force(scene, None if per_position else self.initial_weights)
+            if not per_position and not self.weights_fixed:
+                sinks.append(NativeWeightSink(self.lj_force))
         elif self.has_lj:
             self.lj_force = weighted_lj_force(scene.lennard_jones, self.initial_weights)
-            self.system.addForce(self.lj_force)
             if not self.weights_fixed:
                 sinks.append(LJWeightSink(self.lj_force))
+        if self.lj_force is not None:
+            self.system.addForce(self.lj_force)
+
+        self.collision_force = None
+        if self.has_mpc and native:
+            from .native import collision_force
+
+            self.collision_force = collision_force(scene.collision, scene.run.seed,
+                                                   geometry=scene.geometry if per_position else None,
+                                                   weights=None if per_position else self.initial_weights)
+            self.collision_force.setName("MPCCollision")
+            self.system.addForce(self.collision_force)
+            if scene.identity.mode == "random_walk":
+                sinks.append(NativeWeightSink(self.collision_force))
+
         self.buffer_force = None
         if self.has_buffer:
-            self.buffer_force = BufferForce(scene.geometry, scene.box.lengths[0], scene.n_particles)
+            if native:
+                from .native.backend import NativeBufferForce
+
+                self.buffer_force = NativeBufferForce(scene.geometry, scene.box.lengths[0])
+            else:
+                self.buffer_force = BufferForce(scene.geometry, scene.box.lengths[0], scene.n_particles)
             if scene.buffer_force_table is not None:
                 self.buffer_force.set_table(*read_table(scene.buffer_force_table))
             self.system.addForce(self.buffer_force.force)
-        driver = CouplingDriver(scene, self.masses, self.initial_weights, collide_here=self.has_mpc,
-                                weight_sinks=sinks)
+        driver = CouplingDriver(scene, self.masses, self.initial_weights, collide_here=self.has_mpc and not native,
+                                weight_sinks=sinks, refresh_from_position=per_position and not native)
         self.driver = driver if driver.needed else None
 
     # What the scene needs -------------------------------------------------------------------

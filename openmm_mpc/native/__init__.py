@@ -198,12 +198,14 @@ def _table(table, name="table"):
     return values
 
 
-def weighted_lj_force(sigma, epsilon, cutoff=None, skin=DEFAULT_SKIN, *, geometry=None, weights=None, num_threads=0):
+def weighted_lj_force(sigma, epsilon, cutoff=None, skin=DEFAULT_SKIN, *, cap_distance=None, geometry=None,
+                      weights=None, num_threads=0):
     """f_ij = w_i w_j f_ij^LJ within ``cutoff`` (default 2.5 σ), energy Σ w_i w_j (U(r) − U(r_c)).
 
     w comes from the placed slab ``geometry`` at the current positions at every evaluation, or from
     the per-particle ``weights``. ``epsilon`` may be a temperature (ε/k_B). ``skin`` (nm, >= 0) is the
-    Verlet-list margin. Particles with w = 0 do no work. No capped core (unlike the reference force).
+    Verlet-list margin. Particles with w = 0 do no work. Below ``cap_distance`` (nm, in (0, cutoff);
+    None, the default: no cap) the pair force is held at its value there, as in the reference force.
     """
     _require()
     if not _native.hasWeightedLJKernel():
@@ -216,9 +218,15 @@ def weighted_lj_force(sigma, epsilon, cutoff=None, skin=DEFAULT_SKIN, *, geometr
     sk = to_md(skin, unit.nanometer, "skin")
     if sk < 0:
         raise ValueError(f"skin: must be >= 0 nm, got {sk}")
+    cap = 0.0
+    if cap_distance is not None:
+        cap = to_md(cap_distance, unit.nanometer, "cap_distance")
+        if not 0.0 < cap < rc:
+            raise ValueError(f"cap_distance: must be in (0, cutoff = {rc} nm), got {cap} nm")
     slab, w = _weight_source(geometry, weights)
     threads = _threads(num_threads)
     force = _native.WeightedLJForce(s, e, rc, sk)
+    force.setCapDistance(cap)
     if slab is not None:
         force.setSlabGeometry(*slab)
     elif w is not None:

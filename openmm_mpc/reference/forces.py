@@ -4,7 +4,7 @@ import numpy as np
 import openmm
 from openmm import unit
 
-from .._units import to_md_array
+from ..buffer_table import BufferForceTable
 
 
 def lj_energy_and_force(lj, r):
@@ -53,7 +53,7 @@ def plain_lj_force(lj, n_particles):
     return force
 
 
-class BufferForce:
+class BufferForce(BufferForceTable):
     """Tabulated force F(x) along x, acting only on particles strictly inside the buffers (0 < w < 1).
 
     Built as a CustomCompoundBondForce with one one-particle bond per particle (CustomExternalForce
@@ -68,17 +68,13 @@ class BufferForce:
         Placed geometry (its centre set).
     box_x : float
         Box length along x, nm.
+    n_particles : int
     n_bins : int
         Number of table intervals over [0, box_x). Default 1120 (0.01 nm for the default box).
     """
 
     def __init__(self, geometry, box_x, n_particles, n_bins=1120):
-        if n_bins < 2:
-            raise ValueError(f"n_bins: need at least 2 table intervals, got {n_bins}")
-        self.box_x = float(box_x)
-        self.n_bins = int(n_bins)
-        self.bin_width = self.box_x / self.n_bins
-        self.grid = np.arange(self.n_bins + 1) * self.bin_width
+        super().__init__(geometry, box_x, n_bins)
         half = 0.5 * geometry.atomistic_width
         expression = (
             "inside*(phi(k) - fx(k)*d - 0.5*slope(k)*d^2);"
@@ -98,34 +94,12 @@ class BufferForce:
             self.force.addBond([index], [])
         self.force.setUsesPeriodicBoundaryConditions(True)
         self.force.setName("BufferForce")
-        self.table = np.zeros(self.n_bins + 1)
 
-    def set_table(self, x, force_x, context=None):
-        """Set F(x) from samples; linear interpolation (periodic) onto the internal grid.
-
-        Parameters
-        ----------
-        x : Quantity or array-like
-            Sample positions along x, nm (need not be sorted; wrapped into the box).
-        force_x : Quantity or array-like
-            F_x at those positions, kJ/(mol nm).
-        context : openmm.Context or None
-            If given, the new table is pushed into this running Context.
-        """
-        x = to_md_array(x, unit.nanometer, "x")
-        values = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
-        if x.shape != values.shape or x.ndim != 1 or x.size < 2:
-            raise ValueError(f"force_x: needs one value per x sample (got {values.shape} and {x.shape}, at least 2)")
-        table = np.interp(self.grid, np.mod(x, self.box_x), values, period=self.box_x)
+    def _apply(self, table, context):
         slope = np.append(np.diff(table) / self.bin_width, 0.0)
         # φ_k = −∫₀^{x_k} F dx of the piecewise-linear F (trapezoids are exact for it).
         phi = -np.concatenate([[0.0], np.cumsum(0.5 * (table[1:] + table[:-1]) * self.bin_width)])
         for name, values_k in (("phi", phi), ("fx", table), ("slope", slope)):
             self._tables[name].setFunctionParameters(values_k)
-        self.table = table
         if context is not None:
             self.force.updateParametersInContext(context)
-
-    def force_on(self, x):
-        """F_x that the table gives at positions ``x`` (nm), ignoring the buffer mask: for checks."""
-        return np.interp(np.mod(x, self.box_x), self.grid, self.table)

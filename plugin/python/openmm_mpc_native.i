@@ -260,6 +260,8 @@ public:
     double getEpsilon() const;
     double getCutoff() const;
     double getSkin() const;
+    void setCapDistance(double capDistance);
+    double getCapDistance() const;
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);

@@ -203,7 +203,11 @@ public:
         numParticles = context.getSystem().getNumParticles();
         copyParameters();
         int threads = resolveThreads(context, owner.getNumThreads());
-        kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), owner.getSkin(), threads));
+        // On the Reference platform the list is rebuilt at every evaluation (skin 0): the forces then
+        // depend on the current positions only, so a restart from a checkpoint is bit-identical.
+        const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
+        kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
+        kernel->setCapDistance(owner.getCapDistance());
         virial.assign(9, 0.0);
     }
     double computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
@@ -351,6 +355,12 @@ WeightedLJForce::WeightedLJForce(double sigma, double epsilon, double cutoff, do
     : sigma(sigma), epsilon(epsilon), cutoff(cutoff), skin(skin) {
     if (!(sigma > 0.0) || !(epsilon >= 0.0) || !(cutoff > 0.0) || !(skin >= 0.0))
         throw OpenMMException("WeightedLJForce: sigma, cutoff must be > 0, epsilon, skin >= 0");
+}
+
+void WeightedLJForce::setCapDistance(double capDistance) {
+    if (!(capDistance >= 0.0) || !(capDistance < cutoff))
+        throw OpenMMException("WeightedLJForce: the cap distance must be in [0, cutoff)");
+    this->capDistance = capDistance;
 }
 
 void WeightedLJForce::setNumThreads(int numThreads) {

@@ -106,6 +106,9 @@ public:
     double getEpsilon() const { return epsilon; }
     double getCutoff() const { return cutoff; }
     double getSkin() const { return skin; }
+    /** Capped core below this distance, nm (0, the default: none); in [0, cutoff). */
+    void setCapDistance(double capDistance);
+    double getCapDistance() const { return capDistance; }
     /** Threads; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
@@ -117,6 +120,7 @@ protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
     double sigma, epsilon, cutoff, skin;
+    double capDistance = 0.0;
     int numThreads = 0;
 };
 

@@ -116,6 +116,7 @@ public:
         node.setDoubleProperty("epsilon", force.getEpsilon());
         node.setDoubleProperty("cutoff", force.getCutoff());
         node.setDoubleProperty("skin", force.getSkin());
+        node.setDoubleProperty("capDistance", force.getCapDistance());
         node.setIntProperty("numThreads", force.getNumThreads());
         writeWeightSource(force, node);
     }
@@ -127,6 +128,7 @@ public:
         try {
             readCommon(*force, node);
             force->setNumThreads(node.getIntProperty("numThreads", 0));
+            force->setCapDistance(node.getDoubleProperty("capDistance", 0.0));
             readWeightSource(*force, node);
         }
         catch (...) {

@@ -200,6 +200,7 @@ struct PairArgs {
     const int* nbList;
     double Lx, Ly, Lz, iLx, iLy, iLz;
     double rc2, sig2, c48, c24, c4, uc, tiny;
+    double rcap, rcap2, fcap;  // capped core: below rcap the pair force is held at fcap (rcap2 = 0: no cap)
 };
 
 static inline __attribute__((always_inline)) v4d splat(double a) { return v4d{a, a, a, a}; }
@@ -308,6 +309,7 @@ static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, in
     const v4d iLx = splat(a.iLx), iLy = splat(a.iLy), iLz = splat(a.iLz), magic = splat(6755399441055744.0);
     const v4d rc2 = splat(a.rc2), sig2 = splat(a.sig2), c48 = splat(a.c48), c24 = splat(a.c24);
     const v4d c4 = splat(a.c4), uc = splat(a.uc), tiny = splat(a.tiny), one = splat(1.0);
+    const v4d rcap = splat(a.rcap), rcap2 = splat(a.rcap2), fcap = splat(a.fcap);
     v4d eacc = splat(0.0);
     v4d vxx = eacc, vxy = eacc, vxz = eacc, vyy = eacc, vyz = eacc, vzz = eacc;
     for (int i = i0; i < i1; ++i) {
@@ -325,13 +327,23 @@ static inline __attribute__((always_inline)) void pairBody(const PairArgs& a, in
             const v4d dz = minImage(zi - Z, Lz, iLz, magic);
             v4d r2 = dx * dx + dy * dy + dz * dz;
             const v4l inside = r2 < rc2;
+            const v4l capped = r2 < rcap2;
             r2 = r2 > tiny ? r2 : tiny;  // keeps the dummy/padding lanes finite
-            const v4d inv = one / r2;
+            // Below the cap distance the LJ terms are evaluated at rcap, then corrected (rarely taken).
+            const v4d r2e = capped ? rcap2 : r2;
+            const v4d inv = one / r2e;
             const v4d s2 = sig2 * inv;
             const v4d s6 = s2 * s2 * s2;
             const v4d ww = wi * W;
-            const v4d fs = (v4d)((v4l)(ww * (s6 * (c48 * s6 - c24)) * inv) & inside);
-            eacc += (v4d)((v4l)(ww * (c4 * (s6 * (s6 - one)) - uc)) & inside);
+            v4d fsRaw = ww * (s6 * (c48 * s6 - c24)) * inv;
+            v4d eRaw = ww * (c4 * (s6 * (s6 - one)) - uc);
+            if (capped[0] | capped[1] | capped[2] | capped[3]) {
+                const v4d r = v4d{std::sqrt(r2[0]), std::sqrt(r2[1]), std::sqrt(r2[2]), std::sqrt(r2[3])};
+                fsRaw = capped ? fsRaw * (rcap / r) : fsRaw;           // |F| = fcap, F/r = fcap / r
+                eRaw = capped ? eRaw + ww * (fcap * (rcap - r)) : eRaw;  // U(rcap) + fcap (rcap - r)
+            }
+            const v4d fs = (v4d)((v4l)fsRaw & inside);
+            eacc += (v4d)((v4l)eRaw & inside);
             const v4d fx = fs * dx, fy = fs * dy, fz = fs * dz;
             fxi += fx;
             fyi += fy;
@@ -454,6 +466,7 @@ struct WeightedLJKernel::Impl {
     // parameters
     double sigma, epsilon, cutoff, skin;
     double rc2, sig2, c48, c24, c4, uc, tiny;
+    double rcap = 0.0, rcap2 = 0.0, fcap = 0.0;
     int numThreads;
     std::unique_ptr<Pool> pool;
 
@@ -940,13 +953,20 @@ struct WeightedLJKernel::Impl {
         const double dz = minImageAny(a[2] - b[2], box[2], invL[2]);
         double r2 = dx * dx + dy * dy + dz * dz;
         if (!(r2 < rc2)) return;
+        const bool capped = r2 < rcap2;
         r2 = r2 > tiny ? r2 : tiny;
-        const double inv = 1.0 / r2;
+        const double inv = 1.0 / (capped ? rcap2 : r2);
         const double s2 = sig2 * inv;
         const double s6 = s2 * s2 * s2;
         const double ww = a[3] * b[3];
-        const double fs = ww * (s6 * (c48 * s6 - c24)) * inv;
-        out[0] += ww * (c4 * (s6 * (s6 - 1.0)) - uc);
+        double fs = ww * (s6 * (c48 * s6 - c24)) * inv;
+        double e = ww * (c4 * (s6 * (s6 - 1.0)) - uc);
+        if (capped) {
+            const double r = std::sqrt(r2);
+            fs = fs * (rcap / r);
+            e = e + ww * (fcap * (rcap - r));
+        }
+        out[0] += e;
         const double fx = fs * dx, fy = fs * dy, fz = fs * dz;
         fa[0] += fx;
         fa[1] += fy;
@@ -1166,6 +1186,9 @@ struct WeightedLJKernel::Impl {
         pa.c4 = c4;
         pa.uc = uc;
         pa.tiny = tiny;
+        pa.rcap = rcap;
+        pa.rcap2 = rcap2;
+        pa.fcap = fcap;
         const bool vir = virial != nullptr;
         const bool avx2 = haveAVX2();
         auto phaseB = [&](int t) {
@@ -1255,6 +1278,21 @@ double WeightedLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, con
                                  const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial) {
     return impl->compute(positions, weights, boxLengths, forces, virial);
 }
+
+void WeightedLJKernel::setCapDistance(double capDistance) {
+    if (!(capDistance >= 0.0) || !(capDistance < impl->cutoff))
+        throw std::invalid_argument("WeightedLJKernel: cap distance must be in [0, cutoff)");
+    impl->rcap = capDistance;
+    impl->rcap2 = capDistance * capDistance;
+    if (capDistance > 0.0) {
+        const double s6 = std::pow(impl->sig2 / impl->rcap2, 3);
+        impl->fcap = impl->c24 * (2.0 * s6 * s6 - s6) / capDistance;  // |F_LJ(rcap)|
+    } else {
+        impl->fcap = 0.0;
+    }
+}
+
+double WeightedLJKernel::getCapDistance() const { return impl->rcap; }
 
 void WeightedLJKernel::setNumThreads(int numThreads) { impl->setThreads(numThreads); impl->valid = false; }
 int WeightedLJKernel::getNumThreads() const { return impl->numThreads; }

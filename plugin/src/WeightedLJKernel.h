@@ -79,6 +79,14 @@ public:
     double compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
                    const OpenMM::Vec3& boxLengths, std::vector<OpenMM::Vec3>& forces, double* virial);
 
+    /**
+     * Capped core: below capDistance (nm, in [0, cutoff); 0 = no cap, the default) the pair force
+     * is held at its magnitude there and the energy continues linearly, U(rcap) + F(rcap)(rcap - r).
+     * Throws std::invalid_argument outside that range.
+     */
+    void setCapDistance(double capDistance);
+    double getCapDistance() const;
+
     /** Changes the number of worker threads (incl. the calling thread); forces a list rebuild. */
     void setNumThreads(int numThreads);
     int getNumThreads() const;

@@ -1,0 +1,85 @@
+"""The native backend behind the scene and model: the same physics as the reference backend."""
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+native = pytest.importorskip("openmm_mpc.native")
+if not native.is_available():
+    pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
+
+from openmm_mpc import ConstantIdentity, RandomWalkIdentity, build_model  # noqa: E402
+from openmm_mpc.cli import main  # noqa: E402
+from conftest import make_scene  # noqa: E402
+from lj_reference import weighted_lj_pair_sum  # noqa: E402
+
+FORCE = unit.kilojoule_per_mole / unit.nanometer
+
+
+def lj_forces(model, positions, platform="Reference"):
+    model.lj_force.setForceGroup(3)
+    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName(platform))
+    context.setPositions(positions * unit.nanometer)
+    state = context.getState(getForces=True, getEnergy=True, groups={3})
+    return state.getForces(asNumpy=True).value_in_unit(FORCE), state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
+
+
+def test_auto_backend_is_native_where_built():
+    assert build_model(make_scene().replace(backend="auto")).backend == "native"
+
+
+def test_native_lj_with_capped_core_matches_the_pair_sum():
+    """Random (overlapping) positions: pairs below the 0.8 σ cap take the capped branch in both."""
+    scene = make_scene().replace(backend="native")
+    model = build_model(scene)
+    rng = np.random.default_rng(3)
+    positions = rng.uniform(size=(scene.n_particles, 3)) * scene.box.lengths
+    weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+    box = np.array(scene.box.lengths)
+    expected, energy, scale = weighted_lj_pair_sum(positions, weights, box, scene.lennard_jones)
+    delta = positions[:, None] - positions[None]
+    delta -= box * np.round(delta / box)
+    distance = np.linalg.norm(delta, axis=2)
+    active = np.outer(weights, weights) > 0
+    np.fill_diagonal(distance, np.inf)
+    assert np.sum((distance < scene.lennard_jones.cap_distance) & active) > 10  # the cap is exercised
+    forces, got_energy = lj_forces(model, positions)
+    assert np.abs(forces - expected).max() <= 1e-9 * np.abs(expected).max()
+    assert got_energy == pytest.approx(energy, rel=1e-9)
+
+
+@pytest.mark.parametrize("identity", [None, ConstantIdentity(0.4), RandomWalkIdentity(0.05, update_interval=3)])
+def test_native_and_reference_runs_agree(identity):
+    """Same scene, same seed, Reference platform: after 65 steps (two collisions, identity updates)
+    the two backends' states agree to rounding (the collision is bitwise equal; LJ sums differ in order)."""
+    states = []
+    for backend in ("reference", "native"):
+        model = build_model(make_scene(identity=identity, platform="Reference").replace(backend=backend))
+        simulation = model.create_simulation()
+        simulation.step(65)
+        state = simulation.context.getState(getPositions=True, getVelocities=True)
+        states.append((state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value))
+    assert np.abs(states[0][0] - states[1][0]).max() < 1e-8
+    assert np.abs(states[0][1] - states[1][1]).max() < 1e-7
+
+
+def test_native_default_scene_runs_without_a_driver(tmp_path):
+    model = build_model(make_scene().replace(backend="native"))
+    assert model.driver is None  # w(x) and collisions are both computed inside the forces
+    names = sorted(model.system.getForce(i).getName() for i in range(model.system.getNumForces()))
+    assert names == ["BufferForce", "MPCCollision", "WeightedLennardJones"]
+
+
+def test_native_restart_is_bit_identical(tmp_path):
+    scene = make_scene(platform="Reference", steps=60, report_interval=10).replace(backend="native")
+    config = tmp_path / "scene.toml"
+    scene.to_toml(config)
+    assert main(["run", "--config", str(config), "--out", str(tmp_path / "a")]) == 0
+    assert main(["run", "--config", str(config), "--out", str(tmp_path / "b"), "--steps", "30",
+                 "--checkpoint-every", "30"]) == 0
+    assert main(["run", "--resume", str(tmp_path / "b"), "--steps", "60"]) == 0
+    read = lambda d: openmm.XmlSerializer.deserialize((tmp_path / d / "final_state.xml").read_text())
+    a, b = read("a"), read("b")
+    assert np.array_equal(a.getPositions(asNumpy=True)._value, b.getPositions(asNumpy=True)._value)
+    assert np.array_equal(a.getVelocities(asNumpy=True)._value, b.getVelocities(asNumpy=True)._value)
