@@ -60,6 +60,21 @@ def sample(model, simulation, frames, frame_interval, with_stress=False):
     return positions, velocities, stress
 
 
+def equilibrate_temperature(model, simulation, steps, every=100):
+    """Run ``steps`` MD steps, rescaling the velocities to the scene's T every ``every`` steps.
+
+    A pure LJ box has no thermostat, and the lattice start is not at the liquid's energy; the
+    rescaling brings it to T before the (unthermostatted) sampling starts.
+    """
+    target = model.scene.state.temperature
+    for _ in range(max(1, steps // every)):
+        simulation.step(every)
+        velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(
+            unit.nanometer / unit.picosecond)
+        temperature = np.sum(model.masses[:, None] * velocities**2) / (3 * len(model.masses) * BOLTZMANN)
+        simulation.context.setVelocities(velocities * np.sqrt(target / temperature))
+
+
 def measure_transport(scene, fluid="mpc", frames=2000, frame_interval=5, equilibration=2000, max_lag_ps=None,
                       n_blocks=5, progress=None):
     """Run ``fluid`` of ``scene`` and measure D (VACF and MSD) and η with block errors.
@@ -72,7 +87,7 @@ def measure_transport(scene, fluid="mpc", frames=2000, frame_interval=5, equilib
     frames, frame_interval : int
         Number of sampled frames and MD steps between them.
     equilibration : int
-        MD steps run before sampling.
+        MD steps run before sampling, with the temperature rescaled to T every 100 steps.
     max_lag_ps : float or None
         Upper limit of the Green–Kubo integrals, ps; default a fifth of a block.
 
@@ -83,7 +98,7 @@ def measure_transport(scene, fluid="mpc", frames=2000, frame_interval=5, equilib
     run_scene = fluid_scene(scene, fluid)
     model = build_model(run_scene)
     simulation = model.create_simulation()
-    simulation.step(equilibration)
+    equilibrate_temperature(model, simulation, equilibration)
     with_stress = fluid == "lj"
     positions, velocities, stress = sample(model, simulation, frames, frame_interval, with_stress)
     frame_time = frame_interval * run_scene.run.time_step
