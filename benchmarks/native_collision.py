@@ -71,7 +71,8 @@ def in_context_overhead(box, positions, velocities, masses, force, threads, step
         context.setPositions(positions)
         context.setVelocities(velocities)
         integrator.step(2)
-        result.append(median_time(lambda: integrator.step(steps), repeats) / steps)
+        advance = integrator.step
+        result.append(median_time(lambda: advance(steps), repeats) / steps)
         del context, integrator
     return result[1] - result[0]
 

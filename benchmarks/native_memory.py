@@ -10,7 +10,6 @@ that of the same process before the Context is created (positions and System onl
 
 import argparse
 import json
-import resource
 import subprocess
 import sys
 

@@ -248,7 +248,6 @@ def equilibrate(args):
     final = iteration.history[-1] if iteration.converged else None
     write_table(table, iteration.grid, final.force if final else iteration.force)
     scene.replace(buffer_force_table=table).to_toml(os.path.join(args.out, "scene.toml"))
-    x = model.buffer_force.grid
     write_json(os.path.join(args.out, "iterations.json"), {
         "converged": iteration.converged, "tolerance": args.tolerance, "relaxation": args.relaxation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,

@@ -6,7 +6,7 @@ import pytest
 from openmm import unit
 
 from lj_reference import weighted_lj_pair_sum
-from openmm_mpc import ConstantIdentity, LennardJones, build_model
+from openmm_mpc import ConstantIdentity, build_model
 from conftest import make_scene
 
 
@@ -72,7 +72,6 @@ def test_no_gradient_of_w_term():
     for index, weight in enumerate(weights):
         model.lj_force.setParticleParameters(index, [weight])
     forces, _ = forces_of(model, positions)
-    _, f_lj = LennardJones.argon().sigma, None
     lj = scene.lennard_jones
     s6 = (lj.sigma / 0.37) ** 6
     magnitude = weights[-1] * weights[-2] * 24 * lj.epsilon * (2 * s6 * s6 - s6) / 0.37

@@ -2,7 +2,6 @@
 
 import numpy as np
 import openmm
-from openmm import unit
 
 from ..buffer_table import BufferForceTable
 
