@@ -16,17 +16,26 @@ class MBSThermostat:
     ----------
     temperature : Quantity or float
         Target temperature, K (> 0).
+    buffer_cells : bool
+        Also thermostat, at every collision step, the cells with 0 < P < 1 (the buffer) that do not
+        collide: their relative velocities are rescaled without a rotation. Force interpolation
+        makes heat in the buffer; this removes it where it is made, conserving each cell's
+        momentum, and leaves the LJ region (P = 0) untouched. Default False.
     """
 
-    def __init__(self, temperature):
+    def __init__(self, temperature, buffer_cells=False):
         self.temperature = require_positive(to_md(temperature, unit.kelvin, "thermostat temperature"),
                                             "thermostat temperature", " K")
+        if not isinstance(buffer_cells, bool):
+            raise TypeError(f"buffer_cells: expected True or False, got {buffer_cells!r}")
+        self.buffer_cells = buffer_cells
 
     def __eq__(self, other):
-        return isinstance(other, MBSThermostat) and other.temperature == self.temperature
+        return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
+                and other.buffer_cells == self.buffer_cells)
 
     def __repr__(self):
-        return f"MBSThermostat(temperature={self.temperature} K)"
+        return f"MBSThermostat(temperature={self.temperature} K, buffer_cells={self.buffer_cells})"
 
 
 class SRDCollision:
@@ -69,6 +78,7 @@ class SRDCollision:
                 "thermostat": self.thermostat is not None}
         if self.thermostat is not None:
             data["thermostat_temperature_K"] = self.thermostat.temperature
+            data["thermostat_buffer_cells"] = self.thermostat.buffer_cells
         return data
 
     @classmethod
@@ -82,13 +92,14 @@ class SRDCollision:
             raise ValueError(f"mpc: missing key {missing}") from None
         use_thermostat = data.pop("thermostat", True)
         temperature = data.pop("thermostat_temperature_K", default_temperature)
+        buffer_cells = data.pop("thermostat_buffer_cells", False)
         if data:
             raise ValueError(f"mpc: unknown keys {sorted(data)}")
         if not isinstance(use_thermostat, bool):
             raise ValueError(f"mpc.thermostat: must be true or false, got {use_thermostat!r}")
         if isinstance(angle, bool) or not isinstance(angle, numbers.Real):
             raise ValueError(f"mpc.rotation_angle_deg: must be a number of degrees, got {angle!r}")
-        thermostat = MBSThermostat(temperature) if use_thermostat else None
+        thermostat = MBSThermostat(temperature, buffer_cells) if use_thermostat else None
         return cls(cell_size, interval, angle * unit.degree, thermostat)
 
     def __eq__(self, other):

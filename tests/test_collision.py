@@ -155,3 +155,33 @@ def test_thermostat_gives_canonical_cell_kinetic_energy():
     ratio = relative[occupied].sum() / (0.5 * dof.sum() * KT)
     # Sum of Gamma(dof/2) variates: relative standard error sqrt(2/Σdof) ≈ 0.2%; allow 5 of them.
     assert abs(ratio - 1) < 5 * np.sqrt(2.0 / dof.sum())
+
+
+def test_buffer_cell_thermostat_rescales_without_rotating_and_spares_the_lj_region():
+    """With buffer_cells, non-colliding cells with 0 < P < 1 are rescaled (momentum kept, no rotation);
+    cells with P = 0 (w = 1) are untouched; the relative kinetic energy of all touched cells is canonical."""
+    positions, velocities, masses = fluid(n_per_cell=8)
+    geometry = SlabGeometry(2.8, 4.2).placed(BOX[0])
+    plain = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0))
+    buffered = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, buffer_cells=True))
+    with_plain, stats_plain = collide(positions, velocities, masses, BOX, plain, 3, 4, geometry=geometry, kT=KT)
+    with_buffer, stats_buffer = collide(positions, velocities, masses, BOX, buffered, 3, 4, geometry=geometry, kT=KT)
+    assert stats_plain.collided_cells == stats_buffer.collided_cells  # the collisions themselves are unchanged
+    changed_plain = np.any(with_plain != velocities, axis=1)
+    assert np.array_equal(with_buffer[changed_plain], with_plain[changed_plain])
+    extra = np.any(with_buffer != velocities, axis=1) & ~changed_plain
+    assert extra.sum() > 100  # non-colliding buffer cells were thermostatted
+    flat, cells, _ = assign_cells(positions, BOX, 0.7, grid_shift(3, 4, 0.7))
+    n_cells = np.prod(cells)
+    before = per_cell(masses[:, None] * velocities, flat, n_cells)
+    after = per_cell(masses[:, None] * with_buffer, flat, n_cells)
+    assert np.abs(after - before).max() / np.abs(before).max() < 1e-12
+    # In a rescaled-only cell each relative velocity keeps its direction.
+    cell = flat[np.nonzero(extra)[0][0]]
+    members = flat == cell
+    mean = np.average(velocities[members], axis=0, weights=masses[members])
+    rel_before, rel_after = velocities[members] - mean, with_buffer[members] - mean
+    ratio = rel_after / rel_before
+    assert np.allclose(ratio, ratio[0, 0], rtol=1e-9)
+    distance = geometry.distance_from_center(positions[:, 0], BOX[0])
+    assert not np.any(with_buffer[distance < 1.4 - 0.7] != velocities[distance < 1.4 - 0.7])

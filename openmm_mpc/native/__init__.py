@@ -121,7 +121,7 @@ def _weight_source(geometry, weights):
 # Factories ------------------------------------------------------------------------------------
 
 def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, geometry=None, weights=None,
-                        temperature=None, num_threads=0):
+                        temperature=None, thermostat_buffer_cells=False, num_threads=0):
     """The SRD collision as an OpenMM force.
 
     Parameters
@@ -140,6 +140,8 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         Per-particle w in [0, 1] instead (P = 1 − mass-weighted mean w). Neither: w = 0 (pure MPC).
     temperature : Quantity or float or None
         MBS cell thermostat temperature, K (> 0); None: no thermostat.
+    thermostat_buffer_cells : bool
+        With the thermostat, also rescale the non-colliding cells with 0 < P < 1 (see MBSThermostat).
     num_threads : int
         0 (default): the CPU platform's Threads property, else all cores. Results do not depend on it.
     """
@@ -163,6 +165,9 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         force.setParticleWeights(w)
     if kelvin is not None:
         force.setThermostat(True, kelvin)
+        force.setThermostatBufferCells(bool(thermostat_buffer_cells))
+    elif thermostat_buffer_cells:
+        raise ValueError("thermostat_buffer_cells: needs a thermostat temperature")
     force.setNumThreads(threads)
     return force
 
@@ -173,9 +178,12 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
 
     if not isinstance(collision, SRDCollision):
         raise TypeError(f"collision: expected SRDCollision, got {type(collision).__name__}")
-    temperature = None if collision.thermostat is None else collision.thermostat.temperature
+    thermostat = collision.thermostat
     return mpc_collision_force(collision.cell_size, collision.collision_interval, collision.rotation_angle, seed,
-                               geometry=geometry, weights=weights, temperature=temperature, num_threads=num_threads)
+                               geometry=geometry, weights=weights,
+                               temperature=None if thermostat is None else thermostat.temperature,
+                               thermostat_buffer_cells=thermostat is not None and thermostat.buffer_cells,
+                               num_threads=num_threads)
 
 
 def buffer_force(table, geometry):

@@ -94,26 +94,38 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
     candidates = np.nonzero((counts >= 2) & (probability > 0.0))[0]
     u = uniforms(seed, candidates.astype(np.uint64), collision_index, 0, DOMAIN_COLLISION)
     accepted = u[2] < probability[candidates]
-    colliding = candidates[accepted]
-    stats = CollisionStats(int(occupied.sum()), int(candidates.size), int(colliding.size), 0)
+    thermostat = collision.thermostat
+    # Cells whose velocities change: the colliding ones, and with a buffer-cell thermostat also the
+    # non-colliding cells with 0 < P < 1 (rescaled without rotation).
+    touched = (accepted | (probability[candidates] < 1.0)) if thermostat is not None and thermostat.buffer_cells else accepted
+    colliding = candidates[touched]
+    rotates = accepted[touched]
+    stats = CollisionStats(int(occupied.sum()), int(candidates.size), int(accepted.sum()), 0)
     new_velocities = np.array(velocities, dtype=float, copy=True)
     if colliding.size == 0:
         return new_velocities, stats
 
-    # Map each particle to its row in the list of colliding cells (-1: not colliding).
+    # Map each particle to its row in the list of touched cells (-1: not touched).
     row_of_cell = np.full(n_cells, -1, dtype=np.int64)
     row_of_cell[colliding] = np.arange(colliding.size)
     particle_row = row_of_cell[flat]
     members = np.nonzero(particle_row >= 0)[0]
     rows = particle_row[members]
-    stats.collided_particles = int(members.size)
+    stats.collided_particles = int(np.sum(counts[candidates[accepted]]))
 
     member_masses = masses[members]
     momentum = np.stack([np.bincount(rows, weights=member_masses * velocities[members, k], minlength=colliding.size)
                          for k in range(3)], axis=1)
     cm_velocity = momentum / cell_mass[colliding][:, None]
-    axes = random_axes(u[0][accepted], u[1][accepted])
-    relative = rotate(velocities[members] - cm_velocity[rows], axes[rows], collision.rotation_angle)
+    relative = velocities[members] - cm_velocity[rows]
+    if rotates.all():
+        axes = random_axes(u[0][touched], u[1][touched])
+        relative = rotate(relative, axes[rows], collision.rotation_angle)
+    else:
+        rotating = rotates[rows]
+        axes = random_axes(u[0][touched][rotates], u[1][touched][rotates])
+        row_in_rotating = np.cumsum(rotates) - 1
+        relative[rotating] = rotate(relative[rotating], axes[row_in_rotating[rows[rotating]]], collision.rotation_angle)
 
     if collision.thermostat is not None:
         if kT is None:

@@ -141,6 +141,8 @@ public:
     void setThermostat(bool enabled, double temperature);
     bool getThermostatEnabled() const;
     double getThermostatTemperature() const;
+    void setThermostatBufferCells(bool enabled);
+    bool getThermostatBufferCells() const;
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
@@ -178,6 +180,7 @@ public:
             params.geometry.bufferWidth = self->getBufferWidth();
             params.thermostat = self->getThermostatEnabled();
             params.kT = 0.00831446261815324 * self->getThermostatTemperature();
+            params.thermostatBufferCells = self->getThermostatBufferCells();
             const double* w = NULL;
             MPCDoubleBuffer* wbuf = NULL;
             if (!params.useGeometry) {

@@ -210,12 +210,18 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             stats.candidateCells++;
             double u[4];
             philoxUniforms(params.seed, (uint32_t) c, step, 0, DOMAIN_COLLISION, u);
-            if (!(u[2] < probability))
+            const bool accepted = u[2] < probability;
+            if (!accepted && !(thermostat && params.thermostatBufferCells && probability < 1.0))
                 continue;
-            stats.collidedCells++;
-            stats.collidedParticles += cs.count;
             for (int k = 0; k < 3; k++)
                 rot.vcm[k] = cs.momentum[k] / cs.mass;
+            rot.rotate = accepted;
+            if (!accepted) { // thermostatted only: relative velocities rescaled, not rotated
+                rot.scale = 1.0;
+                continue;
+            }
+            stats.collidedCells++;
+            stats.collidedParticles += cs.count;
             const double cosTheta = 2.0 * u[0] - 1.0;
             const double sinTheta = std::sqrt(std::max(0.0, 1.0 - cosTheta * cosTheta));
             const double phi = (2.0 * M_PI) * u[1];
@@ -238,7 +244,11 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             const double r[3] = {velocities[3 * i] - rot.vcm[0], velocities[3 * i + 1] - rot.vcm[1],
                                  velocities[3 * i + 2] - rot.vcm[2]};
             double* out = &rotated[3 * i];
-            rotateRelative(r, rot.axis, cosA, sinA, out);
+            if (rot.rotate)
+                rotateRelative(r, rot.axis, cosA, sinA, out);
+            else
+                for (int k = 0; k < 3; k++)
+                    out[k] = r[k];
             kinetic[c] += masses[i] * (out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
         };
         parallel(pool, [&](int thread, int numThreads) {

@@ -21,6 +21,7 @@ struct CollisionParams {
     SlabGeometryParams geometry;      ///< default: zero widths, w = 0 everywhere (pure MPC)
     bool thermostat = false;
     double kT = 0.0;                  ///< kJ/mol
+    bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1
 };
 
 struct CollisionStats {
@@ -46,7 +47,8 @@ private:
         double mass = 0.0, weighted = 0.0, momentum[3] = {0.0, 0.0, 0.0};
     };
     struct CellRotation {
-        double vcm[3], axis[3], scale; // scale == +0.0: the cell does not collide
+        double vcm[3], axis[3], scale; // scale == +0.0: the cell's velocities do not change
+        bool rotate;                   // false: a buffer cell that is only thermostatted
     };
     std::vector<uint32_t> cellOfParticle;
     std::vector<double> shiftedX, kinetic, rotated;

@@ -119,6 +119,7 @@ private:
         params.geometry = slabOf(owner);
         params.thermostat = owner.getThermostatEnabled();
         params.kT = BOLTZMANN * owner.getThermostatTemperature();
+        params.thermostatBufferCells = owner.getThermostatBufferCells();
         if (!params.useGeometry) {
             checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
             weights = owner.getParticleWeights();
@@ -316,6 +317,7 @@ vector<double> MPCCollisionForce::collide(const vector<double>& positions, const
     params.geometry = slabOf(*this);
     params.thermostat = thermostat;
     params.kT = BOLTZMANN * temperature;
+    params.thermostatBufferCells = thermostatBufferCells;
     if (!params.useGeometry)
         checkWeights(weights, n, "collide");
     vector<double> result = velocities;

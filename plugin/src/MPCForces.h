@@ -46,6 +46,9 @@ public:
     void setThermostat(bool enabled, double temperature);
     bool getThermostatEnabled() const { return thermostat; }
     double getThermostatTemperature() const { return temperature; }
+    /** Also thermostat (rescale without rotation) the non-colliding cells with 0 < P < 1. Default false. */
+    void setThermostatBufferCells(bool enabled) { thermostatBufferCells = enabled; }
+    bool getThermostatBufferCells() const { return thermostatBufferCells; }
     /** Threads for the collision; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
@@ -68,6 +71,7 @@ private:
     int collisionInterval;
     unsigned long long seed;
     bool thermostat = false;
+    bool thermostatBufferCells = false;
     double temperature = 0.0;
     int numThreads = 0;
 };

@@ -60,6 +60,7 @@ public:
         node.setStringProperty("seed", std::to_string(force.getSeed()));
         node.setBoolProperty("thermostat", force.getThermostatEnabled());
         node.setDoubleProperty("temperature", force.getThermostatTemperature());
+        node.setBoolProperty("thermostatBufferCells", force.getThermostatBufferCells());
         node.setIntProperty("numThreads", force.getNumThreads());
         writeWeightSource(force, node);
     }
@@ -72,6 +73,7 @@ public:
         try {
             readCommon(*force, node);
             force->setThermostat(node.getBoolProperty("thermostat"), node.getDoubleProperty("temperature"));
+            force->setThermostatBufferCells(node.getBoolProperty("thermostatBufferCells", false));
             force->setNumThreads(node.getIntProperty("numThreads", 0));
             readWeightSource(*force, node);
         }

@@ -83,3 +83,25 @@ def test_native_restart_is_bit_identical(tmp_path):
     a, b = read("a"), read("b")
     assert np.array_equal(a.getPositions(asNumpy=True)._value, b.getPositions(asNumpy=True)._value)
     assert np.array_equal(a.getVelocities(asNumpy=True)._value, b.getVelocities(asNumpy=True)._value)
+
+
+@pytest.mark.parametrize("per_position", [True, False])
+def test_native_buffer_cell_thermostat_equals_numpy(per_position):
+    from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
+    from openmm_mpc.reference.collision import collide
+    box = np.array([9.8, 4.2, 4.2])
+    rng = np.random.default_rng(8)
+    n = int(8 * np.prod(box / 0.7))
+    positions = rng.uniform(size=(n, 3)) * box
+    velocities = rng.normal(size=(n, 3)) * 0.2
+    masses = np.full(n, 39.948)
+    geometry = SlabGeometry(2.1, 2.8).placed(box[0])
+    weights = None if per_position else rng.uniform(size=n)
+    rule = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, buffer_cells=True))
+    expected, _ = collide(positions, velocities, masses, box, rule, 5, 9, geometry=geometry if per_position else None,
+                          weights=weights, kT=0.00831446261815324 * 150.0)
+    force = native.collision_force(rule, 5, geometry=geometry if per_position else None, weights=weights)
+    got, _ = native.collide(force, positions, velocities, masses, box, 9)
+    assert np.abs(got - expected).max() <= 1e-10 * np.abs(expected).max()
+    xml = openmm.XmlSerializer.serialize(force)
+    assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatBufferCells()
