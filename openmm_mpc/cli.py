@@ -58,11 +58,13 @@ def _parser():
     equilibrate = commands.add_parser("equilibrate", help="iterate the buffer force to a flat density and save it")
     equilibrate.add_argument("--config", help="scene TOML (default: the built-in default scene)")
     equilibrate.add_argument("--out", default="runs/equilibrate", help="output directory (default: runs/equilibrate)")
-    equilibrate.add_argument("--iterations", type=int, default=12, help="most iterations (default 12)")
+    equilibrate.add_argument("--iterations", type=int, default=30, help="most iterations (default 30)")
     equilibrate.add_argument("--equilibration-steps", type=int, default=500, help="steps after each update (default 500)")
-    equilibrate.add_argument("--sampling-steps", type=int, default=3000, help="steps sampled per iteration (default 3000)")
+    equilibrate.add_argument("--sampling-steps", type=int, default=6000, help="steps sampled per iteration (default 6000)")
     equilibrate.add_argument("--tolerance", type=float, default=0.02, help="flatness target, max |rho/rho0 - 1|")
-    equilibrate.add_argument("--relaxation", type=float, default=0.5, help="under-relaxation factor in (0, 1]")
+    equilibrate.add_argument("--relaxation", type=float, default=1.0,
+                             help="under-relaxation factor in (0, 1] (default 1: the ideal-gas compressibility "
+                                  "already under-estimates the LJ liquid's stiffness)")
     equilibrate.add_argument("--compressibility", type=float,
                              help="kappa_T of the fluid, nm^3 mol/kJ (default: the ideal gas's 1/(n kT))")
     equilibrate.add_argument("--backend", choices=BACKENDS)
@@ -245,11 +247,13 @@ def equilibrate(args):
                               sampling_steps=args.sampling_steps, progress=progress, relaxation=args.relaxation,
                               tolerance=args.tolerance, compressibility=args.compressibility)
     table = os.path.join(args.out, "thermodynamic_force.csv")
-    final = iteration.history[-1] if iteration.converged else None
-    write_table(table, iteration.grid, final.force if final else iteration.force)
+    # The force measured flattest (the last one when converged): later iterations only add noise.
+    best = iteration.best
+    write_table(table, iteration.grid, best.force)
     scene.replace(buffer_force_table=table).to_toml(os.path.join(args.out, "scene.toml"))
     write_json(os.path.join(args.out, "iterations.json"), {
         "converged": iteration.converged, "tolerance": args.tolerance, "relaxation": args.relaxation,
+        "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
         "profile_x_nm": ProfileReporter(model, 1).bin_centers,
         "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
@@ -258,7 +262,8 @@ def equilibrate(args):
                        for item in iteration.history]})
     plot_iterations(os.path.join(args.out, "thermodynamic_force.png"), iteration, model)
     print(f"openmm-mpc: {'converged' if iteration.converged else 'NOT converged'} after {len(iteration.history)} "
-          f"iterations; table in {table}", file=sys.stderr)
+          f"iterations; table of iteration {best.iteration} (max |rho/rho0 - 1| = {best.max_density_deviation:.4f}) "
+          f"in {table}", file=sys.stderr)
     return iteration
 
 

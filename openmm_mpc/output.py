@@ -81,8 +81,8 @@ def plot_iterations(path, iteration, model):
     axes[0].axhline(1.0, color="k", ls="--", lw=1)
     axes[0].set_ylabel(r"$\rho(x)/\rho_0$ (smoothed)")
     axes[0].legend(fontsize=7, ncol=3, title="iteration: max deviation", title_fontsize=7)
-    final = iteration.history[-1].force if iteration.converged else iteration.force
-    axes[1].plot(iteration.grid, final, "k-", lw=1)
+    axes[1].plot(iteration.grid, iteration.best.force, "k-", lw=1)
+    axes[1].set_title(f"table of iteration {iteration.best.iteration}", fontsize=8)
     axes[1].set_ylabel("F$_{th}$ (kJ mol$^{-1}$ nm$^{-1}$)")
     axes[1].set_xlabel("x (nm)")
     figure.tight_layout()

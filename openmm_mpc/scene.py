@@ -347,14 +347,16 @@ class Scene:
         Box 11.2 × 3.5 × 3.5 nm (16 × 5 × 5 cells of a = 0.70 nm, 2,792 particles, 6.98 per
         cell); LJ slab 2.1 nm wide with 1.4 nm buffers (>= r_c = 0.85 nm) on each side; MPC
         with Δt_MPC = 0.30 ps (30 steps of 0.01 ps) and α = 126.5°, the M = 7 solution of
-        physics.md §3 for the seed's D = 0.0056 nm²/ps and η = 1.74e-4 Pa s; MBS thermostat at T.
+        physics.md §3 for the seed's D = 0.0056 nm²/ps and η = 1.74e-4 Pa s; MBS thermostat at T,
+        also in the buffer cells that do not collide (it removes the heat of force interpolation:
+        without it the LJ slab runs 10% hot once the buffer force flattens the density).
         """
         lj = LennardJones.argon()
         temperature = 150.0
         return cls(lennard_jones=lj, state=StatePoint(temperature, 0.8 / lj.sigma**3),
                    box=PeriodicBox(11.2, 3.5, 3.5),
                    geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
-                   collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature)),
+                   collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature, buffer_cells=True)),
                    identity=PositionIdentity(), run=RunSettings())
 
 

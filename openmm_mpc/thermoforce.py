@@ -75,9 +75,13 @@ class ThermodynamicForceIteration:
         Standard deviation of the Gaussian smoothing of ρ before differentiating, nm; default 0.2 nm.
     tolerance : float
         Stop when max |ρ(x)/ρ0 − 1| over the (smoothed, symmetrised) profile is below it; default 0.02.
+    edge_taper : Quantity or float
+        The force is ramped linearly to zero over this distance from both edges of each buffer, nm;
+        default 0.2 nm. A force that jumps at the buffer's edge piles particles up against it
+        (a one-bin density spike that the smoothed profile does not see).
     """
 
-    def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02):
+    def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02, edge_taper=0.2):
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
@@ -95,6 +99,13 @@ class ThermodynamicForceIteration:
         self.tolerance = float(tolerance)
         self.prefactor = self.relaxation / (self.n0**2 * self.compressibility)
         self.grid = model.buffer_force.grid
+        self.edge_taper = to_md(edge_taper, unit.nanometer, "edge_taper")
+        if self.edge_taper < 0:
+            raise ValueError(f"edge_taper: must be >= 0 nm, got {self.edge_taper}")
+        geometry = scene.geometry
+        depth = geometry.distance_from_center(self.grid, scene.box.lengths[0]) - 0.5 * geometry.atomistic_width
+        to_edge = np.minimum(depth, geometry.buffer_width - depth)
+        self.taper = np.clip(to_edge / self.edge_taper, 0.0, 1.0) if self.edge_taper > 0 else (to_edge > 0).astype(float)
         self.force = model.buffer_force.table.copy()
         self.history = []
 
@@ -118,13 +129,18 @@ class ThermodynamicForceIteration:
             gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
             in_buffer = scene.geometry.in_buffer(self.grid, box_x)
             step = np.interp(self.grid, x, gradient, period=box_x)
-            self.force = np.where(in_buffer, self.force - self.prefactor * step, 0.0)
+            self.force = np.where(in_buffer, self.taper * (self.force - self.prefactor * step), 0.0)
             self.model.buffer_force.set_table(self.grid, self.force, context)
         return result
 
     @property
     def converged(self):
         return bool(self.history) and self.history[-1].max_density_deviation <= self.tolerance
+
+    @property
+    def best(self):
+        """The iteration whose force gave the flattest measured profile (the converged one if any)."""
+        return min(self.history, key=lambda item: item.max_density_deviation)
 
 
 def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sampling_steps=2000, sample_interval=20,

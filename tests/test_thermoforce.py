@@ -94,3 +94,23 @@ def test_scene_naming_a_table_applies_it(tmp_path):
         scene.replace(buffer_force_table=str(tmp_path / "missing.csv"))
     with pytest.raises(ValueError, match="buffer_force_table"):
         make_scene(buffer_width=0.0).replace(buffer_force_table=str(path))
+
+
+def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
+    import json
+    from openmm_mpc.cli import main
+    scene = make_scene()
+    scene.to_toml(tmp_path / "scene.toml")
+    out = tmp_path / "eq"
+    assert main(["equilibrate", "--config", str(tmp_path / "scene.toml"), "--out", str(out), "--iterations", "2",
+                 "--equilibration-steps", "30", "--sampling-steps", "200", "--backend", "reference"]) == 0
+    record = json.loads((out / "iterations.json").read_text())
+    assert len(record["iterations"]) == 2 and (out / "thermodynamic_force.png").stat().st_size > 0
+    x, force = read_table(out / "thermodynamic_force.csv")
+    x = x.value_in_unit(unit.nanometer)
+    force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
+    outside = ~scene.geometry.in_buffer(x, scene.box.lengths[0])
+    assert np.all(force[outside] == 0.0) and np.any(force != 0.0)
+    reused = Scene.from_toml(out / "scene.toml")
+    assert np.allclose(build_model(reused).buffer_force.table, np.interp(
+        build_model(reused).buffer_force.grid, x, force), atol=1e-9)
