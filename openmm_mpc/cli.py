@@ -255,10 +255,11 @@ def equilibrate(args):
         "converged": iteration.converged, "tolerance": args.tolerance, "relaxation": args.relaxation,
         "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
-        "profile_x_nm": ProfileReporter(model, 1).bin_centers,
+        "profile_x_nm": ProfileReporter(model, 1).bin_centers, "force_x_nm": iteration.grid,
         "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
                         "max_density_deviation_in_buffer": item.max_density_deviation_in_buffer,
-                        "density_nm3": item.density, "density_error_nm3": item.density_error}
+                        "density_nm3": item.density, "density_error_nm3": item.density_error,
+                        "force_kJ_per_mol_nm": item.force}
                        for item in iteration.history]})
     plot_iterations(os.path.join(args.out, "thermodynamic_force.png"), iteration, model)
     print(f"openmm-mpc: {'converged' if iteration.converged else 'NOT converged'} after {len(iteration.history)} "

@@ -110,7 +110,11 @@ def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
     x = x.value_in_unit(unit.nanometer)
     force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
     outside = ~scene.geometry.in_buffer(x, scene.box.lengths[0])
-    assert np.all(force[outside] == 0.0) and np.any(force != 0.0)
+    assert np.all(force[outside] == 0.0)
+    best = record["iterations"][record["table_from_iteration"]]
+    assert best["max_density_deviation"] == min(item["max_density_deviation"] for item in record["iterations"])
+    assert np.allclose(force, best["force_kJ_per_mol_nm"], rtol=1e-9, atol=1e-12)
+    assert np.any(np.array(record["iterations"][1]["force_kJ_per_mol_nm"]) != 0.0)  # the first update acted
     reused = Scene.from_toml(out / "scene.toml")
     assert np.allclose(build_model(reused).buffer_force.table, np.interp(
         build_model(reused).buffer_force.grid, x, force), atol=1e-9)
