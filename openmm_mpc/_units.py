@@ -66,6 +66,19 @@ def energy_to_md(value, name):
     return to_md(value, unit.kilojoule_per_mole, name)
 
 
+def kinetic_temperature(velocities, masses):
+    """Σ m v² / (3 N k_B), K, for velocities (N, 3) in nm/ps and masses (N,) in amu (no constraints)."""
+    return float(np.sum(masses[:, None] * velocities**2) / (3 * len(masses) * BOLTZMANN))
+
+
+def require_int(value, name, minimum=1, what=""):
+    """``value`` as an int if it is an integer >= ``minimum`` (not a bool), else ValueError naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        kind = {1: "a positive integer", 0: "a non-negative integer"}.get(minimum, f"an integer >= {minimum}")
+        raise ValueError(f"{name}: must be {kind}{what}, got {value!r}")
+    return int(value)
+
+
 def require_positive(value, name, what=""):
     if not value > 0:
         raise ValueError(f"{name}: must be > 0{what}, got {value}")

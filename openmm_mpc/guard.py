@@ -4,7 +4,7 @@ import numpy as np
 import openmm
 from openmm import unit
 
-from ._units import BOLTZMANN
+from ._units import BOLTZMANN, kinetic_temperature
 
 
 class InstabilityError(RuntimeError):
@@ -69,7 +69,7 @@ class StabilityGuard:
                 "a strong repulsion between overlapping particles (MPC particles overlap when they enter the "
                 "buffer, or the time step is too large): reduce run.time_step, raise lennard_jones.cap_distance "
                 "(a lower force cap), or widen geometry.buffer_width"))
-        temperature = np.sum(self.model.masses[:, None] * velocities**2) / (3 * len(velocities) * BOLTZMANN)
+        temperature = kinetic_temperature(velocities, self.model.masses)
         low, high = (fraction * scene.state.temperature for fraction in self.temperature_range)
         if not low <= temperature <= high:
             particle = int(np.argmax(ratio))

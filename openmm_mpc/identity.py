@@ -4,6 +4,7 @@ import numbers
 
 import numpy as np
 
+from ._units import require_int
 from .philox import DOMAIN_IDENTITY_WALK, box_muller, uniforms
 
 
@@ -79,8 +80,7 @@ class RandomWalkIdentity:
             raise TypeError(f"step_size: expected a number in (0, 1], got {type(step_size).__name__}")
         if not 0.0 < step_size <= 1.0:
             raise ValueError(f"step_size: random-walk step must be in (0, 1], got {step_size}")
-        if isinstance(update_interval, bool) or not isinstance(update_interval, numbers.Integral) or update_interval < 1:
-            raise ValueError(f"update_interval: must be a positive integer number of MD steps, got {update_interval!r}")
+        update_interval = require_int(update_interval, "update_interval", what=" number of MD steps")
         if initial_weight is not None:
             if isinstance(initial_weight, bool) or not isinstance(initial_weight, numbers.Real) or not 0.0 <= initial_weight <= 1.0:
                 raise ValueError(f"initial_weight: must be in [0, 1] or None, got {initial_weight!r}")

@@ -5,7 +5,7 @@ import numbers
 import numpy as np
 from openmm import unit
 
-from ._units import require_positive, to_md
+from ._units import require_int, require_positive, to_md
 
 
 class MBSThermostat:
@@ -60,10 +60,7 @@ class SRDCollision:
 
     def __init__(self, cell_size, collision_interval, rotation_angle, thermostat=None):
         self.cell_size = require_positive(to_md(cell_size, unit.nanometer, "cell_size"), "cell_size", " nm")
-        if (isinstance(collision_interval, bool) or not isinstance(collision_interval, numbers.Integral)
-                or collision_interval < 1):
-            raise ValueError(f"collision_interval: must be a positive integer number of MD steps, got {collision_interval!r}")
-        self.collision_interval = int(collision_interval)
+        self.collision_interval = require_int(collision_interval, "collision_interval", what=" number of MD steps")
         self.rotation_angle = to_md(rotation_angle, unit.radian, "rotation_angle")
         if not 0.0 < self.rotation_angle <= np.pi * (1 + 1e-12):
             raise ValueError(f"rotation_angle: must be in (0°, 180°], got {np.degrees(self.rotation_angle):.6g}° "

@@ -16,7 +16,7 @@ import numpy as np
 import tomli_w
 from openmm import unit
 
-from ._units import BOLTZMANN, energy_to_md, require_positive, to_md
+from ._units import BOLTZMANN, energy_to_md, require_int, require_positive, to_md
 from .geometry import SlabGeometry, geometry_from_dict
 from .identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity, identity_from_dict
 from .mpc import MBSThermostat, SRDCollision
@@ -166,7 +166,7 @@ class RunSettings:
     def __init__(self, time_step=0.01, steps=5000, seed=2024, platform="CPU", backend="auto",
                  weight_refresh_interval=1, report_interval=100, profile_bin_width=None):
         self.time_step = require_positive(to_md(time_step, unit.picosecond, "time_step"), "time_step", " ps")
-        self.steps = _non_negative_int(steps, "steps")
+        self.steps = require_int(steps, "steps", minimum=0)
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed < 2**64:
             raise ValueError(f"seed: must be an integer in [0, 2**64), got {seed!r}")
         self.seed = int(seed)
@@ -176,8 +176,8 @@ class RunSettings:
         if backend not in BACKENDS:
             raise ValueError(f"backend: unknown backend {backend!r}; allowed: {list(BACKENDS)}")
         self.backend = backend
-        self.weight_refresh_interval = _positive_int(weight_refresh_interval, "weight_refresh_interval")
-        self.report_interval = _positive_int(report_interval, "report_interval")
+        self.weight_refresh_interval = require_int(weight_refresh_interval, "weight_refresh_interval")
+        self.report_interval = require_int(report_interval, "report_interval")
         self.profile_bin_width = None if profile_bin_width is None else require_positive(
             to_md(profile_bin_width, unit.nanometer, "profile_bin_width"), "profile_bin_width", " nm")
 
@@ -370,18 +370,6 @@ def _table_path(section, base_directory):
     if not isinstance(table, str):
         raise ValueError(f"buffer.table: must be a file path string, got {table!r}")
     return table if os.path.isabs(table) or base_directory is None else os.path.join(base_directory, table)
-
-
-def _non_negative_int(value, name):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 0:
-        raise ValueError(f"{name}: must be a non-negative integer, got {value!r}")
-    return int(value)
-
-
-def _positive_int(value, name):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name}: must be a positive integer, got {value!r}")
-    return int(value)
 
 
 def _take(data, section, required, optional=()):

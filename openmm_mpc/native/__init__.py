@@ -18,7 +18,7 @@ import numbers
 import numpy as np
 from openmm import unit
 
-from .._units import BOLTZMANN, energy_to_md, require_positive, to_md, to_md_array
+from .._units import BOLTZMANN, energy_to_md, require_int, require_positive, to_md, to_md_array
 
 try:
     import openmm  # noqa: F401  (loads libOpenMM before the extension)
@@ -73,8 +73,7 @@ def _seed(seed):
 
 
 def _positive_int(value, name, what=""):
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
-        raise ValueError(f"{name}: must be a positive integer{what}, got {value!r}")
+    value = require_int(value, name, what=what)
     if value > 2**31 - 1:
         raise ValueError(f"{name}: must be < 2**31, got {value!r}")
     return int(value)

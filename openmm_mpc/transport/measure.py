@@ -4,7 +4,7 @@ import numpy as np
 from openmm import unit
 from scipy.spatial import cKDTree
 
-from .._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY
+from .._units import PASCAL_SECOND_PER_MD_VISCOSITY, kinetic_temperature
 from ..geometry import SlabGeometry
 from ..model import build_model
 from .analytic import srd_transport
@@ -71,7 +71,7 @@ def equilibrate_temperature(model, simulation, steps, every=100):
         simulation.step(every)
         velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(
             unit.nanometer / unit.picosecond)
-        temperature = np.sum(model.masses[:, None] * velocities**2) / (3 * len(model.masses) * BOLTZMANN)
+        temperature = kinetic_temperature(velocities, model.masses)
         simulation.context.setVelocities(velocities * np.sqrt(target / temperature))
 
 
