@@ -15,4 +15,6 @@ run: install
 	$(VENV)/bin/openmm-mpc run --out $(OUT)
 
 test: install
+	$(MAKE) -C plugin/tests/lj test PYTHON=$(abspath $(VENV))/bin/python \
+	    OPENMM=$$($(VENV)/bin/python -c "import os, openmm; print(os.path.join(os.path.dirname(os.path.dirname(openmm.__file__)), 'OpenMM.libs'))")
 	$(VENV)/bin/pytest -q -p no:cacheprovider tests
