@@ -79,9 +79,13 @@ class ThermodynamicForceIteration:
         The force is ramped linearly to zero over this distance from both edges of each buffer, nm;
         default 0.2 nm. A force that jumps at the buffer's edge piles particles up against it
         (a one-bin density spike that the smoothed profile does not see).
+    backtrack_factor : float
+        When a profile is worse than this factor times the best one so far, the iteration returns to
+        the best force and halves the relaxation (the step overshot); default 1.5.
     """
 
-    def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02, edge_taper=0.2):
+    def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02, edge_taper=0.2,
+                 backtrack_factor=1.5):
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
@@ -97,6 +101,9 @@ class ThermodynamicForceIteration:
         if not tolerance > 0:
             raise ValueError(f"tolerance: must be > 0, got {tolerance}")
         self.tolerance = float(tolerance)
+        if not backtrack_factor > 1.0:
+            raise ValueError(f"backtrack_factor: must be > 1, got {backtrack_factor}")
+        self.backtrack_factor = float(backtrack_factor)
         self.prefactor = self.relaxation / (self.n0**2 * self.compressibility)
         self.grid = model.buffer_force.grid
         self.edge_taper = to_md(edge_taper, unit.nanometer, "edge_taper")
@@ -123,14 +130,22 @@ class ThermodynamicForceIteration:
         result = IterationResult(len(self.history), float(deviation.max()),
                                  float(deviation[buffer_bins].max()) if buffer_bins.any() else 0.0,
                                  smooth, profile["number_density_error"], self.force.copy())
+        best = self.best if self.history else None
         self.history.append(result)
-        if result.max_density_deviation > self.tolerance:
-            # Not flat yet: the force that was measured is kept in the history, the next one applied.
+        if result.max_density_deviation <= self.tolerance:
+            return result
+        if best is not None and result.max_density_deviation > self.backtrack_factor * best.max_density_deviation:
+            # Clearly worse than the best so far (beyond sampling noise): the step overshot. Go back to
+            # the best force and halve the step size.
+            self.relaxation *= 0.5
+            self.prefactor *= 0.5
+            self.force = best.force.copy()
+        else:
             gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
             in_buffer = scene.geometry.in_buffer(self.grid, box_x)
             step = np.interp(self.grid, x, gradient, period=box_x)
             self.force = np.where(in_buffer, self.taper * (self.force - self.prefactor * step), 0.0)
-            self.model.buffer_force.set_table(self.grid, self.force, context)
+        self.model.buffer_force.set_table(self.grid, self.force, context)
         return result
 
     @property

@@ -118,3 +118,23 @@ def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
     reused = Scene.from_toml(out / "scene.toml")
     assert np.allclose(build_model(reused).buffer_force.table, np.interp(
         build_model(reused).buffer_force.grid, x, force), atol=1e-9)
+
+
+def test_an_overshooting_step_is_taken_back_with_half_the_relaxation():
+    scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
+    model = build_model(scene)
+    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    iteration = ThermodynamicForceIteration(model, relaxation=1.0, smoothing=0.05, tolerance=1e-6)
+    n0 = scene.state.number_density
+    x = (np.arange(196) + 0.5) * 0.05
+    bump = np.clip(3.0 - np.abs(x - scene.geometry.center), 0.0, 2.0)
+    iteration.update(FakeProfiles(x, n0 + 1.0 * bump), context)  # deviation 2/n0
+    first_force = iteration.force.copy()
+    assert np.any(first_force != 0.0)
+    iteration.update(FakeProfiles(x, n0 + 0.8 * bump), context)  # better: a normal step
+    second_force = iteration.force.copy()
+    iteration.update(FakeProfiles(x, n0 + 3.0 * bump), context)  # > 1.5 × the best: overshoot
+    assert iteration.relaxation == 0.5
+    assert np.array_equal(iteration.force, first_force)  # back to the force measured best (iteration 1)
+    assert iteration.best.iteration == 1 and np.array_equal(iteration.best.force, first_force)
+    assert not np.array_equal(second_force, first_force)
