@@ -167,7 +167,7 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
     if (nonFinite)
         throw OpenMM::OpenMMException("MPCCollisionForce: a particle position is not finite");
     // forEachOwned(thread, numThreads, f): f(i) for the particles in the thread's cells, in index order
-    auto forEachOwned = [&](int thread, int numThreads, const std::function<void(int)>& f) {
+    auto forEachOwned = [&](int thread, int numThreads, auto&& f) { // generic: f is inlined, no std::function per particle
         if (numThreads == 1) {
             for (int i = 0; i < n; i++)
                 f(i);
