@@ -242,6 +242,7 @@ def equilibrate(args):
     os.makedirs(args.out, exist_ok=True)
     model = build_model(scene)
     simulation = model.create_simulation()
+    simulation.reporters.append(StabilityGuard(model, interval=100))
     progress = lambda line: print(f"openmm-mpc: {line}", file=sys.stderr)
     iteration = run_iteration(model, simulation, iterations=args.iterations, equilibration_steps=args.equilibration_steps,
                               sampling_steps=args.sampling_steps, progress=progress, relaxation=args.relaxation,

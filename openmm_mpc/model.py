@@ -61,6 +61,8 @@ class CoupledModel:
         Native backend: the MPC collision force (the reference backend collides in the driver).
     buffer_force : BufferForce or None
         The tabulated buffer force; None when the scene has no buffer.
+    momentum_remover : openmm.CMMotionRemover or None
+        Present with the buffer force, which does not conserve momentum.
     driver : CouplingDriver or None
         The reporter that must be attached to a Simulation (``attach``); None when nothing is due.
     """
@@ -108,6 +110,7 @@ class CoupledModel:
                 sinks.append(NativeWeightSink(self.collision_force))
 
         self.buffer_force = None
+        self.momentum_remover = None
         if self.has_buffer:
             if native:
                 from .native.backend import NativeBufferForce
@@ -118,6 +121,11 @@ class CoupledModel:
             if scene.buffer_force_table is not None:
                 self.buffer_force.set_table(*read_table(scene.buffer_force_table))
             self.system.addForce(self.buffer_force.force)
+            # The buffer force is an external field: it does not conserve momentum, and the momentum it
+            # gives is conserved by everything else, so a net flow builds up (and heats the fluid).
+            # Removing the centre-of-mass motion every step keeps the total momentum at zero.
+            self.momentum_remover = openmm.CMMotionRemover(1)
+            self.system.addForce(self.momentum_remover)
         driver = CouplingDriver(scene, self.masses, self.initial_weights, collide_here=self.has_mpc and not native,
                                 weight_sinks=sinks, refresh_from_position=per_position and not native)
         self.driver = driver if driver.needed else None

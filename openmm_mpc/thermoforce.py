@@ -14,7 +14,7 @@ import numpy as np
 from openmm import unit
 from scipy.ndimage import gaussian_filter1d
 
-from ._units import BOLTZMANN, require_positive, to_md, to_md_array
+from ._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
 
 TABLE_HEADER = "x_nm,force_kJ_per_mol_nm"
 
@@ -176,8 +176,13 @@ def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sam
         simulation.reporters.remove(reporter)
         result = iteration.update(reporter, simulation.context)
         if progress:
+            state = simulation.context.getState(getVelocities=True)
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            momentum = np.linalg.norm(np.sum(model.masses[:, None] * velocities, axis=0)) / np.sqrt(
+                model.masses.sum() * model.scene.lennard_jones.mass * model.scene.kT)
             progress(f"iteration {index}: max |rho/rho0 - 1| = {result.max_density_deviation:.4f} "
-                     f"(buffer {result.max_density_deviation_in_buffer:.4f})")
+                     f"(buffer {result.max_density_deviation_in_buffer:.4f}); T = "
+                     f"{kinetic_temperature(velocities, model.masses):.1f} K, |P| = {momentum:.3f} thermal")
         if iteration.converged:
             break
     return iteration

@@ -16,7 +16,7 @@ def force_names(model):
 @pytest.mark.parametrize("kind, scene, forces, driver_parts", [
     ("pure MPC", dict(atomistic_width=0.0, buffer_width=0.0), [], {"collide"}),
     ("pure LJ", dict(atomistic_width=4.9, buffer_width=0.0), ["LennardJones"], None),
-    ("coupled", {}, ["BufferForce", "WeightedLennardJones"], {"collide", "refresh"}),
+    ("coupled", {}, ["BufferForce", "CMMotionRemover", "WeightedLennardJones"], {"collide", "refresh"}),
     ("no buffer", dict(buffer_width=0.0), ["WeightedLennardJones"], {"collide", "refresh"}),
     ("constant w = 0.5", dict(identity=ConstantIdentity(0.5)), ["WeightedLennardJones"], {"collide"}),
     ("constant w = 1", dict(identity=ConstantIdentity(1.0)), ["LennardJones"], None),
@@ -50,3 +50,23 @@ def test_pure_lj_nonbonded_has_the_same_forces_as_weighted_lj_with_w_one():
             unit.kilojoule_per_mole / unit.nanometer))
     assert np.abs(forces[0]).max() > 1.0
     assert np.abs(forces[0] - forces[1]).max() <= 1e-10 * np.abs(forces[0]).max()
+
+
+def test_momentum_remover_stops_the_buffer_force_from_making_a_flow():
+    """A table pushing +x in both buffers gives the fluid a net force F_net; with the CMMotionRemover
+    that comes with the buffer force, the momentum left after a step is that step's impulse
+    F_net dt only, instead of growing by it at every step."""
+    scene = make_scene(platform="Reference")
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    x = np.linspace(0, scene.box.lengths[0], 50)
+    model.buffer_force.set_table(x, np.full(50, 20.0), simulation.context)
+    simulation.step(90)
+    state = simulation.context.getState(getVelocities=True, getPositions=True)
+    velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+    positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    momentum = np.sum(model.masses[:, None] * velocities, axis=0)
+    in_buffer = scene.geometry.in_buffer(positions[:, 0], scene.box.lengths[0]).sum()
+    one_step = 20.0 * in_buffer * scene.run.time_step  # ± the few particles that crossed an edge in the last step
+    assert momentum[0] == pytest.approx(one_step, rel=0.05)
+    assert np.abs(momentum[1:]).max() < 1e-9 * one_step

@@ -68,7 +68,7 @@ def test_native_default_scene_runs_without_a_driver(tmp_path):
     model = build_model(make_scene().replace(backend="native"))
     assert model.driver is None  # w(x) and collisions are both computed inside the forces
     names = sorted(model.system.getForce(i).getName() for i in range(model.system.getNumForces()))
-    assert names == ["BufferForce", "MPCCollision", "WeightedLennardJones"]
+    assert names == ["BufferForce", "CMMotionRemover", "MPCCollision", "WeightedLennardJones"]
 
 
 def test_native_restart_is_bit_identical(tmp_path):
