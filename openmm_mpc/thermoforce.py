@@ -8,7 +8,6 @@ force that balances the pressure gradient ∇p = ∇ρ / (n κ_T) of a fluid of 
 """
 
 import dataclasses
-import os
 
 import numpy as np
 from openmm import unit
@@ -186,10 +185,3 @@ def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sam
         if iteration.converged:
             break
     return iteration
-
-
-def table_path_relative_to(path, base_directory):
-    """A table path as stored in a scene: relative to the scene file's directory where possible."""
-    if base_directory is None:
-        return os.path.abspath(path)
-    return os.path.relpath(os.path.abspath(path), os.path.abspath(base_directory))

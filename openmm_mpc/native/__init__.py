@@ -18,7 +18,7 @@ import numbers
 import numpy as np
 from openmm import unit
 
-from .._units import BOLTZMANN, energy_to_md, require_int, require_positive, to_md, to_md_array
+from .._units import energy_to_md, require_int, require_positive, to_md, to_md_array
 
 try:
     import openmm  # noqa: F401  (loads libOpenMM before the extension)
@@ -311,8 +311,3 @@ def collide(force, positions, velocities, masses, box_lengths, collision_index, 
                                   int(collision_index), _threads(num_threads) or 1)
     keys = ("occupied_cells", "candidate_cells", "collided_cells", "collided_particles")
     return new_velocities, dict(zip(keys, counts))
-
-
-def kT_of(temperature):
-    """k_B T in kJ/mol (the constant the native thermostat uses)."""
-    return BOLTZMANN * to_md(temperature, unit.kelvin, "temperature")
