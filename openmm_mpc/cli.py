@@ -83,8 +83,13 @@ def _parser():
     return parser
 
 
+def _load_scene(args):
+    """The scene of --config, or the built-in default."""
+    return Scene.from_toml(args.config) if args.config else Scene.default()
+
+
 def _scene_from_args(args):
-    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    scene = _load_scene(args)
     changes = {key: value for key, value in (("steps", args.steps), ("seed", args.seed), ("backend", args.backend),
                                              ("platform", args.platform), ("report_interval", args.report_interval))
                if value is not None}
@@ -210,7 +215,7 @@ def summarise(scene, model, simulation, profiles, initial, final, wall, steps):
 
 
 def match(args):
-    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    scene = _load_scene(args)
     matched = match_mpc_to_targets(scene.state.number_density, scene.state.temperature, scene.lennard_jones.mass,
                                    scene.run.time_step, diffusion=args.target_D,
                                    shear_viscosity=args.target_eta * unit.pascal * unit.second,
@@ -236,7 +241,7 @@ def match(args):
 
 
 def equilibrate(args):
-    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    scene = _load_scene(args)
     changes = {key: value for key, value in (("backend", args.backend), ("seed", args.seed)) if value is not None}
     scene = scene.replace(**changes) if changes else scene
     os.makedirs(args.out, exist_ok=True)
@@ -270,7 +275,7 @@ def equilibrate(args):
 
 
 def transport(args):
-    scene = Scene.from_toml(args.config) if args.config else Scene.default()
+    scene = _load_scene(args)
     if args.backend:
         scene = scene.replace(backend=args.backend)
     result = measure_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,

@@ -11,6 +11,10 @@ from openmm_mpc.thermoforce import ThermodynamicForceIteration, mirror_symmetric
 from conftest import make_scene
 
 
+def reference_context(model):
+    return openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+
+
 class FakeProfiles:
     """Stands in for a ProfileReporter with a prescribed density profile."""
 
@@ -44,7 +48,7 @@ def test_mirror_symmetry_about_the_slab_centre():
 def test_update_is_minus_c_grad_rho_inside_the_buffer_only():
     scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
     model = build_model(scene)
-    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    context = reference_context(model)
     iteration = ThermodynamicForceIteration(model, relaxation=0.5, smoothing=0.05, tolerance=1e-6)
     n0 = scene.state.number_density
     assert iteration.prefactor == pytest.approx(0.5 * BOLTZMANN * scene.state.temperature / n0)
@@ -71,7 +75,7 @@ def test_update_is_minus_c_grad_rho_inside_the_buffer_only():
 def test_converged_profile_leaves_the_force_unchanged():
     scene = make_scene()
     model = build_model(scene)
-    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    context = reference_context(model)
     iteration = ThermodynamicForceIteration(model, tolerance=0.02)
     x = (np.arange(28) + 0.5) * 0.175
     iteration.update(FakeProfiles(x, np.full(28, scene.state.number_density * 1.01)), context)
@@ -115,15 +119,14 @@ def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
     assert best["max_density_deviation"] == min(item["max_density_deviation"] for item in record["iterations"])
     assert np.allclose(force, best["force_kJ_per_mol_nm"], rtol=1e-9, atol=1e-12)
     assert np.any(np.array(record["iterations"][1]["force_kJ_per_mol_nm"]) != 0.0)  # the first update acted
-    reused = Scene.from_toml(out / "scene.toml")
-    assert np.allclose(build_model(reused).buffer_force.table, np.interp(
-        build_model(reused).buffer_force.grid, x, force), atol=1e-9)
+    reused = build_model(Scene.from_toml(out / "scene.toml")).buffer_force
+    assert np.allclose(reused.table, np.interp(reused.grid, x, force), atol=1e-9)
 
 
 def test_an_overshooting_step_is_taken_back_with_half_the_relaxation():
     scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
     model = build_model(scene)
-    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+    context = reference_context(model)
     iteration = ThermodynamicForceIteration(model, relaxation=1.0, smoothing=0.05, tolerance=1e-6)
     n0 = scene.state.number_density
     x = (np.arange(196) + 0.5) * 0.05

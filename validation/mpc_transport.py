@@ -24,6 +24,7 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
 from openmm_mpc.transport import srd_transport
+from openmm_mpc.transport.measure import sample
 from openmm_mpc.transport.estimators import (autocorrelation_complex, einstein_diffusion, green_kubo_diffusion,
                                              transverse_current, transverse_current_viscosity, velocity_autocorrelation)
 
@@ -49,14 +50,8 @@ def measure(name, collisions, n_blocks=5):
     interval = scene.collision.collision_interval
     simulation.step(20 * interval)
     n = scene.n_particles
-    positions = np.empty((collisions, n, 3), dtype=np.float64)
-    velocities = np.empty((collisions, n, 3), dtype=np.float64)
     start = time.perf_counter()
-    for frame in range(collisions):
-        simulation.step(interval)
-        state = simulation.context.getState(getPositions=True, getVelocities=True)
-        positions[frame] = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-        velocities[frame] = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+    positions, velocities, _ = sample(model, simulation, collisions, interval)
     wall = time.perf_counter() - start
     dt = interval * scene.run.time_step
     box = np.array(scene.box.lengths)
