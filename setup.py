@@ -122,6 +122,7 @@ setup(
     version="0.1.0",
     description="Adaptive-resolution coupling of a Lennard-Jones fluid to a Multi-Particle Collision fluid in OpenMM",
     packages=find_packages(include=["openmm_mpc", "openmm_mpc.*"]),
+    package_data={"openmm_mpc": ["data/*.csv"]},
     python_requires=">=3.11",
     install_requires=[
         f"openmm=={OPENMM_RELEASE}",

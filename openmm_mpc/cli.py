@@ -30,7 +30,10 @@ def _parser():
     parser = argparse.ArgumentParser(prog="python -m openmm_mpc", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
     run = commands.add_parser("run", help="run a scene and write its outputs")
-    run.add_argument("--config", help="scene TOML file (default: the built-in default scene)")
+    run.add_argument("--config", help="scene TOML file (default: the built-in default scene with its shipped "
+                                      "buffer-force table)")
+    run.add_argument("--no-buffer-force", action="store_true",
+                     help="run without a buffer-force table (the default's or the config's), to see what it fixes")
     run.add_argument("--steps", type=int, help="MD steps (default: the scene's run.steps)")
     run.add_argument("--out", default="runs/default", help="output directory (default: runs/default)")
     run.add_argument("--backend", choices=BACKENDS, help="force backend (default: the scene's run.backend)")
@@ -92,13 +95,17 @@ def _parser():
     return parser
 
 
-def _load_scene(args):
-    """The scene of --config, or the built-in default."""
-    return Scene.from_toml(args.config) if args.config else Scene.default()
+def _load_scene(args, with_buffer_force=False):
+    """The scene of --config, or the built-in default (with its shipped buffer-force table if asked)."""
+    if args.config:
+        return Scene.from_toml(args.config)
+    return Scene.default_with_buffer_force() if with_buffer_force else Scene.default()
 
 
 def _scene_from_args(args):
-    scene = _load_scene(args)
+    scene = _load_scene(args, with_buffer_force=True)
+    if args.no_buffer_force:
+        scene = scene.replace(buffer_force_table=None)
     changes = {key: value for key, value in (("steps", args.steps), ("seed", args.seed), ("backend", args.backend),
                                              ("platform", args.platform), ("report_interval", args.report_interval))
                if value is not None}

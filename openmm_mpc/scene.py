@@ -23,6 +23,8 @@ from .mpc import MBSThermostat, SRDCollision
 
 PLATFORMS = ("Reference", "CPU", "CUDA", "OpenCL", "HIP")
 BACKENDS = ("auto", "reference", "native")
+# The buffer-force table iterated for Scene.default(), shipped as package data.
+DEFAULT_BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "default_buffer_force.csv")
 
 
 class LennardJones:
@@ -358,6 +360,18 @@ class Scene:
                    geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
                    collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature, buffer_cells=True)),
                    identity=PositionIdentity(), run=RunSettings())
+
+    @classmethod
+    def default_with_buffer_force(cls):
+        """The default scene with the buffer-force table iterated for it, shipped with the package.
+
+        The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
+        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; over 2 ns it keeps the
+        density within 2.6% and the temperature within 2.1% in σ/2 bins (docs/validation.md §3).
+        It belongs to this geometry, box and state point: iterate a new one for another scene.
+        This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
+        """
+        return cls.default().replace(buffer_force_table=DEFAULT_BUFFER_FORCE_TABLE)
 
 
 def _table_path(section, base_directory):

@@ -8,9 +8,10 @@ import openmm
 import pytest
 from openmm import unit
 
-from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, build_model
+from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, Scene, build_model
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.cli import main
+from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.reference.collision import collide
 from conftest import make_scene
 
@@ -145,7 +146,9 @@ def test_profile_reporter_counts_every_particle():
 
 def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", "--steps", "200", "--out", str(out), "--report-interval", "20", "--backend", "reference"]) == 0
+    # Without the buffer force, so that momentum is conserved to rounding (the table is an external field).
+    assert main(["run", "--steps", "200", "--out", str(out), "--report-interval", "20", "--backend", "reference",
+                 "--no-buffer-force"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     for key in ("n_particles", "steps", "simulated_time_ps", "wall_seconds", "steps_per_second", "backend", "platform",
                 "density_profile", "temperature_profile", "max_density_deviation", "max_temperature_deviation",
@@ -198,3 +201,12 @@ def test_pure_mpc_with_one_step_per_collision_equals_md_steps():
         collision_step_scene(openmm_mpc.Scene.default())
     with pytest.raises(ValueError, match="run.steps"):
         collision_step_scene(scene.replace(steps=301))
+
+
+def test_cli_default_run_uses_the_shipped_buffer_force_table(tmp_path):
+    out = tmp_path / "run"
+    assert main(["run", "--steps", "20", "--out", str(out), "--report-interval", "10", "--backend", "reference"]) == 0
+    scene = Scene.from_toml(str(out / "scene.toml"))
+    assert scene.buffer_force_table == DEFAULT_BUFFER_FORCE_TABLE
+    assert scene.replace(buffer_force_table=None) == Scene.default().replace(steps=20, report_interval=10,
+                                                                              backend="reference")
