@@ -225,3 +225,40 @@ def test_cli_match_measured_reports_the_measured_d(monkeypatch, capsys):
     data = json.loads(capsys.readouterr().out)
     assert abs(data["D_nm2_per_ps"] / 0.0054 - 1) <= 0.03
     assert data["D_analytic_nm2_per_ps"] == pytest.approx(data["D_nm2_per_ps"] / 1.2, rel=1e-12)
+
+
+def test_forced_amplitude_gives_back_the_decay_rate_of_the_kicked_mode():
+    """The kicked mode u ← λ (u + A Δt), λ = exp(−ν k² Δt), settles at U = λ A Δt / (1 − λ); the
+    estimator must return ν from it exactly (to rounding), also where ν k² Δt is not small."""
+    from openmm_mpc.transport.shear import kinematic_viscosity_from_forced_amplitude
+
+    acceleration, interval, wave_number = 0.002, 0.3, 0.9
+    for nu in (0.01, 0.13, 5.0):
+        decay = np.exp(-nu * wave_number**2 * interval)
+        amplitude = 0.0
+        for _ in range(20000):
+            amplitude = decay * (amplitude + acceleration * interval)
+        estimate = kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval, wave_number)
+        assert estimate == pytest.approx(nu, rel=1e-9)
+    with pytest.raises(ValueError, match="amplitude"):
+        kinematic_viscosity_from_forced_amplitude(-0.01, acceleration, interval, wave_number)
+
+
+def test_periodic_forcing_viscosity_where_the_formula_holds():
+    """λ/a = 0.5 (M = 10, Δt = 2 ps, α = 130°): ν by periodic forcing must be within the issue's 5%
+    of the formula, plus 3 error bars, with error bars below 3%. Here in a 6-cell box (k a = 1.05);
+    three seeds of this run gave 1.015, 0.989 and 0.992 of the formula (errors 0.015–0.020)."""
+    import openmm_mpc
+    from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
+    from openmm_mpc.transport.shear import measure_viscosity_periodic_forcing
+
+    scene = openmm_mpc.Scene.default().replace(
+        state=StatePoint(150.0, 10 / 0.7**3), box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0),
+        collision=SRDCollision(0.7, 200, 130 * unit.degree, MBSThermostat(150.0)))
+    measured = measure_viscosity_periodic_forcing(scene, collisions=1000, cells_per_edge=6, flow_fraction=0.15)
+    analytic = srd_transport(0.7, 2.0, 130 * unit.degree, 10, 39.948, 150)
+    assert measured.n_particles == 2160
+    nu = measured.kinematic_viscosity
+    assert abs(nu.value / analytic.kinematic_viscosity - 1) < 0.05 + 3 * nu.error / analytic.kinematic_viscosity
+    assert nu.error < 0.03 * analytic.kinematic_viscosity
+    assert measured.shear_viscosity.value == pytest.approx(nu.value * 2160 * 39.948 / 4.2**3, rel=1e-9)

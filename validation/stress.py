@@ -3,12 +3,16 @@
 Every case runs with the package's StabilityGuard (non-finite values, > 15 thermal speeds, T
 outside 0.5–2 T0) and records what happened. Cases:
 
-- ``long``: the default scene for ``--long-steps`` MD steps (default 10^6 = 10 ns) after 20,000
-  steps of equilibration. Per window of
-  ``--window`` steps: the kinetic temperature of the whole box and of the LJ slab, and the density
-  profile; pass when T stays within 2% of T0 in every window and the density profile of the last
-  window equals the first window's within 4 statistical errors in every bin (no drift; the profile's
-  flatness itself is issue 5's and needs the buffer-force table).
+- ``long``: the default scene with its shipped buffer-force table
+  (``Scene.default_with_buffer_force()``, what ``openmm-mpc run`` runs) for ``--long-steps`` MD
+  steps (default 10^6 = 10 ns) after 20,000 steps of equilibration, in windows of ``--window``
+  steps. Per window: the kinetic temperature of the whole box, the mean density of the LJ slab
+  and of the MPC region, and the density profile in σ/2 bins. Pass when the box T and both region
+  densities stay within 2% of their targets in every window, and the profile shows no drift: for
+  every bin, |last window − first window| ≤ 4 √2 s, with s the bin's standard deviation over all
+  windows (each window is 500 ps, far longer than any correlation time of the density, so windows
+  are independent samples; the per-sample errors of one window are not, which is why they are not
+  used here).
 - ``overlapping_start``: positions uniformly random in the box (particles overlap; the capped
   core bounds the forces) instead of the lattice. Recorded: what the guard says without
   minimisation; then a new random start minimised with OpenMM's ``minimizeEnergy`` (200
@@ -40,8 +44,9 @@ from openmm_mpc import ProfileReporter, SlabGeometry
 from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.guard import InstabilityError, StabilityGuard
 
-# Largest |Δρ|/σ over the ~44 σ/2 bins between the first and last window: for independent Gaussian
-# bins the chance that any exceeds 4 is 44 · 6e-5 ≈ 0.3%.
+# Largest |Δρ|/(√2 s) over the ~66 σ/2 bins between the first and last window: for independent
+# Gaussian bins the chance that any exceeds 4 is 66 · 6e-5 ≈ 0.4% (s estimated from 20 windows
+# makes the tail a little heavier: Student t with 19 degrees of freedom, about 5% in all).
 DRIFT_Z_LIMIT = 4.0
 CASES = ("long", "overlapping_start", "strong_flow", "thin_buffer", "wide_buffer")
 
@@ -70,14 +75,14 @@ def guarded(model, simulation, steps, chunk=1000):
 
 
 def long_run(steps, window, progress):
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.default_with_buffer_force()
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     simulation.step(20_000)  # the density profile relaxes from the lattice start over ~10^4 steps
-    temperature = scene.state.temperature
-    windows, first_profile, last_profile, failure = [], None, None, None
+    temperature, density = scene.state.temperature, scene.state.number_density
+    windows, densities, failure = [], [], None
     wall = 0.0
-    for index in range(max(1, steps // window)):
+    for _ in range(max(1, steps // window)):
         profile = ProfileReporter(model, 100)
         simulation.reporters.append(profile)
         failure, seconds = guarded(model, simulation, window)
@@ -85,28 +90,43 @@ def long_run(steps, window, progress):
         simulation.reporters.remove(profile)
         if failure:
             break
-        positions, velocities = state_arrays(simulation)
-        x = np.mod(positions[:, 0], scene.box.lengths[0])
-        in_slab = scene.geometry.switching_weight(x, scene.box.lengths[0]) == 1.0
         profiles = profile.profiles()
-        box_t = float(np.sum(profiles["temperature_K"] * profile_counts(profile)) / np.sum(profile_counts(profile)))
-        windows.append({"end_step": simulation.currentStep, "box_T_K": box_t,
-                        "slab_T_K_instant": float(kinetic_temperature(velocities[in_slab], model.masses[in_slab])),
-                        "max_abs_density_deviation": float(np.max(np.abs(profiles["number_density_nm3"]
-                                                                         / scene.state.number_density - 1)))})
-        first_profile = profiles if first_profile is None else first_profile
-        last_profile = profiles
-        progress(f"long: step {simulation.currentStep}, box T {box_t:.1f} K, {wall:.0f} s")
+        counts = profile_counts(profile)
+        centres = 0.5 * (profile.edges[1:] + profile.edges[:-1])
+        weight = scene.geometry.switching_weight(centres, scene.box.lengths[0])
+        box_t = float(np.sum(profiles["temperature_K"] * counts) / np.sum(counts))
+        row = {"end_step": simulation.currentStep, "box_T_K": box_t,
+               "lj_slab_density_nm3": float(np.mean(profiles["number_density_nm3"][weight == 1.0])),
+               "mpc_region_density_nm3": float(np.mean(profiles["number_density_nm3"][weight == 0.0])),
+               "max_abs_density_deviation": float(np.max(np.abs(profiles["number_density_nm3"] / density - 1))),
+               "max_abs_temperature_deviation": float(np.max(np.abs(profiles["temperature_K"] / temperature - 1)))}
+        windows.append(row)
+        densities.append(profiles["number_density_nm3"])
+        progress(f"long: step {simulation.currentStep}, box T {box_t:.1f} K, LJ slab density "
+                 f"{row['lj_slab_density_nm3'] / density - 1:+.3f}, max |rho/rho0 - 1| "
+                 f"{row['max_abs_density_deviation']:.3f}, {wall:.0f} s")
+    densities = np.array(densities)
     drift_z = None
-    if first_profile is not None and last_profile is not first_profile:
-        error = np.hypot(first_profile["number_density_error"], last_profile["number_density_error"])
-        drift_z = float(np.max(np.abs(last_profile["number_density_nm3"] - first_profile["number_density_nm3"]) / error))
-    temperatures = np.array([row["box_T_K"] for row in windows])
-    passed = (failure is None and temperatures.size > 0 and bool(np.all(np.abs(temperatures / temperature - 1) <= 0.02))
+    if len(densities) >= 3:
+        spread = densities.std(axis=0, ddof=1)
+        drift_z = float(np.max(np.abs(densities[-1] - densities[0]) / (np.sqrt(2.0) * spread)))
+
+    def worst(key, target):
+        values = np.array([row[key] for row in windows])
+        return float(np.max(np.abs(values / target - 1))) if values.size else None
+
+    deviations = {"max_abs_box_T_deviation": worst("box_T_K", temperature),
+                  "max_abs_lj_slab_density_deviation": worst("lj_slab_density_nm3", density),
+                  "max_abs_mpc_region_density_deviation": worst("mpc_region_density_nm3", density)}
+    passed = (failure is None and bool(windows) and all(value <= 0.02 for value in deviations.values())
               and (drift_z is None or drift_z <= DRIFT_Z_LIMIT))
-    return {"case": "long", "steps": int(simulation.currentStep), "wall_seconds": wall, "failure": failure,
-            "windows": windows, "max_abs_box_T_deviation": float(np.max(np.abs(temperatures / temperature - 1)))
-            if temperatures.size else None, "density_drift_max_z": drift_z, "passed": bool(passed)}
+    mean_profile = densities.mean(axis=0) if len(densities) else None
+    return {"case": "long", "scene": "Scene.default_with_buffer_force()", "steps": int(simulation.currentStep),
+            "wall_seconds": wall, "failure": failure, "windows": windows, **deviations,
+            "density_drift_max_z": drift_z,
+            "all_windows_max_abs_density_deviation": float(np.max(np.abs(mean_profile / density - 1)))
+            if mean_profile is not None else None,
+            "window_density_profiles_nm3": densities.round(5).tolist(), "passed": bool(passed)}
 
 
 def profile_counts(profile):
@@ -192,7 +212,8 @@ def main():
             results += [short_case(case, args.flow_steps, speed) for speed in args.flow_speeds]
         else:
             results.append(short_case(case))
-        progress(json.dumps({key: value for key, value in results[-1].items() if key != "windows"}))
+        progress(json.dumps({key: value for key, value in results[-1].items()
+                             if key not in ("windows", "window_density_profiles_nm3")}))
     with open(args.out, "w") as stream:
         json.dump(results, stream, indent=2)
 

@@ -1,0 +1,162 @@
+"""Shear viscosity by periodic forcing: a steady sinusoidal shear flow driven by a body force.
+
+Every collision interval Δt each particle's x velocity is kicked by A Δt cos(k z), k = 2π/L_z.
+In the linear regime the x velocity field is u(z) = U cos(k z), and between two kicks the mode
+decays by a factor λ = exp(−ν k² Δt) (streaming and collisions together; this is what defines ν
+at this wave vector). Measured just before a kick, the steady amplitude U obeys
+U = λ (U + A Δt), so
+
+    ν = ln(1 + A Δt / U) / (k² Δt),
+
+exact for any ν k² Δt, with no fit and no integration window. This is the periodic-perturbation
+method (Hess, J. Chem. Phys. 116, 209 (2002)) with the kick written for a fluid whose collisions
+happen at discrete times; unlike a pair virial it works for the MPC fluid's collisional stress.
+The MBS thermostat removes the viscous heat (it rescales velocities relative to each cell's
+centre of mass, so it does not damp the flow).
+
+The amplitude is estimated as U = 2 ⟨v_x cos(k z)⟩ over the particles (equal masses) and time;
+errors are from blocks of the time series.
+"""
+
+import dataclasses
+
+import numpy as np
+from openmm import unit
+
+from .._units import BOLTZMANN, require_int, require_positive
+from ..geometry import SlabGeometry
+from ..identity import ConstantIdentity
+from ..model import build_model, collision_step_scene
+from ..scene import PeriodicBox
+from .estimators import Estimate
+
+
+def kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval, wave_number):
+    """ν from the steady amplitude U (measured before a kick) of a flow kicked by A Δt cos(kz).
+
+    Parameters
+    ----------
+    amplitude : float or numpy.ndarray
+        U, nm/ps (must be positive: the flow follows the force).
+    acceleration : float
+        A, nm/ps².
+    interval : float
+        Δt between kicks, ps.
+    wave_number : float
+        k, 1/nm.
+    """
+    amplitude = np.asarray(amplitude, dtype=float)
+    if np.any(amplitude <= 0):
+        raise ValueError("amplitude: the steady flow amplitude must be positive (along the force); got "
+                         f"{amplitude.min():.3g} nm/ps: the forcing is too weak for the noise, or not in steady state")
+    return np.log1p(acceleration * interval / amplitude) / (wave_number**2 * interval)
+
+
+@dataclasses.dataclass(frozen=True)
+class ForcedShearMeasurement:
+    """Result of :func:`measure_viscosity_periodic_forcing` (MD units).
+
+    Attributes
+    ----------
+    kinematic_viscosity : Estimate
+        ν at k = 2π/L_z, nm²/ps.
+    shear_viscosity : Estimate
+        η = ρ_m ν, amu/(nm ps).
+    amplitude : Estimate
+        Steady flow amplitude U, nm/ps.
+    acceleration, wave_number, box_length, thermal_speed : float
+        A (nm/ps²), k (1/nm), L (nm) and √(k_B T/m) (nm/ps).
+    n_particles, collisions : int
+    """
+
+    kinematic_viscosity: Estimate
+    shear_viscosity: Estimate
+    amplitude: Estimate
+    acceleration: float
+    wave_number: float
+    box_length: float
+    thermal_speed: float
+    n_particles: int
+    collisions: int
+
+    def to_json(self):
+        return {"nu_nm2_per_ps": self.kinematic_viscosity.value, "nu_error": self.kinematic_viscosity.error,
+                "eta_amu_per_nm_ps": self.shear_viscosity.value, "eta_error": self.shear_viscosity.error,
+                "amplitude_nm_per_ps": self.amplitude.value, "amplitude_error": self.amplitude.error,
+                "amplitude_over_thermal_speed": self.amplitude.value / self.thermal_speed,
+                "acceleration_nm_per_ps2": self.acceleration, "wave_number_per_nm": self.wave_number,
+                "box_length_nm": self.box_length, "n_particles": self.n_particles, "collisions": self.collisions}
+
+
+def measure_viscosity_periodic_forcing(scene, collisions=4000, cells_per_edge=10, flow_fraction=0.1,
+                                       expected_viscosity=None, n_blocks=5, seed=None):
+    """Run ``scene``'s MPC fluid alone in a cubic box under periodic forcing and measure ν and η.
+
+    Parameters
+    ----------
+    scene : Scene
+        Gives the state point, the mass and the collision rule (``scene.collision``).
+    collisions : int
+        Sampled collisions, after a transient of 10 / (ν k² Δt) collisions. Default 4000.
+    cells_per_edge : int
+        Edge of the cubic box in cells; k = 2π / (cells_per_edge a). Default 10.
+    flow_fraction : float
+        Wanted U over the thermal speed √(k_B T/m); A is chosen from ``expected_viscosity`` to give
+        it. Small enough to stay linear, large enough to stand above the noise. Default 0.1.
+    expected_viscosity : float or None
+        ν used only to choose A and the transient, nm²/ps; default: the SRD formula's.
+    n_blocks : int
+        Blocks for the error bars. Default 5.
+    seed : int or None
+        Collision seed; default the scene's.
+    """
+    from .analytic import srd_transport
+
+    collisions = require_int(collisions, "collisions")
+    cells_per_edge = require_int(cells_per_edge, "cells_per_edge", minimum=3)
+    flow_fraction = require_positive(flow_fraction, "flow_fraction")
+    n_blocks = require_int(n_blocks, "n_blocks", minimum=2)
+    length = scene.collision.cell_size * cells_per_edge
+    interval = scene.collision.collision_interval
+    changes = {"seed": seed} if seed is not None else {}
+    pure = scene.replace(box=PeriodicBox(length, length, length), geometry=SlabGeometry(0.0, 0.0),
+                         identity=ConstantIdentity(0.0), buffer_force_table=None, steps=interval, **changes)
+    fast = collision_step_scene(pure)
+    model = build_model(fast)
+    simulation = model.create_simulation()
+    context = simulation.context
+    collision_time = fast.run.time_step
+    wave_number = 2.0 * np.pi / length
+    mass = scene.lennard_jones.mass
+    thermal_speed = float(np.sqrt(BOLTZMANN * scene.state.temperature / mass))
+    if expected_viscosity is None:
+        expected_viscosity = srd_transport(scene.collision.cell_size, collision_time, scene.collision.rotation_angle,
+                                           fast.n_particles / cells_per_edge**3, mass,
+                                           scene.state.temperature).kinematic_viscosity
+    decay = expected_viscosity * wave_number**2 * collision_time  # per collision
+    acceleration = flow_fraction * thermal_speed * (1.0 - np.exp(-decay)) / (np.exp(-decay) * collision_time)
+    transient = int(np.ceil(10.0 / decay))
+
+    amplitudes = np.empty(collisions)
+    for index in range(transient + collisions):
+        state = context.getState(getPositions=True, getVelocities=True)
+        z = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 2]
+        velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        cosine = np.cos(wave_number * z)
+        if index >= transient:
+            amplitudes[index - transient] = 2.0 * np.mean(velocities[:, 0] * cosine)
+        velocities[:, 0] += acceleration * collision_time * cosine
+        context.setVelocities(velocities)
+        simulation.step(1)
+
+    block = collisions // n_blocks
+    block_amplitudes = amplitudes[:block * n_blocks].reshape(n_blocks, block).mean(axis=1)
+    nu_blocks = kinematic_viscosity_from_forced_amplitude(block_amplitudes, acceleration, collision_time, wave_number)
+    mass_density = model.masses.sum() / length**3
+
+    def estimate(values):
+        return Estimate(float(values.mean()), float(values.std(ddof=1) / np.sqrt(n_blocks)), tuple(values.tolist()))
+
+    return ForcedShearMeasurement(estimate(nu_blocks), estimate(nu_blocks * mass_density), estimate(block_amplitudes),
+                                  float(acceleration), float(wave_number), float(length), thermal_speed,
+                                  fast.n_particles, collisions)
