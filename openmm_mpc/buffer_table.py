@@ -5,6 +5,9 @@ from openmm import unit
 
 from ._units import to_md_array
 
+#: Default spacing of the table's nodes, nm.
+TABLE_SPACING = 0.01
+
 
 class BufferForceTable:
     """A force F_x(x) on n_bins + 1 uniform nodes over [0, box_x], linear in between.
@@ -18,11 +21,14 @@ class BufferForceTable:
         Placed geometry (its centre set).
     box_x : float
         Box length along x, nm.
-    n_bins : int
-        Number of table intervals (default 1120, 0.01 nm in the default box).
+    n_bins : int or None
+        Number of table intervals; default None: intervals of about 0.01 nm (1120 in the default
+        box), fine against the 0.1 nm over which the iterated force changes.
     """
 
-    def __init__(self, geometry, box_x, n_bins=1120):
+    def __init__(self, geometry, box_x, n_bins=None):
+        if n_bins is None:
+            n_bins = max(2, int(round(float(box_x) / TABLE_SPACING)))
         if n_bins < 2:
             raise ValueError(f"n_bins: need at least 2 table intervals, got {n_bins}")
         self.geometry = geometry

@@ -7,7 +7,7 @@ from . import buffer_force, set_buffer_table, set_particle_weights
 class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
-    def __init__(self, geometry, box_x, n_bins=1120):
+    def __init__(self, geometry, box_x, n_bins=None):
         super().__init__(geometry, box_x, n_bins)
         self.force = buffer_force(self.table, geometry)
         self.force.setName("BufferForce")

@@ -68,11 +68,12 @@ class BufferForce(BufferForceTable):
     box_x : float
         Box length along x, nm.
     n_particles : int
-    n_bins : int
-        Number of table intervals over [0, box_x). Default 1120 (0.01 nm for the default box).
+    n_bins : int or None
+        Number of table intervals over [0, box_x); default None: about 0.01 nm apart (1120 in the
+        default box).
     """
 
-    def __init__(self, geometry, box_x, n_particles, n_bins=1120):
+    def __init__(self, geometry, box_x, n_particles, n_bins=None):
         super().__init__(geometry, box_x, n_bins)
         half = 0.5 * geometry.atomistic_width
         expression = (

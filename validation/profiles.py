@@ -1,0 +1,147 @@
+"""Validation (issue 5): density and temperature profiles across the buffer, with block errors.
+
+Runs the default scene, or one whose box is ``--box-factor`` times longer along x (the same LJ slab
+and buffers in the middle, more MPC fluid around them), with a buffer-force table, and measures the
+density and kinetic-temperature profiles in bins of about σ/2 (the scene's profile bins). The
+table is, by ``--table``:
+
+- ``shipped`` (default): the table iterated for the default scene (openmm_mpc/data/), moved with the
+  slab's centre when the box is longer: the force depends only on the distance from the slab, and
+  the fluid outside the buffers is the same;
+- ``none``: no buffer force, to show what it fixes;
+- a CSV path: any table written by ``openmm-mpc equilibrate``.
+
+The run is cut into ``--blocks`` blocks (each a new ProfileReporter); the profile is the mean over
+blocks and the error of each bin is the standard error over blocks (blocks of 100 ps or more are
+much longer than the density's correlation time). Pass: max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
+
+    python validation/profiles.py --box-factor 4 --ps 2000   (about 12 minutes on 2 cores)
+"""
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+from openmm import unit
+
+import openmm_mpc
+from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
+from openmm_mpc.guard import StabilityGuard
+from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
+from openmm_mpc.thermoforce import read_table, write_table
+
+TOLERANCE = 0.02
+
+
+def scene_for(box_factor, table, table_out):
+    base = openmm_mpc.Scene.default()
+    length = base.box.lengths[0] * box_factor
+    scene = base.replace(box=PeriodicBox(length, *base.box.lengths[1:]),
+                         geometry=SlabGeometry(base.geometry.atomistic_width, base.geometry.buffer_width))
+    if table == "none":
+        return scene
+    if table == "shipped":
+        x, force = read_table(DEFAULT_BUFFER_FORCE_TABLE)
+        x = x.value_in_unit(unit.nanometer) + (scene.geometry.center - base.geometry.center)
+        force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
+        # Zero outside the default box's span, on the long box's own grid.
+        grid = np.linspace(0.0, length, int(round(length / 0.01)) + 1)
+        inside = (grid >= x[0]) & (grid <= x[-1])
+        moved = np.where(inside, np.interp(grid, x, force), 0.0)
+        write_table(table_out, grid, moved)
+        return scene.replace(buffer_force_table=table_out)
+    return scene.replace(buffer_force_table=table)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--box-factor", type=int, default=1, help="box length along x over the default's (default 1)")
+    parser.add_argument("--table", default="shipped", help="shipped, none, or a table CSV (default shipped)")
+    parser.add_argument("--ps", type=float, default=2000.0, help="sampled time, ps (default 2000)")
+    parser.add_argument("--equilibration-ps", type=float, default=200.0, help="time before sampling (default 200)")
+    parser.add_argument("--blocks", type=int, default=10)
+    parser.add_argument("--out", help="JSON path (default validation/results/profiles_x{factor}_{table}.json)")
+    parser.add_argument("--figure", help="figure path (default docs/figures/profiles_x{factor}_{table}.png)")
+    args = parser.parse_args()
+    here = os.path.dirname(os.path.abspath(__file__))
+    label = f"x{args.box_factor}_{args.table if args.table in ('shipped', 'none') else 'table'}"
+    out = args.out or os.path.join(here, "results", f"profiles_{label}.json")
+    figure = args.figure or os.path.join(here, "..", "docs", "figures", f"profiles_{label}.png")
+    scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"))
+    model = openmm_mpc.build_model(scene)
+    simulation = model.create_simulation()
+    simulation.reporters.append(StabilityGuard(model, interval=100))
+    dt = scene.run.time_step
+    start = time.perf_counter()
+    simulation.step(int(round(args.equilibration_ps / dt)))
+    block_steps = int(round(args.ps / dt / args.blocks))
+    densities, temperatures = [], []
+    for block in range(args.blocks):
+        profile = ProfileReporter(model, 100)
+        simulation.reporters.append(profile)
+        simulation.step(block_steps)
+        simulation.reporters.remove(profile)
+        profiles = profile.profiles()
+        densities.append(profiles["number_density_nm3"])
+        temperatures.append(profiles["temperature_K"])
+        print(f"block {block + 1}/{args.blocks}: max |rho/rho0 - 1| "
+              f"{np.max(np.abs(np.mean(densities, 0) / scene.state.number_density - 1)):.4f} so far, "
+              f"{time.perf_counter() - start:.0f} s", flush=True)
+    x = profile.bin_centers
+    densities, temperatures = np.array(densities), np.array(temperatures)
+    n0, t0 = scene.state.number_density, scene.state.temperature
+    density, density_error = densities.mean(0), densities.std(0, ddof=1) / np.sqrt(args.blocks)
+    temperature, temperature_error = temperatures.mean(0), temperatures.std(0, ddof=1) / np.sqrt(args.blocks)
+    weight = scene.geometry.switching_weight(x, scene.box.lengths[0])
+    result = {
+        "box_factor": args.box_factor, "table": args.table, "box_nm": list(scene.box.lengths),
+        "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
+        "bin_width_nm": float(x[1] - x[0]), "wall_seconds": time.perf_counter() - start,
+        "max_abs_density_deviation": float(np.max(np.abs(density / n0 - 1))),
+        "max_abs_temperature_deviation": float(np.max(np.abs(temperature / t0 - 1))),
+        "median_density_error_relative": float(np.median(density_error / n0)),
+        "median_temperature_error_relative": float(np.median(temperature_error / t0)),
+        "lj_slab_density_deviation": float(np.mean(density[weight == 1.0]) / n0 - 1),
+        "lj_slab_temperature_K": float(np.mean(temperature[weight == 1.0])),
+        "mpc_region_temperature_K": float(np.mean(temperature[weight == 0.0])),
+        "x_nm": x.tolist(), "density_nm3": density.tolist(), "density_error_nm3": density_error.tolist(),
+        "temperature_K": temperature.tolist(), "temperature_error_K": temperature_error.tolist(),
+    }
+    result["passed"] = bool(result["max_abs_density_deviation"] <= TOLERANCE
+                            and result["max_abs_temperature_deviation"] <= TOLERANCE)
+    with open(out, "w") as stream:
+        json.dump(result, stream, indent=1)
+    plot(result, scene, figure)
+    print(json.dumps({key: value for key, value in result.items() if not isinstance(value, list)}, indent=1))
+
+
+def plot(result, scene, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    x = np.array(result["x_nm"])
+    figure, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for axis, key, target, label in ((axes[0], "density", scene.state.number_density, "ρ / ρ0"),
+                                     (axes[1], "temperature", scene.state.temperature, "T / T0")):
+        values = np.array(result[f"{key}_nm3" if key == "density" else "temperature_K"])
+        errors = np.array(result[f"{key}_error_nm3" if key == "density" else "temperature_error_K"])
+        axis.errorbar(x, values / target, yerr=errors / target, fmt=".", ms=3, lw=0.8)
+        axis.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.9", zorder=0)
+        axis.set_ylabel(label)
+        twin = axis.twinx()
+        twin.plot(x, scene.geometry.switching_weight(x, scene.box.lengths[0]), color="0.6", lw=0.8)
+        twin.set_ylabel("w", color="0.6")
+    axes[0].set_title(f"box ×{result['box_factor']} along x, table: {result['table']}, {result['sampled_ps']:.0f} ps; "
+                      f"max |Δρ/ρ0| = {result['max_abs_density_deviation']:.3f}, "
+                      f"max |ΔT/T0| = {result['max_abs_temperature_deviation']:.3f}", fontsize=9)
+    axes[1].set_xlabel("x (nm)")
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
