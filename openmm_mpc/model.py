@@ -48,8 +48,9 @@ def native_lj_force(scene, weights):
     from .native import weighted_lj_force as native_weighted_lj
 
     lj = scene.lennard_jones
-    force = native_weighted_lj(lj.sigma, lj.epsilon, lj.cutoff, cap_distance=lj.cap_distance,
-                               geometry=scene.geometry if weights is None else None, weights=weights)
+    force = native_weighted_lj(lj.sigma, lj.epsilon, lj.cutoff, scene.run.neighbor_list_skin,
+                               cap_distance=lj.cap_distance, geometry=scene.geometry if weights is None else None,
+                               weights=weights)
     force.setName("WeightedLennardJones")
     return force
 

@@ -163,10 +163,14 @@ class RunSettings:
         MD steps between trajectory frames and profile samples. Default 100.
     profile_bin_width : Quantity or float or None
         Width of the bins along x for profiles, nm; None (default) means about σ/2.
+    neighbor_list_skin : Quantity or float
+        Native backend: the weighted LJ force's Verlet list holds pairs within cutoff + skin and is
+        rebuilt when a particle has moved skin/2, nm (>= 0). A speed knob only: the forces do not
+        depend on it. Default 0.05 nm.
     """
 
     def __init__(self, time_step=0.01, steps=5000, seed=2024, platform="CPU", backend="auto",
-                 weight_refresh_interval=1, report_interval=100, profile_bin_width=None):
+                 weight_refresh_interval=1, report_interval=100, profile_bin_width=None, neighbor_list_skin=0.05):
         self.time_step = require_positive(to_md(time_step, unit.picosecond, "time_step"), "time_step", " ps")
         self.steps = require_int(steps, "steps", minimum=0)
         if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed < 2**64:
@@ -182,11 +186,14 @@ class RunSettings:
         self.report_interval = require_int(report_interval, "report_interval")
         self.profile_bin_width = None if profile_bin_width is None else require_positive(
             to_md(profile_bin_width, unit.nanometer, "profile_bin_width"), "profile_bin_width", " nm")
+        self.neighbor_list_skin = to_md(neighbor_list_skin, unit.nanometer, "neighbor_list_skin")
+        if not self.neighbor_list_skin >= 0:
+            raise ValueError(f"neighbor_list_skin: must be >= 0 nm, got {self.neighbor_list_skin}")
 
     def to_dict(self):
         data = {"time_step_ps": self.time_step, "steps": self.steps, "seed": self.seed, "platform": self.platform,
                 "backend": self.backend, "weight_refresh_interval": self.weight_refresh_interval,
-                "report_interval": self.report_interval}
+                "report_interval": self.report_interval, "neighbor_list_skin_nm": self.neighbor_list_skin}
         if self.profile_bin_width is not None:
             data["profile_bin_width_nm"] = self.profile_bin_width
         return data
@@ -194,7 +201,8 @@ class RunSettings:
     @classmethod
     def from_dict(cls, data):
         data = dict(data)
-        names = {"time_step_ps": "time_step", "profile_bin_width_nm": "profile_bin_width"}
+        names = {"time_step_ps": "time_step", "profile_bin_width_nm": "profile_bin_width",
+                 "neighbor_list_skin_nm": "neighbor_list_skin"}
         unknown = set(data) - set(cls().to_dict()) - {"profile_bin_width_nm"}
         if unknown:
             raise ValueError(f"run: unknown keys {sorted(unknown)}")
@@ -291,7 +299,7 @@ class Scene:
 
         ``scene.replace(steps=100, seed=3)`` changes run settings; ``scene.replace(identity=...)`` a part.
         """
-        run_keys = set(RunSettings().to_dict()) | {"time_step", "profile_bin_width"}
+        run_keys = set(RunSettings().to_dict()) | {"time_step", "profile_bin_width", "neighbor_list_skin"}
         run_changes = {key: changes.pop(key) for key in list(changes) if key in run_keys}
         if run_changes:
             current = RunSettings.from_dict(self.run.to_dict()).__dict__

@@ -105,3 +105,22 @@ def test_native_buffer_cell_thermostat_equals_numpy(per_position):
     assert np.abs(got - expected).max() <= 1e-10 * np.abs(expected).max()
     xml = openmm.XmlSerializer.serialize(force)
     assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatBufferCells()
+
+
+def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():
+    """The skin is a speed knob: a list built with 0.15 nm of skin and reused over 150 steps must
+    give the forces of a list rebuilt at every call (Reference platform, skin 0), to rounding."""
+    scene = make_scene().replace(backend="native", neighbor_list_skin=0.15 * unit.nanometer)
+    model = build_model(scene)
+    assert model.lj_force.getSkin() == pytest.approx(0.15)
+    simulation = model.create_simulation()
+    model.lj_force.setForceGroup(3)
+    simulation.context.reinitialize(preserveState=True)
+    simulation.step(150)
+    state = simulation.context.getState(getPositions=True, getForces=True, groups={3})
+    positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    reused = state.getForces(asNumpy=True).value_in_unit(FORCE)
+    rebuilt, _ = lj_forces(build_model(scene.replace(neighbor_list_skin=0.0)), positions)
+    assert np.max(np.abs(reused - rebuilt)) < 1e-4 * np.max(np.abs(rebuilt))
+    with pytest.raises(ValueError, match="neighbor_list_skin"):
+        scene.replace(neighbor_list_skin=-0.1)
