@@ -17,13 +17,14 @@ outside 0.5–2 T0) and records what happened. Cases:
   core bounds the forces) instead of the lattice. Recorded: what the guard says without
   minimisation; then a new random start minimised with OpenMM's ``minimizeEnergy`` (200
   iterations); pass when that run never trips the guard and T is within 5% of T0 after 20 ps.
-- ``strong_flow``: every particle gets +U along x (U = 0.1 and 0.5 nm/ps: 0.57 and 2.8 thermal
-  speeds), so the fluid
+- ``strong_flow``: every particle gets +U along x (U = 0.1, 0.2, 0.3 and 0.5 nm/ps: 0.57 to 2.8
+  thermal speeds, Mach 0.44 to 2.2 against the MPC gas's sound speed), so the fluid
   streams through the buffers into the LJ slab. The buffer-force table is zero, so the model's
   momentum remover is dropped to let the flow exist; pass when the guard never fires for
   ``--flow-steps`` (default 5,000) and the total momentum is conserved to 1e-6 relative. The
-  temperature of the motion relative to the flow is recorded every 2 ps: force interpolation is not
-  energy conserving, and every particle now crosses a buffer once per L_x / U (22 ps at 0.5 nm/ps).
+  temperature of the motion relative to the flow and the densest 0.7 nm slice along x are recorded
+  every 2 ps: force interpolation is not energy conserving, every particle now crosses a buffer
+  once per L_x / U (22 ps at 0.5 nm/ps), and the flow can pile particles up in front of the slab.
 - ``thin_buffer`` (0.2 nm) and ``wide_buffer`` (2.8 nm): 20 ps each; pass when the guard never
   fires and T ends within 5% of T0.
 
@@ -41,7 +42,7 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import ProfileReporter, SlabGeometry
-from openmm_mpc._units import kinetic_temperature
+from openmm_mpc._units import BOLTZMANN, kinetic_temperature
 from openmm_mpc.guard import InstabilityError, StabilityGuard
 
 # Largest |Δρ|/(√2 s) over the ~66 σ/2 bins between the first and last window: for independent
@@ -159,18 +160,27 @@ def short_case(name, steps=2000, flow_speed=0.5):
         _, velocities = state_arrays(simulation)
         velocities[:, 0] += flow_speed
         result["flow_speed_nm_per_ps"] = flow_speed
+        thermal_speed = float(np.sqrt(BOLTZMANN * temperature / scene.lennard_jones.mass))
+        # Against the thermal speed, and the MPC ideal gas's adiabatic sound speed √(5 k_B T / 3 m).
+        result["flow_over_thermal_speed"] = flow_speed / thermal_speed
+        result["flow_mach_number_mpc"] = flow_speed / (thermal_speed * np.sqrt(5.0 / 3.0))
         simulation.context.setVelocities(velocities)
         momentum_start = np.sum(model.masses[:, None] * velocities, axis=0)
     if name == "strong_flow":  # the temperature of the motion relative to the flow, every 2 ps
-        series, failure, wall = [], None, 0.0
+        series, piles, failure, wall = [], [], None, 0.0
+        box_x = scene.box.lengths[0]
         for _ in range(steps // 200):
             failure, seconds = guarded(model, simulation, 200)
             wall += seconds
             if failure:
                 break
-            _, velocities = state_arrays(simulation)
+            positions, velocities = state_arrays(simulation)
             series.append(kinetic_temperature(velocities - velocities.mean(0), model.masses))
+            # The densest 0.7 nm slice along x, over ρ0: where the flow piles particles up.
+            counts = np.bincount((np.mod(positions[:, 0], box_x) / box_x * 16).astype(int) % 16, minlength=16)
+            piles.append(counts.max() / (scene.n_particles / 16))
         result["relative_T_K_every_2ps"] = [round(value, 1) for value in series]
+        result["max_slice_density_over_mean_every_2ps"] = [round(value, 2) for value in piles]
     else:
         failure, wall = guarded(model, simulation, steps)
     positions, velocities = state_arrays(simulation)
@@ -197,7 +207,7 @@ def main():
     parser.add_argument("--long-steps", type=int, default=1_000_000)
     parser.add_argument("--window", type=int, default=50_000)
     parser.add_argument("--flow-steps", type=int, default=5_000)
-    parser.add_argument("--flow-speeds", type=float, nargs="+", default=[0.1, 0.5], help="nm/ps")
+    parser.add_argument("--flow-speeds", type=float, nargs="+", default=[0.1, 0.2, 0.3, 0.5], help="nm/ps")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "stress.json"))
     args = parser.parse_args()
 
