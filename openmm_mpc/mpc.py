@@ -21,21 +21,30 @@ class MBSThermostat:
         collide: their relative velocities are rescaled without a rotation. Force interpolation
         makes heat in the buffer; this removes it where it is made, conserving each cell's
         momentum, and leaves the LJ region (P = 0) untouched. Default False.
+    atomistic_cells : bool
+        Also thermostat, at every collision step, the cells with P = 0 (the LJ region), the same
+        way: relative velocities rescaled, not rotated. A local, momentum-conserving thermostat
+        for the atomistic particles, for heat that the buffer cells do not catch (the LJ slab of
+        the default scene runs about 1.8% hot without it); it perturbs the LJ dynamics, so it is
+        off by default.
     """
 
-    def __init__(self, temperature, buffer_cells=False):
+    def __init__(self, temperature, buffer_cells=False, atomistic_cells=False):
         self.temperature = require_positive(to_md(temperature, unit.kelvin, "thermostat temperature"),
                                             "thermostat temperature", " K")
-        if not isinstance(buffer_cells, bool):
-            raise TypeError(f"buffer_cells: expected True or False, got {buffer_cells!r}")
+        for name, value in (("buffer_cells", buffer_cells), ("atomistic_cells", atomistic_cells)):
+            if not isinstance(value, bool):
+                raise TypeError(f"{name}: expected True or False, got {value!r}")
         self.buffer_cells = buffer_cells
+        self.atomistic_cells = atomistic_cells
 
     def __eq__(self, other):
         return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
-                and other.buffer_cells == self.buffer_cells)
+                and other.buffer_cells == self.buffer_cells and other.atomistic_cells == self.atomistic_cells)
 
     def __repr__(self):
-        return f"MBSThermostat(temperature={self.temperature} K, buffer_cells={self.buffer_cells})"
+        return (f"MBSThermostat(temperature={self.temperature} K, buffer_cells={self.buffer_cells}, "
+                f"atomistic_cells={self.atomistic_cells})")
 
 
 class SRDCollision:
@@ -76,6 +85,8 @@ class SRDCollision:
         if self.thermostat is not None:
             data["thermostat_temperature_K"] = self.thermostat.temperature
             data["thermostat_buffer_cells"] = self.thermostat.buffer_cells
+            if self.thermostat.atomistic_cells:
+                data["thermostat_atomistic_cells"] = True
         return data
 
     @classmethod
@@ -90,13 +101,14 @@ class SRDCollision:
         use_thermostat = data.pop("thermostat", True)
         temperature = data.pop("thermostat_temperature_K", default_temperature)
         buffer_cells = data.pop("thermostat_buffer_cells", False)
+        atomistic_cells = data.pop("thermostat_atomistic_cells", False)
         if data:
             raise ValueError(f"mpc: unknown keys {sorted(data)}")
         if not isinstance(use_thermostat, bool):
             raise ValueError(f"mpc.thermostat: must be true or false, got {use_thermostat!r}")
         if isinstance(angle, bool) or not isinstance(angle, numbers.Real):
             raise ValueError(f"mpc.rotation_angle_deg: must be a number of degrees, got {angle!r}")
-        thermostat = MBSThermostat(temperature, buffer_cells) if use_thermostat else None
+        thermostat = MBSThermostat(temperature, buffer_cells, atomistic_cells) if use_thermostat else None
         return cls(cell_size, interval, angle * unit.degree, thermostat)
 
     def __eq__(self, other):

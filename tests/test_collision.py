@@ -185,3 +185,37 @@ def test_buffer_cell_thermostat_rescales_without_rotating_and_spares_the_lj_regi
     assert np.allclose(ratio, ratio[0, 0], rtol=1e-9)
     distance = geometry.distance_from_center(positions[:, 0], BOX[0])
     assert not np.any(with_buffer[distance < 1.4 - 0.7] != velocities[distance < 1.4 - 0.7])
+
+
+def test_atomistic_cell_thermostat_rescales_the_lj_region_without_rotating():
+    """With atomistic_cells, the cells with P = 0 (here all: w = 1 everywhere) are rescaled, not
+    rotated: each cell's momentum is kept, each relative velocity keeps its direction, and the
+    relative kinetic energy becomes canonical (started 1.7² too hot); no cell collides."""
+    positions, velocities, masses = fluid(n_per_cell=7)
+    velocities *= 1.7
+    rule = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, atomistic_cells=True))
+    new, collision_stats = collide(positions, velocities, masses, BOX, rule, 6, 2, weights=np.ones(len(masses)), kT=KT)
+    assert collision_stats.collided_cells == 0 and collision_stats.candidate_cells == 0
+    flat, cells, _ = assign_cells(positions, BOX, 0.7, grid_shift(6, 2, 0.7))
+    n_cells = np.prod(cells)
+    counts = np.bincount(flat, minlength=n_cells)
+    mass = np.bincount(flat, weights=masses, minlength=n_cells)
+    before = per_cell(masses[:, None] * velocities, flat, n_cells)
+    after = per_cell(masses[:, None] * new, flat, n_cells)
+    assert np.abs(after - before).max() / np.abs(before).max() < 1e-12
+    mean = before / np.maximum(mass, 1e-300)[:, None]
+    rel_before, rel_after = velocities - mean[flat], new - mean[flat]
+    shared = counts[flat] >= 2  # a lone particle is its cell's centre of mass: nothing to rescale
+    scale = np.sum(rel_after * rel_before, 1)[shared] / np.sum(rel_before**2, 1)[shared]
+    assert np.allclose(rel_after[shared], scale[:, None] * rel_before[shared], rtol=1e-9, atol=1e-12)
+    per_cell_scale = np.bincount(flat[shared], weights=scale, minlength=n_cells) / np.maximum(
+        np.bincount(flat[shared], minlength=n_cells), 1)
+    assert np.allclose(scale, per_cell_scale[flat[shared]], rtol=1e-9) and np.all(scale > 0)
+    relative = 0.5 * np.bincount(flat, weights=masses * np.sum(rel_after**2, 1), minlength=n_cells)
+    dof = 3 * (counts[counts >= 2] - 1)
+    ratio = relative[counts >= 2].sum() / (0.5 * dof.sum() * KT)
+    assert abs(ratio - 1) < 5 * np.sqrt(2.0 / dof.sum())  # as in the canonical-energy test above
+    # Without the option the same LJ-region fluid is left alone.
+    untouched, _ = collide(positions, velocities, masses, BOX, SRDCollision(0.7, 1, 130 * unit.degree,
+                           MBSThermostat(150.0, buffer_cells=True)), 6, 2, weights=np.ones(len(masses)), kT=KT)
+    np.testing.assert_array_equal(untouched, velocities)

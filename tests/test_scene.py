@@ -109,3 +109,16 @@ def test_replace_changes_run_settings_and_revalidates():
     assert changed.run.steps == 10 and changed.run.seed == 5 and scene.run.steps != 10
     with pytest.raises(ValueError, match="time_step"):
         scene.replace(time_step=-1.0)
+
+
+def test_atomistic_cell_thermostat_survives_toml(tmp_path):
+    from openmm_mpc import MBSThermostat, SRDCollision
+
+    scene = Scene.default().replace(collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
+                                                           MBSThermostat(150.0, buffer_cells=True, atomistic_cells=True)))
+    path = tmp_path / "scene.toml"
+    scene.to_toml(str(path))
+    assert "thermostat_atomistic_cells = true" in path.read_text()
+    assert Scene.from_toml(str(path)).collision.thermostat.atomistic_cells
+    with pytest.raises(TypeError, match="atomistic_cells"):
+        MBSThermostat(150.0, atomistic_cells=1)

@@ -120,7 +120,8 @@ def _weight_source(geometry, weights):
 # Factories ------------------------------------------------------------------------------------
 
 def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, geometry=None, weights=None,
-                        temperature=None, thermostat_buffer_cells=False, num_threads=0):
+                        temperature=None, thermostat_buffer_cells=False, thermostat_atomistic_cells=False,
+                        num_threads=0):
     """The SRD collision as an OpenMM force.
 
     Parameters
@@ -141,6 +142,8 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         MBS cell thermostat temperature, K (> 0); None: no thermostat.
     thermostat_buffer_cells : bool
         With the thermostat, also rescale the non-colliding cells with 0 < P < 1 (see MBSThermostat).
+    thermostat_atomistic_cells : bool
+        With the thermostat, also rescale the cells with P = 0 (see MBSThermostat).
     num_threads : int
         0 (default): the CPU platform's Threads property, else all cores. Results do not depend on it.
     """
@@ -165,8 +168,10 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
     if kelvin is not None:
         force.setThermostat(True, kelvin)
         force.setThermostatBufferCells(bool(thermostat_buffer_cells))
-    elif thermostat_buffer_cells:
-        raise ValueError("thermostat_buffer_cells: needs a thermostat temperature")
+        force.setThermostatAtomisticCells(bool(thermostat_atomistic_cells))
+    elif thermostat_buffer_cells or thermostat_atomistic_cells:
+        name = "thermostat_buffer_cells" if thermostat_buffer_cells else "thermostat_atomistic_cells"
+        raise ValueError(f"{name}: needs a thermostat temperature")
     force.setNumThreads(threads)
     return force
 
@@ -182,6 +187,7 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
                                geometry=geometry, weights=weights,
                                temperature=None if thermostat is None else thermostat.temperature,
                                thermostat_buffer_cells=thermostat is not None and thermostat.buffer_cells,
+                               thermostat_atomistic_cells=thermostat is not None and thermostat.atomistic_cells,
                                num_threads=num_threads)
 
 

@@ -82,7 +82,8 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
     cell_mass = np.bincount(flat, weights=masses, minlength=n_cells)
     occupied = counts > 0
 
-    # Collision probability per cell; only cells with >= 2 particles and P > 0 are visited.
+    # Collision probability per cell; only cells with >= 2 particles and P > 0 are visited (and, with
+    # an atomistic-cell thermostat, those with P = 0, to be rescaled).
     if geometry is not None:
         x_cm = np.zeros(n_cells)
         x_cm[occupied] = np.bincount(flat, weights=masses * shifted[:, 0], minlength=n_cells)[occupied] / cell_mass[occupied]
@@ -91,16 +92,22 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         cell_weight = np.zeros(n_cells)
         cell_weight[occupied] = np.bincount(flat, weights=masses * weights, minlength=n_cells)[occupied] / cell_mass[occupied]
     probability = 1.0 - cell_weight
-    candidates = np.nonzero((counts >= 2) & (probability > 0.0))[0]
+    thermostat = collision.thermostat
+    atomistic = thermostat is not None and thermostat.atomistic_cells
+    candidates = np.nonzero((counts >= 2) & ((probability > 0.0) | atomistic))[0]
     u = uniforms(seed, candidates.astype(np.uint64), collision_index, 0, DOMAIN_COLLISION)
     accepted = u[2] < probability[candidates]
-    thermostat = collision.thermostat
-    # Cells whose velocities change: the colliding ones, and with a buffer-cell thermostat also the
-    # non-colliding cells with 0 < P < 1 (rescaled without rotation).
-    touched = (accepted | (probability[candidates] < 1.0)) if thermostat is not None and thermostat.buffer_cells else accepted
+    # Cells whose velocities change: the colliding ones, with a buffer-cell thermostat also the
+    # non-colliding cells with 0 < P < 1, and with an atomistic-cell one the cells with P = 0
+    # (both rescaled without rotation).
+    touched = accepted.copy()
+    if thermostat is not None and thermostat.buffer_cells:
+        touched |= (probability[candidates] > 0.0) & (probability[candidates] < 1.0)
+    if atomistic:
+        touched |= ~(probability[candidates] > 0.0)
     colliding = candidates[touched]
     rotates = accepted[touched]
-    stats = CollisionStats(int(occupied.sum()), int(candidates.size), int(accepted.sum()), 0)
+    stats = CollisionStats(int(occupied.sum()), int(np.sum(probability[candidates] > 0.0)), int(accepted.sum()), 0)
     new_velocities = np.array(velocities, dtype=float, copy=True)
     if colliding.size == 0:
         return new_velocities, stats

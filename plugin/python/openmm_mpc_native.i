@@ -143,6 +143,8 @@ public:
     double getThermostatTemperature() const;
     void setThermostatBufferCells(bool enabled);
     bool getThermostatBufferCells() const;
+    void setThermostatAtomisticCells(bool enabled);
+    bool getThermostatAtomisticCells() const;
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
@@ -181,6 +183,7 @@ public:
             params.thermostat = self->getThermostatEnabled();
             params.kT = 0.00831446261815324 * self->getThermostatTemperature();
             params.thermostatBufferCells = self->getThermostatBufferCells();
+            params.thermostatAtomisticCells = self->getThermostatAtomisticCells();
             const double* w = NULL;
             MPCDoubleBuffer* wbuf = NULL;
             if (!params.useGeometry) {

@@ -205,13 +205,16 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             const double cellWeight = geometry ? params.geometry.weight(cs.weighted / cs.mass - shift[0], box[0])
                                                : cs.weighted / cs.mass;
             const double probability = 1.0 - cellWeight;
-            if (!(probability > 0.0))
+            // An LJ-region cell (P = 0) is visited only to be thermostatted.
+            const bool atomisticThermostat = thermostat && params.thermostatAtomisticCells && !(probability > 0.0);
+            if (!(probability > 0.0) && !atomisticThermostat)
                 continue;
-            stats.candidateCells++;
+            if (probability > 0.0)
+                stats.candidateCells++;
             double u[4];
             philoxUniforms(params.seed, (uint32_t) c, step, 0, DOMAIN_COLLISION, u);
             const bool accepted = u[2] < probability;
-            if (!accepted && !(thermostat && params.thermostatBufferCells && probability < 1.0))
+            if (!accepted && !atomisticThermostat && !(thermostat && params.thermostatBufferCells && probability < 1.0))
                 continue;
             for (int k = 0; k < 3; k++)
                 rot.vcm[k] = cs.momentum[k] / cs.mass;

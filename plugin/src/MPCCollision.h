@@ -22,6 +22,7 @@ struct CollisionParams {
     bool thermostat = false;
     double kT = 0.0;                  ///< kJ/mol
     bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1
+    bool thermostatAtomisticCells = false; ///< also rescale (unrotated) the cells with P = 0 (the LJ region)
 };
 
 struct CollisionStats {

@@ -120,6 +120,7 @@ private:
         params.thermostat = owner.getThermostatEnabled();
         params.kT = BOLTZMANN * owner.getThermostatTemperature();
         params.thermostatBufferCells = owner.getThermostatBufferCells();
+        params.thermostatAtomisticCells = owner.getThermostatAtomisticCells();
         if (!params.useGeometry) {
             checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
             weights = owner.getParticleWeights();
@@ -318,6 +319,7 @@ vector<double> MPCCollisionForce::collide(const vector<double>& positions, const
     params.thermostat = thermostat;
     params.kT = BOLTZMANN * temperature;
     params.thermostatBufferCells = thermostatBufferCells;
+    params.thermostatAtomisticCells = thermostatAtomisticCells;
     if (!params.useGeometry)
         checkWeights(weights, n, "collide");
     vector<double> result = velocities;

@@ -49,6 +49,9 @@ public:
     /** Also thermostat (rescale without rotation) the non-colliding cells with 0 < P < 1. Default false. */
     void setThermostatBufferCells(bool enabled) { thermostatBufferCells = enabled; }
     bool getThermostatBufferCells() const { return thermostatBufferCells; }
+    /** Also thermostat (rescale without rotation) the cells with P = 0, the LJ region. Default false. */
+    void setThermostatAtomisticCells(bool enabled) { thermostatAtomisticCells = enabled; }
+    bool getThermostatAtomisticCells() const { return thermostatAtomisticCells; }
     /** Threads for the collision; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
@@ -72,6 +75,7 @@ private:
     unsigned long long seed;
     bool thermostat = false;
     bool thermostatBufferCells = false;
+    bool thermostatAtomisticCells = false;
     double temperature = 0.0;
     int numThreads = 0;
 };

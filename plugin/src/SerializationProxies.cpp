@@ -61,6 +61,7 @@ public:
         node.setBoolProperty("thermostat", force.getThermostatEnabled());
         node.setDoubleProperty("temperature", force.getThermostatTemperature());
         node.setBoolProperty("thermostatBufferCells", force.getThermostatBufferCells());
+        node.setBoolProperty("thermostatAtomisticCells", force.getThermostatAtomisticCells());
         node.setIntProperty("numThreads", force.getNumThreads());
         writeWeightSource(force, node);
     }
@@ -74,6 +75,7 @@ public:
             readCommon(*force, node);
             force->setThermostat(node.getBoolProperty("thermostat"), node.getDoubleProperty("temperature"));
             force->setThermostatBufferCells(node.getBoolProperty("thermostatBufferCells", false));
+            force->setThermostatAtomisticCells(node.getBoolProperty("thermostatAtomisticCells", false));
             force->setNumThreads(node.getIntProperty("numThreads", 0));
             readWeightSource(*force, node);
         }

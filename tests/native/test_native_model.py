@@ -85,8 +85,9 @@ def test_native_restart_is_bit_identical(tmp_path):
     assert np.array_equal(a.getVelocities(asNumpy=True)._value, b.getVelocities(asNumpy=True)._value)
 
 
+@pytest.mark.parametrize("atomistic_cells", [False, True])
 @pytest.mark.parametrize("per_position", [True, False])
-def test_native_buffer_cell_thermostat_equals_numpy(per_position):
+def test_native_buffer_cell_thermostat_equals_numpy(per_position, atomistic_cells):
     from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
     from openmm_mpc.reference.collision import collide
     box = np.array([9.8, 4.2, 4.2])
@@ -97,14 +98,21 @@ def test_native_buffer_cell_thermostat_equals_numpy(per_position):
     masses = np.full(n, 39.948)
     geometry = SlabGeometry(2.1, 2.8).placed(box[0])
     weights = None if per_position else rng.uniform(size=n)
-    rule = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, buffer_cells=True))
-    expected, _ = collide(positions, velocities, masses, box, rule, 5, 9, geometry=geometry if per_position else None,
-                          weights=weights, kT=0.00831446261815324 * 150.0)
+    if not per_position:
+        weights[: n // 3] = 1.0  # LJ-region particles: cells of w = 1 exist for the atomistic-cell thermostat
+    rule = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, buffer_cells=True,
+                                                                 atomistic_cells=atomistic_cells))
+    expected, expected_stats = collide(positions, velocities, masses, box, rule, 5, 9,
+                                       geometry=geometry if per_position else None, weights=weights,
+                                       kT=0.00831446261815324 * 150.0)
     force = native.collision_force(rule, 5, geometry=geometry if per_position else None, weights=weights)
-    got, _ = native.collide(force, positions, velocities, masses, box, 9)
+    got, stats = native.collide(force, positions, velocities, masses, box, 9)
     assert np.abs(got - expected).max() <= 1e-10 * np.abs(expected).max()
+    assert stats["candidate_cells"] == expected_stats.candidate_cells
+    assert stats["collided_cells"] == expected_stats.collided_cells
     xml = openmm.XmlSerializer.serialize(force)
-    assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatBufferCells()
+    restored = native.as_native(openmm.XmlSerializer.deserialize(xml))
+    assert restored.getThermostatBufferCells() and restored.getThermostatAtomisticCells() == atomistic_cells
 
 
 def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():
