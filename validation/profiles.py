@@ -27,7 +27,7 @@ import numpy as np
 from openmm import unit
 
 import openmm_mpc
-from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
+from openmm_mpc import MBSThermostat, PeriodicBox, ProfileReporter, SlabGeometry, SRDCollision
 from openmm_mpc.guard import StabilityGuard
 from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.thermoforce import read_table, write_table
@@ -35,8 +35,13 @@ from openmm_mpc.thermoforce import read_table, write_table
 TOLERANCE = 0.02
 
 
-def scene_for(box_factor, table, table_out):
+def scene_for(box_factor, table, table_out, atomistic_thermostat=False):
     base = openmm_mpc.Scene.default()
+    if atomistic_thermostat:
+        collision, thermostat = base.collision, base.collision.thermostat
+        base = base.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval,
+                                                   collision.rotation_angle,
+                                                   MBSThermostat(thermostat.temperature, thermostat.buffer_cells, True)))
     length = base.box.lengths[0] * box_factor
     scene = base.replace(box=PeriodicBox(length, *base.box.lengths[1:]),
                          geometry=SlabGeometry(base.geometry.atomistic_width, base.geometry.buffer_width))
@@ -62,14 +67,18 @@ def main():
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=200.0, help="time before sampling (default 200)")
     parser.add_argument("--blocks", type=int, default=10)
+    parser.add_argument("--atomistic-thermostat", action="store_true",
+                        help="also thermostat the LJ region's cells (MBSThermostat(atomistic_cells=True))")
     parser.add_argument("--out", help="JSON path (default validation/results/profiles_x{factor}_{table}.json)")
     parser.add_argument("--figure", help="figure path (default docs/figures/profiles_x{factor}_{table}.png)")
     args = parser.parse_args()
     here = os.path.dirname(os.path.abspath(__file__))
     label = f"x{args.box_factor}_{args.table if args.table in ('shipped', 'none') else 'table'}"
+    label += "_atomistic_thermostat" if args.atomistic_thermostat else ""
     out = args.out or os.path.join(here, "results", f"profiles_{label}.json")
     figure = args.figure or os.path.join(here, "..", "docs", "figures", f"profiles_{label}.png")
-    scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"))
+    scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"),
+                      args.atomistic_thermostat)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
@@ -96,7 +105,7 @@ def main():
     temperature, temperature_error = temperatures.mean(0), temperatures.std(0, ddof=1) / np.sqrt(args.blocks)
     weight = scene.geometry.switching_weight(x, scene.box.lengths[0])
     result = {
-        "box_factor": args.box_factor, "table": args.table, "box_nm": list(scene.box.lengths),
+        "box_factor": args.box_factor, "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
         "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
         "bin_width_nm": float(x[1] - x[0]), "wall_seconds": time.perf_counter() - start,
         "max_abs_density_deviation": float(np.max(np.abs(density / n0 - 1))),

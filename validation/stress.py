@@ -19,9 +19,11 @@ outside 0.5–2 T0) and records what happened. Cases:
   iterations); pass when that run never trips the guard and T is within 5% of T0 after 20 ps.
 - ``strong_flow``: every particle gets +U along x (U = 0.1, 0.2, 0.3 and 0.5 nm/ps: 0.57 to 2.8
   thermal speeds, Mach 0.44 to 2.2 against the MPC gas's sound speed), so the fluid
-  streams through the buffers into the LJ slab. The buffer-force table is zero, so the model's
-  momentum remover is dropped to let the flow exist; pass when the guard never fires for
-  ``--flow-steps`` (default 5,000) and the total momentum is conserved to 1e-6 relative. The
+  streams through the buffers into the LJ slab. Two scenes: the default with its shipped
+  buffer-force table (what ``openmm-mpc run`` runs) and without it. The model's momentum remover is
+  dropped to let the flow exist; pass when the guard never fires for ``--flow-steps`` (default
+  5,000) and, without the table, the total momentum is conserved to 1e-6 relative (the table is
+  an external field: with it the change of the flow is recorded, not judged). The mean flow, the
   temperature of the motion relative to the flow and the densest 0.7 nm slice along x are recorded
   every 2 ps: force interpolation is not energy conserving, every particle now crosses a buffer
   once per L_x / U (22 ps at 0.5 nm/ps), and the flow can pile particles up in front of the slab.
@@ -134,8 +136,8 @@ def profile_counts(profile):
     return np.array(profile.counts, dtype=float).sum(0)
 
 
-def short_case(name, steps=2000, flow_speed=0.5):
-    scene = openmm_mpc.Scene.default()
+def short_case(name, steps=2000, flow_speed=0.5, with_table=False):
+    scene = openmm_mpc.Scene.default_with_buffer_force() if with_table else openmm_mpc.Scene.default()
     if name == "thin_buffer":
         scene = scene.replace(geometry=SlabGeometry(2.1, 0.2))
     elif name == "wide_buffer":
@@ -146,7 +148,7 @@ def short_case(name, steps=2000, flow_speed=0.5):
                                       if force is model.momentum_remover or force.getName() == "CMMotionRemover"))
     simulation = model.create_simulation()
     temperature = scene.state.temperature
-    result = {"case": name, "steps": steps, "n_particles": scene.n_particles}
+    result = {"case": name, "steps": steps, "n_particles": scene.n_particles, "buffer_force_table": with_table}
     if name == "overlapping_start":
         rng = np.random.default_rng(11)
         simulation.context.setPositions(rng.uniform(0, 1, (scene.n_particles, 3)) * np.array(scene.box.lengths))
@@ -167,7 +169,7 @@ def short_case(name, steps=2000, flow_speed=0.5):
         simulation.context.setVelocities(velocities)
         momentum_start = np.sum(model.masses[:, None] * velocities, axis=0)
     if name == "strong_flow":  # the temperature of the motion relative to the flow, every 2 ps
-        series, piles, failure, wall = [], [], None, 0.0
+        series, piles, flows, failure, wall = [], [], [], None, 0.0
         box_x = scene.box.lengths[0]
         for _ in range(steps // 200):
             failure, seconds = guarded(model, simulation, 200)
@@ -176,11 +178,13 @@ def short_case(name, steps=2000, flow_speed=0.5):
                 break
             positions, velocities = state_arrays(simulation)
             series.append(kinetic_temperature(velocities - velocities.mean(0), model.masses))
+            flows.append(float(velocities[:, 0].mean()))
             # The densest 0.7 nm slice along x, over ρ0: where the flow piles particles up.
             counts = np.bincount((np.mod(positions[:, 0], box_x) / box_x * 16).astype(int) % 16, minlength=16)
             piles.append(counts.max() / (scene.n_particles / 16))
         result["relative_T_K_every_2ps"] = [round(value, 1) for value in series]
         result["max_slice_density_over_mean_every_2ps"] = [round(value, 2) for value in piles]
+        result["flow_velocity_x_every_2ps"] = [round(value, 4) for value in flows]
     else:
         failure, wall = guarded(model, simulation, steps)
     positions, velocities = state_arrays(simulation)
@@ -192,7 +196,9 @@ def short_case(name, steps=2000, flow_speed=0.5):
             flow = momentum / model.masses.sum()
             relative_t = kinetic_temperature(velocities - flow, model.masses)
             result.update({"momentum_relative_change": drift, "flow_velocity_nm_per_ps": flow.tolist(),
-                           "relative_T_K": relative_t, "passed": drift <= 1e-6})
+                           "relative_T_K": relative_t,
+                           # With the table (an external field) momentum is not conserved: recorded only.
+                           "passed": with_table or drift <= 1e-6})
         else:
             final_t = kinetic_temperature(velocities, model.masses)
             result.update({"final_T_K": final_t, "passed": abs(final_t / temperature - 1) <= 0.05})
@@ -219,7 +225,10 @@ def main():
         if case == "long":
             results.append(long_run(args.long_steps, min(args.window, args.long_steps), progress))
         elif case == "strong_flow":
-            results += [short_case(case, args.flow_steps, speed) for speed in args.flow_speeds]
+            for with_table in (True, False):
+                for speed in args.flow_speeds:
+                    results.append(short_case(case, args.flow_steps, speed, with_table))
+                    progress(json.dumps({key: value for key, value in results[-1].items()}))
         else:
             results.append(short_case(case))
         progress(json.dumps({key: value for key, value in results[-1].items()
