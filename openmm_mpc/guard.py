@@ -17,8 +17,11 @@ class StabilityGuard:
     It raises :class:`InstabilityError` when a coordinate or velocity is not finite, when a particle
     moves faster than ``max_speed_factor`` thermal speeds √(k_B T/m) (a Maxwell–Boltzmann speed
     beyond 15 is a chance of ~1e-48 per particle: it means a blow-up in progress), or when the
-    kinetic temperature leaves ``temperature_range`` × T. Speeds and temperature are taken relative
-    to the centre-of-mass velocity, so a uniform flow through the box is not mistaken for heat.
+    kinetic temperature leaves ``temperature_range`` × T. Speeds are taken relative to the
+    centre-of-mass velocity, so a uniform flow through the box is not mistaken for heat; the
+    temperature is taken relative to the local flow, the mean velocity of each cell of the MPC
+    grid (unshifted, edge a), with 3 degrees of freedom per occupied cell removed, so that a
+    non-uniform flow (a shear, a stagnant pile in front of the slab) is not mistaken for heat either.
 
     Parameters
     ----------
@@ -73,13 +76,35 @@ class StabilityGuard:
                 "a strong repulsion between overlapping particles (MPC particles overlap when they enter the "
                 "buffer, or the time step is too large): reduce run.time_step, raise lennard_jones.cap_distance "
                 "(a lower force cap), or widen geometry.buffer_width"))
-        temperature = kinetic_temperature(velocities, self.model.masses)
+        temperature = self.local_temperature(positions, velocities)
         low, high = (fraction * scene.state.temperature for fraction in self.temperature_range)
         if not low <= temperature <= high:
             particle = int(np.argmax(ratio))
             raise InstabilityError(self._message(
-                step, particle, positions, f"kinetic temperature {temperature:.1f} K outside [{low:.0f}, {high:.0f}] K "
-                f"(fastest particle shown)", "heating in the buffer without enough thermostatting, or a blow-up starting"))
+                step, particle, positions, f"kinetic temperature relative to the local flow {temperature:.1f} K outside "
+                f"[{low:.0f}, {high:.0f}] K (fastest particle shown)", "heating in the buffer without enough thermostatting, or a blow-up starting"))
+
+    def local_temperature(self, positions, velocities):
+        """Kinetic temperature (K) of the velocities relative to each MPC-grid cell's mean velocity.
+
+        Σ m |v − u_cell|² / (3 k_B (N − N_occupied cells)): unbiased for a fluid at rest or in any
+        flow that is uniform over a cell.
+        """
+        scene = self.model.scene
+        masses = self.model.masses
+        box = np.array(scene.box.lengths, dtype=float)
+        cells = np.maximum(np.rint(box / scene.collision.cell_size).astype(np.int64), 1)
+        index = np.minimum((np.mod(positions, box) / box * cells).astype(np.int64), cells - 1)
+        flat = index[:, 0] + cells[0] * (index[:, 1] + cells[1] * index[:, 2])
+        n_cells = int(np.prod(cells))
+        cell_mass = np.bincount(flat, weights=masses, minlength=n_cells)
+        momentum = np.stack([np.bincount(flat, weights=masses * velocities[:, k], minlength=n_cells)
+                             for k in range(3)], axis=1)
+        peculiar = velocities - (momentum / np.maximum(cell_mass, 1e-300)[:, None])[flat]
+        degrees_of_freedom = 3 * (len(masses) - np.count_nonzero(cell_mass))
+        if degrees_of_freedom <= 0:
+            return kinetic_temperature(velocities, masses)
+        return float(np.sum(masses * np.sum(peculiar**2, axis=1)) / (degrees_of_freedom * BOLTZMANN))
 
     def _message(self, step, particle, positions, what, cause):
         x = positions[particle, 0] % self.model.scene.box.lengths[0] if np.isfinite(positions[particle, 0]) else float("nan")

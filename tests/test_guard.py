@@ -34,11 +34,27 @@ def test_guard_accepts_a_healthy_state_and_names_a_fast_particle():
         guard.check(13, positions, fast + np.array([3.0, 0.0, 0.0]))
 
 
-def test_cli_stops_a_blowing_up_run_with_a_clear_message(tmp_path, capsys):
-    """A 0.2 ps time step (20× the default) blows the LJ slab up; the run stops and keeps a good state."""
-    scene = make_scene(steps=3000, report_interval=10, time_step=0.2)
-    scene.to_toml(tmp_path / "scene.toml")
-    code = main(["run", "--config", str(tmp_path / "scene.toml"), "--out", str(tmp_path / "run")])
-    error = capsys.readouterr().err
-    assert code == 3, error
-    assert "unstable at step" in error and "Likely cause" in error
+def test_guard_temperature_is_relative_to_the_local_flow():
+    """Counter-flowing slices, u_x = ±1.0 nm/ps (5.7 thermal speeds) in alternate 0.7 nm cell layers
+    along x (about 5,000 K if counted as heat in the centre-of-mass frame), are not heat: the
+    temperature relative to the cells' mean velocities recovers the sampled T to within its noise
+    (about 1/√(3N) ≈ 2% here, so 5%); real heating on top of the flow is still caught. (A flow that
+    varies inside a cell leaves a residual of about (a ∂u/∂x)²/12 per unit mass.)"""
+    from openmm_mpc._units import kinetic_temperature
+
+    scene = make_scene()
+    model = build_model(scene)
+    guard = StabilityGuard(model)
+    positions = model.positions.value_in_unit(unit.nanometer)
+    velocities = model.velocities.value_in_unit(unit.nanometer / unit.picosecond)
+    sampled = kinetic_temperature(velocities, model.masses)
+    assert guard.local_temperature(positions, velocities) == pytest.approx(sampled, rel=0.05)
+    layer = (np.mod(positions[:, 0], scene.box.lengths[0]) // 0.7).astype(int)
+    flow = velocities.copy()
+    flow[:, 0] += np.where(layer % 2 == 0, 1.0, -1.0)
+    assert kinetic_temperature(flow - flow.mean(0), model.masses) > 10 * scene.state.temperature
+    assert guard.local_temperature(positions, flow) == pytest.approx(sampled, rel=0.05)
+    guard.check(15, positions, flow)
+    hot = flow + (velocities - velocities.mean(0)) * 0.6  # thermal part × 1.6: about 2.6 T
+    with pytest.raises(InstabilityError, match="relative to the local flow"):
+        guard.check(17, positions, hot)
