@@ -24,6 +24,8 @@ from .mpc import SRDCollision
 from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
 from .transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S, match_mpc_to_targets
 from .transport.measure import FLUIDS, measure_transport
+from .transport.shear import measure_viscosity_periodic_forcing
+from ._units import PASCAL_SECOND_PER_MD_VISCOSITY
 
 
 def _parser():
@@ -90,6 +92,9 @@ def _parser():
     transport.add_argument("--equilibration", type=int, default=1000, help="MD steps before sampling")
     transport.add_argument("--max-lag", type=float, help="Green-Kubo integration limit, ps (default: a fifth of a block)")
     transport.add_argument("--blocks", type=int, default=5)
+    transport.add_argument("--forcing-collisions", type=int, default=2000,
+                           help="MPC: collisions of the periodic-forcing measurement of eta in a cubic box of 10 "
+                                "cells (default 2000; 0 skips it)")
     transport.add_argument("--backend", choices=BACKENDS)
     transport.add_argument("--out", help="write the result JSON here")
     return parser
@@ -313,6 +318,13 @@ def transport(args):
         scene = scene.replace(backend=args.backend)
     result = measure_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,
                                equilibration=args.equilibration, max_lag_ps=args.max_lag, n_blocks=args.blocks)
+    if args.fluid == "mpc" and args.forcing_collisions:
+        # The precise η of the MPC fluid (docs/validation.md §1c); the transverse current's scatters ±15%.
+        forced = measure_viscosity_periodic_forcing(scene, collisions=args.forcing_collisions,
+                                                    n_blocks=args.blocks).to_json()
+        forced["eta_Pa_s"] = forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY
+        forced["eta_error_Pa_s"] = forced["eta_error"] * PASCAL_SECOND_PER_MD_VISCOSITY
+        result["periodic_forcing"] = forced
     print(json.dumps(result, indent=2))
     if args.out:
         write_json(args.out, result)

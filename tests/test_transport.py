@@ -262,3 +262,19 @@ def test_periodic_forcing_viscosity_where_the_formula_holds():
     assert abs(nu.value / analytic.kinematic_viscosity - 1) < 0.05 + 3 * nu.error / analytic.kinematic_viscosity
     assert nu.error < 0.03 * analytic.kinematic_viscosity
     assert measured.shear_viscosity.value == pytest.approx(nu.value * 2160 * 39.948 / 4.2**3, rel=1e-9)
+
+
+def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(tmp_path, capsys):
+    """``transport --fluid mpc`` adds the periodic-forcing η (a short run: the number is checked by
+    test_periodic_forcing_viscosity_where_the_formula_holds; here that it is reported in both units)."""
+    import json
+
+    from openmm_mpc.cli import main
+
+    out = tmp_path / "transport.json"
+    assert main(["transport", "--fluid", "mpc", "--frames", "60", "--frame-interval", "30", "--equilibration", "30",
+                 "--forcing-collisions", "100", "--blocks", "2", "--out", str(out)]) is not None
+    forced = json.loads(out.read_text())["periodic_forcing"]
+    assert forced["collisions"] == 100 and forced["n_particles"] == 6981
+    assert forced["eta_Pa_s"] == pytest.approx(forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY)
+    assert 0.05 < forced["nu_nm2_per_ps"] < 0.5  # the formula gives 0.129: an order-of-magnitude sanity bound
