@@ -182,10 +182,14 @@ def main():
     parser.add_argument("--steps", type=int, default=20000, help="MD steps at 0.01 ps (scaled for other time steps)")
     parser.add_argument("--quick", action="store_true", help="4,000 steps per variant")
     parser.add_argument("--knobs", nargs="+", help="only these knobs (the reference run is always made)")
+    parser.add_argument("--replot", action="store_true", help="only redraw the figure from --csv")
     here = os.path.dirname(os.path.abspath(__file__))
     parser.add_argument("--csv", default=os.path.join(here, "results", "pareto.csv"))
     parser.add_argument("--figure", default=os.path.join(here, "..", "docs", "figures", "pareto.png"))
     args = parser.parse_args()
+    if args.replot:
+        replot(args.csv, args.figure)
+        return
     steps = 4000 if args.quick else args.steps
 
     def progress(message):
@@ -239,27 +243,51 @@ def main():
               f"(±{row['D_lj_error_noise']:.3f})  D_mpc {row['D_mpc_error']:.3f} (±{row['D_mpc_error_noise']:.3f})")
 
 
+SHORT_NAMES = {"reference": "ref", "time_step": "dt", "buffer_width": "buffer", "cutoff_sigma": "rc/σ",
+               "threads": "threads", "collision_interval": "coll. steps", "neighbor_list_skin": "skin",
+               "weight_refresh_interval": "w refresh (reference backend)"}
+
+
 def plot(rows, path, atomistic):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
-    costs = np.array([row["cost_over_atomistic"] for row in rows])
-    errors = np.array([max(row["density_error"], row["temperature_error"]) for row in rows])
-    noise = np.array([max(row["density_error_noise"], row["temperature_error_noise"]) for row in rows])
-    figure, axis = plt.subplots(figsize=(6, 4.2))
-    for row, cost, error, sigma in zip(rows, costs, errors, noise):
-        axis.errorbar(cost, error, yerr=sigma, fmt="o", ms=4, capsize=2)
-        axis.annotate(f"{row['knob']}={row['value']}", (cost, error), fontsize=7, xytext=(3, 3),
-                      textcoords="offset points")
-    front = pareto_front(costs, errors)
-    axis.plot(costs[front], errors[front], "k--", lw=0.8, label="Pareto front")
-    axis.set_xlabel(f"cost / fully atomistic NonbondedForce box ({atomistic:.0f} s per ns)")
-    axis.set_ylabel("max region error vs reference (density or T, relative)")
-    axis.legend(fontsize=8)
+    costs = np.array([float(row["cost_over_atomistic"]) for row in rows])
+    panels = [("density or T of a region", lambda row: max(float(row["density_error"]), float(row["temperature_error"])),
+               lambda row: max(float(row["density_error_noise"]), float(row["temperature_error_noise"]))),
+              ("g(r) in the slab (absolute)", lambda row: float(row["gr_error"]), lambda row: float(row["gr_error_noise"])),
+              ("D, LJ slab or MPC region", lambda row: max(float(row["D_lj_error"]), float(row["D_mpc_error"])),
+               lambda row: max(float(row["D_lj_error_noise"]), float(row["D_mpc_error_noise"])))]
+    figure, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    for axis, (title, error_of, noise_of) in zip(axes, panels):
+        errors = np.array([error_of(row) for row in rows])
+        for index, (row, cost, error) in enumerate(zip(rows, costs, errors)):
+            axis.errorbar(cost, error, yerr=noise_of(row), fmt="o", ms=4, capsize=2, color=f"C{index % 10}")
+            axis.annotate(f"{SHORT_NAMES.get(row['knob'], row['knob'])}={row['value']}", (cost, error), fontsize=6.5,
+                          xytext=(3, 2), textcoords="offset points")
+        front = pareto_front(costs, errors)
+        axis.plot(costs[front], errors[front], "k--", lw=0.8, label="Pareto front")
+        axis.set_xscale("log")
+        axis.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        axis.set_xticks([0.2, 0.3, 0.5, 1, 2], ["0.2", "0.3", "0.5", "1", "2"])
+        axis.set_xlabel(f"cost / fully atomistic NonbondedForce box ({atomistic:.0f} s per ns)")
+        axis.set_ylabel("error vs the 0.005 ps reference run")
+        axis.set_title(title, fontsize=10)
+        axis.legend(fontsize=8)
     figure.tight_layout()
     figure.savefig(path, dpi=110)
+
+
+def replot(csv_path, figure_path):
+    """Redraw the figure from a CSV written by this script (no runs)."""
+    with open(csv_path) as stream:
+        rows = list(csv.DictReader(stream))
+    reference = next(row for row in rows if row["knob"] == "reference")
+    atomistic = float(reference["wall_s_per_ns"]) / float(reference["cost_over_atomistic"])
+    plot(rows, figure_path, atomistic)
 
 
 if __name__ == "__main__":
