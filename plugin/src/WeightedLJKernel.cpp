@@ -416,6 +416,21 @@ static inline double wrap(double x, double L, double invL) {
     return y;
 }
 
+// Periodic wrap of a neighbour-cell index in [-n, 2n) into [0, n); shift is the image offset of that
+// cell's particles, so r_ij = (x_i - shift) - x_j.
+static inline int wrapCell(int index, int n, double length, double& shift) {
+    shift = 0.0;
+    if (index < 0) {
+        shift = -length;
+        return index + n;
+    }
+    if (index >= n) {
+        shift = length;
+        return index - n;
+    }
+    return index;
+}
+
 // round-to-nearest image for arbitrary differences (displacement test)
 // Same arithmetic as the vector minImage (IEEE semantics: no -ffast-math, so it is not folded).
 static inline double minImageAny(double d, double L, double invL) {
@@ -733,27 +748,13 @@ struct WeightedLJKernel::Impl {
             for (int oz = -2; oz <= 2; ++oz) {
                 const double rz = ez[oz + 2];
                 if (rz >= rl2) continue;
-                int zz = cz + oz;
-                double sz = 0.0;
-                if (zz < 0) {
-                    zz += nz;
-                    sz = -box[2];
-                } else if (zz >= nz) {
-                    zz -= nz;
-                    sz = box[2];
-                }
+                double sz;
+                const int zz = wrapCell(cz + oz, nz, box[2], sz);
                 for (int oy = -2; oy <= 2; ++oy) {
                     const double ryz = rz + ey[oy + 2];
                     if (ryz >= rl2) continue;
-                    int yy = cy + oy;
-                    double sy = 0.0;
-                    if (yy < 0) {
-                        yy += ny;
-                        sy = -box[1];
-                    } else if (yy >= ny) {
-                        yy -= ny;
-                        sy = box[1];
-                    }
+                    double sy;
+                    const int yy = wrapCell(cy + oy, ny, box[1], sy);
                     // rows are stored in (z, y) order: a row before i's row holds only j < i
                     const int rowIdx = zz * ny + yy;
                     const int myRow = cz * ny + cy;
@@ -831,36 +832,15 @@ struct WeightedLJKernel::Impl {
             const int cx = c % nx, cy = (c / nx) % ny, cz = c / (nx * ny);
             const double xi = X[i], yi = Y[i], zi = Z[i];
             for (int oz = -1; oz <= 1; ++oz) {
-                int zz = cz + oz;
-                double sz = 0.0;
-                if (zz < 0) {
-                    zz += nz;
-                    sz = -box[2];
-                } else if (zz >= nz) {
-                    zz -= nz;
-                    sz = box[2];
-                }
+                double sz;
+                const int zz = wrapCell(cz + oz, nz, box[2], sz);
                 for (int oy = -1; oy <= 1; ++oy) {
-                    int yy = cy + oy;
-                    double sy = 0.0;
-                    if (yy < 0) {
-                        yy += ny;
-                        sy = -box[1];
-                    } else if (yy >= ny) {
-                        yy -= ny;
-                        sy = box[1];
-                    }
+                    double sy;
+                    const int yy = wrapCell(cy + oy, ny, box[1], sy);
                     // the three cells of one x-row: shifts differ only in x
                     for (int ox = -1; ox <= 1; ++ox) {
-                        int xx = cx + ox;
-                        double sx = 0.0;
-                        if (xx < 0) {
-                            xx += nx;
-                            sx = -box[0];
-                        } else if (xx >= nx) {
-                            xx -= nx;
-                            sx = box[0];
-                        }
+                        double sx;
+                        const int xx = wrapCell(cx + ox, nx, box[0], sx);
                         const int cc = (zz * ny + yy) * nx + xx;
                         int jb = cellStart[cc];
                         const int je = cellStart[cc + 1];
