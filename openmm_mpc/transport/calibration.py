@@ -43,6 +43,16 @@ class MeasuredMPC:
     collisions: int
 
 
+def pure_mpc_cube(scene, cells_per_edge, **run_changes):
+    """``scene``'s MPC fluid alone in a cubic box of ``cells_per_edge`` cells, streamed one MD step per
+    collision (:func:`openmm_mpc.model.collision_step_scene`); ``run_changes`` go to ``Scene.replace``."""
+    length = scene.collision.cell_size * cells_per_edge
+    pure = scene.replace(box=PeriodicBox(length, length, length), geometry=SlabGeometry(0.0, 0.0),
+                         identity=ConstantIdentity(0.0), buffer_force_table=None,
+                         steps=scene.collision.collision_interval, **run_changes)
+    return collision_step_scene(pure)
+
+
 def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=12.0, n_blocks=5):
     """Run ``scene``'s MPC fluid alone in a cubic box and measure D and ν.
 
@@ -62,10 +72,7 @@ def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=12.0,
     collisions = require_int(collisions, "collisions")
     cells_per_edge = require_int(cells_per_edge, "cells_per_edge", minimum=3)
     length = scene.collision.cell_size * cells_per_edge
-    interval = scene.collision.collision_interval
-    pure = scene.replace(box=PeriodicBox(length, length, length), geometry=SlabGeometry(0.0, 0.0),
-                         identity=ConstantIdentity(0.0), buffer_force_table=None, steps=interval)
-    fast = collision_step_scene(pure)
+    fast = pure_mpc_cube(scene, cells_per_edge)
     model = build_model(fast)
     simulation = model.create_simulation()
     simulation.step(20)

@@ -24,11 +24,10 @@ import numpy as np
 from openmm import unit
 
 from .._units import BOLTZMANN, require_int, require_positive
-from ..geometry import SlabGeometry
-from ..identity import ConstantIdentity
-from ..model import build_model, collision_step_scene
-from ..scene import PeriodicBox
-from .estimators import Estimate
+from ..model import build_model
+from .analytic import srd_transport
+from .calibration import pure_mpc_cube
+from .estimators import Estimate, _blocked
 
 
 def kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval, wave_number):
@@ -110,18 +109,12 @@ def measure_viscosity_periodic_forcing(scene, collisions=4000, cells_per_edge=10
     seed : int or None
         Collision seed; default the scene's.
     """
-    from .analytic import srd_transport
-
     collisions = require_int(collisions, "collisions")
     cells_per_edge = require_int(cells_per_edge, "cells_per_edge", minimum=3)
     flow_fraction = require_positive(flow_fraction, "flow_fraction")
     n_blocks = require_int(n_blocks, "n_blocks", minimum=2)
     length = scene.collision.cell_size * cells_per_edge
-    interval = scene.collision.collision_interval
-    changes = {"seed": seed} if seed is not None else {}
-    pure = scene.replace(box=PeriodicBox(length, length, length), geometry=SlabGeometry(0.0, 0.0),
-                         identity=ConstantIdentity(0.0), buffer_force_table=None, steps=interval, **changes)
-    fast = collision_step_scene(pure)
+    fast = pure_mpc_cube(scene, cells_per_edge, **({"seed": seed} if seed is not None else {}))
     model = build_model(fast)
     simulation = model.create_simulation()
     context = simulation.context
@@ -149,14 +142,12 @@ def measure_viscosity_periodic_forcing(scene, collisions=4000, cells_per_edge=10
         context.setVelocities(velocities)
         simulation.step(1)
 
-    block = collisions // n_blocks
-    block_amplitudes = amplitudes[:block * n_blocks].reshape(n_blocks, block).mean(axis=1)
-    nu_blocks = kinematic_viscosity_from_forced_amplitude(block_amplitudes, acceleration, collision_time, wave_number)
     mass_density = model.masses.sum() / length**3
 
-    def estimate(values):
-        return Estimate(float(values.mean()), float(values.std(ddof=1) / np.sqrt(n_blocks)), tuple(values.tolist()))
+    def viscosity_of(block):
+        return float(kinematic_viscosity_from_forced_amplitude(block.mean(), acceleration, collision_time, wave_number))
 
-    return ForcedShearMeasurement(estimate(nu_blocks), estimate(nu_blocks * mass_density), estimate(block_amplitudes),
-                                  float(acceleration), float(wave_number), float(length), thermal_speed,
-                                  fast.n_particles, collisions)
+    return ForcedShearMeasurement(_blocked(amplitudes, n_blocks, viscosity_of),
+                                  _blocked(amplitudes, n_blocks, lambda block: viscosity_of(block) * mass_density),
+                                  _blocked(amplitudes, n_blocks, np.mean), float(acceleration), float(wave_number),
+                                  float(length), thermal_speed, fast.n_particles, collisions)
