@@ -78,8 +78,17 @@ class ProfileReporter(PeriodicReporter):
         """Bin centres along x, nm."""
         return 0.5 * (self.edges[1:] + self.edges[:-1])
 
-    def profiles(self):
-        """Mean profiles and their standard errors over samples (samples taken as independent).
+    def profiles(self, n_blocks=None):
+        """Mean profiles and their standard errors.
+
+        Parameters
+        ----------
+        n_blocks : int or None
+            None (default): errors over samples, taken as independent (a lower bound when samples
+            are closer than the density's correlation time). An integer >= 2: the standard error of
+            the means of that many consecutive blocks of samples (the honest one when each block
+            is much longer than the correlation time; leftover samples at the end are not in a
+            block but are in the means).
 
         Returns
         -------
@@ -88,6 +97,10 @@ class ProfileReporter(PeriodicReporter):
         """
         if not self.counts:
             raise RuntimeError("ProfileReporter: no samples yet; run the simulation past start_step first")
+        if n_blocks is not None and (isinstance(n_blocks, bool) or not isinstance(n_blocks, int)
+                                     or not 2 <= n_blocks <= len(self.counts)):
+            raise ValueError(f"n_blocks: must be an integer in [2, {len(self.counts)}] (the number of samples), "
+                             f"got {n_blocks!r}")
         counts = np.array(self.counts, dtype=float)
         kinetic = np.array(self.twice_kinetic)
         weights = np.array(self.weight_sums)
@@ -103,6 +116,15 @@ class ProfileReporter(PeriodicReporter):
             with warnings.catch_warnings():  # a bin empty in all but one sample has no spread: NaN
                 warnings.simplefilter("ignore", RuntimeWarning)
                 return np.nanstd(values, axis=0, ddof=1) / np.sqrt(np.sum(np.isfinite(values), axis=0))
-        return {"x_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": spread(density),
-                "temperature_K": temperature, "temperature_error": spread(per_sample_temperature),
-                "mean_weight": mean_weight}
+        if n_blocks is not None:
+            length = samples // n_blocks
+            block_counts = counts[:length * n_blocks].reshape(n_blocks, length, -1).sum(1)
+            block_kinetic = kinetic[:length * n_blocks].reshape(n_blocks, length, -1).sum(1)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                block_temperature = block_kinetic / (3.0 * BOLTZMANN * block_counts)
+            density_error = (block_counts / (length * self.bin_volume)).std(0, ddof=1) / np.sqrt(n_blocks)
+            temperature_error = spread(block_temperature)
+        else:
+            density_error, temperature_error = spread(density), spread(per_sample_temperature)
+        return {"x_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": density_error,
+                "temperature_K": temperature, "temperature_error": temperature_error, "mean_weight": mean_weight}

@@ -144,6 +144,31 @@ def test_profile_reporter_counts_every_particle():
     assert np.all(np.isfinite(profiles["temperature_K"]))
 
 
+def test_profile_reporter_block_errors_are_the_spread_of_block_means():
+    """With n_blocks the error of each bin is std(block means)/√n_blocks, computed here by hand from
+    the stored samples; the means do not change; a bad n_blocks names the parameter."""
+    model = build_model(make_scene())
+    simulation = model.create_simulation()
+    reporter = ProfileReporter(model, 5)
+    simulation.reporters.append(reporter)
+    simulation.step(100)  # 20 samples: 4 blocks of 5
+    plain, blocked = reporter.profiles(), reporter.profiles(n_blocks=4)
+    np.testing.assert_array_equal(plain["number_density_nm3"], blocked["number_density_nm3"])
+    counts = np.array(reporter.counts, dtype=float).reshape(4, 5, -1)
+    block_density = counts.mean(1) / reporter.bin_volume
+    expected = block_density.std(0, ddof=1) / 2.0
+    np.testing.assert_allclose(blocked["number_density_error"], expected, rtol=1e-12)
+    kinetic = np.array(reporter.twice_kinetic).reshape(4, 5, -1).sum(1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        block_temperature = kinetic / (3 * BOLTZMANN * counts.sum(1))
+    filled = np.all(counts.sum(1) > 0, axis=0)  # a bin empty in some block: the error uses the others
+    assert filled.sum() > 10
+    np.testing.assert_allclose(blocked["temperature_error"][filled], block_temperature[:, filled].std(0, ddof=1) / 2.0,
+                               rtol=1e-12)
+    with pytest.raises(ValueError, match="n_blocks"):
+        reporter.profiles(n_blocks=21)
+
+
 def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
     out = tmp_path / "run"
     # Without the buffer force, so that momentum is conserved to rounding (the table is an external field).
