@@ -374,8 +374,8 @@ class Scene:
         """The default scene with the buffer-force table iterated for it, shipped with the package.
 
         The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
-        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; over 2 ns it keeps the
-        density within 2.6% and the temperature within 2.1% in σ/2 bins (docs/validation.md §3).
+        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; in σ/2 bins it keeps the
+        density within 2.2% over 10 ns and the temperature within 2.1% (docs/validation.md §3b).
         It belongs to this geometry, box and state point: iterate a new one for another scene.
         This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
         """
