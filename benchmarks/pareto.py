@@ -23,7 +23,7 @@ beside it: a knob's error below it is not resolved.
 Cost: wall seconds per simulated ns, and its ratio to the same box fully atomistic with OpenMM's
 NonbondedForce at the default 0.01 ps time step, timed in the same run.
 
-    python benchmarks/pareto.py [--quick] [--steps 20000]   (--quick: 4,000 steps, about 8 minutes)
+    python benchmarks/pareto.py [--quick] [--steps 20000]   (--quick: 4,000 steps, 17 variants in about 2 minutes on 2 quiet cores)
 """
 
 import argparse
