@@ -269,6 +269,8 @@ class Scene:
             self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
             if not os.path.isfile(self.buffer_force_table):
                 raise ValueError(f"buffer_force_table: no such file {self.buffer_force_table}")
+            if os.path.samefile(self.buffer_force_table, DEFAULT_BUFFER_FORCE_TABLE):
+                self._check_shipped_table_fits()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
 
@@ -293,6 +295,16 @@ class Scene:
         """Number of x bins for profiles: bins of about σ/2 unless the run settings say otherwise."""
         width = self.run.profile_bin_width or 0.5 * self.lennard_jones.sigma
         return max(1, int(round(self.box.lengths[0] / width)))
+
+    def _check_shipped_table_fits(self):
+        """The shipped table was iterated for the default scene; elsewhere it would act silently wrong."""
+        default = Scene.default()
+        changed = [name for name in ("lennard_jones", "state", "box", "geometry")
+                   if getattr(self, name) != getattr(default, name)]
+        if changed:
+            raise ValueError(f"buffer_force_table: the shipped table belongs to the default scene, and this scene's "
+                             f"{', '.join(changed)} differ; use buffer_force_table=None, or iterate a table for it "
+                             "with `openmm-mpc equilibrate`")
 
     def replace(self, **changes):
         """A copy with some parts replaced (validated again); run settings by keyword too.
