@@ -1,0 +1,186 @@
+"""Does sound explain the pure-MPC VACF? (issue 5, docs §7): the longitudinal modes of the box.
+
+The VACF prediction used in vacf_tails.py is the transverse lattice sum, (2/(3N)) Σ_{k≠0}
+e^{−(D+ν)k²t}. The longitudinal modes add, per Cartesian component of a cubic box,
+
+    (1/(3N)) Σ_{k≠0} e^{−D k² t} φ_L(k, t),
+
+where φ_L is the normalised autocorrelation of the longitudinal current j_L(k, t) = Σ_i v_i·k̂ e^{ik·r_i}.
+This script measures φ_L at the smallest wave vectors of the pure-MPC box of vacf_tails.py (7 nm,
+6,981 particles; streamed one MD step per collision), fits the damped-sound form
+
+    φ_L(k, t) = e^{−Γ k² t} [cos(c k t) + (Γ k / c) sin(c k t)]
+
+for the sound speed c and damping Γ, and compares the measured MPC VACF (the curves saved by
+vacf_tails.py) with the transverse prediction alone and with both parts, using the D and ν that
+vacf_tails.py measured. Writes JSON and a figure.
+
+    python validation/mpc_sound.py   (about 1 minute)
+"""
+
+import argparse
+import json
+import os
+
+import numpy as np
+from openmm import unit
+from scipy.optimize import curve_fit
+
+import openmm_mpc
+from openmm_mpc.model import build_model
+from openmm_mpc.transport.calibration import pure_mpc_cube
+from openmm_mpc.transport.tails import periodic_box_tail
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def longitudinal_currents(collisions, cells_per_edge, harmonics):
+    scene = openmm_mpc.Scene.default()
+    fast = pure_mpc_cube(scene, cells_per_edge)
+    model = build_model(fast)
+    simulation = model.create_simulation()
+    simulation.step(50)
+    length = fast.box.lengths[0]
+    # For k along axis a: the longitudinal current uses v_a, the two transverse ones the other components.
+    longitudinal = np.empty((collisions, len(harmonics), 3), dtype=complex)
+    transverse = np.empty((collisions, len(harmonics), 6), dtype=complex)
+    others = ((1, 2), (0, 2), (0, 1))
+    for step in range(collisions):
+        state = simulation.context.getState(getPositions=True, getVelocities=True)
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        for row, m in enumerate(harmonics):
+            phases = np.exp(1j * (2 * np.pi * m / length) * positions)  # (N, 3): k along x, y, z
+            projected = velocities.T @ phases  # [component, axis]
+            longitudinal[step, row] = np.diag(projected)
+            transverse[step, row] = [projected[b, a] for a in range(3) for b in others[a]]
+        simulation.step(1)
+    return longitudinal, transverse, fast.run.time_step, length, fast.n_particles
+
+
+def autocorrelation(series, max_lag):
+    """Normalised autocorrelation of a complex series over all origins (FFT), averaged over columns."""
+    n = series.shape[0]
+    padded = np.fft.fft(series - series.mean(0), n=2 * n, axis=0)
+    correlation = np.fft.ifft(padded * np.conj(padded), axis=0)[:max_lag].real / (n - np.arange(max_lag))[:, None]
+    return (correlation / correlation[0]).mean(axis=1)
+
+
+def damped_sound(t, speed, damping, k):
+    return np.exp(-damping * k**2 * t) * (np.cos(speed * k * t) + damping * k / speed * np.sin(speed * k * t))
+
+
+def longitudinal_sum(times, diffusion, speed, damping, length, n_particles, m_max=12):
+    """(1/(3N)) Σ_{k≠0} e^{−Dk²t} φ_L(k, t) over the cubic lattice up to |m_i| ≤ m_max."""
+    m = np.arange(-m_max, m_max + 1)
+    mx, my, mz = np.meshgrid(m, m, m, indexing="ij")
+    k = 2 * np.pi / length * np.sqrt(mx**2 + my**2 + mz**2).ravel()
+    k = k[k > 0]
+    values, counts = np.unique(np.round(k, 12), return_counts=True)
+    total = np.zeros_like(times)
+    for kk, count in zip(values, counts):
+        total += count * np.exp(-diffusion * kk**2 * times) * damped_sound(times, speed, damping, kk)
+    return total / (3.0 * n_particles)
+
+
+def measured_mode_sum(times, lags, k_grid, phi_transverse, phi_longitudinal, diffusion, length, n_particles,
+                      m_max=12):
+    """(1/N) Σ_{k≠0} e^{−Dk²t} [(2/3) φ_T(|k|, t) + (1/3) φ_L(|k|, t)] with the measured φ's,
+    linear in |k| between the measured wave numbers and zero beyond the largest one; returns the
+    transverse and the longitudinal part."""
+    m = np.arange(-m_max, m_max + 1)
+    mx, my, mz = np.meshgrid(m, m, m, indexing="ij")
+    k = 2 * np.pi / length * np.sqrt(mx**2 + my**2 + mz**2).ravel()
+    k = k[(k > 0) & (k <= k_grid[-1] + 1e-9)]
+    values, counts = np.unique(np.round(k, 12), return_counts=True)
+    parts = np.zeros((2, times.size))
+    for kk, count in zip(values, counts):
+        for row, (phi, weight) in enumerate(((phi_transverse, 2.0 / 3.0), (phi_longitudinal, 1.0 / 3.0))):
+            at_k = np.array([np.interp(kk, k_grid, phi[:, lag]) for lag in range(phi.shape[1])])
+            parts[row] += count * weight * np.exp(-diffusion * kk**2 * times) * np.interp(times, lags, at_k)
+    return parts / n_particles
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--collisions", type=int, default=4000)
+    parser.add_argument("--out", default=os.path.join(HERE, "results", "mpc_sound.json"))
+    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "mpc_sound.png"))
+    args = parser.parse_args()
+    harmonics = tuple(range(1, 11))
+    currents, transverse_currents, dt, length, n_particles = longitudinal_currents(args.collisions, 10, harmonics)
+    max_lag = int(round(60.0 / dt))
+    lags = np.arange(max_lag) * dt
+    k_grid = 2 * np.pi * np.array(harmonics) / length
+    phi_longitudinal = np.array([autocorrelation(currents[:, row, :], max_lag) for row in range(len(harmonics))])
+    phi_transverse = np.array([autocorrelation(transverse_currents[:, row, :], max_lag)
+                               for row in range(len(harmonics))])
+    fits = []
+    for row, m in enumerate(harmonics[:2]):
+        k = 2 * np.pi * m / length
+        phi = phi_longitudinal[row]
+        (speed, damping), _ = curve_fit(lambda t, c, g: damped_sound(t, c, g, k), lags, phi, p0=(0.2, 0.1),
+                                        bounds=([0.01, 0.0], [5.0, 5.0]))
+        fits.append({"harmonic": m, "k_per_nm": k, "sound_speed_nm_per_ps": float(speed),
+                     "damping_nm2_per_ps": float(damping), "phi": phi.tolist()})
+        print(f"k = {k:.3f} /nm: c = {speed:.4f} nm/ps, Gamma = {damping:.4f} nm^2/ps", flush=True)
+    speed, damping = fits[0]["sound_speed_nm_per_ps"], fits[0]["damping_nm2_per_ps"]
+
+    curves = np.load(os.path.join(HERE, "results", "vacf_tails_exponents_curves.npz"))
+    with open(os.path.join(HERE, "results", "vacf_tails_exponents.json")) as stream:
+        mpc = next(row for row in json.load(stream) if row["system"] == "mpc")
+    times, measured, error = curves["mpc_t"][1:], curves["mpc_c"][1:], curves["mpc_err"][1:]
+    diffusion, nu = mpc["D_nm2_per_ps"], mpc["nu_nm2_per_ps"]
+    transverse = periodic_box_tail(times, diffusion, nu, [length] * 3, n_particles)
+    longitudinal = longitudinal_sum(times, diffusion, speed, damping, length, n_particles)
+    mode_transverse, mode_longitudinal = measured_mode_sum(times, lags, k_grid, phi_transverse, phi_longitudinal,
+                                                           diffusion, length, n_particles)
+    mode_sum = mode_transverse + mode_longitudinal
+    window = (times >= 1.0) & (times <= 12.0)
+
+    def chi2(prediction):
+        return float(np.mean(((measured - prediction) / error)[window] ** 2))
+
+    result = {"sound": [{key: value for key, value in fit.items() if key != "phi"} for fit in fits],
+              "isothermal_sound_speed_nm_per_ps": float(np.sqrt(openmm_mpc._units.BOLTZMANN * 150.0 / 39.948)),
+              "D_nm2_per_ps": diffusion, "nu_nm2_per_ps": nu,
+              "reduced_chi2_1_to_12_ps": {"transverse_only": chi2(transverse),
+                                          "transverse_plus_longitudinal": chi2(transverse + longitudinal),
+                                          "measured_mode_sum": chi2(mode_sum)},
+              "mode_sum_k_max_per_nm": float(k_grid[-1]),
+              "at_ps": {str(t): {"measured": float(np.interp(t, times, measured)),
+                                 "transverse": float(np.interp(t, times, transverse)),
+                                 "with_longitudinal": float(np.interp(t, times, transverse + longitudinal)),
+                                 "measured_mode_sum": float(np.interp(t, times, mode_sum)),
+                                 "its_transverse_part": float(np.interp(t, times, mode_transverse)),
+                                 "its_longitudinal_part": float(np.interp(t, times, mode_longitudinal))}
+                        for t in (2.0, 4.0, 6.0, 8.0, 10.0)}}
+    with open(args.out, "w") as stream:
+        json.dump(result, stream, indent=1)
+    print(json.dumps({key: value for key, value in result.items()}, indent=1))
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for fit in fits:
+        k = fit["k_per_nm"]
+        axes[0].plot(lags, fit["phi"], ".", ms=2, label=f"measured, k = {k:.2f}/nm")
+        axes[0].plot(lags, damped_sound(lags, fit["sound_speed_nm_per_ps"], fit["damping_nm2_per_ps"], k), lw=0.8,
+                     label=f"fit: c = {fit['sound_speed_nm_per_ps']:.3f} nm/ps, Γ = {fit['damping_nm2_per_ps']:.3f}")
+    axes[0].set_xlabel("t (ps)"), axes[0].set_ylabel("longitudinal current ACF"), axes[0].legend(fontsize=7)
+    axes[1].errorbar(times, measured, yerr=error, fmt=".", ms=2, lw=0.5, label="pure MPC VACF (vacf_tails.py)")
+    axes[1].plot(times, transverse, label="transverse lattice sum")
+    axes[1].plot(times, transverse + longitudinal, label="+ longitudinal (measured c, Γ)")
+    axes[1].plot(times, mode_sum, label="mode sum with the measured φ_T(k, t), φ_L(k, t)")
+    axes[1].axhline(0, color="0.5", lw=0.5)
+    axes[1].set_xlim(0, 15), axes[1].set_ylim(-0.002, 0.01)
+    axes[1].set_xlabel("t (ps)"), axes[1].set_ylabel("VACF / VACF(0)"), axes[1].legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(args.figure, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
