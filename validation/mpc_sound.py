@@ -1,4 +1,4 @@
-"""Does sound explain the pure-MPC VACF? (issue 5, docs §7): the longitudinal modes of the box.
+"""Does sound explain the VACF of pure MPC and of the intermediate identities? (issue 5, docs §7)
 
 The VACF prediction used in vacf_tails.py is the transverse lattice sum, (2/(3N)) Σ_{k≠0}
 e^{−(D+ν)k²t}. The longitudinal modes add, per Cartesian component of a cubic box,
@@ -27,25 +27,46 @@ from openmm import unit
 from scipy.optimize import curve_fit
 
 import openmm_mpc
+from openmm_mpc import PeriodicBox
 from openmm_mpc.model import build_model
+from openmm_mpc.transport.measure import equilibrate_temperature
 from openmm_mpc.transport.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import periodic_box_tail
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
 
-def longitudinal_currents(collisions, cells_per_edge, harmonics):
+# Where vacf_tails.py left each system's VACF: (results file stem, system name in it).
+VACF_RUNS = {"mpc": ("vacf_tails_exponents", "mpc"), "lj": ("vacf_tails_exponents", "lj"),
+             "w0.5": ("vacf_tails_w05_long", "w0.5"), "w0.25": ("vacf_tails_exponents_b", "w0.25"),
+             "w0.75": ("vacf_tails_exponents_b", "w0.75")}
+
+
+def current_samples(system, samples, harmonics, box_length=7.0):
+    """Transverse and longitudinal currents of ``system`` (as in vacf_tails.py) in a cubic box: pure MPC
+    streamed one step per collision and sampled at every collision, the others sampled every 0.1 ps."""
+    from vacf_tails import SYSTEMS
+
     scene = openmm_mpc.Scene.default()
-    fast = pure_mpc_cube(scene, cells_per_edge)
+    if system == "mpc":
+        fast = pure_mpc_cube(scene, int(round(box_length / scene.collision.cell_size)))
+        stride, equilibration = 1, 50
+    else:
+        fast = scene.replace(box=PeriodicBox(box_length, box_length, box_length), identity=SYSTEMS[system])
+        stride, equilibration = 10, 2000
     model = build_model(fast)
     simulation = model.create_simulation()
-    simulation.step(50)
+    if model.fully_atomistic:
+        equilibrate_temperature(model, simulation, equilibration)  # NVE: rescale to T first, as vacf_tails.py
+    else:
+        simulation.step(equilibration)
     length = fast.box.lengths[0]
+
     # For k along axis a: the longitudinal current uses v_a, the two transverse ones the other components.
-    longitudinal = np.empty((collisions, len(harmonics), 3), dtype=complex)
-    transverse = np.empty((collisions, len(harmonics), 6), dtype=complex)
+    longitudinal = np.empty((samples, len(harmonics), 3), dtype=complex)
+    transverse = np.empty((samples, len(harmonics), 6), dtype=complex)
     others = ((1, 2), (0, 2), (0, 1))
-    for step in range(collisions):
+    for step in range(samples):
         state = simulation.context.getState(getPositions=True, getVelocities=True)
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
@@ -54,8 +75,8 @@ def longitudinal_currents(collisions, cells_per_edge, harmonics):
             projected = velocities.T @ phases  # [component, axis]
             longitudinal[step, row] = np.diag(projected)
             transverse[step, row] = [projected[b, a] for a in range(3) for b in others[a]]
-        simulation.step(1)
-    return longitudinal, transverse, fast.run.time_step, length, fast.n_particles
+        simulation.step(stride)
+    return longitudinal, transverse, stride * fast.run.time_step, length, fast.n_particles
 
 
 def autocorrelation(series, max_lag):
@@ -103,12 +124,17 @@ def measured_mode_sum(times, lags, k_grid, phi_transverse, phi_longitudinal, dif
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--collisions", type=int, default=4000)
-    parser.add_argument("--out", default=os.path.join(HERE, "results", "mpc_sound.json"))
-    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "mpc_sound.png"))
+    parser.add_argument("--system", default="mpc", choices=list(VACF_RUNS))
+    parser.add_argument("--samples", type=int, default=4000,
+                        help="current samples (pure MPC: one per 0.3 ps collision; others: one per 0.1 ps)")
+    parser.add_argument("--out", help="default validation/results/mpc_sound.json (mpc) or mode_sum_{system}.json")
+    parser.add_argument("--figure", help="default docs/figures/mpc_sound.png (mpc) or mode_sum_{system}.png")
     args = parser.parse_args()
+    stem = "mpc_sound" if args.system == "mpc" else f"mode_sum_{args.system}"
+    args.out = args.out or os.path.join(HERE, "results", f"{stem}.json")
+    args.figure = args.figure or os.path.join(HERE, "..", "docs", "figures", f"{stem}.png")
     harmonics = tuple(range(1, 11))
-    currents, transverse_currents, dt, length, n_particles = longitudinal_currents(args.collisions, 10, harmonics)
+    currents, transverse_currents, dt, length, n_particles = current_samples(args.system, args.samples, harmonics)
     max_lag = int(round(60.0 / dt))
     lags = np.arange(max_lag) * dt
     k_grid = 2 * np.pi * np.array(harmonics) / length
@@ -126,11 +152,13 @@ def main():
         print(f"k = {k:.3f} /nm: c = {speed:.4f} nm/ps, Gamma = {damping:.4f} nm^2/ps", flush=True)
     speed, damping = fits[0]["sound_speed_nm_per_ps"], fits[0]["damping_nm2_per_ps"]
 
-    curves = np.load(os.path.join(HERE, "results", "vacf_tails_exponents_curves.npz"))
-    with open(os.path.join(HERE, "results", "vacf_tails_exponents.json")) as stream:
-        mpc = next(row for row in json.load(stream) if row["system"] == "mpc")
-    times, measured, error = curves["mpc_t"][1:], curves["mpc_c"][1:], curves["mpc_err"][1:]
-    diffusion, nu = mpc["D_nm2_per_ps"], mpc["nu_nm2_per_ps"]
+    run, name = VACF_RUNS[args.system]
+    curves = np.load(os.path.join(HERE, "results", f"{run}_curves.npz"))
+    with open(os.path.join(HERE, "results", f"{run}.json")) as stream:
+        rows = json.load(stream)
+        row = next(item for item in (rows if isinstance(rows, list) else [rows]) if item["system"] == name)
+    times, measured, error = curves[f"{name}_t"][1:], curves[f"{name}_c"][1:], curves[f"{name}_err"][1:]
+    diffusion, nu = row["D_nm2_per_ps"], row["nu_nm2_per_ps"]
     transverse = periodic_box_tail(times, diffusion, nu, [length] * 3, n_particles)
     longitudinal = longitudinal_sum(times, diffusion, speed, damping, length, n_particles)
     mode_transverse, mode_longitudinal = measured_mode_sum(times, lags, k_grid, phi_transverse, phi_longitudinal,
@@ -141,7 +169,7 @@ def main():
     def chi2(prediction):
         return float(np.mean(((measured - prediction) / error)[window] ** 2))
 
-    result = {"sound": [{key: value for key, value in fit.items() if key != "phi"} for fit in fits],
+    result = {"system": args.system, "current_samples": args.samples, "sample_interval_ps": dt, "sound": [{key: value for key, value in fit.items() if key != "phi"} for fit in fits],
               "isothermal_sound_speed_nm_per_ps": float(np.sqrt(openmm_mpc._units.BOLTZMANN * 150.0 / 39.948)),
               "D_nm2_per_ps": diffusion, "nu_nm2_per_ps": nu,
               "reduced_chi2_1_to_12_ps": {"transverse_only": chi2(transverse),
@@ -171,7 +199,7 @@ def main():
         axes[0].plot(lags, damped_sound(lags, fit["sound_speed_nm_per_ps"], fit["damping_nm2_per_ps"], k), lw=0.8,
                      label=f"fit: c = {fit['sound_speed_nm_per_ps']:.3f} nm/ps, Γ = {fit['damping_nm2_per_ps']:.3f}")
     axes[0].set_xlabel("t (ps)"), axes[0].set_ylabel("longitudinal current ACF"), axes[0].legend(fontsize=7)
-    axes[1].errorbar(times, measured, yerr=error, fmt=".", ms=2, lw=0.5, label="pure MPC VACF (vacf_tails.py)")
+    axes[1].errorbar(times, measured, yerr=error, fmt=".", ms=2, lw=0.5, label=f"{args.system} VACF (vacf_tails.py)")
     axes[1].plot(times, transverse, label="transverse lattice sum")
     axes[1].plot(times, transverse + longitudinal, label="+ longitudinal (measured c, Γ)")
     axes[1].plot(times, mode_sum, label="mode sum with the measured φ_T(k, t), φ_L(k, t)")
