@@ -36,6 +36,11 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
         Particles whose VACF is taken; None (default) all.
     start_step : int
         Samples before this step are skipped (equilibration). Default 0.
+    lags : array-like of int or None
+        Only these lags (in samples, strictly increasing, starting at 0, none above ``max_lag``) are
+        correlated; None (default) every lag 0 … max_lag. Sparse (e.g. logarithmic) lags cut the
+        cost of a long tail in a large box, (number of lags) · N · 3 per sample, while memory
+        stays (max_lag + 1) · N · 3.
 
     Notes
     -----
@@ -44,7 +49,8 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
     which is harmless when a block is much longer than ``max_lag``.
     """
 
-    def __init__(self, report_interval, max_lag, block_samples, n_blocks=10, particle_indices=None, start_step=0):
+    def __init__(self, report_interval, max_lag, block_samples, n_blocks=10, particle_indices=None, start_step=0,
+                 lags=None):
         self.report_interval = require_int(report_interval, "report_interval", what=" number of MD steps")
         self.max_lag = require_int(max_lag, "max_lag", what=" number of samples")
         self.block_samples = require_int(block_samples, "block_samples", what=" number of samples")
@@ -54,10 +60,19 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
                              f"got {self.block_samples}")
         self.start_step = int(start_step)
         self.particle_indices = None if particle_indices is None else np.asarray(particle_indices, dtype=np.int64)
+        if lags is None:
+            self.lags = np.arange(self.max_lag + 1)
+        else:
+            self.lags = np.asarray(lags)
+            if (self.lags.ndim != 1 or self.lags.size < 2 or not np.issubdtype(self.lags.dtype, np.integer)
+                    or self.lags[0] != 0 or np.any(np.diff(self.lags) <= 0) or self.lags[-1] > self.max_lag):
+                raise ValueError(f"lags: must be strictly increasing integers from 0 to at most max_lag "
+                                 f"({self.max_lag}), got {lags!r}")
+            self.lags = self.lags.astype(np.int64)
         self._ring = None
         self.n_samples = 0
-        self._sums = np.zeros((self.n_blocks, self.max_lag + 1))
-        self._counts = np.zeros((self.n_blocks, self.max_lag + 1))
+        self._sums = np.zeros((self.n_blocks, self.lags.size))
+        self._counts = np.zeros((self.n_blocks, self.lags.size))
 
     include = ("velocities",)
 
@@ -77,10 +92,12 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
         slot = self.n_samples % (self.max_lag + 1)
         self._ring[slot] = velocities
         if block < self.n_blocks:
-            available = min(self.n_samples, self.max_lag) + 1
+            available = int(np.searchsorted(self.lags, self.n_samples, side="right"))
             # Lag ℓ pairs this frame with the one stored ℓ samples ago, at slot (slot − ℓ) mod (L + 1).
-            slots = (slot - np.arange(available)) % (self.max_lag + 1)
-            products = np.tensordot(self._ring[slots], velocities, axes=([1, 2], [0, 1]))
+            slots = (slot - self.lags[:available]) % (self.max_lag + 1)
+            # One dot product per lag on the stored frame itself: gathering the frames first would
+            # copy (number of lags) · N · 3 floats per sample.
+            products = np.array([np.vdot(self._ring[stored], velocities) for stored in slots])
             self._sums[block, :available] += products / (3 * velocities.shape[0])
             self._counts[block, :available] += 1
         self.n_samples += 1
@@ -90,8 +107,8 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
         return min(self.n_samples // self.block_samples, self.n_blocks)
 
     def lag_times(self, time_step):
-        """Lags in ps for an MD ``time_step`` in ps."""
-        return np.arange(self.max_lag + 1) * self.report_interval * time_step
+        """Lags in ps for an MD ``time_step`` in ps (one per entry of ``lags``)."""
+        return self.lags * self.report_interval * time_step
 
     def vacf(self):
         """C(τ) per Cartesian component, (nm/ps)², averaged over all blocks filled so far."""
@@ -102,7 +119,7 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
             return self._sums.sum(0) / counts
 
     def block_vacfs(self):
-        """C(τ) of each complete block, shape (complete_blocks, max_lag + 1)."""
+        """C(τ) of each complete block, shape (complete_blocks, number of lags)."""
         n = self.complete_blocks
         if n < 2:
             raise RuntimeError(f"VelocityAutocorrelationReporter: need 2 complete blocks for errors, have {n} "
@@ -110,16 +127,17 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
         return self._sums[:n] / self._counts[:n]
 
     def normalized(self):
-        """(C(τ)/C(0), standard error over complete blocks), each of length max_lag + 1."""
+        """(C(τ)/C(0), standard error over complete blocks), one entry per lag."""
         blocks = self.block_vacfs()
         normalized = blocks / blocks[:, :1]
         return normalized.mean(0), normalized.std(0, ddof=1) / np.sqrt(blocks.shape[0])
 
     def diffusion(self, time_step, max_lag=None):
-        """Green–Kubo D = ∫₀^τ C dt (trapezoid to ``max_lag`` samples, default all), nm²/ps, block error."""
+        """Green–Kubo D = ∫₀^τ C dt (trapezoid over the lags up to ``max_lag`` samples, default all),
+        nm²/ps, block error."""
         end = self.max_lag if max_lag is None else int(max_lag)
-        dt = self.report_interval * time_step
-        values = np.trapezoid(self.block_vacfs()[:, :end + 1], dx=dt, axis=1)
+        keep = self.lags <= end
+        values = np.trapezoid(self.block_vacfs()[:, keep], x=self.lag_times(time_step)[keep], axis=1)
         return Estimate(float(values.mean()), float(values.std(ddof=1) / np.sqrt(values.size)), tuple(values.tolist()))
 
 

@@ -36,6 +36,30 @@ def test_vacf_reporter_recovers_ou_decay_and_diffusion_within_errors():
     assert estimate.error < 0.05 * exact  # the test can fail: the error bar is meaningful
 
 
+def test_vacf_reporter_sparse_lags_equal_the_dense_ones():
+    """Correlating only chosen lags must give exactly the dense reporter's values at those lags."""
+    rng = np.random.default_rng(6)
+    velocities = ornstein_uhlenbeck(800, (30, 3), 0.1, 0.5, 0.2, rng)
+    dense = VelocityAutocorrelationReporter(1, 40, block_samples=80, n_blocks=10)
+    lags = np.array([0, 1, 2, 5, 11, 23, 40])
+    sparse = VelocityAutocorrelationReporter(1, 40, block_samples=80, n_blocks=10, lags=lags)
+    for frame in velocities:
+        dense.add_sample(frame)
+        sparse.add_sample(frame)
+    assert np.max(np.abs(sparse.block_vacfs() - dense.block_vacfs()[:, lags])) < 1e-15
+    assert np.allclose(sparse.lag_times(0.1), lags * 0.1)
+    # D is the trapezoid over the sparse lags' own times (not a uniform spacing).
+    blocks = dense.block_vacfs()[:, lags]
+    expected = np.trapezoid(blocks, x=lags * 0.1, axis=1).mean()
+    assert abs(sparse.diffusion(0.1).value - expected) < 1e-15
+
+
+@pytest.mark.parametrize("lags", [[1, 2, 3], [0, 3, 2], [0, 5, 50], [0.0, 1.0]])
+def test_vacf_reporter_rejects_bad_lags(lags):
+    with pytest.raises(ValueError, match="lags"):
+        VelocityAutocorrelationReporter(1, 40, block_samples=80, lags=lags)
+
+
 def test_vacf_reporter_rejects_blocks_shorter_than_the_lag():
     with pytest.raises(ValueError, match="block_samples"):
         VelocityAutocorrelationReporter(10, 100, block_samples=50)
