@@ -58,8 +58,10 @@ class CouplingDriver:
             self.refresh_interval = scene.run.weight_refresh_interval
         elif identity.mode == "random_walk":
             self.walk_interval = identity.update_interval
+        thermostat = scene.collision.thermostat
+        self.thermostat_interval = thermostat.interval if collide_here and thermostat is not None else None
         self.intervals = [interval for interval in
-                          (scene.collision.collision_interval if collide_here else None,
+                          (scene.collision.collision_interval if collide_here else None, self.thermostat_interval,
                            self.refresh_interval, self.walk_interval) if interval]
 
     @property
@@ -90,13 +92,17 @@ class CouplingDriver:
             if changed.size:
                 for sink in self.weight_sinks:
                     sink.update(new_weights, changed, context)
-        if self.collide_here and step % scene.collision.collision_interval == 0:
+        collision_step = self.collide_here and step % scene.collision.collision_interval == 0
+        pass_step = not collision_step and self.thermostat_interval and step % self.thermostat_interval == 0
+        if collision_step or pass_step:
             velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
             per_position = scene.identity.mode == "position"
+            # A thermostat pass is keyed on the step itself, a collision on its own count (as natively).
             new_velocities, _ = collide(
                 positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
-                step // scene.collision.collision_interval,
+                step if pass_step else step // scene.collision.collision_interval,
                 geometry=scene.geometry if per_position else None,
-                weights=None if per_position else self.weights, kT=scene.kT)
+                weights=None if per_position else self.weights, kT=scene.kT, thermostat_pass=bool(pass_step))
             context.setVelocities(new_velocities)
-            self.collision_count += 1
+            if collision_step:
+                self.collision_count += 1

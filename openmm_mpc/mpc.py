@@ -27,9 +27,17 @@ class MBSThermostat:
         for the atomistic particles, for heat that the buffer cells do not catch (the LJ slab of
         the default scene runs about 1.8% hot without it); it perturbs the LJ dynamics, so it is
         off by default.
+    interval : int or None
+        MD steps between extra thermostat passes (None, the default: the cells are rescaled at
+        collisions only). At each step that is a multiple of ``interval`` but not of the collision
+        interval, the cells that ``buffer_cells`` and ``atomistic_cells`` name are rescaled, not
+        rotated, on a fresh random grid; the MPC region's cells (P = 1) are untouched. The buffer
+        makes heat between collisions, so the buffer cells run hot by about half the heat made per
+        thermostat period; a shorter period cuts that. Needs ``buffer_cells`` or ``atomistic_cells``
+        and must be shorter than the collision interval.
     """
 
-    def __init__(self, temperature, buffer_cells=False, atomistic_cells=False):
+    def __init__(self, temperature, buffer_cells=False, atomistic_cells=False, interval=None):
         self.temperature = require_positive(to_md(temperature, unit.kelvin, "thermostat temperature"),
                                             "thermostat temperature", " K")
         for name, value in (("buffer_cells", buffer_cells), ("atomistic_cells", atomistic_cells)):
@@ -37,14 +45,21 @@ class MBSThermostat:
                 raise TypeError(f"{name}: expected True or False, got {value!r}")
         self.buffer_cells = buffer_cells
         self.atomistic_cells = atomistic_cells
+        if interval is not None:
+            interval = require_int(interval, "interval", what=" number of MD steps (or None)")
+            if not (buffer_cells or atomistic_cells):
+                raise ValueError("interval: the passes between collisions rescale the buffer or LJ-region cells; "
+                                 "set buffer_cells=True or atomistic_cells=True (or leave interval None)")
+        self.interval = interval
 
     def __eq__(self, other):
         return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
-                and other.buffer_cells == self.buffer_cells and other.atomistic_cells == self.atomistic_cells)
+                and other.buffer_cells == self.buffer_cells and other.atomistic_cells == self.atomistic_cells
+                and other.interval == self.interval)
 
     def __repr__(self):
         return (f"MBSThermostat(temperature={self.temperature} K, buffer_cells={self.buffer_cells}, "
-                f"atomistic_cells={self.atomistic_cells})")
+                f"atomistic_cells={self.atomistic_cells}, interval={self.interval})")
 
 
 class SRDCollision:
@@ -76,6 +91,10 @@ class SRDCollision:
                              "(a bare number is read as radians; pass e.g. 130*unit.degree)")
         if thermostat is not None and not isinstance(thermostat, MBSThermostat):
             raise TypeError(f"thermostat: expected MBSThermostat or None, got {type(thermostat).__name__}")
+        if thermostat is not None and thermostat.interval is not None and thermostat.interval >= self.collision_interval:
+            raise ValueError(f"thermostat.interval: must be shorter than the collision interval "
+                             f"({self.collision_interval} steps) to add passes between collisions, got "
+                             f"{thermostat.interval} (use None for rescaling at collisions only)")
         self.thermostat = thermostat
 
     def to_dict(self):
@@ -87,6 +106,8 @@ class SRDCollision:
             data["thermostat_buffer_cells"] = self.thermostat.buffer_cells
             if self.thermostat.atomistic_cells:
                 data["thermostat_atomistic_cells"] = True
+            if self.thermostat.interval is not None:
+                data["thermostat_interval_steps"] = self.thermostat.interval
         return data
 
     @classmethod
@@ -102,13 +123,17 @@ class SRDCollision:
         temperature = data.pop("thermostat_temperature_K", default_temperature)
         buffer_cells = data.pop("thermostat_buffer_cells", False)
         atomistic_cells = data.pop("thermostat_atomistic_cells", False)
+        thermostat_interval = data.pop("thermostat_interval_steps", None)
         if data:
             raise ValueError(f"mpc: unknown keys {sorted(data)}")
         if not isinstance(use_thermostat, bool):
             raise ValueError(f"mpc.thermostat: must be true or false, got {use_thermostat!r}")
         if isinstance(angle, bool) or not isinstance(angle, numbers.Real):
             raise ValueError(f"mpc.rotation_angle_deg: must be a number of degrees, got {angle!r}")
-        thermostat = MBSThermostat(temperature, buffer_cells, atomistic_cells) if use_thermostat else None
+        if thermostat_interval is not None and not use_thermostat:
+            raise ValueError("mpc.thermostat_interval_steps: needs thermostat = true")
+        thermostat = (MBSThermostat(temperature, buffer_cells, atomistic_cells, thermostat_interval)
+                      if use_thermostat else None)
         return cls(cell_size, interval, angle * unit.degree, thermostat)
 
     def __eq__(self, other):

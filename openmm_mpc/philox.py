@@ -26,6 +26,7 @@ _SHIFT32 = np.uint64(32)
 DOMAIN_COLLISION = 1
 DOMAIN_GRID_SHIFT = 2
 DOMAIN_IDENTITY_WALK = 3
+DOMAIN_THERMOSTAT_PASS = 4  # thermostat passes between collisions (grid shift and Gamma draws)
 #: ``index`` value reserved for draws that belong to a whole collision rather than to a cell.
 GLOBAL_INDEX = 0xFFFFFFFF
 

@@ -219,3 +219,20 @@ def test_atomistic_cell_thermostat_rescales_the_lj_region_without_rotating():
     untouched, _ = collide(positions, velocities, masses, BOX, SRDCollision(0.7, 1, 130 * unit.degree,
                            MBSThermostat(150.0, buffer_cells=True)), 6, 2, weights=np.ones(len(masses)), kT=KT)
     np.testing.assert_array_equal(untouched, velocities)
+
+
+def test_thermostat_interval_is_validated_with_named_errors():
+    with pytest.raises(ValueError, match="interval: must be a positive integer"):
+        MBSThermostat(150.0, buffer_cells=True, interval=0)
+    with pytest.raises(ValueError, match="interval: the passes between collisions"):
+        MBSThermostat(150.0, interval=5)
+    with pytest.raises(ValueError, match="thermostat.interval: must be shorter than the collision interval"):
+        SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, interval=30))
+    rule = SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, interval=10))
+    assert SRDCollision.from_dict(rule.to_dict(), 150.0) == rule
+    assert rule.to_dict()["thermostat_interval_steps"] == 10
+    with pytest.raises(ValueError, match="thermostat_interval_steps: needs thermostat = true"):
+        SRDCollision.from_dict({**rule.to_dict(), "thermostat": False}, 150.0)
+    with pytest.raises(ValueError, match="thermostat_pass"):
+        collide(np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2), BOX, SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0)),
+                1, 1, weights=np.zeros(2), kT=KT, thermostat_pass=True)

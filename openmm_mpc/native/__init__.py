@@ -121,7 +121,7 @@ def _weight_source(geometry, weights):
 
 def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, geometry=None, weights=None,
                         temperature=None, thermostat_buffer_cells=False, thermostat_atomistic_cells=False,
-                        num_threads=0):
+                        thermostat_interval=None, num_threads=0):
     """The SRD collision as an OpenMM force.
 
     Parameters
@@ -144,6 +144,9 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         With the thermostat, also rescale the non-colliding cells with 0 < P < 1 (see MBSThermostat).
     thermostat_atomistic_cells : bool
         With the thermostat, also rescale the cells with P = 0 (see MBSThermostat).
+    thermostat_interval : int or None
+        MD steps between thermostat passes over those cells between collisions (see
+        MBSThermostat.interval); None (default): none.
     num_threads : int
         0 (default): the CPU platform's Threads property, else all cores. Results do not depend on it.
     """
@@ -169,9 +172,17 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         force.setThermostat(True, kelvin)
         force.setThermostatBufferCells(bool(thermostat_buffer_cells))
         force.setThermostatAtomisticCells(bool(thermostat_atomistic_cells))
-    elif thermostat_buffer_cells or thermostat_atomistic_cells:
-        name = "thermostat_buffer_cells" if thermostat_buffer_cells else "thermostat_atomistic_cells"
+    elif thermostat_buffer_cells or thermostat_atomistic_cells or thermostat_interval is not None:
+        name = ("thermostat_buffer_cells" if thermostat_buffer_cells else
+                "thermostat_atomistic_cells" if thermostat_atomistic_cells else "thermostat_interval")
         raise ValueError(f"{name}: needs a thermostat temperature")
+    if thermostat_interval is not None:
+        steps = _positive_int(thermostat_interval, "thermostat_interval", " number of MD steps")
+        if not (thermostat_buffer_cells or thermostat_atomistic_cells):
+            raise ValueError("thermostat_interval: needs thermostat_buffer_cells or thermostat_atomistic_cells")
+        if steps >= interval:
+            raise ValueError(f"thermostat_interval: must be shorter than collision_interval ({interval}), got {steps}")
+        force.setThermostatInterval(steps)
     force.setNumThreads(threads)
     return force
 
@@ -188,6 +199,7 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
                                temperature=None if thermostat is None else thermostat.temperature,
                                thermostat_buffer_cells=thermostat is not None and thermostat.buffer_cells,
                                thermostat_atomistic_cells=thermostat is not None and thermostat.atomistic_cells,
+                               thermostat_interval=None if thermostat is None else thermostat.interval,
                                num_threads=num_threads)
 
 
@@ -286,12 +298,14 @@ def set_buffer_table(force, table, context=None):
         force.updateParametersInContext(context)
 
 
-def collide(force, positions, velocities, masses, box_lengths, collision_index, weights=None, num_threads=1):
+def collide(force, positions, velocities, masses, box_lengths, collision_index, weights=None, num_threads=1,
+            thermostat_pass=False):
     """One collision of ``force``'s rule on arrays, without a Context.
 
     Returns ``(new_velocities, stats)`` with stats a dict of occupied/candidate/collided cells and
     collided particles, like :func:`openmm_mpc.reference.collision.collide`. ``weights`` overrides
-    the force's per-particle weights (per-particle mode only).
+    the force's per-particle weights (per-particle mode only). ``thermostat_pass``: one thermostat
+    pass instead, ``collision_index`` then being the MD step (as in the reference ``collide``).
     """
     force = as_native(force)
     if not isinstance(force, _native.MPCCollisionForce):
@@ -314,6 +328,6 @@ def collide(force, positions, velocities, masses, box_lengths, collision_index, 
     if not force.usesSlabGeometry():
         w = _weights(force.getParticleWeights() if weights is None else weights, size=n)
     counts = force.collideInPlace(positions, new_velocities, masses, w, float(box[0]), float(box[1]), float(box[2]),
-                                  int(collision_index), _threads(num_threads) or 1)
+                                  int(collision_index), _threads(num_threads) or 1, bool(thermostat_pass))
     keys = ("occupied_cells", "candidate_cells", "collided_cells", "collided_particles")
     return new_velocities, dict(zip(keys, counts))

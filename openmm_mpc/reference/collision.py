@@ -8,7 +8,7 @@ import dataclasses
 
 import numpy as np
 
-from ..philox import DOMAIN_COLLISION, DOMAIN_GRID_SHIFT, GLOBAL_INDEX, gamma_variates, uniforms
+from ..philox import DOMAIN_COLLISION, DOMAIN_GRID_SHIFT, DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, gamma_variates, uniforms
 
 
 @dataclasses.dataclass
@@ -52,8 +52,14 @@ def rotate(vectors, axes, angle):
 
 
 def collide(positions, velocities, masses, box_lengths, collision, seed, collision_index,
-            geometry=None, weights=None, kT=None):
+            geometry=None, weights=None, kT=None, thermostat_pass=False):
     """One SRD collision step; returns the new velocities and a :class:`CollisionStats`.
+
+    With ``thermostat_pass`` it is instead one of the thermostat's passes between collisions
+    (``MBSThermostat.interval``): nothing rotates; the cells with 0 < P < 1 (with ``buffer_cells``)
+    and with P = 0 (with ``atomistic_cells``) are rescaled; cells with P = 1 are untouched; the
+    grid shift and the Gamma draws come from their own stream, keyed on ``collision_index``, which
+    is then the MD step. Its stats count the rescaled cells as candidates and none as collided.
 
     Parameters
     ----------
@@ -75,7 +81,13 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         k_B T of the thermostat, kJ/mol (required when ``collision.thermostat`` is set).
     """
     a = collision.cell_size
-    shift = grid_shift(seed, collision_index, a)
+    thermostat = collision.thermostat
+    if thermostat_pass:
+        if thermostat is None or not (thermostat.buffer_cells or thermostat.atomistic_cells):
+            raise ValueError("thermostat_pass: needs a thermostat with buffer_cells or atomistic_cells")
+        shift = uniforms(seed, GLOBAL_INDEX, collision_index, 0, DOMAIN_THERMOSTAT_PASS)[:3] * a
+    else:
+        shift = grid_shift(seed, collision_index, a)
     flat, cells_per_edge, shifted = assign_cells(positions, box_lengths, a, shift)
     n_cells = int(np.prod(cells_per_edge))
     counts = np.bincount(flat, minlength=n_cells)
@@ -92,8 +104,13 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         cell_weight = np.zeros(n_cells)
         cell_weight[occupied] = np.bincount(flat, weights=masses * weights, minlength=n_cells)[occupied] / cell_mass[occupied]
     probability = 1.0 - cell_weight
-    thermostat = collision.thermostat
     atomistic = thermostat is not None and thermostat.atomistic_cells
+    if thermostat_pass:
+        buffer = (probability > 0.0) & (probability < 1.0)
+        rescaled = (counts >= 2) & ((buffer & thermostat.buffer_cells) | (~(probability > 0.0) & atomistic))
+        return _rescale_cells(np.nonzero(rescaled)[0], None, None, flat, counts, cell_mass, velocities, masses,
+                              collision, seed, collision_index, DOMAIN_THERMOSTAT_PASS, kT,
+                              CollisionStats(int(occupied.sum()), int(rescaled.sum()), 0, 0))
     candidates = np.nonzero((counts >= 2) & ((probability > 0.0) | atomistic))[0]
     u = uniforms(seed, candidates.astype(np.uint64), collision_index, 0, DOMAIN_COLLISION)
     accepted = u[2] < probability[candidates]
@@ -105,12 +122,20 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         touched |= (probability[candidates] > 0.0) & (probability[candidates] < 1.0)
     if atomistic:
         touched |= ~(probability[candidates] > 0.0)
-    colliding = candidates[touched]
-    rotates = accepted[touched]
-    stats = CollisionStats(int(occupied.sum()), int(np.sum(probability[candidates] > 0.0)), int(accepted.sum()), 0)
+    stats = CollisionStats(int(occupied.sum()), int(np.sum(probability[candidates] > 0.0)), int(accepted.sum()),
+                           int(np.sum(counts[candidates[accepted]])))
+    return _rescale_cells(candidates[touched], accepted[touched], (u[0][touched], u[1][touched]), flat, counts,
+                          cell_mass, velocities, masses, collision, seed, collision_index, DOMAIN_COLLISION, kT, stats)
+
+
+def _rescale_cells(colliding, rotates, axis_uniforms, flat, counts, cell_mass, velocities, masses, collision, seed,
+                   step, domain, kT, stats):
+    """New velocities: the cells ``colliding`` have their relative velocities rotated (where
+    ``rotates``; None: none) and, with a thermostat, rescaled to a Gamma-drawn kinetic energy."""
     new_velocities = np.array(velocities, dtype=float, copy=True)
     if colliding.size == 0:
         return new_velocities, stats
+    n_cells = counts.size
 
     # Map each particle to its row in the list of touched cells (-1: not touched).
     row_of_cell = np.full(n_cells, -1, dtype=np.int64)
@@ -118,19 +143,20 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
     particle_row = row_of_cell[flat]
     members = np.nonzero(particle_row >= 0)[0]
     rows = particle_row[members]
-    stats.collided_particles = int(np.sum(counts[candidates[accepted]]))
 
     member_masses = masses[members]
     momentum = np.stack([np.bincount(rows, weights=member_masses * velocities[members, k], minlength=colliding.size)
                          for k in range(3)], axis=1)
     cm_velocity = momentum / cell_mass[colliding][:, None]
     relative = velocities[members] - cm_velocity[rows]
-    if rotates.all():
-        axes = random_axes(u[0][touched], u[1][touched])
+    if rotates is None:
+        pass  # a thermostat pass: no rotation
+    elif rotates.all():
+        axes = random_axes(*axis_uniforms)
         relative = rotate(relative, axes[rows], collision.rotation_angle)
     else:
         rotating = rotates[rows]
-        axes = random_axes(u[0][touched][rotates], u[1][touched][rotates])
+        axes = random_axes(axis_uniforms[0][rotates], axis_uniforms[1][rotates])
         row_in_rotating = np.cumsum(rotates) - 1
         relative[rotating] = rotate(relative[rotating], axes[row_in_rotating[rows[rotating]]], collision.rotation_angle)
 
@@ -139,7 +165,7 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
             raise ValueError("kT: required when the collision has a thermostat")
         kinetic = 0.5 * np.bincount(rows, weights=member_masses * np.sum(relative**2, axis=1), minlength=colliding.size)
         shape = 1.5 * (counts[colliding] - 1)
-        target = kT * gamma_variates(seed, colliding.astype(np.uint64), collision_index, DOMAIN_COLLISION, shape)
+        target = kT * gamma_variates(seed, colliding.astype(np.uint64), step, domain, shape)
         scale = np.ones(colliding.size)
         positive = kinetic > 0.0
         scale[positive] = np.sqrt(target[positive] / kinetic[positive])

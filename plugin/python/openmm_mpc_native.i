@@ -145,6 +145,8 @@ public:
     bool getThermostatBufferCells() const;
     void setThermostatAtomisticCells(bool enabled);
     bool getThermostatAtomisticCells() const;
+    void setThermostatInterval(int steps);
+    int getThermostatInterval() const;
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
@@ -160,7 +162,8 @@ public:
          * [occupied, candidate, collided cells, collided particles].
          */
         PyObject* collideInPlace(PyObject* positions, PyObject* velocities, PyObject* masses, PyObject* weights,
-                                 double boxX, double boxY, double boxZ, long long collisionIndex, int numThreads) {
+                                 double boxX, double boxY, double boxZ, long long collisionIndex, int numThreads,
+                                 bool thermostatPass) {
             MPCDoubleBuffer pos(positions, false, "positions");
             if (!pos.ok) return NULL;
             MPCDoubleBuffer vel(velocities, true, "velocities");
@@ -172,18 +175,8 @@ public:
                 PyErr_SetString(PyExc_ValueError, "positions, velocities: need shape (N, 3) with N = len(masses)");
                 return NULL;
             }
-            OpenMMMPC::CollisionParams params;
-            params.cellSize = self->getCellSize();
-            params.rotationAngle = self->getRotationAngle();
-            params.seed = self->getSeed();
-            params.useGeometry = self->usesSlabGeometry();
-            params.geometry.center = self->getSlabCenter();
-            params.geometry.atomisticWidth = self->getAtomisticWidth();
-            params.geometry.bufferWidth = self->getBufferWidth();
-            params.thermostat = self->getThermostatEnabled();
-            params.kT = 0.00831446261815324 * self->getThermostatTemperature();
-            params.thermostatBufferCells = self->getThermostatBufferCells();
-            params.thermostatAtomisticCells = self->getThermostatAtomisticCells();
+            OpenMMMPC::CollisionParams params = self->collisionParams();
+            params.thermostatOnly = thermostatPass;
             const double* w = NULL;
             MPCDoubleBuffer* wbuf = NULL;
             if (!params.useGeometry) {

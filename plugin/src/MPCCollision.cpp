@@ -99,8 +99,17 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
         throw OpenMM::OpenMMException("MPCCollisionForce: cellSize must be > 0");
     if (!params.useGeometry && weights == nullptr)
         throw OpenMM::OpenMMException("MPCCollisionForce: per-particle mode needs particle weights");
+    if (params.thermostatOnly && !(params.thermostat && (params.thermostatBufferCells || params.thermostatAtomisticCells)))
+        throw OpenMM::OpenMMException("MPCCollisionForce: a thermostat pass needs the thermostat with buffer or atomistic cells");
     double shift[3];
-    gridShift(params.seed, collisionIndex, a, shift);
+    if (params.thermostatOnly) {
+        double u[4];
+        philoxUniforms(params.seed, GLOBAL_INDEX, (uint32_t) collisionIndex, 0, DOMAIN_THERMOSTAT_PASS, u);
+        for (int k = 0; k < 3; k++)
+            shift[k] = u[k] * a;
+    }
+    else
+        gridShift(params.seed, collisionIndex, a, shift);
     int64_t cells[3];
     for (int k = 0; k < 3; k++) {
         cells[k] = (int64_t) std::nearbyint(box[k] / a);
@@ -205,6 +214,17 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             const double cellWeight = geometry ? params.geometry.weight(cs.weighted / cs.mass - shift[0], box[0])
                                                : cs.weighted / cs.mass;
             const double probability = 1.0 - cellWeight;
+            if (params.thermostatOnly) { // rescaled only: the buffer cells and/or the LJ-region cells
+                const bool bufferCell = probability > 0.0 && probability < 1.0;
+                if (!((bufferCell && params.thermostatBufferCells) || (!(probability > 0.0) && params.thermostatAtomisticCells)))
+                    continue;
+                stats.candidateCells++;
+                for (int k = 0; k < 3; k++)
+                    rot.vcm[k] = cs.momentum[k] / cs.mass;
+                rot.rotate = false;
+                rot.scale = 1.0;
+                continue;
+            }
             // An LJ-region cell (P = 0) is visited only to be thermostatted.
             const bool atomisticThermostat = thermostat && params.thermostatAtomisticCells && !(probability > 0.0);
             if (!(probability > 0.0) && !atomisticThermostat)
@@ -263,6 +283,7 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
             forEachOwned(thread, numThreads, kineticOf);
         });
         // Pass 5 (cells): the MBS scale factor from a Gamma(3 (N_c - 1) / 2, kT) kinetic energy.
+        const uint32_t domain = params.thermostatOnly ? DOMAIN_THERMOSTAT_PASS : DOMAIN_COLLISION;
         parallel(pool, [&](int thread, int numThreads) {
             const int64_t c0 = numCells * thread / numThreads, c1 = numCells * (thread + 1) / numThreads;
             for (int64_t c = c0; c < c1; c++) {
@@ -271,7 +292,7 @@ CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const 
                     continue;
                 const double cellKinetic = 0.5 * kinetic[c];
                 const double shape = 1.5 * (double) (sums[c].count - 1);
-                const double target = params.kT * gammaVariate(params.seed, (uint32_t) c, step, DOMAIN_COLLISION, shape);
+                const double target = params.kT * gammaVariate(params.seed, (uint32_t) c, step, domain, shape);
                 rot.scale = cellKinetic > 0.0 ? std::sqrt(target / cellKinetic) : 1.0;
                 if (rot.scale == 0.0)
                     rot.scale = -0.0; // a zero target: still a colliding cell (the flag is scale != +0.0 bitwise)

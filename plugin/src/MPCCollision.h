@@ -23,6 +23,10 @@ struct CollisionParams {
     double kT = 0.0;                  ///< kJ/mol
     bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1
     bool thermostatAtomisticCells = false; ///< also rescale (unrotated) the cells with P = 0 (the LJ region)
+    /// A thermostat pass between collisions: nothing rotates; only the cells the two flags above name
+    /// are rescaled (cells with P = 1 are left alone); grid shift and Gamma draws from
+    /// DOMAIN_THERMOSTAT_PASS keyed on the MD step passed as the collision index.
+    bool thermostatOnly = false;
 };
 
 struct CollisionStats {

@@ -90,16 +90,24 @@ public:
     void updateContextState(ContextImpl& context, bool& forcesInvalid) {
         long long step = context.getStepCount();
         int interval = owner.getCollisionInterval();
-        if (step <= 0 || step % interval != 0)
+        const bool collisionStep = step > 0 && step % interval == 0;
+        const bool passStep = !collisionStep && step > 0 && passParams.thermostatOnly && step % thermostatInterval == 0;
+        if (!collisionStep && !passStep)
             return;
-        long long collisionIndex = step / interval;
         context.getPositions(positions);
         context.getVelocities(velocities);
         double box[3];
         orthorhombicBox(context, box, "MPCCollisionForce");
-        lastStats = collider.collide(params, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(),
-                                     params.useGeometry ? nullptr : weights.data(), box, collisionIndex, pool.get());
-        lastCollisionIndex = collisionIndex;
+        const double* w = params.useGeometry ? nullptr : weights.data();
+        if (collisionStep) {
+            long long collisionIndex = step / interval;
+            lastStats = collider.collide(params, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(),
+                                         w, box, collisionIndex, pool.get());
+            lastCollisionIndex = collisionIndex;
+        }
+        else // a thermostat pass, keyed on the step itself
+            collider.collide(passParams, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w, box,
+                             step, pool.get());
         context.setVelocities(velocities);
     }
     void updateParametersInContext(ContextImpl& context) {
@@ -111,23 +119,20 @@ public:
     }
 private:
     void copyParameters(ContextImpl& context) {
-        params = CollisionParams();
-        params.cellSize = owner.getCellSize();
-        params.rotationAngle = owner.getRotationAngle();
-        params.seed = owner.getSeed();
-        params.useGeometry = owner.usesSlabGeometry();
-        params.geometry = slabOf(owner);
-        params.thermostat = owner.getThermostatEnabled();
-        params.kT = BOLTZMANN * owner.getThermostatTemperature();
-        params.thermostatBufferCells = owner.getThermostatBufferCells();
-        params.thermostatAtomisticCells = owner.getThermostatAtomisticCells();
+        params = owner.collisionParams();
+        thermostatInterval = owner.getThermostatInterval();
+        passParams = params;
+        passParams.thermostatOnly = thermostatInterval > 0;
+        if (passParams.thermostatOnly && !(params.thermostat && (params.thermostatBufferCells || params.thermostatAtomisticCells)))
+            throw OpenMMException("MPCCollisionForce: a thermostat interval needs the thermostat with buffer or atomistic cells");
         if (!params.useGeometry) {
             checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
             weights = owner.getParticleWeights();
         }
     }
     const MPCCollisionForce& owner;
-    CollisionParams params;
+    CollisionParams params, passParams; ///< the collision's, and the thermostat pass's (thermostatOnly set when there are passes)
+    int thermostatInterval = 0;
     MPCCollider collider;
     vector<double> masses, weights;
     vector<Vec3> positions, velocities;
@@ -286,6 +291,26 @@ void MPCCollisionForce::setThermostat(bool enabled, double temperature) {
     this->temperature = temperature;
 }
 
+void MPCCollisionForce::setThermostatInterval(int steps) {
+    if (steps < 0)
+        throw OpenMMException("MPCCollisionForce: the thermostat interval must be >= 0 (0: no passes between collisions)");
+    thermostatInterval = steps;
+}
+
+CollisionParams MPCCollisionForce::collisionParams() const {
+    CollisionParams params;
+    params.cellSize = cellSize;
+    params.rotationAngle = rotationAngle;
+    params.seed = seed;
+    params.useGeometry = usesSlabGeometry();
+    params.geometry = slabOf(*this);
+    params.thermostat = thermostat;
+    params.kT = BOLTZMANN * temperature;
+    params.thermostatBufferCells = thermostatBufferCells;
+    params.thermostatAtomisticCells = thermostatAtomisticCells;
+    return params;
+}
+
 void MPCCollisionForce::setNumThreads(int numThreads) {
     this->numThreads = std::max(0, numThreads);
 }
@@ -310,16 +335,7 @@ vector<double> MPCCollisionForce::collide(const vector<double>& positions, const
         throw OpenMMException("collide: positions and velocities need 3 values per mass");
     if (boxLengths.size() != 3)
         throw OpenMMException("collide: boxLengths needs 3 values");
-    CollisionParams params;
-    params.cellSize = cellSize;
-    params.rotationAngle = rotationAngle;
-    params.seed = seed;
-    params.useGeometry = usesSlabGeometry();
-    params.geometry = slabOf(*this);
-    params.thermostat = thermostat;
-    params.kT = BOLTZMANN * temperature;
-    params.thermostatBufferCells = thermostatBufferCells;
-    params.thermostatAtomisticCells = thermostatAtomisticCells;
+    const CollisionParams params = collisionParams();
     if (!params.useGeometry)
         checkWeights(weights, n, "collide");
     vector<double> result = velocities;

@@ -4,6 +4,7 @@
 // The openmm-mpc native forces. Each is an OpenMM::Force whose implementation is a
 // CustomCPPForceImpl, so one C++ implementation serves every platform.
 
+#include "MPCCollision.h"
 #include "openmm/Context.h"
 #include "openmm/Force.h"
 #include <string>
@@ -52,6 +53,13 @@ public:
     /** Also thermostat (rescale without rotation) the cells with P = 0, the LJ region. Default false. */
     void setThermostatAtomisticCells(bool enabled) { thermostatAtomisticCells = enabled; }
     bool getThermostatAtomisticCells() const { return thermostatAtomisticCells; }
+    /**
+     * MD steps between thermostat passes (0, the default: none). At a step s > 0 that is a multiple
+     * of it but not of the collision interval, the cells that the buffer-cell and atomistic-cell flags
+     * name are rescaled, not rotated, on a fresh random grid; the cells with P = 1 are untouched.
+     */
+    void setThermostatInterval(int steps);
+    int getThermostatInterval() const { return thermostatInterval; }
     /** Threads for the collision; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
@@ -67,6 +75,8 @@ public:
                                 const std::vector<double>& masses, const std::vector<double>& boxLengths,
                                 long long collisionIndex, int numThreads = 1) const;
     bool usesPeriodicBoundaryConditions() const { return true; }
+    /** The collision parameters as the kernel sees them (thermostatOnly false). */
+    CollisionParams collisionParams() const;
 protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
@@ -76,6 +86,7 @@ private:
     bool thermostat = false;
     bool thermostatBufferCells = false;
     bool thermostatAtomisticCells = false;
+    int thermostatInterval = 0;
     double temperature = 0.0;
     int numThreads = 0;
 };

@@ -13,6 +13,7 @@ namespace OpenMMMPC {
 const uint32_t DOMAIN_COLLISION = 1;
 const uint32_t DOMAIN_GRID_SHIFT = 2;
 const uint32_t DOMAIN_IDENTITY_WALK = 3;
+const uint32_t DOMAIN_THERMOSTAT_PASS = 4; ///< thermostat passes between collisions
 const uint32_t GLOBAL_INDEX = 0xFFFFFFFFu;
 
 inline void philox4x32_10(const uint32_t counter[4], uint64_t seed, uint32_t out[4]) {

@@ -185,3 +185,117 @@ def test_works_with_langevin_middle():
     context.setVelocities(velocities)
     integrator.step(3)
     assert force.getLastCollisionStats(context)[0] == 2
+
+
+def pass_rule(buffer_cells=True, atomistic_cells=False, interval=2):
+    return SRDCollision(0.7, 3, 120 * unit.degree, MBSThermostat(150.0, buffer_cells, atomistic_cells, interval))
+
+
+@pytest.mark.parametrize("flags", [(True, False), (False, True), (True, True)])
+@pytest.mark.parametrize("mode", ["geometry", "weights"])
+def test_thermostat_pass_matches_numpy_and_leaves_mpc_cells_alone(mode, flags):
+    """A pass between collisions: the native kernel equals the NumPy definition; cells with P = 1 keep
+    their velocities exactly; every cell's momentum is conserved; nothing rotates."""
+    positions, velocities, masses = fluid(BOX, mixed_masses=True, seed=17)
+    kw = source(mode, len(masses))
+    if mode == "weights":  # blocks of whole LJ-region (w = 1) and MPC (w = 0) cells besides mixed ones
+        kw["weights"][positions[:, 0] < 3.0] = 1.0
+        kw["weights"][(positions[:, 0] >= 3.0) & (positions[:, 0] < 5.0)] = 0.0
+    srd = pass_rule(*flags)
+    step = 2**33 + 7  # a pass is keyed on the MD step
+    expected, ref_stats = collide(positions, velocities, masses, BOX, srd, SEED, step, kT=KT, thermostat_pass=True, **kw)
+    force = native.collision_force(srd, SEED, **kw)
+    got, stats = native.collide(force, positions, velocities, masses, BOX, step, thermostat_pass=True)
+    assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(expected))
+    assert stats["candidate_cells"] == ref_stats.candidate_cells > 20 and stats["collided_cells"] == 0
+    # The pass's own grid: P per cell from it, as the kernel computes it.
+    from openmm_mpc.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
+    shift = uniforms(SEED, GLOBAL_INDEX, step, 0, DOMAIN_THERMOSTAT_PASS)[:3] * 0.7
+    flat, cells, shifted = assign_cells(positions, BOX, 0.7, shift)
+    n_cells = int(np.prod(cells))
+    mass = np.bincount(flat, masses, n_cells)
+    with np.errstate(invalid="ignore"):
+        if mode == "geometry":
+            w_cell = GEOMETRY.placed(BOX[0]).switching_weight(np.bincount(flat, masses * shifted[:, 0], n_cells) / mass
+                                                              - shift[0], BOX[0])
+        else:
+            w_cell = np.bincount(flat, masses * kw["weights"], n_cells) / mass
+    changed_cells = np.unique(flat[np.any(got != velocities, axis=1)])
+    assert changed_cells.size == stats["candidate_cells"]
+    if not flags[1]:
+        assert np.all((w_cell[changed_cells] > 0) & (w_cell[changed_cells] < 1))
+    if not flags[0]:
+        assert np.all(w_cell[changed_cells] == 1)
+    assert not np.any(np.isin(flat[w_cell[flat] == 0], changed_cells))  # MPC cells untouched
+    for k in range(3):
+        before, after = np.bincount(flat, masses * velocities[:, k], n_cells), np.bincount(flat, masses * got[:, k], n_cells)
+        assert np.max(np.abs(after - before)) < 1e-12 * np.max(np.abs(before))
+    # Rescaled, not rotated: each particle's relative velocity keeps its direction.
+    vcm = np.stack([np.bincount(flat, masses * velocities[:, k], n_cells) for k in range(3)], 1) / mass[:, None]
+    moved = np.any(got != velocities, axis=1)
+    rel_before, rel_after = (velocities - vcm[flat])[moved], (got - vcm[flat])[moved]
+    cosine = np.sum(rel_before * rel_after, 1) / np.linalg.norm(rel_before, axis=1) / np.linalg.norm(rel_after, axis=1)
+    assert np.min(cosine) > 1 - 1e-12
+
+
+def test_thermostat_pass_draws_the_canonical_cell_energy():
+    """Cells at 300 K rescaled by one pass to 150 K: the mean relative kinetic energy per rescaled
+    cell must be (3/2)(N_c − 1) k_B T at 150 K, within 4 standard errors of the Gamma spread."""
+    positions, velocities, masses = fluid(BOX, seed=19, drift=(0, 0, 0))
+    velocities = velocities * np.sqrt(2.0)  # 300 K
+    srd = pass_rule(True, True)
+    force = native.collision_force(srd, SEED, weights=np.full(len(masses), 0.5))
+    got, stats = native.collide(force, positions, velocities, masses, BOX, 5, thermostat_pass=True)
+    from openmm_mpc.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
+    flat, cells, _ = assign_cells(positions, BOX, 0.7, uniforms(SEED, GLOBAL_INDEX, 5, 0, DOMAIN_THERMOSTAT_PASS)[:3] * 0.7)
+    n_cells = int(np.prod(cells))
+    counts = np.bincount(flat, minlength=n_cells)
+    mass = np.bincount(flat, masses, n_cells)
+    used = counts >= 2
+    assert stats["candidate_cells"] == used.sum()
+    vcm = np.stack([np.bincount(flat, masses * got[:, k], n_cells) for k in range(3)], 1) / np.maximum(mass, 1e-300)[:, None]
+    kinetic = 0.5 * np.bincount(flat, masses * np.sum((got - vcm[flat]) ** 2, 1), n_cells)[used]
+    shape = 1.5 * (counts[used] - 1)
+    expected, spread = np.sum(shape * KT), np.sqrt(np.sum(shape)) * KT
+    assert abs(kinetic.sum() - expected) < 4 * spread
+    assert kinetic.sum() < 0.6 * 0.5 * np.sum(masses * np.sum(velocities**2, 1))  # it did cool from 300 K
+
+
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_thermostat_passes_in_context_at_the_right_steps(platform):
+    """Collision interval 3, thermostat interval 2: steps 2, 4, 8, 10 are passes (keyed on the step),
+    3, 6, 9 collisions, step 6 a collision only."""
+    positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=23)
+    srd = pass_rule(True, False, 2)
+    force = native.collision_force(srd, SEED, geometry=GEOMETRY)
+    context, integrator = make_context(make_system(masses, BOX, [force]), positions, velocities, platform=platform,
+                                       threads=2)
+    passes = collisions = 0
+    for step_count in range(0, 11):
+        x_before, v_before = state_arrays(context)
+        integrator.step(1)
+        _, v_after = state_arrays(context)
+        if step_count > 0 and step_count % 3 == 0:
+            expected, _ = collide(x_before, v_before, masses, BOX, srd, SEED, step_count // 3, geometry=GEOMETRY, kT=KT)
+            collisions += 1
+        elif step_count > 0 and step_count % 2 == 0:
+            expected, _ = collide(x_before, v_before, masses, BOX, srd, SEED, step_count, geometry=GEOMETRY, kT=KT,
+                                  thermostat_pass=True)
+            passes += 1
+            assert not np.allclose(expected, v_before)
+        else:
+            expected = v_before
+        assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+    assert (passes, collisions) == (4, 3)
+    xml = openmm.XmlSerializer.serialize(force)
+    assert 'thermostatInterval="2"' in xml
+    assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatInterval() == 2
+
+
+def test_thermostat_interval_arguments_are_checked():
+    with pytest.raises(ValueError, match="thermostat_interval: needs a thermostat"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, thermostat_interval=2)
+    with pytest.raises(ValueError, match="thermostat_interval: needs thermostat_buffer_cells"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_interval=2)
+    with pytest.raises(ValueError, match="shorter than collision_interval"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True, thermostat_interval=3)

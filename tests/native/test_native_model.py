@@ -132,3 +132,27 @@ def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():
     assert np.max(np.abs(reused - rebuilt)) < 1e-4 * np.max(np.abs(rebuilt))
     with pytest.raises(ValueError, match="neighbor_list_skin"):
         scene.replace(neighbor_list_skin=-0.1)
+
+
+def test_native_and_reference_runs_agree_with_thermostat_passes():
+    """Thermostat passes every 7 steps between the collisions (every 30): after 65 steps (two
+    collisions, seven passes) the two backends agree to rounding, as without passes."""
+    from openmm_mpc import MBSThermostat, SRDCollision
+    states = []
+    for backend in ("reference", "native"):
+        scene = make_scene(platform="Reference").replace(backend=backend)
+        scene = scene.replace(collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
+                                                     MBSThermostat(150.0, buffer_cells=True, interval=7)))
+        simulation = build_model(scene).create_simulation()
+        simulation.step(65)
+        state = simulation.context.getState(getPositions=True, getVelocities=True)
+        states.append((state.getPositions(asNumpy=True)._value, state.getVelocities(asNumpy=True)._value))
+    assert np.abs(states[0][0] - states[1][0]).max() < 1e-8
+    assert np.abs(states[0][1] - states[1][1]).max() < 1e-7
+    # The passes act: without them the run differs by far more than rounding.
+    scene = make_scene(platform="Reference").replace(backend="native")
+    scene = scene.replace(collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(150.0, buffer_cells=True)))
+    simulation = build_model(scene).create_simulation()
+    simulation.step(65)
+    velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)._value
+    assert np.abs(velocities - states[1][1]).max() > 1e-3
