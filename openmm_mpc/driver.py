@@ -59,20 +59,28 @@ class CouplingDriver:
         elif identity.mode == "random_walk":
             self.walk_interval = identity.update_interval
         thermostat = scene.collision.thermostat
-        self.thermostat_interval = thermostat.interval if collide_here and thermostat is not None else None
+        passes = thermostat.passes_between_collisions if collide_here and thermostat is not None else 0
+        # With m passes the driver is called every step that is a collision or pass step: m + 1 times
+        # per collision interval; the step where each is due is found from ⌊j n / (m + 1)⌋.
+        self.pass_offsets = sorted({(j * scene.collision.collision_interval) // (passes + 1)
+                                    for j in range(1, passes + 1)})
         self.intervals = [interval for interval in
-                          (scene.collision.collision_interval if collide_here else None, self.thermostat_interval,
+                          (scene.collision.collision_interval if collide_here else None,
                            self.refresh_interval, self.walk_interval) if interval]
 
     @property
     def needed(self):
         """False when nothing is ever due (then the driver need not be attached)."""
-        return bool(self.intervals)
+        return bool(self.intervals or self.pass_offsets)
 
     def describeNextReport(self, simulation):
         step = simulation.currentStep
-        steps = min(interval - step % interval for interval in self.intervals)
-        return {"steps": steps, "periodic": False, "include": ["positions", "velocities"]}
+        candidates = [interval - step % interval for interval in self.intervals]
+        if self.pass_offsets:
+            n = self.scene.collision.collision_interval
+            offset = step % n
+            candidates += [o - offset for o in self.pass_offsets if o > offset] or [n - offset + self.pass_offsets[0]]
+        return {"steps": min(candidates), "periodic": False, "include": ["positions", "velocities"]}
 
     def report(self, simulation, state):
         step = simulation.currentStep
@@ -93,7 +101,7 @@ class CouplingDriver:
                 for sink in self.weight_sinks:
                     sink.update(new_weights, changed, context)
         collision_step = self.collide_here and step % scene.collision.collision_interval == 0
-        pass_step = not collision_step and self.thermostat_interval and step % self.thermostat_interval == 0
+        pass_step = self.collide_here and not collision_step and scene.collision.is_thermostat_pass(step)
         if collision_step or pass_step:
             velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
             per_position = scene.identity.mode == "position"

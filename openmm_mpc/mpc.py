@@ -27,17 +27,18 @@ class MBSThermostat:
         for the atomistic particles, for heat that the buffer cells do not catch (the LJ slab of
         the default scene runs about 1.8% hot without it); it perturbs the LJ dynamics, so it is
         off by default.
-    interval : int or None
-        MD steps between extra thermostat passes (None, the default: the cells are rescaled at
-        collisions only). At each step that is a multiple of ``interval`` but not of the collision
-        interval, the cells that ``buffer_cells`` and ``atomistic_cells`` name are rescaled, not
-        rotated, on a fresh random grid; the MPC region's cells (P = 1) are untouched. The buffer
-        makes heat between collisions, so the buffer cells run hot by about half the heat made per
-        thermostat period; a shorter period cuts that. Needs ``buffer_cells`` or ``atomistic_cells``
-        and must be shorter than the collision interval.
+    passes_between_collisions : int
+        Extra thermostat passes in each collision period (default 0: the cells are rescaled at
+        collisions only). With a collision interval of n MD steps, pass j = 1 … m happens at the
+        step ⌊j n / (m + 1)⌋ after each collision step (n = 30, m = 2: steps 10 and 20), so the
+        passes keep their place in time when the time step and n change together. In a pass the
+        cells that ``buffer_cells`` and ``atomistic_cells`` name are rescaled, not rotated, on a
+        fresh random grid; the MPC region's cells (P = 1) are untouched. The buffer makes heat
+        between collisions, so its cells run hot by about half the heat made per thermostat period;
+        more passes cut that. Needs ``buffer_cells`` or ``atomistic_cells``, and m < n.
     """
 
-    def __init__(self, temperature, buffer_cells=False, atomistic_cells=False, interval=None):
+    def __init__(self, temperature, buffer_cells=False, atomistic_cells=False, passes_between_collisions=0):
         self.temperature = require_positive(to_md(temperature, unit.kelvin, "thermostat temperature"),
                                             "thermostat temperature", " K")
         for name, value in (("buffer_cells", buffer_cells), ("atomistic_cells", atomistic_cells)):
@@ -45,21 +46,30 @@ class MBSThermostat:
                 raise TypeError(f"{name}: expected True or False, got {value!r}")
         self.buffer_cells = buffer_cells
         self.atomistic_cells = atomistic_cells
-        if interval is not None:
-            interval = require_int(interval, "interval", what=" number of MD steps (or None)")
-            if not (buffer_cells or atomistic_cells):
-                raise ValueError("interval: the passes between collisions rescale the buffer or LJ-region cells; "
-                                 "set buffer_cells=True or atomistic_cells=True (or leave interval None)")
-        self.interval = interval
+        passes = require_int(passes_between_collisions, "passes_between_collisions", minimum=0)
+        if passes and not (buffer_cells or atomistic_cells):
+            raise ValueError("passes_between_collisions: the passes rescale the buffer or LJ-region cells; "
+                             "set buffer_cells=True or atomistic_cells=True (or leave it 0)")
+        self.passes_between_collisions = passes
 
     def __eq__(self, other):
         return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
                 and other.buffer_cells == self.buffer_cells and other.atomistic_cells == self.atomistic_cells
-                and other.interval == self.interval)
+                and other.passes_between_collisions == self.passes_between_collisions)
 
     def __repr__(self):
         return (f"MBSThermostat(temperature={self.temperature} K, buffer_cells={self.buffer_cells}, "
-                f"atomistic_cells={self.atomistic_cells}, interval={self.interval})")
+                f"atomistic_cells={self.atomistic_cells}, passes_between_collisions={self.passes_between_collisions})")
+
+
+def thermostat_pass_step(step, collision_interval, passes):
+    """True if ``step`` is ⌊j n / (m + 1)⌋ steps after a collision step for some j = 1 … m
+    (n = ``collision_interval``, m = ``passes``), as the native force decides it."""
+    offset = step % collision_interval
+    if step <= 0 or offset == 0 or passes <= 0:
+        return False
+    j = (offset * (passes + 1) + collision_interval - 1) // collision_interval  # the only candidate: ceil
+    return j <= passes and (j * collision_interval) // (passes + 1) == offset
 
 
 class SRDCollision:
@@ -91,10 +101,10 @@ class SRDCollision:
                              "(a bare number is read as radians; pass e.g. 130*unit.degree)")
         if thermostat is not None and not isinstance(thermostat, MBSThermostat):
             raise TypeError(f"thermostat: expected MBSThermostat or None, got {type(thermostat).__name__}")
-        if thermostat is not None and thermostat.interval is not None and thermostat.interval >= self.collision_interval:
-            raise ValueError(f"thermostat.interval: must be shorter than the collision interval "
-                             f"({self.collision_interval} steps) to add passes between collisions, got "
-                             f"{thermostat.interval} (use None for rescaling at collisions only)")
+        if thermostat is not None and thermostat.passes_between_collisions >= self.collision_interval:
+            raise ValueError(f"thermostat.passes_between_collisions: must be below the collision interval "
+                             f"({self.collision_interval} steps: one pass per step at most), got "
+                             f"{thermostat.passes_between_collisions}")
         self.thermostat = thermostat
 
     def to_dict(self):
@@ -106,8 +116,8 @@ class SRDCollision:
             data["thermostat_buffer_cells"] = self.thermostat.buffer_cells
             if self.thermostat.atomistic_cells:
                 data["thermostat_atomistic_cells"] = True
-            if self.thermostat.interval is not None:
-                data["thermostat_interval_steps"] = self.thermostat.interval
+            if self.thermostat.passes_between_collisions:
+                data["thermostat_passes_between_collisions"] = self.thermostat.passes_between_collisions
         return data
 
     @classmethod
@@ -123,18 +133,22 @@ class SRDCollision:
         temperature = data.pop("thermostat_temperature_K", default_temperature)
         buffer_cells = data.pop("thermostat_buffer_cells", False)
         atomistic_cells = data.pop("thermostat_atomistic_cells", False)
-        thermostat_interval = data.pop("thermostat_interval_steps", None)
+        passes = data.pop("thermostat_passes_between_collisions", 0)
         if data:
             raise ValueError(f"mpc: unknown keys {sorted(data)}")
         if not isinstance(use_thermostat, bool):
             raise ValueError(f"mpc.thermostat: must be true or false, got {use_thermostat!r}")
         if isinstance(angle, bool) or not isinstance(angle, numbers.Real):
             raise ValueError(f"mpc.rotation_angle_deg: must be a number of degrees, got {angle!r}")
-        if thermostat_interval is not None and not use_thermostat:
-            raise ValueError("mpc.thermostat_interval_steps: needs thermostat = true")
-        thermostat = (MBSThermostat(temperature, buffer_cells, atomistic_cells, thermostat_interval)
-                      if use_thermostat else None)
+        if passes and not use_thermostat:
+            raise ValueError("mpc.thermostat_passes_between_collisions: needs thermostat = true")
+        thermostat = MBSThermostat(temperature, buffer_cells, atomistic_cells, passes) if use_thermostat else None
         return cls(cell_size, interval, angle * unit.degree, thermostat)
+
+    def is_thermostat_pass(self, step):
+        """Whether MD step ``step`` is one of the thermostat's passes between collisions."""
+        passes = 0 if self.thermostat is None else self.thermostat.passes_between_collisions
+        return bool(passes) and thermostat_pass_step(step, self.collision_interval, passes)
 
     def __eq__(self, other):
         return isinstance(other, SRDCollision) and other.to_dict() == self.to_dict()

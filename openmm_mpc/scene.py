@@ -371,14 +371,17 @@ class Scene:
         with Δt_MPC = 0.30 ps (30 steps of 0.01 ps) and α = 126.5°, the M = 7 solution of
         physics.md §3 for the seed's D = 0.0056 nm²/ps and η = 1.74e-4 Pa s; MBS thermostat at T,
         also in the buffer cells that do not collide (it removes the heat of force interpolation:
-        without it the LJ slab runs 10% hot once the buffer force flattens the density).
+        without it the LJ slab runs 10% hot once the buffer force flattens the density), and on the
+        buffer cells twice more between collisions, every 0.1 ps (the buffer and slab ran +1.5–2%
+        hot with the thermostat acting only at collisions; docs/validation.md §3c).
         """
         lj = LennardJones.argon()
         temperature = 150.0
         return cls(lennard_jones=lj, state=StatePoint(temperature, 0.8 / lj.sigma**3),
                    box=PeriodicBox(11.2, 3.5, 3.5),
                    geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
-                   collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature, buffer_cells=True)),
+                   collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
+                                          MBSThermostat(temperature, buffer_cells=True, passes_between_collisions=2)),
                    identity=PositionIdentity(), run=RunSettings())
 
     @classmethod

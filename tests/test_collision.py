@@ -221,17 +221,18 @@ def test_atomistic_cell_thermostat_rescales_the_lj_region_without_rotating():
     np.testing.assert_array_equal(untouched, velocities)
 
 
-def test_thermostat_interval_is_validated_with_named_errors():
-    with pytest.raises(ValueError, match="interval: must be a positive integer"):
-        MBSThermostat(150.0, buffer_cells=True, interval=0)
-    with pytest.raises(ValueError, match="interval: the passes between collisions"):
-        MBSThermostat(150.0, interval=5)
-    with pytest.raises(ValueError, match="thermostat.interval: must be shorter than the collision interval"):
-        SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, interval=30))
-    rule = SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, interval=10))
+def test_thermostat_passes_are_validated_with_named_errors():
+    with pytest.raises(ValueError, match="passes_between_collisions: must be a non-negative integer"):
+        MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=-1)
+    with pytest.raises(ValueError, match="passes_between_collisions: the passes rescale"):
+        MBSThermostat(150.0, passes_between_collisions=2)
+    with pytest.raises(ValueError, match="thermostat.passes_between_collisions: must be below the collision interval"):
+        SRDCollision(0.7, 3, 2.0, MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=3))
+    rule = SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=2))
     assert SRDCollision.from_dict(rule.to_dict(), 150.0) == rule
-    assert rule.to_dict()["thermostat_interval_steps"] == 10
-    with pytest.raises(ValueError, match="thermostat_interval_steps: needs thermostat = true"):
+    assert rule.to_dict()["thermostat_passes_between_collisions"] == 2
+    assert [s for s in range(61) if rule.is_thermostat_pass(s)] == [10, 20, 40, 50]
+    with pytest.raises(ValueError, match="thermostat_passes_between_collisions: needs thermostat = true"):
         SRDCollision.from_dict({**rule.to_dict(), "thermostat": False}, 150.0)
     with pytest.raises(ValueError, match="thermostat_pass"):
         collide(np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2), BOX, SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0)),

@@ -28,7 +28,8 @@ from pareto import FrameRecorder, structure_and_diffusion  # noqa: E402
 def run(atomistic_cells, steps, seed):
     scene = openmm_mpc.Scene.default_with_buffer_force()
     collision = scene.collision
-    thermostat = MBSThermostat(collision.thermostat.temperature, collision.thermostat.buffer_cells, atomistic_cells)
+    thermostat = MBSThermostat(collision.thermostat.temperature, collision.thermostat.buffer_cells, atomistic_cells,
+                               collision.thermostat.passes_between_collisions)
     scene = scene.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval,
                                                  collision.rotation_angle, thermostat), seed=seed)
     model = openmm_mpc.build_model(scene)

@@ -41,7 +41,8 @@ def scene_for(box_factor, table, table_out, atomistic_thermostat=False):
         collision, thermostat = base.collision, base.collision.thermostat
         base = base.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval,
                                                    collision.rotation_angle,
-                                                   MBSThermostat(thermostat.temperature, thermostat.buffer_cells, True)))
+                                                   MBSThermostat(thermostat.temperature, thermostat.buffer_cells, True,
+                                                                 thermostat.passes_between_collisions)))
     length = base.box.lengths[0] * box_factor
     scene = base.replace(box=PeriodicBox(length, *base.box.lengths[1:]),
                          geometry=SlabGeometry(base.geometry.atomistic_width, base.geometry.buffer_width))

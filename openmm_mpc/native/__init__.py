@@ -121,7 +121,7 @@ def _weight_source(geometry, weights):
 
 def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, geometry=None, weights=None,
                         temperature=None, thermostat_buffer_cells=False, thermostat_atomistic_cells=False,
-                        thermostat_interval=None, num_threads=0):
+                        thermostat_passes=0, num_threads=0):
     """The SRD collision as an OpenMM force.
 
     Parameters
@@ -144,9 +144,9 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         With the thermostat, also rescale the non-colliding cells with 0 < P < 1 (see MBSThermostat).
     thermostat_atomistic_cells : bool
         With the thermostat, also rescale the cells with P = 0 (see MBSThermostat).
-    thermostat_interval : int or None
-        MD steps between thermostat passes over those cells between collisions (see
-        MBSThermostat.interval); None (default): none.
+    thermostat_passes : int
+        Thermostat passes over those cells between collisions (see
+        MBSThermostat.passes_between_collisions); default 0.
     num_threads : int
         0 (default): the CPU platform's Threads property, else all cores. Results do not depend on it.
     """
@@ -172,17 +172,17 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
         force.setThermostat(True, kelvin)
         force.setThermostatBufferCells(bool(thermostat_buffer_cells))
         force.setThermostatAtomisticCells(bool(thermostat_atomistic_cells))
-    elif thermostat_buffer_cells or thermostat_atomistic_cells or thermostat_interval is not None:
+    elif thermostat_buffer_cells or thermostat_atomistic_cells or thermostat_passes:
         name = ("thermostat_buffer_cells" if thermostat_buffer_cells else
-                "thermostat_atomistic_cells" if thermostat_atomistic_cells else "thermostat_interval")
+                "thermostat_atomistic_cells" if thermostat_atomistic_cells else "thermostat_passes")
         raise ValueError(f"{name}: needs a thermostat temperature")
-    if thermostat_interval is not None:
-        steps = _positive_int(thermostat_interval, "thermostat_interval", " number of MD steps")
+    passes = require_int(thermostat_passes, "thermostat_passes", minimum=0)
+    if passes:
         if not (thermostat_buffer_cells or thermostat_atomistic_cells):
-            raise ValueError("thermostat_interval: needs thermostat_buffer_cells or thermostat_atomistic_cells")
-        if steps >= interval:
-            raise ValueError(f"thermostat_interval: must be shorter than collision_interval ({interval}), got {steps}")
-        force.setThermostatInterval(steps)
+            raise ValueError("thermostat_passes: needs thermostat_buffer_cells or thermostat_atomistic_cells")
+        if passes >= interval:
+            raise ValueError(f"thermostat_passes: must be below collision_interval ({interval}), got {passes}")
+        force.setThermostatPasses(passes)
     force.setNumThreads(threads)
     return force
 
@@ -199,7 +199,7 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
                                temperature=None if thermostat is None else thermostat.temperature,
                                thermostat_buffer_cells=thermostat is not None and thermostat.buffer_cells,
                                thermostat_atomistic_cells=thermostat is not None and thermostat.atomistic_cells,
-                               thermostat_interval=None if thermostat is None else thermostat.interval,
+                               thermostat_passes=0 if thermostat is None else thermostat.passes_between_collisions,
                                num_threads=num_threads)
 
 

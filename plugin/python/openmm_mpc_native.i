@@ -145,8 +145,9 @@ public:
     bool getThermostatBufferCells() const;
     void setThermostatAtomisticCells(bool enabled);
     bool getThermostatAtomisticCells() const;
-    void setThermostatInterval(int steps);
-    int getThermostatInterval() const;
+    void setThermostatPasses(int passes);
+    int getThermostatPasses() const;
+    bool isThermostatPassStep(long long step) const;
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);

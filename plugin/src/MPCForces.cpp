@@ -91,7 +91,7 @@ public:
         long long step = context.getStepCount();
         int interval = owner.getCollisionInterval();
         const bool collisionStep = step > 0 && step % interval == 0;
-        const bool passStep = !collisionStep && step > 0 && passParams.thermostatOnly && step % thermostatInterval == 0;
+        const bool passStep = !collisionStep && passParams.thermostatOnly && owner.isThermostatPassStep(step);
         if (!collisionStep && !passStep)
             return;
         context.getPositions(positions);
@@ -120,11 +120,10 @@ public:
 private:
     void copyParameters(ContextImpl& context) {
         params = owner.collisionParams();
-        thermostatInterval = owner.getThermostatInterval();
         passParams = params;
-        passParams.thermostatOnly = thermostatInterval > 0;
+        passParams.thermostatOnly = owner.getThermostatPasses() > 0;
         if (passParams.thermostatOnly && !(params.thermostat && (params.thermostatBufferCells || params.thermostatAtomisticCells)))
-            throw OpenMMException("MPCCollisionForce: a thermostat interval needs the thermostat with buffer or atomistic cells");
+            throw OpenMMException("MPCCollisionForce: thermostat passes need the thermostat with buffer or atomistic cells");
         if (!params.useGeometry) {
             checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
             weights = owner.getParticleWeights();
@@ -132,7 +131,6 @@ private:
     }
     const MPCCollisionForce& owner;
     CollisionParams params, passParams; ///< the collision's, and the thermostat pass's (thermostatOnly set when there are passes)
-    int thermostatInterval = 0;
     MPCCollider collider;
     vector<double> masses, weights;
     vector<Vec3> positions, velocities;
@@ -291,10 +289,18 @@ void MPCCollisionForce::setThermostat(bool enabled, double temperature) {
     this->temperature = temperature;
 }
 
-void MPCCollisionForce::setThermostatInterval(int steps) {
-    if (steps < 0)
-        throw OpenMMException("MPCCollisionForce: the thermostat interval must be >= 0 (0: no passes between collisions)");
-    thermostatInterval = steps;
+void MPCCollisionForce::setThermostatPasses(int passes) {
+    if (passes < 0 || passes >= collisionInterval)
+        throw OpenMMException("MPCCollisionForce: thermostat passes between collisions must be in [0, collisionInterval)");
+    thermostatPasses = passes;
+}
+
+bool MPCCollisionForce::isThermostatPassStep(long long step) const {
+    const long long n = collisionInterval, m = thermostatPasses, offset = step % n;
+    if (step <= 0 || offset == 0 || m <= 0)
+        return false;
+    const long long j = (offset * (m + 1) + n - 1) / n; // the only candidate: ceil(offset (m + 1) / n)
+    return j <= m && (j * n) / (m + 1) == offset;
 }
 
 CollisionParams MPCCollisionForce::collisionParams() const {

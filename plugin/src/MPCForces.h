@@ -54,12 +54,15 @@ public:
     void setThermostatAtomisticCells(bool enabled) { thermostatAtomisticCells = enabled; }
     bool getThermostatAtomisticCells() const { return thermostatAtomisticCells; }
     /**
-     * MD steps between thermostat passes (0, the default: none). At a step s > 0 that is a multiple
-     * of it but not of the collision interval, the cells that the buffer-cell and atomistic-cell flags
-     * name are rescaled, not rotated, on a fresh random grid; the cells with P = 1 are untouched.
+     * Thermostat passes m between collisions (0, the default: none). With collision interval n, pass
+     * j = 1 ... m is at the step floor(j n / (m + 1)) after each collision step; the cells that the
+     * buffer-cell and atomistic-cell flags name are rescaled, not rotated, on a fresh random grid
+     * keyed on the step, and the cells with P = 1 are untouched. Needs m < n.
      */
-    void setThermostatInterval(int steps);
-    int getThermostatInterval() const { return thermostatInterval; }
+    void setThermostatPasses(int passes);
+    int getThermostatPasses() const { return thermostatPasses; }
+    /** Whether MD step ``step`` is a thermostat pass (see setThermostatPasses). */
+    bool isThermostatPassStep(long long step) const;
     /** Threads for the collision; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
@@ -86,7 +89,7 @@ private:
     bool thermostat = false;
     bool thermostatBufferCells = false;
     bool thermostatAtomisticCells = false;
-    int thermostatInterval = 0;
+    int thermostatPasses = 0;
     double temperature = 0.0;
     int numThreads = 0;
 };

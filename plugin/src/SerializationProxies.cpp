@@ -62,7 +62,7 @@ public:
         node.setDoubleProperty("temperature", force.getThermostatTemperature());
         node.setBoolProperty("thermostatBufferCells", force.getThermostatBufferCells());
         node.setBoolProperty("thermostatAtomisticCells", force.getThermostatAtomisticCells());
-        node.setIntProperty("thermostatInterval", force.getThermostatInterval());
+        node.setIntProperty("thermostatPasses", force.getThermostatPasses());
         node.setIntProperty("numThreads", force.getNumThreads());
         writeWeightSource(force, node);
     }
@@ -77,7 +77,7 @@ public:
             force->setThermostat(node.getBoolProperty("thermostat"), node.getDoubleProperty("temperature"));
             force->setThermostatBufferCells(node.getBoolProperty("thermostatBufferCells", false));
             force->setThermostatAtomisticCells(node.getBoolProperty("thermostatAtomisticCells", false));
-            force->setThermostatInterval(node.getIntProperty("thermostatInterval", 0));
+            force->setThermostatPasses(node.getIntProperty("thermostatPasses", 0));
             force->setNumThreads(node.getIntProperty("numThreads", 0));
             readWeightSource(*force, node);
         }

@@ -187,8 +187,9 @@ def test_works_with_langevin_middle():
     assert force.getLastCollisionStats(context)[0] == 2
 
 
-def pass_rule(buffer_cells=True, atomistic_cells=False, interval=2):
-    return SRDCollision(0.7, 3, 120 * unit.degree, MBSThermostat(150.0, buffer_cells, atomistic_cells, interval))
+def pass_rule(buffer_cells=True, atomistic_cells=False, passes=2, collision_interval=3):
+    return SRDCollision(0.7, collision_interval, 120 * unit.degree,
+                        MBSThermostat(150.0, buffer_cells, atomistic_cells, passes))
 
 
 @pytest.mark.parametrize("flags", [(True, False), (False, True), (True, True)])
@@ -263,39 +264,52 @@ def test_thermostat_pass_draws_the_canonical_cell_energy():
 
 @pytest.mark.parametrize("platform", ["Reference", "CPU"])
 def test_thermostat_passes_in_context_at_the_right_steps(platform):
-    """Collision interval 3, thermostat interval 2: steps 2, 4, 8, 10 are passes (keyed on the step),
-    3, 6, 9 collisions, step 6 a collision only."""
+    """Collision interval 7, two passes between collisions: passes at ⌊7/3⌋ = 2 and ⌊14/3⌋ = 4 steps
+    after each collision (steps 2, 4, 9, 11, 16), collisions at 7 and 14, keyed as the NumPy side."""
     positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=23)
-    srd = pass_rule(True, False, 2)
+    srd = pass_rule(True, False, 2, collision_interval=7)
     force = native.collision_force(srd, SEED, geometry=GEOMETRY)
     context, integrator = make_context(make_system(masses, BOX, [force]), positions, velocities, platform=platform,
                                        threads=2)
-    passes = collisions = 0
-    for step_count in range(0, 11):
+    pass_steps, collision_steps = [], []
+    for step_count in range(0, 18):
         x_before, v_before = state_arrays(context)
         integrator.step(1)
         _, v_after = state_arrays(context)
-        if step_count > 0 and step_count % 3 == 0:
-            expected, _ = collide(x_before, v_before, masses, BOX, srd, SEED, step_count // 3, geometry=GEOMETRY, kT=KT)
-            collisions += 1
-        elif step_count > 0 and step_count % 2 == 0:
+        if step_count > 0 and step_count % 7 == 0:
+            expected, _ = collide(x_before, v_before, masses, BOX, srd, SEED, step_count // 7, geometry=GEOMETRY, kT=KT)
+            collision_steps.append(step_count)
+        elif srd.is_thermostat_pass(step_count):
             expected, _ = collide(x_before, v_before, masses, BOX, srd, SEED, step_count, geometry=GEOMETRY, kT=KT,
                                   thermostat_pass=True)
-            passes += 1
+            pass_steps.append(step_count)
             assert not np.allclose(expected, v_before)
+            assert native.as_native(force).isThermostatPassStep(step_count)
         else:
             expected = v_before
         assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
-    assert (passes, collisions) == (4, 3)
+    assert pass_steps == [2, 4, 9, 11, 16] and collision_steps == [7, 14]
     xml = openmm.XmlSerializer.serialize(force)
-    assert 'thermostatInterval="2"' in xml
-    assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatInterval() == 2
+    assert 'thermostatPasses="2"' in xml
+    assert native.as_native(openmm.XmlSerializer.deserialize(xml)).getThermostatPasses() == 2
 
 
-def test_thermostat_interval_arguments_are_checked():
-    with pytest.raises(ValueError, match="thermostat_interval: needs a thermostat"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, thermostat_interval=2)
-    with pytest.raises(ValueError, match="thermostat_interval: needs thermostat_buffer_cells"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_interval=2)
-    with pytest.raises(ValueError, match="shorter than collision_interval"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True, thermostat_interval=3)
+def test_thermostat_pass_steps_agree_with_python_for_many_intervals():
+    from openmm_mpc.mpc import thermostat_pass_step
+    for n in (2, 3, 7, 20, 30, 31):
+        for m in range(0, n):
+            force = native.mpc_collision_force(0.7, n, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True,
+                                               thermostat_passes=m)
+            steps = [s for s in range(0, 3 * n + 1) if force.isThermostatPassStep(s)]
+            assert steps == [s for s in range(0, 3 * n + 1) if thermostat_pass_step(s, n, m)]
+            assert len(steps) == 3 * m  # m per period, never on a collision step
+            assert not any(s % n == 0 for s in steps)
+
+
+def test_thermostat_pass_arguments_are_checked():
+    with pytest.raises(ValueError, match="thermostat_passes: needs a thermostat"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, thermostat_passes=2)
+    with pytest.raises(ValueError, match="thermostat_passes: needs thermostat_buffer_cells"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_passes=2)
+    with pytest.raises(ValueError, match="thermostat_passes: must be below collision_interval"):
+        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True, thermostat_passes=3)

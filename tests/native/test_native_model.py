@@ -135,14 +135,15 @@ def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():
 
 
 def test_native_and_reference_runs_agree_with_thermostat_passes():
-    """Thermostat passes every 7 steps between the collisions (every 30): after 65 steps (two
-    collisions, seven passes) the two backends agree to rounding, as without passes."""
+    """Four thermostat passes between the collisions (every 30 steps: passes at 6, 12, 18, 24 after
+    each): after 65 steps (two collisions, nine passes) the two backends agree to rounding."""
     from openmm_mpc import MBSThermostat, SRDCollision
     states = []
     for backend in ("reference", "native"):
         scene = make_scene(platform="Reference").replace(backend=backend)
         scene = scene.replace(collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
-                                                     MBSThermostat(150.0, buffer_cells=True, interval=7)))
+                                                     MBSThermostat(150.0, buffer_cells=True,
+                                                                                   passes_between_collisions=4)))
         simulation = build_model(scene).create_simulation()
         simulation.step(65)
         state = simulation.context.getState(getPositions=True, getVelocities=True)
