@@ -5,7 +5,7 @@ mpc_sound.py measured that its slow, strongly damped sound (c ≈ 0.23–0.34 nm
 Γ ≈ 0.08–0.11 nm²/ps at k = 0.9–1.8 nm⁻¹) cancels the transverse tail there. The continuum
 theory with those sound parameters puts the longitudinal term at −20 to −40% of the transverse
 one at 5–25 ps, and below 10% only after about 30 ps; its apparent exponent in 30–80 ps is
-−1.44 to −1.50 (the arithmetic is in docs §7). So the window is fixed before the run at
+−1.41 to −1.50 (validation/sound_window.py, with the two measured (c, Γ) pairs). So the window is fixed before the run at
 **30–80 ps**, and the box must keep both finite-size effects out of it:
 
 - transverse: the lattice sum departs from the continuum by 2 e^{−L²/(4(D+ν)t)} besides the
