@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 import openmm_mpc
-from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity
+from openmm_mpc import ConstantIdentity, MBSThermostat, PeriodicBox, RandomWalkIdentity, SRDCollision
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.measure import equilibrate_temperature
@@ -55,9 +55,14 @@ FIT_WINDOW_PS = (5.0, 12.0)  # after the kinetic and cage decay of the LJ-like s
 N_BLOCKS = 10
 
 
-def run_system(name, box_length, sample_ps, equilibration_ps, progress):
+def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None):
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
+    if thermostat_passes is not None:
+        c, t = scene.collision, scene.collision.thermostat
+        scene = scene.replace(collision=SRDCollision(c.cell_size, c.collision_interval, c.rotation_angle,
+                                                     MBSThermostat(t.temperature, t.buffer_cells, t.atomistic_cells,
+                                                                   thermostat_passes)))
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     dt = scene.run.time_step
@@ -98,7 +103,7 @@ def analyse(name, scene, model, vacf, current, wall):
     continuum = continuum_tail(times[1:], diffusion.value, nu.value, number_density)
     lattice = periodic_box_tail(times[1:], diffusion.value, nu.value, box, n_particles)
     offset = 2.0 / (3.0 * n_particles)
-    result = {"system": name, "identity": scene.identity.to_dict(), "n_particles": n_particles,
+    result = {"system": name, "identity": scene.identity.to_dict(), "collision": scene.collision.to_dict(), "n_particles": n_particles,
               "box_nm": list(box), "sampled_ps": vacf.n_samples * SAMPLE_STEPS * dt,
               "time_origins": vacf.n_samples, "sample_interval_ps": SAMPLE_STEPS * dt, "n_blocks": N_BLOCKS,
               "wall_seconds": wall, "temperature_K": float(temperature),
@@ -167,6 +172,9 @@ def main():
     parser.add_argument("--sample-ps", type=float, default=600.0, help="sampled time per system, ps")
     parser.add_argument("--equilibration-ps", type=float, default=20.0)
     parser.add_argument("--quick", action="store_true", help="300 ps per system, for a look (large error bars)")
+    parser.add_argument("--thermostat-passes", type=int, default=None,
+                        help="thermostat passes between collisions (default: the default scene's, 2; the runs "
+                             "before they existed had 0)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "vacf_tails.json"))
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "vacf_tails.png"))
@@ -176,7 +184,8 @@ def main():
     def progress(message):
         print(message, file=sys.stderr, flush=True)
 
-    results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress) for name in args.systems]
+    results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes)
+               for name in args.systems]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     plot(results, args.figure)
     public = [{key: value for key, value in result.items() if not key.startswith("_")} for result in results]
