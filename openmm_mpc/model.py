@@ -6,7 +6,6 @@ from openmm import app, unit
 
 from . import builder
 from .driver import CouplingDriver, LJWeightSink
-from .mpc import MBSThermostat, SRDCollision
 from .native.backend import NativeWeightSink
 from .reference.forces import BufferForce, plain_lj_force, weighted_lj_force
 from .thermoforce import read_table
@@ -248,8 +247,8 @@ def collision_step_scene(scene):
     if thermostat is not None and thermostat.passes_between_collisions:
         # Pure MPC has no buffer or LJ-region cells, so the passes would touch nothing: drop them
         # (one step per collision leaves no step between collisions for them anyway).
-        thermostat = MBSThermostat(thermostat.temperature, thermostat.buffer_cells, thermostat.atomistic_cells)
-    return scene.replace(collision=SRDCollision(collision.cell_size, 1, collision.rotation_angle, thermostat),
+        thermostat = thermostat.replace(passes_between_collisions=0)
+    return scene.replace(collision=collision.replace(collision_interval=1, thermostat=thermostat),
                          time_step=scene.run.time_step * interval, steps=scene.run.steps // interval)
 
 

@@ -52,6 +52,15 @@ class MBSThermostat:
                              "set buffer_cells=True or atomistic_cells=True (or leave it 0)")
         self.passes_between_collisions = passes
 
+    def replace(self, **changes):
+        """A copy with the named constructor arguments changed (validated again)."""
+        arguments = {"temperature": self.temperature, "buffer_cells": self.buffer_cells,
+                     "atomistic_cells": self.atomistic_cells, "passes_between_collisions": self.passes_between_collisions}
+        unknown = set(changes) - set(arguments)
+        if unknown:
+            raise TypeError(f"MBSThermostat.replace: unknown arguments {sorted(unknown)}")
+        return MBSThermostat(**{**arguments, **changes})
+
     def __eq__(self, other):
         return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
                 and other.buffer_cells == self.buffer_cells and other.atomistic_cells == self.atomistic_cells
@@ -144,6 +153,16 @@ class SRDCollision:
             raise ValueError("mpc.thermostat_passes_between_collisions: needs thermostat = true")
         thermostat = MBSThermostat(temperature, buffer_cells, atomistic_cells, passes) if use_thermostat else None
         return cls(cell_size, interval, angle * unit.degree, thermostat)
+
+    def replace(self, **changes):
+        """A copy with the named constructor arguments changed (validated again); the rotation angle
+        is radians unless given as a Quantity."""
+        arguments = {"cell_size": self.cell_size, "collision_interval": self.collision_interval,
+                     "rotation_angle": self.rotation_angle, "thermostat": self.thermostat}
+        unknown = set(changes) - set(arguments)
+        if unknown:
+            raise TypeError(f"SRDCollision.replace: unknown arguments {sorted(unknown)}")
+        return SRDCollision(**{**arguments, **changes})
 
     def is_thermostat_pass(self, step):
         """Whether MD step ``step`` is one of the thermostat's passes between collisions."""

@@ -237,3 +237,17 @@ def test_thermostat_passes_are_validated_with_named_errors():
     with pytest.raises(ValueError, match="thermostat_pass"):
         collide(np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2), BOX, SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0)),
                 1, 1, weights=np.zeros(2), kT=KT, thermostat_pass=True)
+
+
+def test_replace_copies_and_validates():
+    rule = SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(150.0, buffer_cells=True))
+    changed = rule.replace(thermostat=rule.thermostat.replace(passes_between_collisions=2), collision_interval=20)
+    assert changed.collision_interval == 20 and changed.thermostat.passes_between_collisions == 2
+    assert changed.rotation_angle == rule.rotation_angle and changed.cell_size == rule.cell_size
+    assert rule.thermostat.passes_between_collisions == 0  # the original is unchanged
+    with pytest.raises(ValueError, match="passes_between_collisions: must be below"):
+        changed.replace(collision_interval=2)
+    with pytest.raises(TypeError, match="unknown arguments"):
+        rule.replace(angle=1.0)
+    with pytest.raises(TypeError, match="unknown arguments"):
+        rule.thermostat.replace(T=1.0)

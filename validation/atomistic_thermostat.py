@@ -19,7 +19,7 @@ import numpy as np
 from openmm import unit
 
 import openmm_mpc
-from openmm_mpc import MBSThermostat, ProfileReporter, SRDCollision
+from openmm_mpc import ProfileReporter
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "benchmarks"))
 from pareto import FrameRecorder, structure_and_diffusion  # noqa: E402
@@ -28,10 +28,8 @@ from pareto import FrameRecorder, structure_and_diffusion  # noqa: E402
 def run(atomistic_cells, steps, seed):
     scene = openmm_mpc.Scene.default_with_buffer_force()
     collision = scene.collision
-    thermostat = MBSThermostat(collision.thermostat.temperature, collision.thermostat.buffer_cells, atomistic_cells,
-                               collision.thermostat.passes_between_collisions)
-    scene = scene.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval,
-                                                 collision.rotation_angle, thermostat), seed=seed)
+    scene = scene.replace(collision=collision.replace(thermostat=collision.thermostat.replace(
+        atomistic_cells=atomistic_cells)), seed=seed)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     simulation.step(5000)

@@ -27,7 +27,7 @@ import numpy as np
 from openmm import unit
 
 import openmm_mpc
-from openmm_mpc import MBSThermostat, PeriodicBox, ProfileReporter, SlabGeometry, SRDCollision
+from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
 from openmm_mpc.guard import StabilityGuard
 from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.thermoforce import read_table, write_table
@@ -38,11 +38,8 @@ TOLERANCE = 0.02
 def scene_for(box_factor, table, table_out, atomistic_thermostat=False):
     base = openmm_mpc.Scene.default()
     if atomistic_thermostat:
-        collision, thermostat = base.collision, base.collision.thermostat
-        base = base.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval,
-                                                   collision.rotation_angle,
-                                                   MBSThermostat(thermostat.temperature, thermostat.buffer_cells, True,
-                                                                 thermostat.passes_between_collisions)))
+        base = base.replace(collision=base.collision.replace(
+            thermostat=base.collision.thermostat.replace(atomistic_cells=True)))
     length = base.box.lengths[0] * box_factor
     scene = base.replace(box=PeriodicBox(length, *base.box.lengths[1:]),
                          geometry=SlabGeometry(base.geometry.atomistic_width, base.geometry.buffer_width))

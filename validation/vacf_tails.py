@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 import openmm_mpc
-from openmm_mpc import ConstantIdentity, MBSThermostat, PeriodicBox, RandomWalkIdentity, SRDCollision
+from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.measure import equilibrate_temperature
@@ -59,10 +59,9 @@ def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermost
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
     if thermostat_passes is not None:
-        c, t = scene.collision, scene.collision.thermostat
-        scene = scene.replace(collision=SRDCollision(c.cell_size, c.collision_interval, c.rotation_angle,
-                                                     MBSThermostat(t.temperature, t.buffer_cells, t.atomistic_cells,
-                                                                   thermostat_passes)))
+        collision = scene.collision
+        scene = scene.replace(collision=collision.replace(
+            thermostat=collision.thermostat.replace(passes_between_collisions=thermostat_passes)))
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     dt = scene.run.time_step
