@@ -1,7 +1,8 @@
 """Steps per second of the default scene on both backends, against plain OpenMM in the same run.
 
 Plain OpenMM: the same particles fully atomistic with NonbondedForce (no MPC). Runs are
-interleaved (reference, native, plain) and repeated; medians are printed with their ratios.
+interleaved (reference, native, native without the thermostat's passes between collisions,
+plain) and repeated; medians are printed with their ratios.
 
     python benchmarks/default_scene.py [--steps 1000] [--repeats 5] [--threads 2]
 """
@@ -32,6 +33,8 @@ def main():
     plain_scene = scene.replace(geometry=SlabGeometry(scene.box.lengths[0], 0.0), backend="reference")
     runs = {"reference": timed_simulation(scene.replace(backend="reference"), args.threads),
             "native": timed_simulation(scene.replace(backend="native"), args.threads),
+            "native, no passes": timed_simulation(scene.replace(backend="native", collision=scene.collision.replace(
+                thermostat=scene.collision.thermostat.replace(passes_between_collisions=0))), args.threads),
             "plain NonbondedForce": timed_simulation(plain_scene, args.threads)}
     times = {name: [] for name in runs}
     for _ in range(args.repeats):
