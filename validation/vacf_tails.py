@@ -143,7 +143,7 @@ def plot(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    columns = 3
+    columns = min(3, len(results))
     rows = int(np.ceil(len(results) / columns))
     figure, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.6 * rows), squeeze=False)
     for axis, result in zip(axes.flat, results):
