@@ -71,8 +71,12 @@ def test_native_default_scene_runs_without_a_driver(tmp_path):
     assert names == ["BufferForce", "CMMotionRemover", "MPCCollision", "WeightedLennardJones"]
 
 
-def test_native_restart_is_bit_identical(tmp_path):
+@pytest.mark.parametrize("passes", [0, 2])
+def test_native_restart_is_bit_identical(tmp_path, passes):
+    """Resumed at step 30 (a collision): with thermostat passes, those at 40 and 50 follow the resume."""
     scene = make_scene(platform="Reference", steps=60, report_interval=10).replace(backend="native")
+    scene = scene.replace(collision=scene.collision.replace(
+        thermostat=scene.collision.thermostat.replace(buffer_cells=True, passes_between_collisions=passes)))
     config = tmp_path / "scene.toml"
     scene.to_toml(config)
     assert main(["run", "--config", str(config), "--out", str(tmp_path / "a")]) == 0
