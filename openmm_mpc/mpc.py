@@ -8,6 +8,14 @@ from openmm import unit
 from ._units import require_int, require_positive, to_md
 
 
+def _replaced(cls, arguments, changes):
+    """``cls(**arguments)`` with ``changes`` applied, refusing names the constructor does not take."""
+    unknown = set(changes) - set(arguments)
+    if unknown:
+        raise TypeError(f"{cls.__name__}.replace: unknown arguments {sorted(unknown)}")
+    return cls(**{**arguments, **changes})
+
+
 class MBSThermostat:
     """Cell-level Maxwell–Boltzmann scaling: after a collision, the kinetic energy of each
     cell's relative velocities is redrawn from Gamma(3(N_c − 1)/2, k_B T) (HOOMD-blue's form).
@@ -54,12 +62,9 @@ class MBSThermostat:
 
     def replace(self, **changes):
         """A copy with the named constructor arguments changed (validated again)."""
-        arguments = {"temperature": self.temperature, "buffer_cells": self.buffer_cells,
-                     "atomistic_cells": self.atomistic_cells, "passes_between_collisions": self.passes_between_collisions}
-        unknown = set(changes) - set(arguments)
-        if unknown:
-            raise TypeError(f"MBSThermostat.replace: unknown arguments {sorted(unknown)}")
-        return MBSThermostat(**{**arguments, **changes})
+        return _replaced(MBSThermostat, {"temperature": self.temperature, "buffer_cells": self.buffer_cells,
+                                         "atomistic_cells": self.atomistic_cells,
+                                         "passes_between_collisions": self.passes_between_collisions}, changes)
 
     def __eq__(self, other):
         return (isinstance(other, MBSThermostat) and other.temperature == self.temperature
@@ -157,12 +162,8 @@ class SRDCollision:
     def replace(self, **changes):
         """A copy with the named constructor arguments changed (validated again); the rotation angle
         is radians unless given as a Quantity."""
-        arguments = {"cell_size": self.cell_size, "collision_interval": self.collision_interval,
-                     "rotation_angle": self.rotation_angle, "thermostat": self.thermostat}
-        unknown = set(changes) - set(arguments)
-        if unknown:
-            raise TypeError(f"SRDCollision.replace: unknown arguments {sorted(unknown)}")
-        return SRDCollision(**{**arguments, **changes})
+        return _replaced(SRDCollision, {"cell_size": self.cell_size, "collision_interval": self.collision_interval,
+                                        "rotation_angle": self.rotation_angle, "thermostat": self.thermostat}, changes)
 
     def is_thermostat_pass(self, step):
         """Whether MD step ``step`` is one of the thermostat's passes between collisions."""
