@@ -391,7 +391,7 @@ class Scene:
         The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
         equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default` (before the thermostat's
         passes between collisions); in σ/2 bins it keeps the density within 2.2% over 10 ns, and with
-        the passes within 2.4% and the temperature within 1.5% over 2 ns (docs/validation.md §3b, §3c).
+        the passes within 1.98% over 5 ns and the temperature within 1.5% over 2 ns (docs/validation.md §3b, §3c).
         It belongs to this geometry, box and state point: iterate a new one for another scene.
         This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
         """
