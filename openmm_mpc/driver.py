@@ -58,12 +58,11 @@ class CouplingDriver:
             self.refresh_interval = scene.run.weight_refresh_interval
         elif identity.mode == "random_walk":
             self.walk_interval = identity.update_interval
-        thermostat = scene.collision.thermostat
-        passes = thermostat.passes_between_collisions if collide_here and thermostat is not None else 0
-        # With m passes the driver is called every step that is a collision or pass step: m + 1 times
-        # per collision interval; the step where each is due is found from ⌊j n / (m + 1)⌋.
-        self.pass_offsets = sorted({(j * scene.collision.collision_interval) // (passes + 1)
-                                    for j in range(1, passes + 1)})
+        # The thermostat's passes within one collision period (steps after a collision), from the one
+        # rule SRDCollision.is_thermostat_pass (the native force's twin is tested equal to it).
+        collision = scene.collision
+        self.pass_offsets = ([offset for offset in range(1, collision.collision_interval)
+                              if collision.is_thermostat_pass(offset)] if collide_here else [])
         self.intervals = [interval for interval in
                           (scene.collision.collision_interval if collide_here else None,
                            self.refresh_interval, self.walk_interval) if interval]
