@@ -12,7 +12,7 @@ from setuptools.command.build_ext import build_ext
 OPENMM_RELEASE = "8.6.1"  # the plugin and the package are built and run against exactly this release
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-NATIVE_EXTENSION = "openmm_mpc.native._openmm_mpc_native"
+NATIVE_EXTENSION = "openmm_mpc.backends.native._openmm_mpc_native"
 SWIG_INTERFACE = os.path.join("plugin", "python", "openmm_mpc_native.i")
 
 
@@ -79,8 +79,8 @@ class OptionalNativeBuildExt(build_ext):
         for ext in self.extensions:
             if ext.name != NATIVE_EXTENSION:
                 continue
-            generated = os.path.join(self.build_lib, "openmm_mpc", "native", "openmm_mpc_native.py")
-            package_dir = build_py.get_package_dir("openmm_mpc.native")
+            generated = os.path.join(self.build_lib, "openmm_mpc", "backends", "native", "openmm_mpc_native.py")
+            package_dir = build_py.get_package_dir("openmm_mpc.backends.native")
             if os.path.isfile(generated):
                 self.copy_file(generated, os.path.join(package_dir, "openmm_mpc_native.py"), level=self.verbose)
 
@@ -88,7 +88,7 @@ class OptionalNativeBuildExt(build_ext):
         if os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0"):
             raise
         sys.stderr.write(f"\nWARNING: openmm-mpc native plugin not built ({error}); "
-                         "installing without it (openmm_mpc.native.is_available() will be False)\n\n")
+                         "installing without it (openmm_mpc.backends.native.is_available() will be False)\n\n")
 
     def _build_native(self, ext):
         include, lib = _openmm_paths()
@@ -111,9 +111,9 @@ class OptionalNativeBuildExt(build_ext):
         # -ffp-contract=off: no fused multiply-adds, so the collision rounds like the NumPy reference.
         ext.extra_compile_args = ["-std=c++17", "-O3", "-ffp-contract=off", "-fno-math-errno", "-Wno-unused-parameter",
                                   "-Wno-unused-variable"]
-        # Installed: openmm_mpc/native/ and OpenMM.libs/ are both in site-packages; also the
+        # Installed: openmm_mpc/backends/native/ and OpenMM.libs/ are both in site-packages; also the
         # build-time location for in-place builds.
-        ext.extra_link_args = ["-Wl,-rpath,$ORIGIN/../../OpenMM.libs/lib", "-Wl,-rpath," + lib]
+        ext.extra_link_args = ["-Wl,-rpath,$ORIGIN/../../../OpenMM.libs/lib", "-Wl,-rpath," + lib]
         super().build_extension(ext)
 
 

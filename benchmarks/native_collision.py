@@ -5,7 +5,7 @@
 ~10 particles per cell (a = 0.7 nm), slab geometry (P = 1 − w(x_cm); 3/4 of the box is MPC),
 MBS thermostat on. Times are medians; the ratio is NumPy time / native time measured in the same
 run. "native" times call the C++ collision on NumPy arrays in place (MPCCollisionForce.collideInPlace, what
-openmm_mpc.native.collide wraps after validating its arguments), the calls of both interleaved; "in Context"
+openmm_mpc.backends.native.collide wraps after validating its arguments), the calls of both interleaved; "in Context"
 is the extra time per MD step of a Context whose MPCCollisionForce collides every step (CPU
 platform), including the copies of positions and velocities out of and into the Context.
 """
@@ -20,9 +20,9 @@ import openmm
 from openmm import unit
 
 from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
-from openmm_mpc import native
+from openmm_mpc.backends import native
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.reference.collision import collide
+from openmm_mpc.backends.reference.collision import collide
 
 CELL = 0.7
 KT = BOLTZMANN * 150.0

@@ -24,7 +24,7 @@ import openmm
 from openmm import unit
 
 from openmm_mpc import SlabGeometry
-from openmm_mpc import native
+from openmm_mpc.backends import native
 
 SIGMA, EPSILON, MASS = 0.34, 0.99774, 39.948
 CUTOFF = 2.5 * SIGMA

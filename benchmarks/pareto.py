@@ -12,7 +12,7 @@ high-accuracy run of the same scene (time step 0.005 ps, collision time kept at 
   ρ0 and T0;
 - ``temperature_drift``: |mean kinetic T of the box − T0| / T0;
 - ``gr_error``: max |g(r) − g_ref(r)| for 0.25 ≤ r ≤ 1.0 nm, centres within 0.5 nm of the slab's
-  middle (``openmm_mpc.structure``), frames every 0.5 ps;
+  middle (``openmm_mpc.analysis.structure``), frames every 0.5 ps;
 - ``D_lj_error``, ``D_mpc_error``: relative difference of the self-diffusion coefficient from the
   reference run's, for particles that start a 2–5 ps displacement window in the middle of the LJ
   slab (|x − x_c| < 0.5 nm) or deep in the MPC region (> 1 nm from the buffers):
@@ -37,9 +37,9 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import ProfileReporter, SlabGeometry
-from openmm_mpc.reporters import PeriodicReporter
-from openmm_mpc.scene import LennardJones
-from openmm_mpc.structure import radial_distribution, slab_centers
+from openmm_mpc.analysis.reporters import PeriodicReporter
+from openmm_mpc.scene.scene import LennardJones
+from openmm_mpc.analysis.structure import radial_distribution, slab_centers
 
 COLLISION_TIME = 0.3  # ps, kept for every time step
 VARIANTS = [("reference", {"time_step": 0.005})] + [

@@ -15,7 +15,7 @@ import openmm
 from openmm import unit
 
 import openmm_mpc
-from openmm_mpc.reference.collision import collide
+from openmm_mpc.backends.reference.collision import collide
 
 
 def median_ms(function, repeats, inner=1):

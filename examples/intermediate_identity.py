@@ -12,7 +12,7 @@ import mdtraj.reporters
 
 import openmm_mpc
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
+from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.tails import periodic_box_tail
 
 scene = openmm_mpc.Scene.default().replace(identity=openmm_mpc.ConstantIdentity(0.5), steps=6000)

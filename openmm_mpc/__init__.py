@@ -9,13 +9,13 @@ Build a :class:`Scene` (or take :meth:`Scene.default`), turn it into an OpenMM S
     simulation.step(1000)
 """
 
-from .geometry import SlabGeometry
-from .identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity
-from .model import CoupledModel, build_model
-from .mpc import MBSThermostat, SRDCollision
-from .reporters import ProfileReporter
-from .scene import LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
-from .switching import CosSquaredSwitching
+from openmm_mpc.physics.geometry import SlabGeometry
+from openmm_mpc.physics.identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity
+from openmm_mpc.model import CoupledModel, build_model
+from openmm_mpc.physics.collision import MBSThermostat, SRDCollision
+from openmm_mpc.analysis.reporters import ProfileReporter
+from openmm_mpc.scene.scene import LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
+from openmm_mpc.physics.switching import CosSquaredSwitching
 
 __version__ = "0.1.0"
 

@@ -14,18 +14,18 @@ import numpy as np
 import openmm
 from openmm import app, unit
 
-from .model import build_model
-from .output import plot_iterations, plot_profiles, write_atomically, write_json
-from .reporters import ProfileReporter
-from .checkpoint import CheckpointReporter, load_checkpoint
-from .guard import InstabilityError, StabilityGuard
-from .thermoforce import run_iteration, write_table
-from .mpc import SRDCollision
-from .scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
-from .transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S, match_mpc_to_targets
-from .transport.measure import FLUIDS, measure_transport
-from .transport.shear import measure_viscosity_periodic_forcing
-from ._units import PASCAL_SECOND_PER_MD_VISCOSITY
+from openmm_mpc.model import build_model
+from openmm_mpc.run.output import plot_iterations, plot_profiles, write_atomically, write_json
+from openmm_mpc.analysis.reporters import ProfileReporter
+from openmm_mpc.run.checkpoint import CheckpointReporter, load_checkpoint
+from openmm_mpc.run.guard import InstabilityError, StabilityGuard
+from openmm_mpc.buffer.iteration import run_iteration, write_table
+from openmm_mpc.physics.collision import SRDCollision
+from openmm_mpc.scene.scene import BACKENDS, PLATFORMS, PeriodicBox, Scene
+from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S, match_mpc_to_targets
+from openmm_mpc.transport.campaigns.measure import FLUIDS, measure_transport
+from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY
 
 
 def _parser():
@@ -241,7 +241,7 @@ def match(args):
                    min_particles_per_cell=args.min_particles_per_cell, tolerance=args.tolerance)
     target_eta = args.target_eta * unit.pascal * unit.second
     if args.measured:
-        from .transport.calibration import match_mpc_to_measured
+        from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured
 
         def progress(row):
             print(f"openmm-mpc: iteration {row['iteration']}: D goal {row['D_goal_nm2_per_ps']:.5g}, "

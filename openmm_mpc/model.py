@@ -4,17 +4,17 @@ import numpy as np
 import openmm
 from openmm import app, unit
 
-from . import builder
-from .driver import CouplingDriver, LJWeightSink
-from .native.backend import NativeWeightSink
-from .reference.forces import BufferForce, plain_lj_force, weighted_lj_force
-from .thermoforce import read_table
+from openmm_mpc import builder
+from openmm_mpc.backends.reference.driver import CouplingDriver, LJWeightSink
+from openmm_mpc.backends.native.backend import NativeWeightSink
+from openmm_mpc.backends.reference.forces import BufferForce, plain_lj_force, weighted_lj_force
+from openmm_mpc.buffer.iteration import read_table
 
 
 def native_available():
     """True when the native plugin is built and imports."""
     try:
-        from . import native
+        from openmm_mpc.backends import native
     except ImportError:
         return False
     return native.is_available()
@@ -44,7 +44,7 @@ def scene_has_buffer(scene):
 
 def native_lj_force(scene, weights):
     """The C++ weighted LJ force: w(x) from the slab geometry, or the given per-particle weights."""
-    from .native import weighted_lj_force as native_weighted_lj
+    from openmm_mpc.backends.native import weighted_lj_force as native_weighted_lj
 
     lj = scene.lennard_jones
     force = native_weighted_lj(lj.sigma, lj.epsilon, lj.cutoff, scene.run.neighbor_list_skin,
@@ -113,7 +113,7 @@ class CoupledModel:
 
         self.collision_force = None
         if self.has_mpc and native:
-            from .native import collision_force
+            from openmm_mpc.backends.native import collision_force
 
             self.collision_force = collision_force(scene.collision, scene.run.seed,
                                                    geometry=scene.geometry if per_position else None,
@@ -127,7 +127,7 @@ class CoupledModel:
         self.momentum_remover = None
         if self.has_buffer:
             if native:
-                from .native.backend import NativeBufferForce
+                from openmm_mpc.backends.native.backend import NativeBufferForce
 
                 self.buffer_force = NativeBufferForce(scene.geometry, scene.box.lengths[0])
             else:

@@ -7,7 +7,7 @@ from openmm import unit
 
 from openmm_mpc import Scene, build_model
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.analysis import density_profile, mean_squared_displacement
+from openmm_mpc.analysis.profiles import density_profile, mean_squared_displacement
 from openmm_mpc.builder import initial_state
 
 

@@ -7,7 +7,7 @@ from scipy import stats
 
 from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.reference.collision import assign_cells, collide, grid_shift, random_axes, rotate
+from openmm_mpc.backends.reference.collision import assign_cells, collide, grid_shift, random_axes, rotate
 
 BOX = np.array([14.0, 7.0, 7.0])  # 20 × 10 × 10 cells of 0.7 nm
 MASS = 39.948
@@ -90,7 +90,7 @@ def test_each_cell_is_rotated_rigidly_by_alpha():
 def test_axes_are_uniform_on_the_sphere():
     # For a uniform axis, cos θ is uniform on [−1, 1] and φ uniform on [0, 2π): KS tests, each at
     # a false-alarm rate of 1e-3, on 50,000 axes drawn the way the collision draws them.
-    from openmm_mpc.philox import DOMAIN_COLLISION, uniforms
+    from openmm_mpc.physics.philox import DOMAIN_COLLISION, uniforms
     u = uniforms(17, np.arange(50000, dtype=np.uint64), 5, 0, DOMAIN_COLLISION)
     axes = random_axes(u[0], u[1])
     assert np.allclose(np.linalg.norm(axes, axis=1), 1.0, atol=1e-12)

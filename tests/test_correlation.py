@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from openmm_mpc.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
+from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.estimators import velocity_autocorrelation
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit, power_law_fit_linear
 from test_transport import ornstein_uhlenbeck

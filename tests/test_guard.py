@@ -6,7 +6,7 @@ from openmm import unit
 
 from openmm_mpc import build_model
 from openmm_mpc.cli import main
-from openmm_mpc.guard import InstabilityError, StabilityGuard
+from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 from conftest import make_scene
 
 

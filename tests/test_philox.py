@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from openmm_mpc.philox import gamma_variates, philox4x32_10, seed_key, uniforms
+from openmm_mpc.physics.philox import gamma_variates, philox4x32_10, seed_key, uniforms
 
 # Random123 tests/kat_vectors, "philox4x32 10" lines: counter (4 words), key (2 words), result (4 words).
 KNOWN_ANSWERS = [

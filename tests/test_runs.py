@@ -11,8 +11,8 @@ from openmm import unit
 from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, Scene, build_model
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.cli import main
-from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
-from openmm_mpc.reference.collision import collide
+from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
+from openmm_mpc.backends.reference.collision import collide
 from conftest import make_scene
 
 VELOCITY = unit.nanometer / unit.picosecond

@@ -36,7 +36,7 @@ def test_scene_builds_what_it_needs(kind, scene, forces, driver_parts):
 
 
 def test_pure_lj_nonbonded_has_the_same_forces_as_weighted_lj_with_w_one():
-    from openmm_mpc.reference.forces import weighted_lj_force
+    from openmm_mpc.backends.reference.forces import weighted_lj_force
     scene = make_scene(atomistic_width=4.9, buffer_width=0.0, platform="Reference")
     plain = build_model(scene)
     weighted_system = openmm.XmlSerializer.clone(plain.system)

@@ -6,7 +6,7 @@ import pytest
 from openmm import unit
 
 from openmm_mpc import Scene, SlabGeometry
-from openmm_mpc.structure import radial_distribution, slab_centers
+from openmm_mpc.analysis.structure import radial_distribution, slab_centers
 
 
 def trajectory_of(xyz, box):

@@ -7,7 +7,7 @@ from openmm import unit
 
 from openmm_mpc import Scene, build_model
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.thermoforce import ThermodynamicForceIteration, mirror_symmetric, read_table, write_table
+from openmm_mpc.buffer.iteration import ThermodynamicForceIteration, mirror_symmetric, read_table, write_table
 from conftest import make_scene
 
 

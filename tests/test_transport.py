@@ -166,7 +166,7 @@ def test_cli_match_json_has_the_documented_keys(capsys, tmp_path):
 
 def stand_in_measurement(candidate):
     """A 'measurement' of a candidate scene's MPC fluid with D = 1.2 × the analytic D (no run)."""
-    from openmm_mpc.transport.calibration import MeasuredMPC
+    from openmm_mpc.transport.campaigns.calibration import MeasuredMPC
 
     collision = candidate.collision
     analytic = srd_transport(collision.cell_size, collision.collision_interval * candidate.run.time_step,
@@ -179,7 +179,7 @@ def test_measured_calibration_loop_converges_on_a_known_correction():
     """A stand-in measurement with D_measured = 1.2 D_analytic: the loop must end with parameters whose
     analytic D is target/1.2 (within the matcher's 2%) and a 'measured' D within the 3% tolerance."""
     import openmm_mpc
-    from openmm_mpc.transport.calibration import match_mpc_to_measured
+    from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured
 
     scene = openmm_mpc.Scene.default()
 
@@ -200,7 +200,7 @@ def test_pure_mpc_measurement_where_the_kinetic_formula_holds():
     the measured D_PBC must be within the issue's 5% of the formula, plus 3 error bars."""
     import openmm_mpc
     from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
-    from openmm_mpc.transport.calibration import measure_pure_mpc
+    from openmm_mpc.transport.campaigns.calibration import measure_pure_mpc
 
     density = 10 / 0.7**3
     scene = openmm_mpc.Scene.default().replace(
@@ -218,7 +218,7 @@ def test_cli_match_measured_reports_the_measured_d(monkeypatch, capsys):
     import json
 
     from openmm_mpc.cli import main
-    from openmm_mpc.transport import calibration
+    from openmm_mpc.transport.campaigns import calibration
 
     monkeypatch.setattr(calibration, "measure_pure_mpc", stand_in_measurement)
     assert main(["match", "--measured", "--json", "--target-D", "0.0054"]) in (0, None)
@@ -230,7 +230,7 @@ def test_cli_match_measured_reports_the_measured_d(monkeypatch, capsys):
 def test_forced_amplitude_gives_back_the_decay_rate_of_the_kicked_mode():
     """The kicked mode u ← λ (u + A Δt), λ = exp(−ν k² Δt), settles at U = λ A Δt / (1 − λ); the
     estimator must return ν from it exactly (to rounding), also where ν k² Δt is not small."""
-    from openmm_mpc.transport.shear import kinematic_viscosity_from_forced_amplitude
+    from openmm_mpc.transport.campaigns.shear import kinematic_viscosity_from_forced_amplitude
 
     acceleration, interval, wave_number = 0.002, 0.3, 0.9
     for nu in (0.01, 0.13, 5.0):
@@ -250,7 +250,7 @@ def test_periodic_forcing_viscosity_where_the_formula_holds():
     three seeds of this run gave 1.015, 0.989 and 0.992 of the formula (errors 0.015–0.020)."""
     import openmm_mpc
     from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
-    from openmm_mpc.transport.shear import measure_viscosity_periodic_forcing
+    from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
 
     scene = openmm_mpc.Scene.default().replace(
         state=StatePoint(150.0, 10 / 0.7**3), box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0),

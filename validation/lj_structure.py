@@ -11,7 +11,7 @@ box, 2,793 particles, native backend:
 3. the fully atomistic box (slab as wide as the box: stock NonbondedForce, no MPC), equilibrated
    with the velocities rescaled to 150 K every 100 steps, then sampled NVE.
 
-g(r) (``openmm_mpc.structure.radial_distribution``, r_max = 1.0 nm, bins of 0.02 nm) around the
+g(r) (``openmm_mpc.analysis.structure.radial_distribution``, r_max = 1.0 nm, bins of 0.02 nm) around the
 particles with |x − x_c| ≤ 0.5 nm in the coupled runs, and around all particles in the atomistic
 box (it is homogeneous; the same routine). The r_max spheres around the slab's centres reach
 0.45 nm into the buffers (w ≥ 0.76 there): those neighbours are counted. Errors: standard errors
@@ -45,11 +45,11 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import SlabGeometry
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.guard import StabilityGuard
-from openmm_mpc.output import write_json
-from openmm_mpc.structure import radial_distribution, slab_centers
-from openmm_mpc.thermoforce import read_table, run_iteration, write_table
-from openmm_mpc.transport.measure import equilibrate_temperature, sample
+from openmm_mpc.run.guard import StabilityGuard
+from openmm_mpc.run.output import write_json
+from openmm_mpc.analysis.structure import radial_distribution, slab_centers
+from openmm_mpc.buffer.iteration import read_table, run_iteration, write_table
+from openmm_mpc.transport.campaigns.measure import equilibrate_temperature, sample
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ACCEPTANCE, GOAL = 0.03, 0.02

@@ -17,7 +17,7 @@ import os
 import openmm_mpc
 from openmm_mpc import PeriodicBox, SlabGeometry
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
-from openmm_mpc.transport.measure import measure_transport
+from openmm_mpc.transport.campaigns.measure import measure_transport
 
 
 def main():

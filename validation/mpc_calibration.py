@@ -23,7 +23,7 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import PeriodicBox, SlabGeometry, SRDCollision
 from openmm_mpc.transport import MatchingError, match_mpc_to_targets
-from openmm_mpc.transport.calibration import match_mpc_to_measured, measure_pure_mpc
+from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured, measure_pure_mpc
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 
 TARGET_ETA = SEED_VISCOSITY_PA_S * unit.pascal * unit.second

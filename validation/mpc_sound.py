@@ -29,8 +29,8 @@ from scipy.optimize import curve_fit
 import openmm_mpc
 from openmm_mpc import PeriodicBox
 from openmm_mpc.model import build_model
-from openmm_mpc.transport.measure import equilibrate_temperature
-from openmm_mpc.transport.calibration import pure_mpc_cube
+from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
+from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import periodic_box_tail
 
 HERE = os.path.dirname(os.path.abspath(__file__))

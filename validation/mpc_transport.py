@@ -24,7 +24,7 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
 from openmm_mpc.transport import srd_transport
-from openmm_mpc.transport.measure import sample
+from openmm_mpc.transport.campaigns.measure import sample
 from openmm_mpc.transport.estimators import (autocorrelation_complex, einstein_diffusion, green_kubo_diffusion,
                                              transverse_current, transverse_current_viscosity, velocity_autocorrelation)
 

@@ -33,9 +33,9 @@ import time
 import numpy as np
 
 import openmm_mpc
-from openmm_mpc.correlation import VelocityAutocorrelationReporter
+from openmm_mpc.analysis.correlation import VelocityAutocorrelationReporter
 from openmm_mpc.model import build_model
-from openmm_mpc.transport.calibration import pure_mpc_cube
+from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
 
 HERE = os.path.dirname(os.path.abspath(__file__))

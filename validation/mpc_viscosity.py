@@ -7,10 +7,10 @@ MD step per collision (``collision_step_scene``), native collision with the MBS 
 - ``matched``: the default scene's fluid, M = 6.98 (a = 0.70 nm), 30 steps, α = 126.5°;
 - ``dense``: M = 10 (a = 0.70 nm), 200 steps (Δt = 2 ps), α = 130°, mean free path λ/a = 0.5.
 
-ν comes from :func:`openmm_mpc.transport.shear.measure_viscosity_periodic_forcing` (a body force
+ν comes from :func:`openmm_mpc.transport.campaigns.shear.measure_viscosity_periodic_forcing` (a body force
 A cos(kz) along x kicked once per collision; ν = ln(1 + AΔt/U)/(k²Δt) from the steady amplitude U)
 at two box edges (10 and 15 cells: k a = 0.63 and 0.42), to show that ν does not depend on k there.
-D comes from :func:`openmm_mpc.transport.calibration.measure_pure_mpc` (Green–Kubo over collision
+D comes from :func:`openmm_mpc.transport.campaigns.calibration.measure_pure_mpc` (Green–Kubo over collision
 times plus Yeh–Hummer). Errors are standard errors over 5 blocks. Pass: |measured/analytic − 1| ≤ 5%
 with an error bar below 5%.
 
@@ -28,8 +28,8 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import ConstantIdentity, MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
 from openmm_mpc.transport import srd_transport
-from openmm_mpc.transport.calibration import measure_pure_mpc
-from openmm_mpc.transport.shear import measure_viscosity_periodic_forcing
+from openmm_mpc.transport.campaigns.calibration import measure_pure_mpc
+from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
 
 TEMPERATURE = 150.0
 DENSITY = 0.8 / 0.34**3  # the default state point, nm^-3

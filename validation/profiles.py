@@ -28,9 +28,9 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
-from openmm_mpc.guard import StabilityGuard
-from openmm_mpc.scene import DEFAULT_BUFFER_FORCE_TABLE
-from openmm_mpc.thermoforce import read_table, write_table
+from openmm_mpc.run.guard import StabilityGuard
+from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
+from openmm_mpc.buffer.iteration import read_table, write_table
 
 TOLERANCE = 0.02
 

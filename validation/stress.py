@@ -45,7 +45,7 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import ProfileReporter, SlabGeometry
 from openmm_mpc._units import BOLTZMANN, kinetic_temperature
-from openmm_mpc.guard import InstabilityError, StabilityGuard
+from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 
 # Largest |Δρ|/(√2 s) over the ~66 σ/2 bins between the first and last window: for independent
 # Gaussian bins the chance that any exceeds 4 is 66 · 6e-5 ≈ 0.4% (s estimated from 20 windows

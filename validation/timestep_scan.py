@@ -17,7 +17,7 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import SlabGeometry, SRDCollision
-from openmm_mpc.guard import InstabilityError, StabilityGuard
+from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 
 
 def run_until(scene, simulated_time, threads):

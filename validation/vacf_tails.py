@@ -37,8 +37,8 @@ import numpy as np
 import openmm_mpc
 from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
-from openmm_mpc.transport.measure import equilibrate_temperature
+from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
+from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
 
 SYSTEMS = {

@@ -1,6 +1,6 @@
 """Transport coefficients: SRD analytic formulas, estimators from trajectories, MPC–LJ matching."""
 
-from .analytic import SRDTransport, srd_transport
-from .matching import MatchedParameters, MatchingError, match_mpc_to_targets
+from openmm_mpc.transport.analytic import SRDTransport, srd_transport
+from openmm_mpc.transport.matching import MatchedParameters, MatchingError, match_mpc_to_targets
 
 __all__ = ["SRDTransport", "srd_transport", "MatchedParameters", "MatchingError", "match_mpc_to_targets"]

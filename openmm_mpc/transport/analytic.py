@@ -9,7 +9,7 @@ import dataclasses
 import numpy as np
 from openmm import unit
 
-from .._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md
+from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md
 
 
 @dataclasses.dataclass(frozen=True)

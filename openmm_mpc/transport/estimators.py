@@ -10,7 +10,7 @@ import dataclasses
 
 import numpy as np
 
-from .._units import BOLTZMANN
+from openmm_mpc._units import BOLTZMANN
 
 #: Yeh–Hummer constant ξ for a cubic periodic box.
 YEH_HUMMER_XI = 2.837297

@@ -7,8 +7,8 @@ import numpy as np
 from openmm import unit
 from scipy.optimize import minimize_scalar
 
-from .._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md, viscosity_to_md
-from .analytic import srd_coefficient_arrays, srd_transport
+from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md, viscosity_to_md
+from openmm_mpc.transport.analytic import srd_coefficient_arrays, srd_transport
 
 #: The seed's targets.
 SEED_DIFFUSION = 0.0056  # nm²/ps

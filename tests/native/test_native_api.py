@@ -7,7 +7,7 @@ from openmm import unit
 
 from openmm_mpc import SlabGeometry
 
-native = pytest.importorskip("openmm_mpc.native")
+native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 

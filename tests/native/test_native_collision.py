@@ -1,4 +1,4 @@
-"""The native SRD collision against the NumPy definition (openmm_mpc.reference.collision.collide)."""
+"""The native SRD collision against the NumPy definition (openmm_mpc.backends.reference.collision.collide)."""
 
 import numpy as np
 import openmm
@@ -6,9 +6,9 @@ import pytest
 from openmm import unit
 
 from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
-from openmm_mpc.reference.collision import assign_cells, collide, grid_shift
+from openmm_mpc.backends.reference.collision import assign_cells, collide, grid_shift
 
-native = pytest.importorskip("openmm_mpc.native")
+native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 
@@ -210,7 +210,7 @@ def test_thermostat_pass_matches_numpy_and_leaves_mpc_cells_alone(mode, flags):
     assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(expected))
     assert stats["candidate_cells"] == ref_stats.candidate_cells > 20 and stats["collided_cells"] == 0
     # The pass's own grid: P per cell from it, as the kernel computes it.
-    from openmm_mpc.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
+    from openmm_mpc.physics.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
     shift = uniforms(SEED, GLOBAL_INDEX, step, 0, DOMAIN_THERMOSTAT_PASS)[:3] * 0.7
     flat, cells, shifted = assign_cells(positions, BOX, 0.7, shift)
     n_cells = int(np.prod(cells))
@@ -247,7 +247,7 @@ def test_thermostat_pass_draws_the_canonical_cell_energy():
     srd = pass_rule(True, True)
     force = native.collision_force(srd, SEED, weights=np.full(len(masses), 0.5))
     got, stats = native.collide(force, positions, velocities, masses, BOX, 5, thermostat_pass=True)
-    from openmm_mpc.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
+    from openmm_mpc.physics.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
     flat, cells, _ = assign_cells(positions, BOX, 0.7, uniforms(SEED, GLOBAL_INDEX, 5, 0, DOMAIN_THERMOSTAT_PASS)[:3] * 0.7)
     n_cells = int(np.prod(cells))
     counts = np.bincount(flat, minlength=n_cells)
@@ -295,7 +295,7 @@ def test_thermostat_passes_in_context_at_the_right_steps(platform):
 
 
 def test_thermostat_pass_steps_agree_with_python_for_many_intervals():
-    from openmm_mpc.mpc import thermostat_pass_step
+    from openmm_mpc.physics.collision import thermostat_pass_step
     for n in (2, 3, 7, 20, 30, 31):
         for m in range(0, n):
             force = native.mpc_collision_force(0.7, n, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True,

@@ -5,7 +5,7 @@ import openmm
 import pytest
 from openmm import unit
 
-native = pytest.importorskip("openmm_mpc.native")
+native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 
@@ -93,7 +93,7 @@ def test_native_restart_is_bit_identical(tmp_path, passes):
 @pytest.mark.parametrize("per_position", [True, False])
 def test_native_buffer_cell_thermostat_equals_numpy(per_position, atomistic_cells):
     from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
-    from openmm_mpc.reference.collision import collide
+    from openmm_mpc.backends.reference.collision import collide
     box = np.array([9.8, 4.2, 4.2])
     rng = np.random.default_rng(8)
     n = int(8 * np.prod(box / 0.7))

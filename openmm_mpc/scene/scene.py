@@ -2,8 +2,8 @@
 
 A scene is built from small parts, each validated in its own constructor: the LJ fluid
 (:class:`LennardJones`), its state point (:class:`StatePoint`), the periodic box
-(:class:`PeriodicBox`), the resolution geometry (:class:`~openmm_mpc.geometry.SlabGeometry`),
-the collision rule (:class:`~openmm_mpc.mpc.SRDCollision`), the identity mode and the run
+(:class:`PeriodicBox`), the resolution geometry (:class:`~openmm_mpc.physics.geometry.SlabGeometry`),
+the collision rule (:class:`~openmm_mpc.physics.collision.SRDCollision`), the identity mode and the run
 settings (:class:`RunSettings`). :class:`Scene` checks how the parts fit together.
 """
 
@@ -16,15 +16,15 @@ import numpy as np
 import tomli_w
 from openmm import unit
 
-from ._units import BOLTZMANN, energy_to_md, require_int, require_positive, to_md
-from .geometry import SlabGeometry, geometry_from_dict
-from .identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity, identity_from_dict
-from .mpc import MBSThermostat, SRDCollision
+from openmm_mpc._units import BOLTZMANN, energy_to_md, require_int, require_positive, to_md
+from openmm_mpc.physics.geometry import SlabGeometry, geometry_from_dict
+from openmm_mpc.physics.identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity, identity_from_dict
+from openmm_mpc.physics.collision import MBSThermostat, SRDCollision
 
 PLATFORMS = ("Reference", "CPU", "CUDA", "OpenCL", "HIP")
 BACKENDS = ("auto", "reference", "native")
 # The buffer-force table iterated for Scene.default(), shipped as package data.
-DEFAULT_BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "data", "default_buffer_force.csv")
+DEFAULT_BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data", "default_buffer_force.csv")
 
 
 class LennardJones:

@@ -5,7 +5,7 @@ import warnings
 import numpy as np
 from openmm import unit
 
-from ._units import BOLTZMANN
+from openmm_mpc._units import BOLTZMANN
 
 
 class PeriodicReporter:

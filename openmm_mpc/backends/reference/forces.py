@@ -3,7 +3,7 @@
 import numpy as np
 import openmm
 
-from ..buffer_table import BufferForceTable
+from openmm_mpc.buffer.table import BufferForceTable
 
 
 def lj_energy_and_force(lj, r):

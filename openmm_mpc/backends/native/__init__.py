@@ -4,7 +4,7 @@ Three forces, each a real ``openmm.Force`` (``system.addForce`` takes them, ``Xm
 round-trips them; the proxies are registered when this module is imported):
 
 - :func:`mpc_collision_force` → ``MPCCollisionForce``: no force; every ``collision_interval`` steps
-  it performs the SRD collision of :func:`openmm_mpc.reference.collision.collide` on the Context's
+  it performs the SRD collision of :func:`openmm_mpc.backends.reference.collision.collide` on the Context's
   velocities (collision index = step count / interval, same Philox stream).
 - :func:`buffer_force` → ``BufferForce``: tabulated F_x(x) in the slab's hybrid layers.
 - :func:`weighted_lj_force` → ``WeightedLJForce``: f_ij = w_i w_j f_ij^LJ with its own neighbour list.
@@ -18,15 +18,15 @@ import numbers
 import numpy as np
 from openmm import unit
 
-from .._units import energy_to_md, require_int, require_positive, to_md, to_md_array
+from openmm_mpc._units import energy_to_md, require_int, require_positive, to_md, to_md_array
 
 try:
     import openmm  # noqa: F401  (loads libOpenMM before the extension)
 
-    from . import openmm_mpc_native as _native
+    from openmm_mpc.backends.native import openmm_mpc_native as _native
 except ImportError as error:  # not built on this machine
     _native = None
-    _IMPORT_ERROR = ImportError(f"the compiled extension openmm_mpc.native._openmm_mpc_native is missing or does not "
+    _IMPORT_ERROR = ImportError(f"the compiled extension openmm_mpc.backends.native._openmm_mpc_native is missing or does not "
                                 f"load (the optional native build failed or was skipped at install time): {error}")
 else:
     _IMPORT_ERROR = None
@@ -58,7 +58,7 @@ def import_error():
 
 def _require():
     if _native is None:
-        raise ImportError(f"openmm_mpc.native: the compiled plugin is not available ({_IMPORT_ERROR})")
+        raise ImportError(f"openmm_mpc.backends.native: the compiled plugin is not available ({_IMPORT_ERROR})")
 
 
 # Validation helpers ---------------------------------------------------------------------------
@@ -98,8 +98,8 @@ def _weights(weights, name="weights", size=None):
 
 def _slab(geometry, name="geometry"):
     """(center, atomistic_width, buffer_width) of a placed SlabGeometry (cos² switching)."""
-    from ..geometry import SlabGeometry
-    from ..switching import CosSquaredSwitching
+    from openmm_mpc.physics.geometry import SlabGeometry
+    from openmm_mpc.physics.switching import CosSquaredSwitching
 
     if not isinstance(geometry, SlabGeometry):
         raise TypeError(f"{name}: expected a SlabGeometry, got {type(geometry).__name__}")
@@ -188,8 +188,8 @@ def mpc_collision_force(cell_size, collision_interval, rotation_angle, seed, *, 
 
 
 def collision_force(collision, seed, geometry=None, weights=None, num_threads=0):
-    """:func:`mpc_collision_force` from an :class:`openmm_mpc.mpc.SRDCollision` (its thermostat included)."""
-    from ..mpc import SRDCollision
+    """:func:`mpc_collision_force` from an :class:`openmm_mpc.physics.collision.SRDCollision` (its thermostat included)."""
+    from openmm_mpc.physics.collision import SRDCollision
 
     if not isinstance(collision, SRDCollision):
         raise TypeError(f"collision: expected SRDCollision, got {type(collision).__name__}")
@@ -234,7 +234,7 @@ def weighted_lj_force(sigma, epsilon, cutoff=None, skin=DEFAULT_SKIN, *, cap_dis
     """
     _require()
     if not _native.hasWeightedLJKernel():
-        raise ImportError("openmm_mpc.native: this build has no weighted-LJ kernel")
+        raise ImportError("openmm_mpc.backends.native: this build has no weighted-LJ kernel")
     s = require_positive(to_md(sigma, unit.nanometer, "sigma"), "sigma", " nm")
     e = energy_to_md(epsilon, "epsilon")
     if not e >= 0:
@@ -303,7 +303,7 @@ def collide(force, positions, velocities, masses, box_lengths, collision_index, 
     """One collision of ``force``'s rule on arrays, without a Context.
 
     Returns ``(new_velocities, stats)`` with stats a dict of occupied/candidate/collided cells and
-    collided particles, like :func:`openmm_mpc.reference.collision.collide`. ``weights`` overrides
+    collided particles, like :func:`openmm_mpc.backends.reference.collision.collide`. ``weights`` overrides
     the force's per-particle weights (per-particle mode only). ``thermostat_pass``: one thermostat
     pass instead, ``collision_index`` then being the MD step (as in the reference ``collide``).
     """

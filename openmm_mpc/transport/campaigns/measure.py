@@ -4,11 +4,11 @@ import numpy as np
 from openmm import unit
 from scipy.spatial import cKDTree
 
-from .._units import PASCAL_SECOND_PER_MD_VISCOSITY, kinetic_temperature
-from ..geometry import SlabGeometry
-from ..model import build_model
-from .analytic import srd_transport
-from .estimators import (einstein_diffusion, green_kubo_diffusion, green_kubo_viscosity,
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, kinetic_temperature
+from openmm_mpc.physics.geometry import SlabGeometry
+from openmm_mpc.model import build_model
+from openmm_mpc.transport.analytic import srd_transport
+from openmm_mpc.transport.estimators import (einstein_diffusion, green_kubo_diffusion, green_kubo_viscosity,
                          transverse_current_viscosity, yeh_hummer_correction)
 
 FLUIDS = ("lj", "mpc", "coupled")

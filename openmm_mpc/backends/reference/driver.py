@@ -10,7 +10,7 @@ Reporters appended after it still see the state from before its changes at that 
 import numpy as np
 from openmm import unit
 
-from .reference.collision import collide
+from openmm_mpc.backends.reference.collision import collide
 
 
 class LJWeightSink:

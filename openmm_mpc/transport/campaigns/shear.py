@@ -23,11 +23,11 @@ import dataclasses
 import numpy as np
 from openmm import unit
 
-from .._units import BOLTZMANN, require_int, require_positive
-from ..model import build_model
-from .analytic import srd_transport
-from .calibration import pure_mpc_cube
-from .estimators import Estimate, _blocked
+from openmm_mpc._units import BOLTZMANN, require_int, require_positive
+from openmm_mpc.model import build_model
+from openmm_mpc.transport.analytic import srd_transport
+from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
+from openmm_mpc.transport.estimators import Estimate, _blocked
 
 
 def kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval, wave_number):

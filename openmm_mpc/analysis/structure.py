@@ -12,8 +12,8 @@ import numpy as np
 from openmm import unit
 from scipy.spatial import cKDTree
 
-from ._units import require_int, require_positive, to_md
-from .analysis import _box_lengths
+from openmm_mpc._units import require_int, require_positive, to_md
+from openmm_mpc.analysis.profiles import _box_lengths
 
 
 @dataclasses.dataclass(frozen=True)

@@ -1,7 +1,7 @@
 """The native backend's pieces for the model builder: buffer table and weight sinks."""
 
-from ..buffer_table import BufferForceTable
-from . import buffer_force, set_buffer_table, set_particle_weights
+from openmm_mpc.buffer.table import BufferForceTable
+from openmm_mpc.backends.native import buffer_force, set_buffer_table, set_particle_weights
 
 
 class NativeBufferForce(BufferForceTable):

@@ -1,14 +1,14 @@
 """The MPC collision (SRD, random axis) in vectorised NumPy.
 
 This is the executable definition of the collision: the native backend reproduces it from the
-same counter-based random numbers (openmm_mpc.philox), so the two can be compared exactly.
+same counter-based random numbers (openmm_mpc.physics.philox), so the two can be compared exactly.
 """
 
 import dataclasses
 
 import numpy as np
 
-from ..philox import DOMAIN_COLLISION, DOMAIN_GRID_SHIFT, DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, gamma_variates, uniforms
+from openmm_mpc.physics.philox import DOMAIN_COLLISION, DOMAIN_GRID_SHIFT, DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, gamma_variates, uniforms
 
 
 @dataclasses.dataclass
@@ -69,7 +69,7 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         amu.
     box_lengths : sequence of 3 float
         nm; each a whole number of cells.
-    collision : openmm_mpc.mpc.SRDCollision
+    collision : openmm_mpc.physics.collision.SRDCollision
         Cell size, rotation angle and thermostat.
     seed, collision_index : int
         Key and counter of the random numbers.

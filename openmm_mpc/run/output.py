@@ -69,7 +69,7 @@ def plot_iterations(path, iteration, model):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .reporters import ProfileReporter
+    from openmm_mpc.analysis.reporters import ProfileReporter
 
     scene = model.scene
     x = ProfileReporter(model, 1).bin_centers

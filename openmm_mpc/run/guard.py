@@ -4,7 +4,7 @@ import numpy as np
 import openmm
 from openmm import unit
 
-from ._units import BOLTZMANN, kinetic_temperature
+from openmm_mpc._units import BOLTZMANN, kinetic_temperature
 
 
 class InstabilityError(RuntimeError):
@@ -124,7 +124,7 @@ class StabilityGuard:
         """Write the last state that passed the checks as OpenMM XML; returns False if there is none."""
         if self.last_good_state is None:
             return False
-        from .output import write_atomically
+        from openmm_mpc.run.output import write_atomically
 
         write_atomically(path, openmm.XmlSerializer.serialize(self.last_good_state))
         return True

@@ -13,14 +13,14 @@ import numpy as np
 from openmm import unit
 from scipy.ndimage import gaussian_filter1d
 
-from ._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
+from openmm_mpc._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
 
 TABLE_HEADER = "x_nm,force_kJ_per_mol_nm"
 
 
 def write_table(path, x, force_x):
     """Write a force table as CSV with its units in the header (atomically)."""
-    from .output import write_atomically
+    from openmm_mpc.run.output import write_atomically
 
     x = to_md_array(x, unit.nanometer, "x")
     force_x = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
@@ -167,7 +167,7 @@ def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sam
     Each iteration runs ``equilibration_steps`` with the current force, then samples the profile
     every ``sample_interval`` steps for ``sampling_steps``, then updates the force.
     """
-    from .reporters import ProfileReporter
+    from openmm_mpc.analysis.reporters import ProfileReporter
 
     iteration = ThermodynamicForceIteration(model, **options)
     for index in range(iterations):

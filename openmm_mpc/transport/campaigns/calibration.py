@@ -17,16 +17,16 @@ import dataclasses
 
 from openmm import unit
 
-from .._units import require_int
-from ..correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
-from ..geometry import SlabGeometry
-from ..identity import ConstantIdentity
-from ..model import build_model, collision_step_scene
-from ..mpc import SRDCollision
-from ..scene import PeriodicBox
-from .analytic import srd_transport
-from .estimators import yeh_hummer_correction
-from .matching import MatchingError, match_mpc_to_targets
+from openmm_mpc._units import require_int
+from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
+from openmm_mpc.physics.geometry import SlabGeometry
+from openmm_mpc.physics.identity import ConstantIdentity
+from openmm_mpc.model import build_model, collision_step_scene
+from openmm_mpc.physics.collision import SRDCollision
+from openmm_mpc.scene.scene import PeriodicBox
+from openmm_mpc.transport.analytic import srd_transport
+from openmm_mpc.transport.estimators import yeh_hummer_correction
+from openmm_mpc.transport.matching import MatchingError, match_mpc_to_targets
 
 
 @dataclasses.dataclass(frozen=True)

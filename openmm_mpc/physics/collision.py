@@ -5,7 +5,7 @@ import numbers
 import numpy as np
 from openmm import unit
 
-from ._units import require_int, require_positive, to_md
+from openmm_mpc._units import require_int, require_positive, to_md
 
 
 def _replaced(cls, arguments, changes):

@@ -3,7 +3,7 @@
 import numpy as np
 from openmm import unit
 
-from ._units import to_md_array
+from openmm_mpc._units import to_md_array
 
 #: Default spacing of the table's nodes, nm.
 TABLE_SPACING = 0.01

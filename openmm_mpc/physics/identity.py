@@ -4,8 +4,8 @@ import numbers
 
 import numpy as np
 
-from ._units import require_int
-from .philox import DOMAIN_IDENTITY_WALK, box_muller, uniforms
+from openmm_mpc._units import require_int
+from openmm_mpc.physics.philox import DOMAIN_IDENTITY_WALK, box_muller, uniforms
 
 
 class PositionIdentity:

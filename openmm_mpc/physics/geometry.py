@@ -3,8 +3,8 @@
 import numpy as np
 from openmm import unit
 
-from ._units import to_md
-from .switching import CosSquaredSwitching, switching_from_name
+from openmm_mpc._units import to_md
+from openmm_mpc.physics.switching import CosSquaredSwitching, switching_from_name
 
 
 class SlabGeometry:

@@ -11,9 +11,9 @@ Both are ordinary ``openmm.app.Simulation`` reporters; append them after the mod
 import numpy as np
 from openmm import unit
 
-from ._units import require_int
-from .reporters import PeriodicReporter
-from .transport.estimators import Estimate, autocorrelation_complex
+from openmm_mpc._units import require_int
+from openmm_mpc.analysis.reporters import PeriodicReporter
+from openmm_mpc.transport.estimators import Estimate, autocorrelation_complex
 
 
 class VelocityAutocorrelationReporter(PeriodicReporter):

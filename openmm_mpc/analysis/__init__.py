@@ -1,0 +1,1 @@
+"""Analysis of coupled runs: profiles, reporters, correlation functions and liquid structure."""

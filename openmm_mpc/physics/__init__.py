@@ -1,0 +1,1 @@
+"""The physics of the coupling, free of any backend: geometry, switching, identity, collision rule, thermostat, random numbers."""
