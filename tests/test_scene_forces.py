@@ -16,12 +16,12 @@ def force_names(model):
 @pytest.mark.parametrize("kind, scene, forces, driver_parts", [
     ("pure MPC", dict(atomistic_width=0.0, buffer_width=0.0), [], {"collide"}),
     ("pure LJ", dict(atomistic_width=4.9, buffer_width=0.0), ["LennardJones"], None),
-    ("coupled", {}, ["BufferForce", "CMMotionRemover", "WeightedLennardJones"], {"collide", "refresh"}),
-    ("no buffer", dict(buffer_width=0.0), ["WeightedLennardJones"], {"collide", "refresh"}),
+    ("coupled", {}, ["BufferForce", "CMMotionRemover", "WeightedLennardJones"], {"collide", "weights"}),
+    ("no buffer", dict(buffer_width=0.0), ["WeightedLennardJones"], {"collide", "weights"}),
     ("constant w = 0.5", dict(identity=ConstantIdentity(0.5)), ["WeightedLennardJones"], {"collide"}),
     ("constant w = 1", dict(identity=ConstantIdentity(1.0)), ["LennardJones"], None),
     ("constant w = 0", dict(identity=ConstantIdentity(0.0)), [], {"collide"}),
-    ("random walk", dict(identity=RandomWalkIdentity(0.05)), ["WeightedLennardJones"], {"collide", "walk"}),
+    ("random walk", dict(identity=RandomWalkIdentity(0.05)), ["WeightedLennardJones"], {"collide", "weights"}),
 ])
 def test_scene_builds_what_it_needs(kind, scene, forces, driver_parts):
     model = build_model(make_scene(**scene))
@@ -30,9 +30,10 @@ def test_scene_builds_what_it_needs(kind, scene, forces, driver_parts):
         assert model.driver is None
     else:
         parts = {name for name, present in (("collide", model.driver.collide_here),
-                                            ("refresh", model.driver.refresh_interval),
-                                            ("walk", model.driver.walk_interval)) if present}
+                                            ("weights", model.driver.weight_interval)) if present}
         assert parts == driver_parts, kind
+        if "weights" in parts:  # the identity's own interval: w(x) refresh or random-walk update
+            assert model.driver.weight_interval == model.scene.identity.weight_update_interval(model.scene.run)
 
 
 def test_pure_lj_nonbonded_has_the_same_forces_as_weighted_lj_with_w_one():

@@ -109,10 +109,11 @@ class SRDCollision:
     def __init__(self, cell_size, collision_interval, rotation_angle, thermostat=None):
         self.cell_size = require_positive(to_md(cell_size, unit.nanometer, "cell_size"), "cell_size", " nm")
         self.collision_interval = require_int(collision_interval, "collision_interval", what=" number of MD steps")
-        self.rotation_angle = to_md(rotation_angle, unit.radian, "rotation_angle")
-        if not 0.0 < self.rotation_angle <= np.pi * (1 + 1e-12):
-            raise ValueError(f"rotation_angle: must be in (0°, 180°], got {np.degrees(self.rotation_angle):.6g}° "
+        angle = to_md(rotation_angle, unit.radian, "rotation_angle")
+        if not 0.0 < angle <= np.pi * (1 + 1e-12):
+            raise ValueError(f"rotation_angle: must be in (0°, 180°], got {np.degrees(angle):.6g}° "
                              "(a bare number is read as radians; pass e.g. 130*unit.degree)")
+        self.rotation_angle = min(angle, np.pi)  # 180° given in degrees may round just above π
         if thermostat is not None and not isinstance(thermostat, MBSThermostat):
             raise TypeError(f"thermostat: expected MBSThermostat or None, got {type(thermostat).__name__}")
         if thermostat is not None and thermostat.passes_between_collisions >= self.collision_interval:

@@ -9,10 +9,48 @@ from openmm_mpc.physics.philox import DOMAIN_IDENTITY_WALK, box_muller, uniforms
 
 
 class PositionIdentity:
-    """w = w(x) from the scene's geometry (the coupled LJ–MPC box)."""
+    """w = w(x) from the scene's geometry (the coupled LJ–MPC box).
+
+    Each identity answers what the model needs to know about it, given the scene's placed
+    ``geometry`` and box length ``box_x`` (nm): whether any particle can feel LJ forces
+    (``has_lj``), whether any cell can collide (``has_mpc``), whether w ever changes
+    (``weights_fixed``), whether there is a buffer (``has_buffer``), the initial w, and how w is
+    renewed between steps (``weight_update_interval``, ``next_weights``).
+
+    Example
+    -------
+    >>> from openmm_mpc import PositionIdentity, SlabGeometry
+    >>> identity = PositionIdentity()
+    >>> identity.has_buffer(SlabGeometry(2.1, 1.4).placed(11.2))
+    True
+    """
 
     mode = "position"
+    #: w follows from the geometry (a force can evaluate it from positions), not per-particle values.
     per_particle = False
+
+    def has_lj(self, geometry, box_x):
+        return geometry.total_width > 0
+
+    def has_mpc(self, geometry, box_x):
+        return geometry.atomistic_width < box_x
+
+    def weights_fixed(self, geometry, box_x):
+        return geometry.total_width == 0 or geometry.atomistic_width >= box_x
+
+    def has_buffer(self, geometry):
+        return geometry.buffer_width > 0
+
+    def initial_weights(self, positions, geometry, box_x, seed):
+        """w(x) of each particle at ``positions`` (N×3, nm)."""
+        return geometry.switching_weight(positions[:, 0], box_x)
+
+    def weight_update_interval(self, run):
+        """MD steps between refreshes of per-particle w, for forces that hold w per particle."""
+        return run.weight_refresh_interval
+
+    def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
+        return geometry.switching_weight(positions[:, 0], box_x)
 
     def to_dict(self):
         return {"mode": self.mode}
@@ -36,6 +74,21 @@ class ConstantIdentity:
     mode = "constant"
     per_particle = True
 
+    def has_lj(self, geometry, box_x):
+        return self.weight > 0
+
+    def has_mpc(self, geometry, box_x):
+        return self.weight < 1
+
+    def weights_fixed(self, geometry, box_x):
+        return True
+
+    def has_buffer(self, geometry):
+        return False
+
+    def weight_update_interval(self, run):
+        return None
+
     def __init__(self, weight):
         if isinstance(weight, bool) or not isinstance(weight, numbers.Real):
             raise TypeError(f"weight: expected a number in [0, 1], got {type(weight).__name__}")
@@ -43,8 +96,8 @@ class ConstantIdentity:
             raise ValueError(f"weight: constant identity must be in [0, 1], got {weight}")
         self.weight = float(weight)
 
-    def initial_weights(self, n_particles, seed):
-        return np.full(n_particles, self.weight)
+    def initial_weights(self, positions, geometry, box_x, seed):
+        return np.full(len(positions), self.weight)
 
     def to_dict(self):
         return {"mode": self.mode, "weight": self.weight}
@@ -75,6 +128,24 @@ class RandomWalkIdentity:
     mode = "random_walk"
     per_particle = True
 
+    def has_lj(self, geometry, box_x):
+        return True
+
+    def has_mpc(self, geometry, box_x):
+        return True
+
+    def weights_fixed(self, geometry, box_x):
+        return False
+
+    def has_buffer(self, geometry):
+        return False
+
+    def weight_update_interval(self, run):
+        return self.update_interval
+
+    def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
+        return self.advance(weights, seed, update_index)
+
     def __init__(self, step_size, update_interval=1, initial_weight=None):
         if isinstance(step_size, bool) or not isinstance(step_size, numbers.Real):
             raise TypeError(f"step_size: expected a number in (0, 1], got {type(step_size).__name__}")
@@ -89,10 +160,10 @@ class RandomWalkIdentity:
         self.update_interval = int(update_interval)
         self.initial_weight = initial_weight
 
-    def initial_weights(self, n_particles, seed):
+    def initial_weights(self, positions, geometry, box_x, seed):
         if self.initial_weight is not None:
-            return np.full(n_particles, self.initial_weight)
-        return np.random.default_rng([seed, DOMAIN_IDENTITY_WALK]).uniform(0.0, 1.0, n_particles)
+            return np.full(len(positions), self.initial_weight)
+        return np.random.default_rng([seed, DOMAIN_IDENTITY_WALK]).uniform(0.0, 1.0, len(positions))
 
     def advance(self, weights, seed, update_index):
         """Weights after update number ``update_index`` (pure function of its arguments)."""

@@ -263,7 +263,7 @@ class Scene:
                 raise ValueError(f"cell_size: box {axis} = {length} nm is not a whole number of MPC cells of "
                                  f"{a} nm ({cells:.6g} cells); choose a cell size that divides every box edge")
         if self.buffer_force_table is not None:
-            if self.identity.mode != "position" or self.geometry.buffer_width == 0:
+            if not self.has_buffer:
                 raise ValueError("buffer_force_table: the scene has no buffer (needs position identity and "
                                  "buffer_width > 0)")
             self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
@@ -289,6 +289,33 @@ class Scene:
     def kT(self):
         """k_B T, kJ/mol."""
         return BOLTZMANN * self.state.temperature
+
+    # What the scene needs (each answered by its identity, from the geometry and box) --------
+
+    @property
+    def has_lj(self):
+        """Whether any particle can ever have w > 0 (and so feel LJ forces)."""
+        return self.identity.has_lj(self.geometry, self.box.lengths[0])
+
+    @property
+    def has_mpc(self):
+        """Whether any cell can ever have a collision probability > 0."""
+        return self.identity.has_mpc(self.geometry, self.box.lengths[0])
+
+    @property
+    def has_buffer(self):
+        """Whether there is a buffer, where 0 < w < 1 follows from position."""
+        return self.identity.has_buffer(self.geometry)
+
+    @property
+    def weights_fixed(self):
+        """Whether w never changes during the run."""
+        return self.identity.weights_fixed(self.geometry, self.box.lengths[0])
+
+    @property
+    def fully_atomistic(self):
+        """Whether every particle has w = 1 for the whole run (no MPC anywhere)."""
+        return self.weights_fixed and not self.has_mpc
 
     @property
     def profile_bin_count(self):

@@ -120,7 +120,7 @@ def test_collisions_in_context_at_the_right_steps(platform, mode):
 
 def test_weights_update_in_context():
     positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=17)
-    force = native.mpc_collision_force(0.7, 1, 2.0, SEED, weights=np.ones(len(masses)))
+    force = native.collision_force(SRDCollision(0.7, 1, 2.0), SEED, weights=np.ones(len(masses)))
     system = make_system(masses, BOX, [force])
     context, integrator = make_context(system, positions, velocities)
     integrator.step(2)  # collision 1 at the start of step 2: all w = 1, nothing collides
@@ -298,18 +298,9 @@ def test_thermostat_pass_steps_agree_with_python_for_many_intervals():
     from openmm_mpc.physics.collision import thermostat_pass_step
     for n in (2, 3, 7, 20, 30, 31):
         for m in range(0, n):
-            force = native.mpc_collision_force(0.7, n, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True,
-                                               thermostat_passes=m)
+            thermostat = MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=m)
+            force = native.collision_force(SRDCollision(0.7, n, 2.0, thermostat), 1)
             steps = [s for s in range(0, 3 * n + 1) if force.isThermostatPassStep(s)]
             assert steps == [s for s in range(0, 3 * n + 1) if thermostat_pass_step(s, n, m)]
             assert len(steps) == 3 * m  # m per period, never on a collision step
             assert not any(s % n == 0 for s in steps)
-
-
-def test_thermostat_pass_arguments_are_checked():
-    with pytest.raises(ValueError, match="thermostat_passes: needs a thermostat"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, thermostat_passes=2)
-    with pytest.raises(ValueError, match="thermostat_passes: needs thermostat_buffer_cells"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_passes=2)
-    with pytest.raises(ValueError, match="thermostat_passes: must be below collision_interval"):
-        native.mpc_collision_force(0.7, 3, 2.0, 1, temperature=150.0, thermostat_buffer_cells=True, thermostat_passes=3)

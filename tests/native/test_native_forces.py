@@ -4,7 +4,7 @@ import numpy as np
 import openmm
 import pytest
 
-from openmm_mpc import SlabGeometry
+from openmm_mpc import LennardJones, SlabGeometry
 
 native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
@@ -16,6 +16,8 @@ SIGMA, EPSILON = 0.34, 0.99774
 CUTOFF = 2.5 * SIGMA
 LJ_BOX = np.array([4.2, 2.1, 2.1])
 GEOMETRY = SlabGeometry(1.0, 0.9, center=3.5)  # one buffer wraps through x = 0
+# The NumPy sum below has no capped core: put the cap far below any distance the jittered lattice has.
+LJ = LennardJones(SIGMA, EPSILON, 39.948, CUTOFF, cap_distance=0.1 * SIGMA)
 
 
 def forces_energy(context):
@@ -113,7 +115,7 @@ def test_weighted_lj_with_slab_weights_matches_numpy(platform, tolerance):
     positions = lj_positions()
     weights = GEOMETRY.switching_weight(positions[:, 0], LJ_BOX[0])
     assert np.any(weights == 0) and np.any((weights > 0) & (weights < 1)) and np.any(weights == 1)
-    force = native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, geometry=GEOMETRY, num_threads=2)
+    force = native.weighted_lj_force(LJ, 0.05, geometry=GEOMETRY, num_threads=2)
     context, _ = make_context(make_system(np.full(len(positions), 39.948), LJ_BOX, [force]), positions,
                               platform=platform, threads=2)
     forces, energy = forces_energy(context)
@@ -131,7 +133,7 @@ def test_weighted_lj_per_particle_weights_and_update():
     rng = np.random.default_rng(4)
     weights = rng.uniform(0, 1, len(positions))
     weights[::3] = 0.0
-    force = native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, weights=weights)
+    force = native.weighted_lj_force(LJ, 0.05, weights=weights)
     context, _ = make_context(make_system(np.full(len(positions), 39.948), LJ_BOX, [force]), positions)
     forces, energy = forces_energy(context)
     expected, expected_energy, _ = weighted_lj_numpy(positions, weights, LJ_BOX)
@@ -147,7 +149,7 @@ def test_weighted_lj_per_particle_weights_and_update():
 
 def test_weighted_lj_serialization_round_trip():
     positions = lj_positions(seed=2)
-    force = native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, 0.04, geometry=GEOMETRY)
+    force = native.weighted_lj_force(LJ, 0.04, geometry=GEOMETRY)
     copy = openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(force))
     results = []
     for f in (force, copy):

@@ -1,7 +1,8 @@
-"""The native backend's pieces for the model builder: buffer table and weight sinks."""
+"""The native backend: the plugin's forces for the model, with the buffer table and weight sinks."""
 
+from openmm_mpc.backends.native import (buffer_force, collision_force, set_buffer_table, set_particle_weights,
+                                        weighted_lj_force)
 from openmm_mpc.buffer.table import BufferForceTable
-from openmm_mpc.backends.native import buffer_force, set_buffer_table, set_particle_weights
 
 
 class NativeBufferForce(BufferForceTable):
@@ -10,7 +11,6 @@ class NativeBufferForce(BufferForceTable):
     def __init__(self, geometry, box_x, n_bins=None):
         super().__init__(geometry, box_x, n_bins)
         self.force = buffer_force(self.table, geometry)
-        self.force.setName("BufferForce")
 
     def _apply(self, table, context):
         set_buffer_table(self.force, table, context)
@@ -24,3 +24,32 @@ class NativeWeightSink:
 
     def update(self, weights, changed, context):
         set_particle_weights(self.force, weights, context)
+
+
+class NativeBackend:
+    """The C++ forces: where w follows from position they evaluate it themselves (nothing to
+    refresh); per-particle w that change are pushed in by the driver through a sink; the collision
+    and the thermostat passes run inside the Context."""
+
+    name = "native"
+    collides_in_driver = False
+
+    @staticmethod
+    def _weight_source(scene, weights):
+        return {"weights": weights} if scene.identity.per_particle else {"geometry": scene.geometry}
+
+    @staticmethod
+    def _sink(scene, force):
+        return NativeWeightSink(force) if scene.identity.per_particle and not scene.weights_fixed else None
+
+    def lj_force(self, scene, weights):
+        force = weighted_lj_force(scene.lennard_jones, scene.run.neighbor_list_skin,
+                                  **self._weight_source(scene, weights))
+        return force, self._sink(scene, force)
+
+    def collision_force(self, scene, weights):
+        force = collision_force(scene.collision, scene.run.seed, **self._weight_source(scene, weights))
+        return force, self._sink(scene, force)
+
+    def buffer_force(self, scene):
+        return NativeBufferForce(scene.geometry, scene.box.lengths[0])

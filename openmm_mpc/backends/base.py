@@ -1,0 +1,41 @@
+"""The seam between the model and a backend: what a backend must answer, and nothing else.
+
+A backend turns the validated parts of a :class:`~openmm_mpc.scene.scene.Scene` into OpenMM
+forces. The model asks it for each force the scene needs and never asks which backend it is.
+"""
+
+from typing import Protocol
+
+
+class WeightSink(Protocol):
+    """Something that holds per-particle w and must be told when they change."""
+
+    def update(self, weights, changed, context):
+        """Push the new ``weights`` (indices ``changed`` differ) into the force and ``context``."""
+
+
+class Backend(Protocol):
+    """What the model asks of a backend.
+
+    Attributes
+    ----------
+    name : str
+        As in ``RunSettings.backend``: "reference" or "native".
+    collides_in_driver : bool
+        True when the collision (and the thermostat passes) are done between steps by the
+        coupling driver in NumPy, not by a force in the Context.
+    """
+
+    name: str
+    collides_in_driver: bool
+
+    def lj_force(self, scene, weights):
+        """``(force, sink)``: the weighted LJ force for the initial per-particle ``weights`` and the
+        :class:`WeightSink` that must receive later w (None when the force needs none)."""
+
+    def collision_force(self, scene, weights):
+        """``(force, sink)``: the collision as a force in the Context, or ``(None, None)`` when the
+        driver collides."""
+
+    def buffer_force(self, scene):
+        """The buffer force as a :class:`~openmm_mpc.buffer.table.BufferForceTable`."""
