@@ -13,7 +13,7 @@ N_ARGON = 0.8 / 0.34**3
 
 
 def test_srd_values_of_physics_notes():
-    """physics.md §2: M = 7, a ≈ 0.70 nm, Δt ≈ 0.30 ps, α ≈ 126.5° meet D = 0.0056 nm²/ps, η = 104.8 amu/(nm ps)."""
+    """docs/theory.md §6.2: M = 7, a ≈ 0.70 nm, Δt ≈ 0.30 ps, α ≈ 126.5° meet D = 0.0056 nm²/ps, η = 104.8 amu/(nm ps)."""
     a = (7 / N_ARGON) ** (1 / 3)
     result = srd_transport(a * unit.nanometer, 0.30039 * unit.picosecond, 126.5 * unit.degree, 7, 39.948, 150)
     assert result.diffusion == pytest.approx(0.0056, rel=2e-3)

@@ -1,4 +1,4 @@
-"""Validation: D and η of the MPC fluid alone, measured, against the SRD formulas (physics.md §3).
+"""Validation: D and η of the MPC fluid alone, measured, against the SRD formulas (docs/theory.md §6.1).
 
 Two parameter sets: the matched default (M ≈ 7, a = 0.70 nm, Δt = 0.30 ps, α = 126.5°, λ/a ≈ 0.08)
 and a denser one with a longer mean free path (M = 10, Δt = 2.0 ps, α = 130°, λ/a ≈ 0.5).

@@ -12,7 +12,7 @@ For each: the VACF (package reporter, every sample an origin, block errors), D f
 ν from the transverse current at k = 2π/L (package reporter), and the predicted tail from the
 measured D and ν:
 
-- continuum (physics.md §4): C(t)/C(0) = (2/(3n)) [4π(D + ν)t]^(−3/2);
+- continuum (docs/theory.md §7.1): C(t)/C(0) = (2/(3n)) [4π(D + ν)t]^(−3/2);
 - periodic box: the same from the discrete transverse modes without k = 0,
   (2/(3N)) Σ_{k≠0} e^{−(D+ν)k²t}; for t ≪ L²/(D+ν) it is the continuum form minus 2/(3N).
 

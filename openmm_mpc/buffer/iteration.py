@@ -1,6 +1,6 @@
 """The thermodynamic (buffer) force: its table on disk and its iteration to a flat density.
 
-F^(k+1)(x) = F^k(x) − c ∇ρ^k(x)  (Fritsch et al., PRL 108, 170602 (2012); physics.md §6),
+F^(k+1)(x) = F^k(x) − c ∇ρ^k(x)  (Fritsch et al., PRL 108, 170602 (2012); docs/theory.md §8.2),
 with ρ the number density profile along x, smoothed and made mirror-symmetric about the slab
 centre before it is differentiated, the force kept only inside the buffers, and
 c = relaxation / (n0² κ_T). A density excess ∇ρ pushes particles down the gradient with the

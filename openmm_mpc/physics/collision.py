@@ -32,9 +32,8 @@ class MBSThermostat:
     atomistic_cells : bool
         Also thermostat, at every collision step, the cells with P = 0 (the LJ region), the same
         way: relative velocities rescaled, not rotated. A local, momentum-conserving thermostat
-        for the atomistic particles, for heat that the buffer cells do not catch (the LJ slab of
-        the default scene runs about 1.8% hot without it); it perturbs the LJ dynamics, so it is
-        off by default.
+        for the atomistic particles, for heat that the buffer cells do not catch (measured in
+        docs/validation.md); it perturbs the LJ dynamics, so it is off by default.
     passes_between_collisions : int
         Extra thermostat passes in each collision period (default 0: the cells are rescaled at
         collisions only). With a collision interval of n MD steps, pass j = 1 … m happens at the

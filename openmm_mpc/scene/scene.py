@@ -395,12 +395,12 @@ class Scene:
 
         Box 11.2 × 3.5 × 3.5 nm (16 × 5 × 5 cells of a = 0.70 nm, 2,793 particles, 6.98 per
         cell); LJ slab 2.1 nm wide with 1.4 nm buffers (>= r_c = 0.85 nm) on each side; MPC
-        with Δt_MPC = 0.30 ps (30 steps of 0.01 ps) and α = 126.5°, the M = 7 solution of
-        physics.md §3 for the seed's D = 0.0056 nm²/ps and η = 1.74e-4 Pa s; MBS thermostat at T,
-        also in the buffer cells that do not collide (it removes the heat of force interpolation:
-        without it the LJ slab runs 10% hot once the buffer force flattens the density), and on the
-        buffer cells twice more between collisions, every 0.1 ps (the buffer and slab ran +1.5–2%
-        hot with the thermostat acting only at collisions; docs/validation.md §3c).
+        with Δt_MPC = 0.30 ps (30 steps of 0.01 ps) and α = 126.5°, the M = 7 solution of the SRD
+        formulas (docs/theory.md §6.2) for the targets D = 0.0056 nm²/ps and η = 1.74e-4 Pa s;
+        MBS thermostat at T, also in the buffer cells that do not collide (it removes the heat of
+        force interpolation where it is made), and on the buffer cells twice more between
+        collisions, every 0.1 ps. What each of these choices does to the profiles is measured in
+        docs/validation.md §3b and §3c.
         """
         lj = LennardJones.argon()
         temperature = 150.0
@@ -416,9 +416,8 @@ class Scene:
         """The default scene with the buffer-force table iterated for it, shipped with the package.
 
         The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
-        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default` (before the thermostat's
-        passes between collisions); in σ/2 bins it keeps the density within 2.2% over 10 ns, and with
-        the passes within 1.98% over 5 ns and the temperature within 1.5% over 2 ns (docs/validation.md §3b, §3c).
+        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; how flat it keeps the
+        density and temperature is measured in docs/validation.md §3b and §3c.
         It belongs to this geometry, box and state point: iterate a new one for another scene.
         This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
         """

@@ -1,4 +1,4 @@
-"""Analytic transport coefficients of 3D SRD with a random rotation axis (physics.md §3).
+"""Analytic transport coefficients of 3D SRD with a random rotation axis (docs/theory.md §6.1).
 
 Gompper, Ihle, Kroll, Winkler, Adv. Polym. Sci. 221 (2009), Table 1, with Poisson number
 fluctuations (the e^−M terms); ``fluctuations=False`` drops them.

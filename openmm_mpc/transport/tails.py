@@ -1,4 +1,4 @@
-"""The hydrodynamic long-time tail of the velocity autocorrelation function (physics.md §4).
+"""The hydrodynamic long-time tail of the velocity autocorrelation function (docs/theory.md §7.1).
 
 Continuum (Ernst, Hauge, van Leeuwen), per Cartesian component and normalised by ⟨v_x²⟩:
 

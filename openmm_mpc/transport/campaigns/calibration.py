@@ -1,7 +1,7 @@
 """Match MPC parameters to a measured D: the kinetic D formula fails at small mean free path.
 
 At the matched state (λ/a ≈ 0.08) the SRD self-diffusion coefficient is dominated by collective,
-hydrodynamic motion that the molecular-chaos formula of physics.md §3 leaves out (measured +18%
+hydrodynamic motion that the molecular-chaos formula of docs/theory.md §6.1 leaves out (measured +18%
 there, docs/validation.md §1), while the viscosity formula holds. The calibration therefore keeps
 the analytic η and corrects the D target by the measured ratio, repeating until the measured D
 (finite-size corrected) meets the target:
