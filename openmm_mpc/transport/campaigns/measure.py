@@ -18,7 +18,7 @@ def fluid_scene(scene, fluid):
     """The scene restricted to one description: ``lj`` (w ≡ 1), ``mpc`` (w ≡ 0) or ``coupled`` (as is)."""
     if fluid not in FLUIDS:
         raise ValueError(f"fluid: unknown fluid {fluid!r}; allowed: {list(FLUIDS)}")
-    if fluid == "coupled" or scene.identity.mode != "position":
+    if fluid == "coupled" or scene.identity.per_particle:  # w not from the geometry: nothing to restrict
         return scene
     width = scene.box.lengths[0] if fluid == "lj" else 0.0
     return scene.replace(geometry=SlabGeometry(width, 0.0, scene.geometry.center, scene.geometry.switching))
