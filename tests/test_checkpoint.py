@@ -40,12 +40,3 @@ def test_restart_is_bit_identical_on_reference(tmp_path, identity):
     frames_b = mdtraj.load(str(split / "trajectory.h5"))
     assert frames_b.n_frames == frames_a.n_frames == 6
     assert np.array_equal(frames_a.xyz, frames_b.xyz)
-
-
-def test_resume_without_checkpoint_is_a_clear_error(tmp_path, capsys):
-    scene = make_scene(steps=20)
-    out = tmp_path / "run"
-    scene.to_toml(tmp_path / "s.toml")
-    assert main(["run", "--config", str(tmp_path / "s.toml"), "--out", str(out)]) == 0
-    assert main(["run", "--resume", str(out), "--steps", "40"]) == 2
-    assert "checkpoint" in capsys.readouterr().err

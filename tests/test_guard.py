@@ -5,7 +5,6 @@ import pytest
 from openmm import unit
 
 from openmm_mpc import build_model
-from openmm_mpc.cli import main
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 from conftest import make_scene
 
@@ -58,13 +57,3 @@ def test_guard_temperature_is_relative_to_the_local_flow():
     hot = flow + (velocities - velocities.mean(0)) * 0.6  # thermal part × 1.6: about 2.6 T
     with pytest.raises(InstabilityError, match="relative to the local flow"):
         guard.check(17, positions, hot)
-
-
-def test_cli_stops_a_blowing_up_run_with_a_clear_message(tmp_path, capsys):
-    """A 0.2 ps time step (20× the default) blows the LJ slab up; the run stops and keeps a good state."""
-    scene = make_scene(steps=3000, report_interval=10, time_step=0.2)
-    scene.to_toml(tmp_path / "scene.toml")
-    code = main(["run", "--config", str(tmp_path / "scene.toml"), "--out", str(tmp_path / "run")])
-    error = capsys.readouterr().err
-    assert code == 3, error
-    assert "unstable at step" in error and "Likely cause" in error

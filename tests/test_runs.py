@@ -1,17 +1,15 @@
-"""Whole runs in openmm.app.Simulation: pure MPC, coupled scenes, the CLI and its outputs."""
+"""Whole runs in openmm.app.Simulation: pure MPC, coupled scenes, identity modes, profiles.
 
-import json
+The run workflow (outputs, summary, checkpoints) is tested in test_run_workflow.py, the command
+line in test_cli.py.
+"""
 
-import mdtraj
 import numpy as np
-import openmm
 import pytest
 from openmm import unit
 
-from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, Scene, build_model
+from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, build_model
 from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.cli import main
-from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.backends.reference.collision import collide
 from conftest import make_scene
 
@@ -169,40 +167,6 @@ def test_profile_reporter_block_errors_are_the_spread_of_block_means():
         reporter.profiles(n_blocks=21)
 
 
-def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
-    out = tmp_path / "run"
-    # Without the buffer force, so that momentum is conserved to rounding (the table is an external field).
-    assert main(["run", "--steps", "200", "--out", str(out), "--report-interval", "20", "--backend", "reference",
-                 "--no-buffer-force"]) == 0
-    summary = json.loads((out / "summary.json").read_text())
-    for key in ("n_particles", "steps", "simulated_time_ps", "wall_seconds", "steps_per_second", "backend", "platform",
-                "density_profile", "temperature_profile", "max_density_deviation", "max_temperature_deviation",
-                "momentum_drift"):
-        assert summary[key] is not None, key
-    assert summary["steps"] == 200 and summary["simulated_time_ps"] == pytest.approx(2.0)
-    assert set(summary["density_profile"]) >= {"x_nm", "number_density_nm3"}
-    assert set(summary["temperature_profile"]) >= {"x_nm", "temperature_K"}
-    assert np.isfinite(summary["potential_energy_kJ_per_mol"]) and np.isfinite(summary["kinetic_energy_kJ_per_mol"])
-    assert summary["momentum_drift"] < 1e-6
-    for name in ("profiles.png", "scene.toml", "final_state.xml", "trajectory.h5"):
-        assert (out / name).stat().st_size > 0, name
-    trajectory = mdtraj.load(str(out / "trajectory.h5"))
-    assert trajectory.n_atoms == summary["n_particles"] and trajectory.n_frames == 10
-    with mdtraj.formats.HDF5TrajectoryFile(str(out / "trajectory.h5")) as handle:
-        frames = handle.read()
-    assert frames.velocities.shape == (10, summary["n_particles"], 3) and np.all(np.isfinite(frames.velocities))
-    state = openmm.XmlSerializer.deserialize((out / "final_state.xml").read_text())
-    assert state.getVelocities(asNumpy=True).shape == (summary["n_particles"], 3)
-
-
-def test_cli_reports_bad_input(tmp_path, capsys):
-    config = tmp_path / "bad.toml"
-    text = make_scene().to_toml().replace("time_step_ps = 0.01", "time_step_ps = -0.01")
-    config.write_text(text)
-    assert main(["run", "--config", str(config), "--out", str(tmp_path / "x")]) == 2
-    assert "time_step" in capsys.readouterr().err
-
-
 def test_pure_mpc_with_one_step_per_collision_equals_md_steps():
     """A pure-MPC scene streamed one step per collision is the same trajectory (rounding aside)."""
     import openmm_mpc
@@ -226,12 +190,3 @@ def test_pure_mpc_with_one_step_per_collision_equals_md_steps():
         collision_step_scene(openmm_mpc.Scene.default())
     with pytest.raises(ValueError, match="run.steps"):
         collision_step_scene(scene.replace(steps=301))
-
-
-def test_cli_default_run_uses_the_shipped_buffer_force_table(tmp_path):
-    out = tmp_path / "run"
-    assert main(["run", "--steps", "20", "--out", str(out), "--report-interval", "10", "--backend", "reference"]) == 0
-    scene = Scene.from_toml(str(out / "scene.toml"))
-    assert scene.buffer_force_table == DEFAULT_BUFFER_FORCE_TABLE
-    assert scene.replace(buffer_force_table=None) == Scene.default().replace(steps=20, report_interval=10,
-                                                                              backend="reference")

@@ -5,6 +5,10 @@ binary checkpoint: positions, velocities, step count, box) and ``checkpoint_stat
 driver's per-particle w and collision count, the buffer-force table, the profile reporter's
 accumulators). Collisions and identity updates are keyed on the step count, so a restart
 continues the same trajectory (bit for bit on the Reference platform).
+
+A checkpoint is not a reporter: :func:`step_with_checkpoints` steps the simulation to each
+checkpoint step and writes it after ``Simulation.step`` has returned, when every reporter due at
+that step (the coupling driver's collision and identity update included) has run.
 """
 
 import os
@@ -68,29 +72,36 @@ def load_checkpoint(directory, model, simulation, profiles=None):
     return simulation.currentStep
 
 
-class CheckpointReporter:
-    """Writes a checkpoint every ``interval`` steps (a Simulation reporter).
+def check_checkpoint_interval(interval):
+    """ValueError naming ``checkpoint_every`` unless ``interval`` is None, 0 (no checkpoints) or positive."""
+    if interval is not None and interval < 0:
+        raise ValueError(f"checkpoint_every: must be a positive number of steps, got {interval}")
+
+
+def step_with_checkpoints(simulation, end_step, interval=None, save=None):
+    """Step ``simulation`` to ``end_step``, calling ``save()`` at every multiple of ``interval`` on the way.
+
+    The run is stepped in chunks that end on the checkpoint steps, and ``save`` is called after
+    ``simulation.step`` has returned. By then every reporter due at that step has run, the
+    coupling driver included, so a checkpoint holds the state after that step's collision and
+    identity update: the order comes from the loop, not from how the Simulation groups its
+    reporters.
 
     Parameters
     ----------
-    directory : str
-    model : CoupledModel
-    interval : int
-        MD steps between checkpoints (> 0).
-    profiles : ProfileReporter or None
-        Whose accumulators go into the checkpoint.
+    simulation : openmm.app.Simulation
+    end_step : int
+        The step count to stop at (the total, not a number of steps to take).
+    interval : int or None
+        MD steps between checkpoints (> 0), counted from step 0 so that a resumed run keeps the
+        same checkpoint steps. None or 0 (default): no checkpoints.
+    save : callable or None
+        Called with no arguments at each checkpoint step (needed with an ``interval``).
     """
-
-    def __init__(self, directory, model, interval, profiles=None):
-        if interval < 1:
-            raise ValueError(f"checkpoint_every: must be a positive number of steps, got {interval}")
-        self.directory, self.model, self.interval, self.profiles = directory, model, int(interval), profiles
-
-    def describeNextReport(self, simulation):
-        # Asking for unwrapped positions puts this reporter in the same group as the coupling
-        # driver, after it: the checkpoint holds the state after that step's collision.
-        return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
-                "include": ["positions"]}
-
-    def report(self, simulation, state):
-        save_checkpoint(self.directory, self.model, simulation, self.profiles)
+    check_checkpoint_interval(interval)
+    while simulation.currentStep < end_step:
+        step = simulation.currentStep
+        target = min(end_step, (step // interval + 1) * interval) if interval else end_step
+        simulation.step(target - step)
+        if interval and simulation.currentStep % interval == 0:
+            save()

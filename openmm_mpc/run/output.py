@@ -88,3 +88,10 @@ def plot_iterations(path, iteration, model):
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
+
+
+def log(message):
+    """Print one ``openmm-mpc: …`` line to standard error (where the progress goes, away from results)."""
+    import sys
+
+    print(f"openmm-mpc: {message}", file=sys.stderr, flush=True)

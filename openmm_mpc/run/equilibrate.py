@@ -1,0 +1,94 @@
+"""Equilibrating the buffer force: iterate it to a flat density and save the table with its record.
+
+:func:`equilibrate_buffer_force` is what ``python -m openmm_mpc equilibrate`` does. The output
+directory gets ``thermodynamic_force.csv`` (the table), ``scene.toml`` (the scene with that
+table, ready for ``run --config``), ``iterations.json`` and ``thermodynamic_force.png``.
+"""
+
+import os
+
+from openmm_mpc.analysis.reporters import ProfileReporter
+from openmm_mpc.buffer.iteration import run_iteration, write_table
+from openmm_mpc.model import build_model
+from openmm_mpc.run.guard import StabilityGuard
+from openmm_mpc.run.output import log, plot_iterations, write_json
+
+TABLE_FILE = "thermodynamic_force.csv"
+
+
+def iteration_record(iteration, model, tolerance, relaxation):
+    """The content of iterations.json: the settings, the chosen table and every iteration's profile.
+
+    Parameters
+    ----------
+    iteration : ThermodynamicForceIteration
+        After :func:`openmm_mpc.buffer.iteration.run_iteration`.
+    model : CoupledModel
+        Gives the profile bins (nm).
+    tolerance, relaxation : float
+        As passed to the iteration (recorded, dimensionless).
+    """
+    best = iteration.best
+    return {
+        "converged": iteration.converged, "tolerance": tolerance, "relaxation": relaxation,
+        "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
+        "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
+        "profile_x_nm": ProfileReporter(model, 1).bin_centers, "force_x_nm": iteration.grid,
+        "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
+                        "max_density_deviation_in_buffer": item.max_density_deviation_in_buffer,
+                        "density_nm3": item.density, "density_error_nm3": item.density_error,
+                        "force_kJ_per_mol_nm": item.force}
+                       for item in iteration.history]}
+
+
+def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500, sampling_steps=6000,
+                             tolerance=0.02, relaxation=1.0, smoothing=0.2, edge_taper=0.2, compressibility=None):
+    """Iterate the buffer force of ``scene`` to a flat density and write the table into ``out``.
+
+    Parameters
+    ----------
+    scene : Scene
+        Must have a buffer (position identity, buffer_width > 0).
+    out : str
+        Output directory (created if missing).
+    iterations : int
+        Most iterations (default 30).
+    equilibration_steps : int
+        MD steps after each update before sampling (default 500).
+    sampling_steps : int
+        MD steps sampled per iteration (default 6000).
+    tolerance : float
+        Flatness target, max |ρ(x)/ρ₀ − 1| (default 0.02).
+    relaxation : float
+        Under-relaxation factor in (0, 1] (default 1: the ideal-gas compressibility already
+        under-estimates the LJ liquid's stiffness, so the full step does not overshoot).
+    smoothing : float
+        Gaussian smoothing of the density before differentiating, nm (default 0.2).
+    edge_taper : float
+        Each update ramps to zero over this distance from the buffer edges, nm (default 0.2).
+    compressibility : float or None
+        κ_T of the fluid, nm³ mol/kJ; None (default): the ideal gas's 1/(n k_B T).
+
+    Returns
+    -------
+    ThermodynamicForceIteration
+        Its ``best`` is the table written.
+    """
+    os.makedirs(out, exist_ok=True)
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    simulation.reporters.append(StabilityGuard(model, interval=100))
+    iteration = run_iteration(model, simulation, iterations=iterations, equilibration_steps=equilibration_steps,
+                              sampling_steps=sampling_steps, progress=log, relaxation=relaxation,
+                              tolerance=tolerance, compressibility=compressibility,
+                              smoothing=smoothing, edge_taper=edge_taper)
+    table = os.path.join(out, TABLE_FILE)
+    # The force measured flattest (the last one when converged): later iterations only add noise.
+    best = iteration.best
+    write_table(table, iteration.grid, best.force)
+    scene.replace(buffer_force_table=table).to_toml(os.path.join(out, "scene.toml"))
+    write_json(os.path.join(out, "iterations.json"), iteration_record(iteration, model, tolerance, relaxation))
+    plot_iterations(os.path.join(out, "thermodynamic_force.png"), iteration, model)
+    log(f"{'converged' if iteration.converged else 'NOT converged'} after {len(iteration.history)} iterations; "
+        f"table of iteration {best.iteration} (max |rho/rho0 - 1| = {best.max_density_deviation:.4f}) in {table}")
+    return iteration

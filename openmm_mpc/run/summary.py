@@ -1,0 +1,92 @@
+"""The summary of a finished run: speed, energies, momentum drift, density and temperature profiles."""
+
+import numpy as np
+from openmm import unit
+
+
+def momentum_drift(model, initial, final):
+    """|P_final − P_initial| in units of the thermal momentum √(N m k_B T) (dimensionless).
+
+    Parameters
+    ----------
+    model : CoupledModel
+    initial, final : openmm.State
+        States with velocities.
+    """
+    velocity = unit.nanometer / unit.picosecond
+    masses = model.masses[:, None]
+    initial_momentum, final_momentum = (
+        np.sum(masses * state.getVelocities(asNumpy=True).value_in_unit(velocity), axis=0) for state in (initial, final))
+    scene = model.scene
+    thermal_momentum = np.sqrt(model.masses.sum() * scene.lennard_jones.mass * scene.kT)  # √N · m √(k_B T / m)
+    return float(np.linalg.norm(final_momentum - initial_momentum) / thermal_momentum)
+
+
+def profile_summary(scene, profiles):
+    """The profile part of the summary: the x profiles and their largest relative deviations.
+
+    Parameters
+    ----------
+    scene : Scene
+        Gives the target number density (nm⁻³) and temperature (K).
+    profiles : ProfileReporter
+
+    Returns
+    -------
+    dict
+        ``density_profile`` (nm⁻³), ``temperature_profile`` (K), ``mean_weight_profile``,
+        ``max_density_deviation`` = max |ρ(x)/ρ₀ − 1| and ``max_temperature_deviation`` =
+        max |T(x)/T − 1| over the bins; the profiles and deviations are None without samples.
+    """
+    if not profiles.n_samples:
+        return {"density_profile": None, "temperature_profile": None,
+                "max_density_deviation": None, "max_temperature_deviation": None}
+    profile = profiles.profiles()
+    density = profile["number_density_nm3"]
+    temperature = profile["temperature_K"]
+    return {
+        "profile_samples": profiles.n_samples,
+        "density_profile": {"x_nm": profile["x_nm"], "number_density_nm3": density,
+                            "error_nm3": profile["number_density_error"]},
+        "temperature_profile": {"x_nm": profile["x_nm"], "temperature_K": temperature,
+                                "error_K": profile["temperature_error"]},
+        "mean_weight_profile": {"x_nm": profile["x_nm"], "mean_weight": profile["mean_weight"]},
+        "max_density_deviation": float(np.nanmax(np.abs(density / scene.state.number_density - 1))),
+        "max_temperature_deviation": float(np.nanmax(np.abs(temperature / scene.state.temperature - 1))),
+    }
+
+
+def summarise(model, simulation, profiles, initial, final, wall, steps):
+    """The content of a run's summary.json.
+
+    Parameters
+    ----------
+    model : CoupledModel
+    simulation : openmm.app.Simulation
+        After the run (its step count gives the simulated time).
+    profiles : ProfileReporter
+    initial, final : openmm.State
+        The states this process started and ended with (velocities; energies for ``final``).
+    wall : float
+        Wall-clock seconds of the stepping.
+    steps : int
+        MD steps this process ran (for the speed; a resumed run ran fewer than the total).
+
+    Returns
+    -------
+    dict
+        Plain values (kJ/mol, ps, s) and the profiles of :func:`profile_summary`.
+    """
+    scene = model.scene
+    data = {
+        "n_particles": scene.n_particles, "steps": steps,
+        "simulated_time_ps": simulation.currentStep * scene.run.time_step, "wall_seconds": wall,
+        "steps_per_second": steps / wall if wall > 0 else None,
+        "backend": model.backend, "platform": simulation.context.getPlatform().getName(),
+        "potential_energy_kJ_per_mol": final.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole),
+        "kinetic_energy_kJ_per_mol": final.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole),
+        "momentum_drift": momentum_drift(model, initial, final),
+        "collisions": model.driver.collision_count if model.driver is not None else None,
+    }
+    data.update(profile_summary(scene, profiles))
+    return data

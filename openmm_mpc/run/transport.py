@@ -1,0 +1,71 @@
+"""Measuring the transport coefficients of a scene's fluid by simulation, and reporting them.
+
+:func:`measure_scene_transport` is what ``python -m openmm_mpc transport`` does.
+"""
+
+import json
+
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY
+from openmm_mpc.run.output import write_json
+from openmm_mpc.transport.campaigns.measure import measure_transport
+from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
+
+
+def periodic_forcing_viscosity(scene, collisions, n_blocks):
+    """η of the scene's MPC fluid by periodic forcing, as a JSON-ready dict with η also in Pa s.
+
+    Parameters
+    ----------
+    scene : Scene
+    collisions : int
+        Collisions of the measurement (in a cubic box of 10 cells).
+    n_blocks : int
+        Blocks of the error estimate.
+    """
+    forced = measure_viscosity_periodic_forcing(scene, collisions=collisions, n_blocks=n_blocks).to_json()
+    forced["eta_Pa_s"] = forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY
+    forced["eta_error_Pa_s"] = forced["eta_error"] * PASCAL_SECOND_PER_MD_VISCOSITY
+    return forced
+
+
+def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, equilibration=1000, max_lag_ps=None,
+                            n_blocks=5, forcing_collisions=2000, out=None):
+    """Measure D and η of one fluid of ``scene``, print the result as JSON and optionally save it.
+
+    Parameters
+    ----------
+    scene : Scene
+    fluid : str
+        "lj", "mpc" or "coupled" (default "mpc").
+    frames : int
+        Frames sampled (default 3000).
+    frame_interval : int
+        MD steps between frames (default 20).
+    equilibration : int
+        MD steps before sampling (default 1000).
+    max_lag_ps : float or None
+        Green-Kubo integration limit, ps; None (default): a fifth of a block.
+    n_blocks : int
+        Blocks of the error estimates (default 5).
+    forcing_collisions : int
+        MPC only: collisions of the periodic-forcing measurement of η, added as
+        ``periodic_forcing`` (default 2000; 0 skips it).
+    out : str or None
+        JSON file to write the result to (default None: print only).
+
+    Returns
+    -------
+    dict
+        The result of :func:`openmm_mpc.transport.campaigns.measure.measure_transport`, with
+        ``periodic_forcing`` when measured.
+    """
+    result = measure_transport(scene, fluid, frames=frames, frame_interval=frame_interval,
+                               equilibration=equilibration, max_lag_ps=max_lag_ps, n_blocks=n_blocks)
+    if fluid == "mpc" and forcing_collisions:
+        # The precise η of the MPC fluid: the transverse-current estimate scatters far more
+        # (docs/validation.md §1c).
+        result["periodic_forcing"] = periodic_forcing_viscosity(scene, forcing_collisions, n_blocks)
+    print(json.dumps(result, indent=2))
+    if out:
+        write_json(out, result)
+    return result
