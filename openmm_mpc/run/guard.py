@@ -51,8 +51,8 @@ class StabilityGuard:
     def region_of(self, x):
         """'LJ region', 'buffer (w = …)' or 'MPC region' for a particle at x (nm)."""
         scene = self.model.scene
-        if scene.identity.mode != "position":
-            return f"{scene.identity.mode} identity"
+        if scene.identity.per_particle:  # w is not a function of x
+            return repr(scene.identity)
         weight = float(scene.geometry.switching_weight(np.array([x]), scene.box.lengths[0])[0])
         return "LJ region (w = 1)" if weight == 1.0 else "MPC region (w = 0)" if weight == 0.0 else f"buffer (w = {weight:.4f})"
 

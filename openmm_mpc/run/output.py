@@ -49,14 +49,14 @@ def plot_profiles(path, profiles, scene):
     axes[1].axhline(scene.state.temperature, color="k", ls="--", lw=1, label="target")
     axes[1].set_ylabel("temperature (K)")
     fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
-    if scene.identity.mode == "position":
+    if not scene.identity.per_particle:  # w follows x: draw w(x)
         axes[2].plot(fine_x, scene.geometry.switching_weight(fine_x, scene.box.lengths[0]), "k-", lw=1, label="w(x)")
     axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
     axes[2].set_ylabel("identity w")
     axes[2].set_xlabel("x (nm)")
     for axis in axes:
         axis.legend(loc="best", fontsize=8)
-    figure.suptitle(f"{scene.n_particles} particles, {scene.identity.mode} identity")
+    figure.suptitle(f"{scene.n_particles} particles, {scene.identity!r}")
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)
