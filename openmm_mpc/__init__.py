@@ -14,11 +14,12 @@ from openmm_mpc.physics.identity import ConstantIdentity, PositionIdentity, Rand
 from openmm_mpc.model import CoupledModel, build_model
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision
 from openmm_mpc.analysis.reporters import ProfileReporter
-from openmm_mpc.scene.scene import LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
+from openmm_mpc.scene.scene import ExecutionSettings, LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
 from openmm_mpc.physics.switching import CosSquaredSwitching
 
 __version__ = "0.1.0"
 
-__all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", "SlabGeometry", "CosSquaredSwitching",
+__all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", "ExecutionSettings",
+           "SlabGeometry", "CosSquaredSwitching",
            "SRDCollision", "MBSThermostat", "PositionIdentity", "ConstantIdentity", "RandomWalkIdentity",
            "CoupledModel", "build_model", "ProfileReporter"]

@@ -50,7 +50,7 @@ class CoupledModel:
 
     def __init__(self, scene, backend=None):
         self.scene = scene
-        chosen = select_backend(scene.run.backend if backend is None else backend)
+        chosen = select_backend(scene.execution.backend if backend is None else backend)
         self.backend = chosen.name
         positions, velocities = builder.initial_state(scene)
         self.positions = positions * unit.nanometer
@@ -115,7 +115,7 @@ class CoupledModel:
         return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
 
     def platform(self, name=None):
-        return openmm.Platform.getPlatformByName(name or self.scene.run.platform)
+        return openmm.Platform.getPlatformByName(name or self.scene.execution.platform)
 
     def attach(self, simulation):
         """Make a Simulation built from this model's System run the coupling (idempotent)."""

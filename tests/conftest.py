@@ -1,20 +1,22 @@
 import pytest
 from openmm import unit
 
-from openmm_mpc import (LennardJones, MBSThermostat, PeriodicBox, PositionIdentity, RunSettings, Scene, SlabGeometry,
-                        SRDCollision, StatePoint)
+from openmm_mpc import (ExecutionSettings, LennardJones, MBSThermostat, PeriodicBox, PositionIdentity, RunSettings,
+                        Scene, SlabGeometry, SRDCollision, StatePoint)
 
 
 def make_scene(box=(4.9, 2.1, 2.1), atomistic_width=0.7, buffer_width=0.9, thermostat=True, identity=None,
-               platform="CPU", seed=11, **run):
-    """A small argon-like scene (default: 7 × 3 × 3 cells of 0.7 nm, ~630 particles)."""
+               platform="CPU", seed=11, **settings):
+    """A small argon-like scene (default: 7 × 3 × 3 cells of 0.7 nm, ~630 particles); ``settings``
+    are run or execution settings by name (as in ``Scene.replace``)."""
     lj = LennardJones.argon()
     temperature = 150.0
-    return Scene(lennard_jones=lj, state=StatePoint(temperature, 0.8 / lj.sigma**3), box=PeriodicBox(*box),
-                 geometry=SlabGeometry(atomistic_width, buffer_width),
-                 collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature) if thermostat else None),
-                 identity=identity or PositionIdentity(),
-                 run=RunSettings(platform=platform, seed=seed, backend="reference", **run))
+    scene = Scene(lennard_jones=lj, state=StatePoint(temperature, 0.8 / lj.sigma**3), box=PeriodicBox(*box),
+                  geometry=SlabGeometry(atomistic_width, buffer_width),
+                  collision=SRDCollision(0.7, 30, 126.5 * unit.degree, MBSThermostat(temperature) if thermostat else None),
+                  identity=identity or PositionIdentity(),
+                  run=RunSettings(seed=seed), execution=ExecutionSettings(platform=platform, backend="reference"))
+    return scene.replace(**settings) if settings else scene
 
 
 @pytest.fixture

@@ -229,11 +229,10 @@ def test_thermostat_passes_are_validated_with_named_errors():
     with pytest.raises(ValueError, match="thermostat.passes_between_collisions: must be below the collision interval"):
         SRDCollision(0.7, 3, 2.0, MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=3))
     rule = SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0, buffer_cells=True, passes_between_collisions=2))
-    assert SRDCollision.from_dict(rule.to_dict(), 150.0) == rule
-    assert rule.to_dict()["thermostat_passes_between_collisions"] == 2
+    assert SRDCollision.from_dict(rule.to_dict()) == rule
+    assert rule.to_dict()["thermostat"]["passes_between_collisions"] == 2
     assert [s for s in range(61) if rule.is_thermostat_pass(s)] == [10, 20, 40, 50]
-    with pytest.raises(ValueError, match="thermostat_passes_between_collisions: needs thermostat = true"):
-        SRDCollision.from_dict({**rule.to_dict(), "thermostat": False}, 150.0)
+    # A pass is asked of a collision whose thermostat has no passes: refused (nothing is due).
     with pytest.raises(ValueError, match="thermostat_pass"):
         collide(np.zeros((2, 3)), np.zeros((2, 3)), np.ones(2), BOX, SRDCollision(0.7, 30, 2.0, MBSThermostat(150.0)),
                 1, 1, weights=np.zeros(2), kT=KT, thermostat_pass=True)
@@ -247,7 +246,7 @@ def test_replace_copies_and_validates():
     assert rule.thermostat.passes_between_collisions == 0  # the original is unchanged
     with pytest.raises(ValueError, match="passes_between_collisions: must be below"):
         changed.replace(collision_interval=2)
-    with pytest.raises(TypeError, match="unknown arguments"):
+    with pytest.raises(TypeError, match="unknown fields"):
         rule.replace(angle=1.0)
-    with pytest.raises(TypeError, match="unknown arguments"):
+    with pytest.raises(TypeError, match="unknown fields"):
         rule.thermostat.replace(T=1.0)

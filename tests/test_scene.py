@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from openmm import unit
 
-from openmm_mpc import (ConstantIdentity, LennardJones, MBSThermostat, PeriodicBox, RandomWalkIdentity, RunSettings,
-                        Scene, SlabGeometry, SRDCollision, StatePoint)
+from openmm_mpc import (ConstantIdentity, ExecutionSettings, LennardJones, MBSThermostat, PeriodicBox,
+                        RandomWalkIdentity, RunSettings, Scene, SlabGeometry, SRDCollision, StatePoint)
 from conftest import make_scene
 
 
@@ -28,16 +28,19 @@ from conftest import make_scene
     (lambda: SRDCollision(0.7, 30, 0.0), "rotation_angle"),
     (lambda: SRDCollision(0.7, 30, 190 * unit.degree), "rotation_angle"),
     (lambda: SRDCollision(0.7, 30, 130.0), "rotation_angle"),  # 130 rad: a likely slip for degrees
-    (lambda: MBSThermostat(0.0), "thermostat temperature"),
+    (lambda: MBSThermostat(0.0), "^temperature:"),
     (lambda: ConstantIdentity(1.5), "weight"),
     (lambda: ConstantIdentity(-0.1), "weight"),
     (lambda: RandomWalkIdentity(0.0), "step_size"),
     (lambda: RandomWalkIdentity(0.1, update_interval=0), "update_interval"),
     (lambda: SlabGeometry(-1.0, 1.0), "atomistic_width"),
     (lambda: SlabGeometry(1.0, -1.0), "buffer_width"),
-    (lambda: PeriodicBox(4.9, 0.0, 2.1), "box y"),
-    (lambda: RunSettings(platform="GPU"), "platform"),
-    (lambda: RunSettings(backend="fast"), "backend"),
+    (lambda: PeriodicBox(4.9, 0.0, 2.1), "^y:"),
+    (lambda: ExecutionSettings(platform="GPU"), "^platform:"),
+    (lambda: ExecutionSettings(backend="fast"), "^backend:"),
+    (lambda: ExecutionSettings(threads=0), "^threads:"),
+    (lambda: ExecutionSettings(neighbor_list_skin=-0.1), "^neighbor_list_skin:"),
+    (lambda: RunSettings(seed=2**64), "^seed:"),
     (lambda: RunSettings(seed=-1), "seed"),
     (lambda: RunSettings(weight_refresh_interval=0), "weight_refresh_interval"),
     (lambda: make_scene(box=(4.9, 1.4, 1.4)), "cutoff"),
@@ -69,7 +72,7 @@ def test_unknown_identity_mode_and_geometry_in_toml(tmp_path):
     with pytest.raises(ValueError, match="geometry.kind"):
         Scene.from_dict(data)
     data = Scene.default().to_dict()
-    data["run"]["platform"] = "TPU"
+    data["execution"]["platform"] = "TPU"
     with pytest.raises(ValueError, match="platform"):
         Scene.from_dict(data)
 
@@ -118,7 +121,7 @@ def test_atomistic_cell_thermostat_survives_toml(tmp_path):
                                                            MBSThermostat(150.0, buffer_cells=True, atomistic_cells=True)))
     path = tmp_path / "scene.toml"
     scene.to_toml(str(path))
-    assert "thermostat_atomistic_cells = true" in path.read_text()
+    assert "[collision.thermostat]" in path.read_text() and "atomistic_cells = true" in path.read_text()
     assert Scene.from_toml(str(path)).collision.thermostat.atomistic_cells
     with pytest.raises(TypeError, match="atomistic_cells"):
         MBSThermostat(150.0, atomistic_cells=1)
@@ -132,3 +135,35 @@ def test_the_shipped_table_refuses_a_scene_it_was_not_iterated_for():
     with pytest.raises(ValueError, match="buffer_force_table: the shipped table.*geometry"):
         scene.replace(geometry=SlabGeometry(2.8, 1.4))
     assert scene.replace(geometry=SlabGeometry(2.8, 1.4), buffer_force_table=None).buffer_force_table is None
+
+
+def test_a_scene_file_of_the_old_format_is_refused_naming_each_renamed_key():
+    """tests/data/scene_v0_default.toml is Scene.default().to_toml() of the format before [collision] and
+    [execution]: it is refused (not guessed at), and the message names every old name and its new one."""
+    import os
+
+    old = os.path.join(os.path.dirname(__file__), "data", "scene_v0_default.toml")
+    with pytest.raises(ValueError) as error:
+        Scene.from_toml(old)
+    message = str(error.value)
+    assert message.startswith("scene: ")
+    for old_name, new_name in (("mpc:", "[collision]"), ("collision_interval_steps", "collision_interval"),
+                               ("thermostat_temperature_K", "temperature_K"), ("run.platform", "execution.platform"),
+                               ("run.backend", "execution.backend"),
+                               ("run.neighbor_list_skin_nm", "execution.neighbor_list_skin_nm")):
+        assert old_name in message and new_name in message
+    # Renamed as the message says, the same file gives the default scene.
+    assert Scene.from_dict(Scene.default().to_dict()) == Scene.default()
+
+
+def test_execution_settings_are_a_section_of_their_own_and_replace_routes_by_name():
+    scene = Scene.default().replace(steps=100, seed=3, backend="reference", platform="Reference", threads=2)
+    assert (scene.run.steps, scene.run.seed) == (100, 3)
+    assert (scene.execution.backend, scene.execution.platform, scene.execution.threads) == ("reference", "Reference", 2)
+    data = scene.to_dict()
+    assert data["execution"] == {"platform": "Reference", "backend": "reference", "threads": 2,
+                                 "neighbor_list_skin_nm": 0.05}
+    assert "platform" not in data["run"] and "mpc" not in data
+    assert Scene.from_dict(data) == scene
+    with pytest.raises(TypeError, match="unknown"):
+        scene.replace(stepz=3)

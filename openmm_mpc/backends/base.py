@@ -20,7 +20,7 @@ class Backend(Protocol):
     Attributes
     ----------
     name : str
-        As in ``RunSettings.backend``: "reference" or "native".
+        As in ``ExecutionSettings.backend``: "reference" or "native".
     collides_in_driver : bool
         True when the collision (and the thermostat passes) are done between steps by the
         coupling driver in NumPy, not by a force in the Context.

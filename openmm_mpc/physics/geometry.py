@@ -1,13 +1,18 @@
 """Resolution geometry: where the fluid is atomistic (w = 1), hybrid (0 < w < 1) or MPC (w = 0)."""
 
 import numpy as np
-from openmm import unit
 
-from openmm_mpc._units import to_md
 from openmm_mpc.physics.switching import CosSquaredSwitching, switching_from_name
+from openmm_mpc.scene.spec import NANOMETER, Part, component, quantity, tagged_from_dict
 
 
-class SlabGeometry:
+def _switching(value, name):
+    if not callable(getattr(value, "weight", None)):
+        raise TypeError(f"{name}: must have a weight(depth) method")
+    return value
+
+
+class SlabGeometry(Part):
     """An atomistic slab normal to x, with a hybrid buffer on each side, in a periodic box.
 
     With s the minimum-image distance |x − center| along x:
@@ -15,31 +20,21 @@ class SlabGeometry:
     w = 0 beyond. ``atomistic_width = buffer_width = 0`` is a pure MPC box; a slab as wide as
     the box is a pure LJ box.
 
-    Parameters
-    ----------
-    center : Quantity or float
-        x of the slab's mid-plane, nm. Default None: the middle of the box (set by the scene).
-    atomistic_width : Quantity or float
-        Full width of the region with w = 1, nm (>= 0).
-    buffer_width : Quantity or float
-        Width of each hybrid layer, nm (>= 0).
-    switching : object with ``weight(depth)``
-        The switching function; default :class:`CosSquaredSwitching`.
+    Examples
+    --------
+    >>> geometry = SlabGeometry(2.1, 1.4).placed(11.2)
+    >>> float(geometry.switching_weight([5.6 + 1.05 + 0.7], 11.2)[0])  # half-way into the buffer
+    0.5
     """
 
-    kind = "slab"
+    tag = ("kind", "slab")
 
-    def __init__(self, atomistic_width, buffer_width, center=None, switching=None):
-        self.atomistic_width = to_md(atomistic_width, unit.nanometer, "atomistic_width")
-        self.buffer_width = to_md(buffer_width, unit.nanometer, "buffer_width")
-        self.center = None if center is None else to_md(center, unit.nanometer, "center")
-        if self.atomistic_width < 0:
-            raise ValueError(f"atomistic_width: must be >= 0 nm, got {self.atomistic_width}")
-        if self.buffer_width < 0:
-            raise ValueError(f"buffer_width: must be >= 0 nm, got {self.buffer_width}")
-        self.switching = CosSquaredSwitching() if switching is None else switching
-        if not callable(getattr(self.switching, "weight", None)):
-            raise TypeError("switching: must have a weight(depth) method")
+    atomistic_width: float = quantity(NANOMETER, low=0.0, doc="Full width of the region with w = 1")
+    buffer_width: float = quantity(NANOMETER, low=0.0, doc="Width of each hybrid layer")
+    center: float = quantity(NANOMETER, None, optional=True,
+                             doc="x of the slab's mid-plane; None: the middle of the box (set by the scene)")
+    switching: object = component(_switching, lambda value: value.name, switching_from_name, CosSquaredSwitching,
+                                  type_text="object with weight(depth)", doc="The switching function")
 
     @property
     def total_width(self):
@@ -48,8 +43,7 @@ class SlabGeometry:
 
     def placed(self, box_x):
         """A copy whose centre is fixed (the box middle where none was given)."""
-        center = 0.5 * box_x if self.center is None else self.center
-        return SlabGeometry(self.atomistic_width, self.buffer_width, center, self.switching)
+        return self.replace(center=0.5 * box_x if self.center is None else self.center)
 
     def distance_from_center(self, x, box_x):
         """Minimum-image |x − center| along x, nm."""
@@ -76,43 +70,7 @@ class SlabGeometry:
         return [((self.center + sign * half) % box_x, (self.center + sign * (half + self.buffer_width)) % box_x)
                 for sign in (-1.0, 1.0)]
 
-    def to_dict(self):
-        data = {"kind": self.kind, "atomistic_width_nm": self.atomistic_width, "buffer_width_nm": self.buffer_width,
-                "switching": self.switching.name}
-        if self.center is not None:
-            data["center_nm"] = self.center
-        return data
-
-    @classmethod
-    def from_dict(cls, data):
-        data = dict(data)
-        kind = data.pop("kind", cls.kind)
-        if kind != cls.kind:
-            raise ValueError(f"geometry.kind: unknown geometry {kind!r}; allowed: ['slab']")
-        switching = switching_from_name(data.pop("switching", "cos2"))
-        center = data.pop("center_nm", None)
-        try:
-            atomistic_width = data.pop("atomistic_width_nm")
-            buffer_width = data.pop("buffer_width_nm")
-        except KeyError as missing:
-            raise ValueError(f"geometry: missing key {missing}") from None
-        if data:
-            raise ValueError(f"geometry: unknown keys {sorted(data)}")
-        return cls(atomistic_width, buffer_width, center, switching)
-
-    def __eq__(self, other):
-        return isinstance(other, SlabGeometry) and self.to_dict() == other.to_dict()
-
-    def __repr__(self):
-        return (f"SlabGeometry(atomistic_width={self.atomistic_width} nm, buffer_width={self.buffer_width} nm, "
-                f"center={self.center}, switching={self.switching!r})")
-
-
-GEOMETRIES = {SlabGeometry.kind: SlabGeometry}
-
 
 def geometry_from_dict(data):
-    kind = data.get("kind", "slab")
-    if kind not in GEOMETRIES:
-        raise ValueError(f"geometry.kind: unknown geometry {kind!r}; allowed: {sorted(GEOMETRIES)}")
-    return GEOMETRIES[kind].from_dict(data)
+    """The geometry of a scene's ``[geometry]`` table (its ``kind`` picks the class)."""
+    return tagged_from_dict((SlabGeometry,), data, "geometry", "slab")

@@ -1,14 +1,12 @@
 """How each particle's identity w is set: by position, constant, or a random walk in [0, 1]."""
 
-import numbers
-
 import numpy as np
 
-from openmm_mpc._units import require_int
 from openmm_mpc.physics.philox import DOMAIN_IDENTITY_WALK, box_muller, uniforms
+from openmm_mpc.scene.spec import Part, integer, number, tagged_from_dict
 
 
-class PositionIdentity:
+class PositionIdentity(Part):
     """w = w(x) from the scene's geometry (the coupled LJ–MPC box).
 
     Each identity answers what the model needs to know about it, given the scene's placed
@@ -17,8 +15,8 @@ class PositionIdentity:
     (``weights_fixed``), whether there is a buffer (``has_buffer``), the initial w, and how w is
     renewed between steps (``weight_update_interval``, ``next_weights``).
 
-    Example
-    -------
+    Examples
+    --------
     >>> from openmm_mpc import PositionIdentity, SlabGeometry
     >>> identity = PositionIdentity()
     >>> identity.has_buffer(SlabGeometry(2.1, 1.4).placed(11.2))
@@ -26,6 +24,7 @@ class PositionIdentity:
     """
 
     mode = "position"
+    tag = ("mode", mode)
     #: w follows from the geometry (a force can evaluate it from positions), not per-particle values.
     per_particle = False
 
@@ -52,27 +51,22 @@ class PositionIdentity:
     def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
         return geometry.switching_weight(positions[:, 0], box_x)
 
-    def to_dict(self):
-        return {"mode": self.mode}
-
-    def __eq__(self, other):
-        return type(self) is type(other)
-
-    def __repr__(self):
-        return "PositionIdentity()"
 
 
-class ConstantIdentity:
+class ConstantIdentity(Part):
     """Every particle has the same fixed identity ``weight`` ∈ [0, 1] (the seed's hydrodynamics check).
 
-    Parameters
-    ----------
-    weight : float
-        The switching weight of every particle, dimensionless, in [0, 1].
+    Examples
+    --------
+    >>> ConstantIdentity(0.5).has_lj(None, 11.2), ConstantIdentity(0.5).has_mpc(None, 11.2)
+    (True, True)
     """
 
     mode = "constant"
+    tag = ("mode", mode)
     per_particle = True
+
+    weight: float = number(low=0.0, high=1.0, doc="The switching weight of every particle, dimensionless")
 
     def has_lj(self, geometry, box_x):
         return self.weight > 0
@@ -89,44 +83,30 @@ class ConstantIdentity:
     def weight_update_interval(self, run):
         return None
 
-    def __init__(self, weight):
-        if isinstance(weight, bool) or not isinstance(weight, numbers.Real):
-            raise TypeError(f"weight: expected a number in [0, 1], got {type(weight).__name__}")
-        if not 0.0 <= weight <= 1.0:
-            raise ValueError(f"weight: constant identity must be in [0, 1], got {weight}")
-        self.weight = float(weight)
-
     def initial_weights(self, positions, geometry, box_x, seed):
         return np.full(len(positions), self.weight)
 
-    def to_dict(self):
-        return {"mode": self.mode, "weight": self.weight}
 
-    def __eq__(self, other):
-        return isinstance(other, ConstantIdentity) and other.weight == self.weight
-
-    def __repr__(self):
-        return f"ConstantIdentity(weight={self.weight})"
-
-
-class RandomWalkIdentity:
+class RandomWalkIdentity(Part):
     """Each particle's w performs a Gaussian random walk in [0, 1] with reflecting ends.
 
     Every ``update_interval`` MD steps, w ← reflect(w + step_size · ξ), ξ a standard normal
     drawn from the counter (particle, update index) so a restart continues exactly.
 
-    Parameters
-    ----------
-    step_size : float
-        Standard deviation of one update of w, dimensionless, in (0, 1].
-    update_interval : int
-        MD steps between updates, >= 1. Default 1.
-    initial_weight : float or None
-        Starting w of every particle in [0, 1]; None (default) draws w uniformly in [0, 1].
+    Examples
+    --------
+    >>> RandomWalkIdentity(0.05, update_interval=10).weight_update_interval(None)
+    10
     """
 
     mode = "random_walk"
+    tag = ("mode", mode)
     per_particle = True
+
+    step_size: float = number(low=0.0, high=1.0, low_open=True, doc="Standard deviation of one update of w")
+    update_interval: int = integer(1, doc="MD steps between updates")
+    initial_weight: float = number(None, low=0.0, high=1.0, optional=True,
+                                   doc="Starting w of every particle; None draws w uniformly in [0, 1]")
 
     def has_lj(self, geometry, box_x):
         return True
@@ -146,20 +126,6 @@ class RandomWalkIdentity:
     def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
         return self.advance(weights, seed, update_index)
 
-    def __init__(self, step_size, update_interval=1, initial_weight=None):
-        if isinstance(step_size, bool) or not isinstance(step_size, numbers.Real):
-            raise TypeError(f"step_size: expected a number in (0, 1], got {type(step_size).__name__}")
-        if not 0.0 < step_size <= 1.0:
-            raise ValueError(f"step_size: random-walk step must be in (0, 1], got {step_size}")
-        update_interval = require_int(update_interval, "update_interval", what=" number of MD steps")
-        if initial_weight is not None:
-            if isinstance(initial_weight, bool) or not isinstance(initial_weight, numbers.Real) or not 0.0 <= initial_weight <= 1.0:
-                raise ValueError(f"initial_weight: must be in [0, 1] or None, got {initial_weight!r}")
-            initial_weight = float(initial_weight)
-        self.step_size = float(step_size)
-        self.update_interval = int(update_interval)
-        self.initial_weight = initial_weight
-
     def initial_weights(self, positions, geometry, box_x, seed):
         if self.initial_weight is not None:
             return np.full(len(positions), self.initial_weight)
@@ -173,29 +139,10 @@ class RandomWalkIdentity:
         folded = np.mod(walked, 2.0)
         return np.where(folded > 1.0, 2.0 - folded, folded)
 
-    def to_dict(self):
-        data = {"mode": self.mode, "step_size": self.step_size, "update_interval": self.update_interval}
-        if self.initial_weight is not None:
-            data["initial_weight"] = self.initial_weight
-        return data
 
-    def __eq__(self, other):
-        return isinstance(other, RandomWalkIdentity) and other.to_dict() == self.to_dict()
-
-    def __repr__(self):
-        return (f"RandomWalkIdentity(step_size={self.step_size}, update_interval={self.update_interval}, "
-                f"initial_weight={self.initial_weight})")
-
-
-IDENTITY_MODES = {cls.mode: cls for cls in (PositionIdentity, ConstantIdentity, RandomWalkIdentity)}
+IDENTITIES = (PositionIdentity, ConstantIdentity, RandomWalkIdentity)
 
 
 def identity_from_dict(data):
-    data = dict(data)
-    mode = data.pop("mode", "position")
-    if mode not in IDENTITY_MODES:
-        raise ValueError(f"identity.mode: unknown identity mode {mode!r}; allowed: {sorted(IDENTITY_MODES)}")
-    try:
-        return IDENTITY_MODES[mode](**data)
-    except TypeError as error:
-        raise ValueError(f"identity: bad keys for mode {mode!r}: {error}") from None
+    """The identity of a scene's ``[identity]`` table (its ``mode`` picks the class; default position)."""
+    return tagged_from_dict(IDENTITIES, data, "identity", "position")

@@ -13,6 +13,8 @@ Counter layout used throughout the package (all words uint32):
 independent draws for the same index, ``domain`` one of the ``DOMAIN_*`` constants.
 """
 
+import numbers
+
 import numpy as np
 
 _M0 = np.uint64(0xD2511F53)
@@ -65,11 +67,16 @@ def philox4x32_10(counter, key):
     return c0, c1, c2, c3
 
 
+def require_seed(seed, name="seed"):
+    """``seed`` as an int if it is an integer in [0, 2**64) (Philox's key), else ValueError naming ``name``."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= seed < 2**64:
+        raise ValueError(f"{name}: must be an integer in [0, 2**64), got {seed!r}")
+    return int(seed)
+
+
 def seed_key(seed):
     """Split a non-negative 64-bit seed into Philox's two key words."""
-    seed = int(seed)
-    if not 0 <= seed < 2**64:
-        raise ValueError(f"seed: must be an integer in [0, 2**64), got {seed}")
+    seed = require_seed(seed)
     return seed & 0xFFFFFFFF, seed >> 32
 
 

@@ -21,6 +21,9 @@ class CosSquaredSwitching:
     def __eq__(self, other):
         return type(self) is type(other)
 
+    def __hash__(self):
+        return hash(type(self))
+
     def __repr__(self):
         return "CosSquaredSwitching()"
 

@@ -10,6 +10,7 @@ import numpy as np
 from openmm import unit
 
 from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md
+from openmm_mpc.physics.collision import rotation_angle_to_md
 
 
 @dataclasses.dataclass(frozen=True)
@@ -65,7 +66,7 @@ def srd_transport(cell_size, collision_time, rotation_angle, particles_per_cell,
     collision_time : Quantity or float
         Δt between collisions, ps.
     rotation_angle : Quantity or float
-        α; a bare number is radians.
+        α in (0°, 180°]; a bare number is radians.
     particles_per_cell : float
         Mean number M of particles per cell (> 1).
     mass : Quantity or float
@@ -77,9 +78,7 @@ def srd_transport(cell_size, collision_time, rotation_angle, particles_per_cell,
     """
     a = require_positive(to_md(cell_size, unit.nanometer, "cell_size"), "cell_size", " nm")
     dt = require_positive(to_md(collision_time, unit.picosecond, "collision_time"), "collision_time", " ps")
-    alpha = to_md(rotation_angle, unit.radian, "rotation_angle")
-    if not 0.0 < alpha <= np.pi * (1 + 1e-12):
-        raise ValueError(f"rotation_angle: must be in (0°, 180°], got {np.degrees(alpha):.6g}°")
+    alpha = rotation_angle_to_md(rotation_angle)
     m = require_positive(to_md(mass, unit.amu, "mass"), "mass", " amu")
     kT = BOLTZMANN * require_positive(to_md(temperature, unit.kelvin, "temperature"), "temperature", " K")
     M = float(particles_per_cell)

@@ -8,6 +8,7 @@ from openmm import unit
 from scipy.optimize import minimize_scalar
 
 from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md, viscosity_to_md
+from openmm_mpc.physics.collision import whole_cells
 from openmm_mpc.transport.analytic import srd_coefficient_arrays, srd_transport
 
 #: The seed's targets.
@@ -60,7 +61,7 @@ def cell_sizes_dividing(box_lengths, smallest, largest):
     shortest = min(box_lengths)
     for count in range(max(1, math.floor(shortest / largest)), math.ceil(shortest / smallest) + 1):
         a = shortest / count
-        if smallest <= a <= largest and all(abs(length / a - round(length / a)) < 1e-9 * length / a for length in box_lengths):
+        if smallest <= a <= largest and all(whole_cells(length, a) is not None for length in box_lengths):
             sizes.append(a)
     return sizes
 

@@ -43,7 +43,7 @@ class NativeBackend:
         return NativeWeightSink(force) if scene.identity.per_particle and not scene.weights_fixed else None
 
     def lj_force(self, scene, weights):
-        force = weighted_lj_force(scene.lennard_jones, scene.run.neighbor_list_skin,
+        force = weighted_lj_force(scene.lennard_jones, scene.execution.neighbor_list_skin,
                                   **self._weight_source(scene, weights))
         return force, self._sink(scene, force)
 

@@ -83,8 +83,8 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
     a = collision.cell_size
     thermostat = collision.thermostat
     if thermostat_pass:
-        if thermostat is None or not (thermostat.buffer_cells or thermostat.atomistic_cells):
-            raise ValueError("thermostat_pass: needs a thermostat with buffer_cells or atomistic_cells")
+        if thermostat is None or not thermostat.passes_between_collisions:
+            raise ValueError("thermostat_pass: the collision's thermostat has no passes between collisions")
         shift = uniforms(seed, GLOBAL_INDEX, collision_index, 0, DOMAIN_THERMOSTAT_PASS)[:3] * a
     else:
         shift = grid_shift(seed, collision_index, a)
