@@ -123,10 +123,17 @@ class CoupledModel:
             simulation.reporters.insert(0, self.driver)
         return simulation
 
+    def properties(self, platform):
+        """Platform properties from the execution settings: the CPU platform's Threads where set."""
+        threads = self.scene.execution.threads
+        return {"Threads": str(threads)} if threads is not None and platform.getName() == "CPU" else {}
+
     def create_simulation(self, platform=None, properties=None, integrator=None):
-        """A plain openmm.app.Simulation with positions, velocities and the coupling driver set."""
-        simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(),
-                                    self.platform(platform), properties or {})
+        """A plain openmm.app.Simulation with positions, velocities and the coupling driver set;
+        ``properties`` default to :meth:`properties` of the platform."""
+        platform = self.platform(platform)
+        simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(), platform,
+                                    self.properties(platform) if properties is None else properties)
         simulation.context.setPositions(self.positions)
         simulation.context.setVelocities(self.velocities)
         return self.attach(simulation)
