@@ -23,7 +23,7 @@ class SlabGeometry(Part):
     Examples
     --------
     >>> geometry = SlabGeometry(2.1, 1.4).placed(11.2)
-    >>> float(geometry.switching_weight([5.6 + 1.05 + 0.7], 11.2)[0])  # half-way into the buffer
+    >>> round(float(geometry.switching_weight([5.6 + 1.05 + 0.7], 11.2)[0]), 12)  # half-way into the buffer
     0.5
     """
 
