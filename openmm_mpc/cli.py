@@ -29,8 +29,8 @@ def _parser():
                      help="run without a buffer-force table (the default's or the config's), to see what it fixes")
     run.add_argument("--steps", type=int, help="MD steps (default: the scene's run.steps)")
     run.add_argument("--out", default="runs/default", help="output directory (default: runs/default)")
-    run.add_argument("--backend", choices=BACKENDS, help="force backend (default: the scene's run.backend)")
-    run.add_argument("--platform", choices=PLATFORMS, help="OpenMM platform (default: the scene's run.platform)")
+    run.add_argument("--backend", choices=BACKENDS, help="force backend (default: the scene's execution.backend)")
+    run.add_argument("--platform", choices=PLATFORMS, help="OpenMM platform (default: the scene's execution.platform)")
     run.add_argument("--seed", type=int, help="random seed (default: the scene's run.seed)")
     run.add_argument("--report-interval", type=int, help="steps between frames and profile samples")
     run.add_argument("--threads", type=int, help="CPU platform threads (default: OpenMM's choice)")
@@ -106,9 +106,8 @@ def run(args):
     if args.no_buffer_force:
         scene = scene.replace(buffer_force_table=None)
     scene = _with_overrides(scene, steps=args.steps, seed=args.seed, backend=args.backend, platform=args.platform,
-                            report_interval=args.report_interval)
-    return run_scene(scene, args.out, threads=args.threads, checkpoint_every=args.checkpoint_every,
-                     resume=bool(args.resume))
+                            report_interval=args.report_interval, threads=args.threads)
+    return run_scene(scene, args.out, checkpoint_every=args.checkpoint_every, resume=bool(args.resume))
 
 
 def match(args):

@@ -57,7 +57,7 @@ def profile_start_step(steps):
     return steps // 5  # the first fifth: the starting lattice melts and the buffers fill
 
 
-def run_scene(scene, out, threads=None, checkpoint_every=None, resume=False):
+def run_scene(scene, out, checkpoint_every=None, resume=False):
     """Run ``scene`` to ``scene.run.steps`` steps in total and write its outputs into ``out``.
 
     Parameters
@@ -67,8 +67,6 @@ def run_scene(scene, out, threads=None, checkpoint_every=None, resume=False):
         between trajectory frames and profile samples.
     out : str
         Output directory (created if missing).
-    threads : int or None
-        CPU platform threads; None (default): OpenMM's choice. Ignored on other platforms.
     checkpoint_every : int or None
         Write a checkpoint into ``out`` at every multiple of this many steps; None or 0
         (default): none.
@@ -95,8 +93,7 @@ def run_scene(scene, out, threads=None, checkpoint_every=None, resume=False):
     os.makedirs(out, exist_ok=True)
     scene.to_toml(os.path.join(out, SCENE_FILE))
     model = build_model(scene)
-    properties = {"Threads": str(threads)} if threads and scene.run.platform == "CPU" else {}
-    simulation = model.create_simulation(properties=properties)
+    simulation = model.create_simulation()  # the CPU threads come from scene.execution
 
     steps = scene.run.steps
     interval = scene.run.report_interval
