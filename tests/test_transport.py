@@ -12,26 +12,63 @@ from openmm_mpc.transport.estimators import (einstein_diffusion, green_kubo_diff
 N_ARGON = 0.8 / 0.34**3
 
 
+def textbook_srd(a, dt, alpha, M, m, kT, fluctuations=True):
+    """Gompper, Ihle, Kroll, Winkler, Adv. Polym. Sci. 221 (2009), Table 1 (3D, random axis), written
+    out here independently of openmm_mpc.transport.analytic: D, ν_kin, ν_col and η = (M m/a³) ν."""
+    effective = M - 1 + np.exp(-M) if fluctuations else M - 1
+    D = kT * dt / (2 * m) * (3 * M / (effective * (1 - np.cos(alpha))) - 1)
+    nu_kin = kT * dt / (2 * m) * (5 * M / (effective * (2 - np.cos(alpha) - np.cos(2 * alpha))) - 1)
+    nu_col = a**2 / (18 * dt) * (1 - np.cos(alpha)) * effective / M
+    return D, nu_kin, nu_col, M * m / a**3 * (nu_kin + nu_col)
+
+
 def test_srd_values_of_physics_notes():
-    """physics.md §2: M = 7, a ≈ 0.70 nm, Δt ≈ 0.30 ps, α ≈ 126.5° meet D = 0.0056 nm²/ps, η = 104.8 amu/(nm ps)."""
+    """physics.md §2: with M = 7 (a ≈ 0.70 nm) a collision time Δt ≈ 0.30 ps and α ≈ 126.5° meet
+    D = 0.0056 nm²/ps and η = 1.74e-4 Pa s. Solved here for (Δt, α) from the textbook formulas, not
+    taken from the matcher: the solution must be the notes' (Δt to their two digits, α to ±0.5°), and
+    srd_transport at it must give the targets to the solver's precision (1e-9)."""
+    from scipy.optimize import fsolve
+
     a = (7 / N_ARGON) ** (1 / 3)
-    result = srd_transport(a * unit.nanometer, 0.30039 * unit.picosecond, 126.5 * unit.degree, 7, 39.948, 150)
-    assert result.diffusion == pytest.approx(0.0056, rel=2e-3)
-    assert result.shear_viscosity == pytest.approx(104.8, rel=2e-3)
-    assert result.shear_viscosity_pascal_second == pytest.approx(1.74e-4, rel=2e-3)
-    assert result.schmidt_number == pytest.approx(result.kinematic_viscosity / result.diffusion)
-    assert result.mean_free_path == pytest.approx(0.30039 * np.sqrt(BOLTZMANN * 150 / 39.948))
+    kT, m = BOLTZMANN * 150, 39.948
+    eta_target = 1.74e-4 / PASCAL_SECOND_PER_MD_VISCOSITY  # 104.8 amu/(nm ps)
+    residual = lambda p: [textbook_srd(a, p[0], p[1], 7, m, kT)[0] / 0.0056 - 1,
+                          textbook_srd(a, p[0], p[1], 7, m, kT)[3] / eta_target - 1]
+    (dt, alpha), info, converged, _ = fsolve(residual, [0.25, np.radians(110)], full_output=True, xtol=1e-13)
+    assert converged == 1 and np.max(np.abs(info["fvec"])) < 1e-11
+    assert dt == pytest.approx(0.30, abs=0.005) and np.degrees(alpha) == pytest.approx(126.5, abs=0.5)
+    result = srd_transport(a * unit.nanometer, dt * unit.picosecond, alpha * unit.radian, 7, 39.948, 150)
+    assert result.diffusion == pytest.approx(0.0056, rel=1e-9)
+    assert result.shear_viscosity == pytest.approx(eta_target, rel=1e-9)
+    assert result.shear_viscosity_pascal_second == pytest.approx(1.74e-4, rel=1e-9)
+    assert result.schmidt_number == pytest.approx(result.kinematic_viscosity / result.diffusion, rel=1e-12)
+    assert result.mean_free_path == pytest.approx(dt * np.sqrt(kT / m), rel=1e-12)
 
 
 def test_srd_closed_forms_by_hand():
-    """α = 90°, no fluctuations, reduced units (a = m = k_B T = 1 via T = 1/k_B): by hand,
-    D = Δt/2 (3M/(M−1) − 1), ν_kin = Δt/2 (5M/(3(M−1)) − 1) (2 − cos α − cos 2α = 3), ν_col = (M−1)/(18 M Δt)."""
+    """α = 130°, where a sign error in cos α or cos 2α shows (at 90° cos α = 0 and cos 2α = −1 hide
+    both). Reduced units (a = m = k_B T = 1 via T = 1/k_B), M = 10, Δt = 0.1, no fluctuations. By hand:
+    cos 130° = −sin 40° = −0.6427876097, cos 260° = −cos 80° = −0.1736481777, so 1 − cos α = 1.6427876097,
+    2 − cos α − cos 2α = 2.8164357874, and
+    D = Δt/2 (3M/((M−1)(1 − cos α)) − 1) = 0.05 (30/14.7850884873 − 1) = 0.0514534...,
+    ν_kin = Δt/2 (5M/((M−1)(2 − cos α − cos 2α)) − 1) = 0.05 (50/25.3479220866 − 1),
+    ν_col = a²/(18 Δt) (1 − cos α)(M−1)/M = 1.6427876097 · 0.9 / 1.8.
+    The literals carry 10 digits: 1e-9 relative covers them (the D bracket amplifies by ~2)."""
     M, dt = 10.0, 0.1
-    result = srd_transport(1.0, dt, np.pi / 2, M, 1.0, 1.0 / BOLTZMANN, fluctuations=False)
-    assert result.diffusion == pytest.approx(0.05 * (30 / 9 - 1), rel=1e-12)
-    assert result.kinematic_viscosity_kinetic == pytest.approx(0.05 * (50 / 27 - 1), rel=1e-12)
-    assert result.kinematic_viscosity_collisional == pytest.approx(9 / (18 * 10 * 0.1), rel=1e-12)
+    one_minus_cos, two_minus_cos_cos2 = 1 + 0.6427876097, 2 + 0.6427876097 + 0.1736481777
+    result = srd_transport(1.0, dt, 130 * unit.degree, M, 1.0, 1.0 / BOLTZMANN, fluctuations=False)
+    assert result.diffusion == pytest.approx(0.05 * (30 / (9 * one_minus_cos) - 1), rel=1e-9)
+    assert result.kinematic_viscosity_kinetic == pytest.approx(0.05 * (50 / (9 * two_minus_cos_cos2) - 1), rel=1e-9)
+    assert result.kinematic_viscosity_collisional == pytest.approx(one_minus_cos * 0.9 / 1.8, rel=1e-9)
     assert result.shear_viscosity == pytest.approx(M * result.kinematic_viscosity, rel=1e-12)
+    # With the fluctuation terms (M − 1 → M − 1 + e^−M), M = 3: e^−3 = 0.0497870684.
+    fluctuating = srd_transport(1.0, dt, 130 * unit.degree, 3.0, 1.0, 1.0 / BOLTZMANN)
+    effective = 2.0497870684
+    assert fluctuating.diffusion == pytest.approx(0.05 * (9 / (effective * one_minus_cos) - 1), rel=1e-9)
+    assert fluctuating.kinematic_viscosity_kinetic == pytest.approx(
+        0.05 * (15 / (effective * two_minus_cos_cos2) - 1), rel=1e-9)
+    assert fluctuating.kinematic_viscosity_collisional == pytest.approx(
+        one_minus_cos * effective / 3 / 1.8, rel=1e-9)
 
 
 def test_fluctuation_terms_vanish_for_large_m():
@@ -265,16 +302,27 @@ def test_periodic_forcing_viscosity_where_the_formula_holds():
 
 
 def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(tmp_path, capsys):
-    """``transport --fluid mpc`` adds the periodic-forcing η (a short run: the number is checked by
-    test_periodic_forcing_viscosity_where_the_formula_holds; here that it is reported in both units)."""
+    """``transport --fluid mpc`` adds the periodic-forcing η of the default scene's MPC fluid, in both
+    units, prints the JSON it writes, and returns 0.
+
+    Tolerance of ν: 4,000 collisions gave 0.1260 ± 0.0011 = 0.978 of the formula's 0.1288
+    (docs/validation.md §1c). Here 300 collisions: the flow mode U cos(kz) (k = 2π/7 nm) has thermal
+    noise √(2 k_B T/(m N)) = 0.0030 nm/ps per snapshot (N = 6981) and relaxes in 1/(ν k²) = 9.9 ps, so
+    the mean over 90 ps has an error of 0.0030 √(2 · 9.9/90) = 0.0014 nm/ps, 7.8% of U ≈ 0.018 nm/ps
+    (flow fraction 0.1), and ν ∝ 1/U to within AΔt/U ≈ 3%. Allowed: the 3% offset plus 3 × 7.8%."""
     import json
 
     from openmm_mpc.cli import main
 
     out = tmp_path / "transport.json"
     assert main(["transport", "--fluid", "mpc", "--frames", "60", "--frame-interval", "30", "--equilibration", "30",
-                 "--forcing-collisions", "100", "--blocks", "2", "--out", str(out)]) is not None
-    forced = json.loads(out.read_text())["periodic_forcing"]
-    assert forced["collisions"] == 100 and forced["n_particles"] == 6981
-    assert forced["eta_Pa_s"] == pytest.approx(forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY)
-    assert 0.05 < forced["nu_nm2_per_ps"] < 0.5  # the formula gives 0.129: an order-of-magnitude sanity bound
+                 "--forcing-collisions", "300", "--blocks", "2", "--out", str(out)]) == 0
+    written = json.loads(out.read_text())
+    assert json.loads(capsys.readouterr().out) == written
+    forced = written["periodic_forcing"]
+    assert forced["collisions"] == 300 and forced["n_particles"] == 6981
+    assert forced["eta_Pa_s"] == pytest.approx(forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY,
+                                               rel=1e-12)
+    analytic = srd_transport(0.7, 0.3, 126.5 * unit.degree, 6981 / 7.0**3 * 0.7**3, 39.948, 150)
+    assert analytic.kinematic_viscosity == pytest.approx(0.1288, rel=1e-3)
+    assert abs(forced["nu_nm2_per_ps"] / analytic.kinematic_viscosity - 1) < 0.03 + 3 * 0.078
