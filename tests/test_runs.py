@@ -134,14 +134,25 @@ def test_profile_reporter_counts_every_particle():
     scene = make_scene()
     model = build_model(scene)
     simulation = model.create_simulation()
-    reporter = ProfileReporter(model, 10)
+    # Every 7 steps: samples at 7, ..., 35, none at the collision step 30 (there the reporter gets the
+    # state from before the driver's collision, the context the state after it).
+    reporter = ProfileReporter(model, 7)
     simulation.reporters.append(reporter)
-    simulation.step(50)
+    temperatures = []
+    for _ in range(5):
+        simulation.step(7)
+        velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(VELOCITY)
+        temperatures.append(kinetic_temperature(velocities, model.masses))
     profiles = reporter.profiles()
     assert reporter.n_samples == 5
     total = np.sum(profiles["number_density_nm3"]) * reporter.bin_volume
     assert total == pytest.approx(scene.n_particles, rel=1e-12)
-    assert np.all(np.isfinite(profiles["temperature_K"]))
+    # Every bin holds particles (≈ 30 per bin and sample), and the bins' temperatures, weighted by their
+    # particle counts, give back the kinetic temperature Σ m v²/(3 N k_B) of the whole box averaged over
+    # the same five states (the same sums regrouped: rounding only, 1e-12).
+    counts = profiles["number_density_nm3"] * reporter.bin_volume * reporter.n_samples
+    assert np.all(counts > 0)
+    assert np.sum(profiles["temperature_K"] * counts) / counts.sum() == pytest.approx(np.mean(temperatures), rel=1e-12)
 
 
 def test_profile_reporter_block_errors_are_the_spread_of_block_means():
@@ -182,8 +193,24 @@ def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
     assert summary["steps"] == 200 and summary["simulated_time_ps"] == pytest.approx(2.0)
     assert set(summary["density_profile"]) >= {"x_nm", "number_density_nm3"}
     assert set(summary["temperature_profile"]) >= {"x_nm", "temperature_K"}
-    assert np.isfinite(summary["potential_energy_kJ_per_mol"]) and np.isfinite(summary["kinetic_energy_kJ_per_mol"])
     assert summary["momentum_drift"] < 1e-6
+    # The profiles are means over the samples from step 40 on (9 of them): they hold every particle,
+    # and the reported deviation is the largest one of that profile.
+    density = np.array(summary["density_profile"]["number_density_nm3"])
+    bin_volume = 11.2 / density.size * 3.5 * 3.5
+    assert summary["profile_samples"] == 9 and np.sum(density) * bin_volume == pytest.approx(2793, rel=1e-12)
+    assert summary["max_density_deviation"] == pytest.approx(np.max(np.abs(density / (0.8 / 0.34**3) - 1)), rel=1e-12)
+    # The energies are the final state's, and its kinetic temperature is 150 K to within 10%: six
+    # collisions of the MBS thermostat hold the MPC region (56% of the particles) at 150 K, and the
+    # rest (lattice melt, buffer heating) moves it by a few per cent in 2 ps (measured: 156 K); the
+    # equipartition noise of 2,793 particles is 1.5%. A kinetic energy in wrong units or off by 2 fails.
+    state = openmm.XmlSerializer.deserialize((out / "final_state.xml").read_text())
+    assert summary["kinetic_energy_kJ_per_mol"] == state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
+    assert summary["potential_energy_kJ_per_mol"] == state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
+    temperature = summary["kinetic_energy_kJ_per_mol"] / (1.5 * summary["n_particles"] * BOLTZMANN)
+    assert temperature == pytest.approx(150.0, rel=0.1)
+    # A dense LJ liquid is bound (≈ −5 ε per particle at ρ* = 0.8): the weighted LJ energy is negative.
+    assert summary["potential_energy_kJ_per_mol"] < 0
     for name in ("profiles.png", "scene.toml", "final_state.xml", "trajectory.h5"):
         assert (out / name).stat().st_size > 0, name
     trajectory = mdtraj.load(str(out / "trajectory.h5"))
@@ -191,7 +218,6 @@ def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
     with mdtraj.formats.HDF5TrajectoryFile(str(out / "trajectory.h5")) as handle:
         frames = handle.read()
     assert frames.velocities.shape == (10, summary["n_particles"], 3) and np.all(np.isfinite(frames.velocities))
-    state = openmm.XmlSerializer.deserialize((out / "final_state.xml").read_text())
     assert state.getVelocities(asNumpy=True).shape == (summary["n_particles"], 3)
 
 
