@@ -19,6 +19,27 @@ SEED = 2**40 + 987654321
 GEOMETRY = SlabGeometry(2.1, 1.4, center=4.0)  # buffers wrap nowhere; MPC region on both sides
 
 
+#: Where the thermostat rescales, the native kernel and NumPy agree to a few ulps, not bit for bit: the
+#: Gamma draw (log, sqrt in Marsaglia–Tsang) and the scale √(K_target/K) go through the C++ and NumPy
+#: math libraries, each within an ulp or two, and v = v_cm + s·(v − v_cm) adds ~2 more roundings of
+#: |v|. Measured: at most 1.1e-16 = 0.5 ε of max|v|. Allowed: 8 ε of max|v|. Without a thermostat
+#: (rotation only: +, ×, cos, sin of the same uniforms in the same order) they are bit for bit equal.
+ULPS = 8 * np.finfo(float).eps
+
+
+def assert_collision_equal(got, expected, thermostat):
+    if thermostat:
+        assert np.max(np.abs(got - expected)) <= ULPS * np.max(np.abs(expected))
+    else:
+        np.testing.assert_array_equal(got, expected)
+
+
+def in_context_tolerance(x, v, dt=0.002):
+    """Verlet in a Context returns v = (x_new − x)/Δt, which rounds by ~ε max|x|/Δt (≈ 1e-12 nm/ps here),
+    on top of the collision's own ULPS · max|v|: allowed 8 ε max|x|/Δt + ULPS max|v|."""
+    return 8 * np.finfo(float).eps * np.max(np.abs(x)) / dt + ULPS * np.max(np.abs(v))
+
+
 def per_particle_weights(n, seed=3):
     rng = np.random.default_rng(seed)
     weights = rng.uniform(0, 1, n)
@@ -48,7 +69,7 @@ def test_matches_numpy_collision(mode, thermostat):
         assert ref_stats.collided_cells > 100
         assert stats == {"occupied_cells": ref_stats.occupied_cells, "candidate_cells": ref_stats.candidate_cells,
                          "collided_cells": ref_stats.collided_cells, "collided_particles": ref_stats.collided_particles}
-        assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(expected))
+        assert_collision_equal(got, expected, thermostat)
 
 
 @pytest.mark.parametrize("mode", ["geometry", "weights"])
@@ -107,13 +128,13 @@ def test_collisions_in_context_at_the_right_steps(platform, mode):
         if step_count > 0 and step_count % interval == 0:
             expected, ref_stats = collide(x_before, v_before, masses, BOX, srd, SEED, step_count // interval, kT=KT,
                                           **kw)
-            assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+            assert np.max(np.abs(v_after - expected)) <= in_context_tolerance(x_before, expected)
             last = force.getLastCollisionStats(context)
             assert last == [step_count // interval, ref_stats.occupied_cells, ref_stats.candidate_cells,
                             ref_stats.collided_cells, ref_stats.collided_particles]
         else:
             # no forces: Verlet keeps the velocities, up to its (x_new - x)/dt velocity rounding
-            assert np.max(np.abs(v_after - v_before)) <= 1e-10 * np.max(np.abs(v_before))
+            assert np.max(np.abs(v_after - v_before)) <= in_context_tolerance(x_before, v_before)
         v_prev = v_after
     assert not np.array_equal(v_prev, velocities)
 
@@ -139,7 +160,7 @@ def test_step_count_restart_continues_the_stream():
     integrator.step(1)
     _, v_after = state_arrays(context)
     expected, _ = collide(positions, velocities, masses, BOX, srd, SEED, 20, geometry=GEOMETRY)
-    assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+    assert np.max(np.abs(v_after - expected)) <= in_context_tolerance(positions, expected)
 
 
 def test_deserialized_force_collides_identically():
@@ -176,14 +197,29 @@ def test_checkpoint_restart_continues_exactly(platform):
 
 
 def test_works_with_langevin_middle():
+    """Under LangevinMiddleIntegrator the collision acts as under Verlet. With zero friction and no
+    forces the integrator leaves velocities alone (its noise is scaled by √(1 − e^0) = 0), so after
+    each step the velocities must be NumPy's collision of the state the step started from, at steps 1
+    and 2 (collisions 1 and 2), and unchanged at step 0. The integrator's v = Δx/Δt after the position
+    update rounds by ~ε max|x|/Δt ≈ 1e-12 nm/ps (|x| ≤ 9.8 nm, Δt = 0.002 ps): allowed 8 ε max|x|/Δt."""
     positions, velocities, masses = fluid(BOX, n_per_cell=5, seed=31)
-    force = native.collision_force(SRDCollision(0.7, 1, 130 * unit.degree), SEED, weights=np.zeros(len(masses)))
+    srd = SRDCollision(0.7, 1, 130 * unit.degree)
+    force = native.collision_force(srd, SEED, weights=np.zeros(len(masses)))
     system = make_system(masses, BOX, [force])
-    integrator = openmm.LangevinMiddleIntegrator(150.0, 0.1, 0.002)
+    integrator = openmm.LangevinMiddleIntegrator(150.0, 0.0, 0.002)
     context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("Reference"))
     context.setPositions(positions)
     context.setVelocities(velocities)
-    integrator.step(3)
+    for step_count in range(3):
+        x_before, v_before = state_arrays(context)
+        integrator.step(1)
+        _, v_after = state_arrays(context)
+        expected = (collide(x_before, v_before, masses, BOX, srd, SEED, step_count, weights=np.zeros(len(masses)))[0]
+                    if step_count else v_before)
+        rounding = 8 * np.finfo(float).eps * np.max(np.abs(x_before)) / 0.002
+        assert np.max(np.abs(v_after - expected)) <= rounding
+        if step_count:
+            assert np.max(np.abs(expected - v_before)) > 0.1  # the collision did change them
     assert force.getLastCollisionStats(context)[0] == 2
 
 
@@ -207,7 +243,7 @@ def test_thermostat_pass_matches_numpy_and_leaves_mpc_cells_alone(mode, flags):
     expected, ref_stats = collide(positions, velocities, masses, BOX, srd, SEED, step, kT=KT, thermostat_pass=True, **kw)
     force = native.collision_force(srd, SEED, **kw)
     got, stats = native.collide(force, positions, velocities, masses, BOX, step, thermostat_pass=True)
-    assert np.max(np.abs(got - expected)) <= 1e-10 * np.max(np.abs(expected))
+    assert_collision_equal(got, expected, thermostat=True)  # a pass is a thermostat rescale
     assert stats["candidate_cells"] == ref_stats.candidate_cells > 20 and stats["collided_cells"] == 0
     # The pass's own grid: P per cell from it, as the kernel computes it.
     from openmm_mpc.philox import DOMAIN_THERMOSTAT_PASS, GLOBAL_INDEX, uniforms
@@ -287,7 +323,7 @@ def test_thermostat_passes_in_context_at_the_right_steps(platform):
             assert native.as_native(force).isThermostatPassStep(step_count)
         else:
             expected = v_before
-        assert np.max(np.abs(v_after - expected)) <= 1e-10 * np.max(np.abs(expected))
+        assert np.max(np.abs(v_after - expected)) <= in_context_tolerance(x_before, expected)
     assert pass_steps == [2, 4, 9, 11, 16] and collision_steps == [7, 14]
     xml = openmm.XmlSerializer.serialize(force)
     assert 'thermostatPasses="2"' in xml

@@ -64,11 +64,28 @@ def test_native_and_reference_runs_agree(identity):
     assert np.abs(states[0][1] - states[1][1]).max() < 1e-7
 
 
-def test_native_default_scene_runs_without_a_driver(tmp_path):
-    model = build_model(make_scene().replace(backend="native"))
+def test_native_default_scene_runs_without_a_driver():
+    """No Python between steps, and yet the collision is the package's: at step 31 the MPCCollision
+    force performs collision 1 on the state after step 30, with the cell statistics that the NumPy
+    definition gives for that state, the scene's geometry (P = 1 − w(x_cm)) and seed."""
+    from openmm_mpc.reference.collision import collide
+
+    scene = make_scene(platform="Reference").replace(backend="native")
+    model = build_model(scene)
     assert model.driver is None  # w(x) and collisions are both computed inside the forces
     names = sorted(model.system.getForce(i).getName() for i in range(model.system.getNumForces()))
     assert names == ["BufferForce", "CMMotionRemover", "MPCCollision", "WeightedLennardJones"]
+    simulation = model.create_simulation()
+    simulation.step(30)
+    state = simulation.context.getState(getPositions=True, getVelocities=True)
+    x = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    v = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+    simulation.step(1)
+    _, expected = collide(x, v, model.masses, scene.box.lengths, scene.collision, scene.run.seed, 1,
+                          geometry=scene.geometry, kT=scene.kT)
+    assert expected.collided_cells > 20 and expected.candidate_cells < expected.occupied_cells  # LJ cells skip
+    assert list(model.collision_force.getLastCollisionStats(simulation.context)) == [
+        1, expected.occupied_cells, expected.candidate_cells, expected.collided_cells, expected.collided_particles]
 
 
 @pytest.mark.parametrize("passes", [0, 2])
@@ -111,7 +128,8 @@ def test_native_buffer_cell_thermostat_equals_numpy(per_position, atomistic_cell
                                        kT=0.00831446261815324 * 150.0)
     force = native.collision_force(rule, 5, geometry=geometry if per_position else None, weights=weights)
     got, stats = native.collide(force, positions, velocities, masses, box, 9)
-    assert np.abs(got - expected).max() <= 1e-10 * np.abs(expected).max()
+    # Thermostatted cells: a few ulps (see ULPS in test_native_collision.py; measured ≤ 0.5 ε max|v|).
+    assert np.abs(got - expected).max() <= 8 * np.finfo(float).eps * np.abs(expected).max()
     assert stats["candidate_cells"] == expected_stats.candidate_cells
     assert stats["collided_cells"] == expected_stats.collided_cells
     xml = openmm.XmlSerializer.serialize(force)
@@ -133,7 +151,10 @@ def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():
     positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     reused = state.getForces(asNumpy=True).value_in_unit(FORCE)
     rebuilt, _ = lj_forces(build_model(scene.replace(neighbor_list_skin=0.0)), positions)
-    assert np.max(np.abs(reused - rebuilt)) < 1e-4 * np.max(np.abs(rebuilt))
+    # Same pairs, possibly summed in another order: each force is a sum of ~50 pair terms, so rounding
+    # is ≲ 50 ε Σ|f_ij|, ~1e-14 of max|F| (measured 1.7e-16). A pair the reused list missed adds at least
+    # w_i w_j |F(r_c)| = w_i w_j · 0.114 kJ/mol/nm, 3e-4 of max|F| ≈ 340 for w = 1: allowed 1e-12.
+    assert np.max(np.abs(reused - rebuilt)) <= 1e-12 * np.max(np.abs(rebuilt))
     with pytest.raises(ValueError, match="neighbor_list_skin"):
         scene.replace(neighbor_list_skin=-0.1)
 
