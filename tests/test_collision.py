@@ -58,11 +58,11 @@ def test_rotate_turns_the_normal_component_by_alpha():
     rotated = rotate(vectors, axes, alpha)
     perp = lambda v: v - np.sum(v * axes, 1)[:, None] * axes
     cosine = np.sum(perp(vectors) * perp(rotated), 1) / (np.linalg.norm(perp(vectors), axis=1) * np.linalg.norm(perp(rotated), axis=1))
-    assert np.allclose(cosine, np.cos(alpha), atol=1e-12)
+    assert np.allclose(cosine, np.cos(alpha), rtol=0, atol=1e-12)
     # Sense of rotation: right-handed about the axis.
     sine = np.sum(np.cross(perp(vectors), perp(rotated)) * axes, 1) / np.linalg.norm(perp(vectors), axis=1) ** 2
-    assert np.allclose(sine, np.sin(alpha), atol=1e-12)
-    assert np.allclose(np.sum(vectors * axes, 1), np.sum(rotated * axes, 1), atol=1e-12)
+    assert np.allclose(sine, np.sin(alpha), rtol=0, atol=1e-12)
+    assert np.allclose(np.sum(vectors * axes, 1), np.sum(rotated * axes, 1), rtol=0, atol=1e-12)
 
 
 def test_each_cell_is_rotated_rigidly_by_alpha():
@@ -80,7 +80,7 @@ def test_each_cell_is_rotated_rigidly_by_alpha():
         relative_before = velocities[members] - mean_before
         relative_after = new[members] - mean_after
         rotation = np.linalg.lstsq(relative_before, relative_after, rcond=None)[0].T
-        assert np.allclose(rotation @ rotation.T, np.eye(3), atol=1e-9)
+        assert np.allclose(rotation @ rotation.T, np.eye(3), rtol=0, atol=1e-9)
         assert np.linalg.det(rotation) == pytest.approx(1.0, abs=1e-9)
         assert (np.trace(rotation) - 1) / 2 == pytest.approx(np.cos(alpha), abs=1e-9)
         checked += 1
@@ -93,7 +93,7 @@ def test_axes_are_uniform_on_the_sphere():
     from openmm_mpc.philox import DOMAIN_COLLISION, uniforms
     u = uniforms(17, np.arange(50000, dtype=np.uint64), 5, 0, DOMAIN_COLLISION)
     axes = random_axes(u[0], u[1])
-    assert np.allclose(np.linalg.norm(axes, axis=1), 1.0, atol=1e-12)
+    assert np.allclose(np.linalg.norm(axes, axis=1), 1.0, rtol=0, atol=1e-12)
     assert stats.kstest(axes[:, 2], "uniform", args=(-1, 2)).pvalue > 1e-3
     phi = np.mod(np.arctan2(axes[:, 1], axes[:, 0]), 2 * np.pi)
     assert stats.kstest(phi, "uniform", args=(0, 2 * np.pi)).pvalue > 1e-3

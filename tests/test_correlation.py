@@ -47,7 +47,7 @@ def test_vacf_reporter_sparse_lags_equal_the_dense_ones():
         dense.add_sample(frame)
         sparse.add_sample(frame)
     assert np.max(np.abs(sparse.block_vacfs() - dense.block_vacfs()[:, lags])) < 1e-15
-    assert np.allclose(sparse.lag_times(0.1), lags * 0.1)
+    assert np.allclose(sparse.lag_times(0.1), lags * 0.1, rtol=1e-12, atol=0)
     # D is the trapezoid over the sparse lags' own times (not a uniform spacing).
     blocks = dense.block_vacfs()[:, lags]
     expected = np.trapezoid(blocks, x=lags * 0.1, axis=1).mean()

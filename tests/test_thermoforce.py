@@ -41,8 +41,8 @@ def test_mirror_symmetry_about_the_slab_centre():
     x = (np.arange(40) + 0.5) * 0.1
     profile = 1.0 + 0.3 * x
     symmetric = mirror_symmetric(profile, x, 2.0, 4.0)
-    assert np.allclose(symmetric, symmetric[::-1], atol=1e-12)  # centre 2.0 is the box middle
-    assert np.allclose(mirror_symmetric(symmetric, x, 2.0, 4.0), symmetric, atol=1e-12)
+    assert np.allclose(symmetric, symmetric[::-1], rtol=0, atol=1e-12)  # centre 2.0 is the box middle
+    assert np.allclose(mirror_symmetric(symmetric, x, 2.0, 4.0), symmetric, rtol=0, atol=1e-12)
 
 
 def bump_iteration(**options):
@@ -113,7 +113,7 @@ def test_scene_naming_a_table_applies_it(tmp_path):
     loaded = Scene.from_toml(toml)
     assert loaded.buffer_force_table == str(path)
     model = build_model(loaded)
-    assert np.allclose(model.buffer_force.table, 3.0)
+    assert np.allclose(model.buffer_force.table, 3.0, rtol=0, atol=1e-12)  # a constant table interpolates exactly
     with pytest.raises(ValueError, match="buffer_force_table"):
         scene.replace(buffer_force_table=str(tmp_path / "missing.csv"))
     with pytest.raises(ValueError, match="buffer_force_table"):
@@ -140,7 +140,7 @@ def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
     assert np.allclose(force, best["force_kJ_per_mol_nm"], rtol=1e-9, atol=1e-12)
     assert np.any(np.array(record["iterations"][1]["force_kJ_per_mol_nm"]) != 0.0)  # the first update acted
     reused = build_model(Scene.from_toml(out / "scene.toml")).buffer_force
-    assert np.allclose(reused.table, np.interp(reused.grid, x, force), atol=1e-9)
+    assert np.allclose(reused.table, np.interp(reused.grid, x, force), rtol=0, atol=1e-9)
 
 
 def test_an_overshooting_step_is_taken_back_with_half_the_relaxation():

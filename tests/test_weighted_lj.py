@@ -89,7 +89,7 @@ def test_cpu_platform_agrees():
     _, _, pair_scale = weighted_lj_pair_sum(positions, np.full(len(positions), 0.5), np.array(scene.box.lengths),
                                             scene.lennard_jones)
     assert np.allclose(reference, weighted_lj_pair_sum(positions, np.full(len(positions), 0.5),
-                                                       np.array(scene.box.lengths), scene.lennard_jones)[0], atol=1e-9)
+                                                       np.array(scene.box.lengths), scene.lennard_jones)[0], rtol=0, atol=1e-9)
     # CPU sums pair forces in single precision (ε = 6e-8) over ~50 neighbours: the error of a
     # particle's force is bounded by ~1e-5 of the sum of the magnitudes of its pair forces.
     assert np.all(np.abs(cpu - reference).max(axis=1) <= 1e-5 * pair_scale)
