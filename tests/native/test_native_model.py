@@ -52,7 +52,7 @@ def test_native_lj_with_capped_core_matches_the_pair_sum():
 @pytest.mark.parametrize("identity", [None, ConstantIdentity(0.4), RandomWalkIdentity(0.05, update_interval=3)])
 def test_native_and_reference_runs_agree(identity):
     """Same scene, same seed, Reference platform: after 65 steps (two collisions, identity updates)
-    the two backends' states agree to rounding (the collision is bitwise equal; LJ sums differ in order)."""
+    the two backends' states agree to rounding (the thermostatted collision to a few ulps; LJ sums differ in order)."""
     states = []
     for backend in ("reference", "native"):
         model = build_model(make_scene(identity=identity, platform="Reference").replace(backend=backend))
