@@ -1,7 +1,8 @@
 """The MPC collision (SRD, random axis) in vectorised NumPy.
 
 This is the executable definition of the collision: the native backend reproduces it from the
-same counter-based random numbers (openmm_mpc.physics.philox), so the two can be compared exactly.
+same counter-based random numbers (openmm_mpc.physics.philox), so the two can be compared
+exactly (to a few ulp where the thermostat's Gamma draws are involved).
 """
 
 import dataclasses
