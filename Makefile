@@ -1,6 +1,7 @@
 # The two commands of the README. Each creates its own virtual environment (.venv) with Python 3.11
 # and installs the package (and its native plugin, where a C++17 compiler is present) from PyPI.
 # pytest runs from .venv/bin so the installed package (with the compiled plugin) is the one tested.
+# `test` also builds and runs the plugin's C++ tests (plugin/tests, with the LJ kernel's in plugin/tests/lj).
 PYTHON ?= python3.11
 VENV ?= .venv
 OUT ?= runs/default
@@ -15,6 +16,6 @@ run: install
 	$(VENV)/bin/openmm-mpc run --out $(OUT)
 
 test: install
-	$(MAKE) -C plugin/tests/lj test PYTHON=$(abspath $(VENV))/bin/python \
+	$(MAKE) -C plugin/tests -j2 test PYTHON=$(abspath $(VENV))/bin/python \
 	    OPENMM=$$($(VENV)/bin/python -c "import os, openmm; print(os.path.join(os.path.dirname(os.path.dirname(openmm.__file__)), 'OpenMM.libs'))")
 	$(VENV)/bin/pytest -q -p no:cacheprovider tests

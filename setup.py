@@ -13,7 +13,13 @@ OPENMM_RELEASE = "8.6.1"  # the plugin and the package are built and run against
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 NATIVE_EXTENSION = "openmm_mpc.native._openmm_mpc_native"
+NATIVE_PACKAGE = NATIVE_EXTENSION.rpartition(".")[0]  # the SWIG-generated module goes next to the extension
 SWIG_INTERFACE = os.path.join("plugin", "python", "openmm_mpc_native.i")
+# The plugin in the layout of OpenMM's plugins: public headers (include) and sources (src) of each part.
+PLUGIN_PARTS = [os.path.join("plugin", *part) for part in
+                (("openmmapi",), ("platforms", "cpu"), ("serialization",), ("python",))]
+# OPENMM_MPC_REQUIRE_NATIVE=1 (CI): the plugin is not optional, and any error building it fails the install.
+REQUIRE_NATIVE = os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0")
 
 
 def _openmm_paths():
@@ -50,7 +56,8 @@ def _swig_command():
 class OptionalNativeBuildExt(build_ext):
     """Builds the SWIG-wrapped C++ plugin; on failure warns and installs the pure-Python package.
 
-    Set OPENMM_MPC_REQUIRE_NATIVE=1 to make a failed native build an error instead.
+    With OPENMM_MPC_REQUIRE_NATIVE=1 a failed native build is an error instead (the extension is then
+    not optional either, so setuptools does not turn the compiler's error into a warning).
     """
 
     def finalize_options(self):
@@ -79,14 +86,14 @@ class OptionalNativeBuildExt(build_ext):
         for ext in self.extensions:
             if ext.name != NATIVE_EXTENSION:
                 continue
-            generated = os.path.join(self.build_lib, "openmm_mpc", "native", "openmm_mpc_native.py")
-            package_dir = build_py.get_package_dir("openmm_mpc.native")
+            generated = os.path.join(self.build_lib, *NATIVE_PACKAGE.split("."), "openmm_mpc_native.py")
+            package_dir = build_py.get_package_dir(NATIVE_PACKAGE)
             if os.path.isfile(generated):
                 self.copy_file(generated, os.path.join(package_dir, "openmm_mpc_native.py"), level=self.verbose)
 
     def _failed(self, error):
-        if os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0"):
-            raise
+        if REQUIRE_NATIVE:
+            raise error
         sys.stderr.write(f"\nWARNING: openmm-mpc native plugin not built ({error}); "
                          "installing without it (openmm_mpc.native.is_available() will be False)\n\n")
 
@@ -97,23 +104,22 @@ class OptionalNativeBuildExt(build_ext):
         os.makedirs(self.build_temp, exist_ok=True)
         wrapper = os.path.join(self.build_temp, "openmm_mpc_native_wrap.cpp")
         swig, env = _swig_command()
-        subprocess.check_call([swig, "-python", "-c++", "-I" + include, "-Iplugin/src", "-outdir", output_dir,
+        subprocess.check_call([swig, "-python", "-c++", "-I" + include, "-outdir", output_dir,
                                "-o", wrapper, SWIG_INTERFACE], cwd=HERE, env=env)
-        sources = sorted(glob.glob(os.path.join("plugin", "src", "*.cpp")))
+        sources = sorted(source for part in PLUGIN_PARTS for source in glob.glob(os.path.join(part, "src", "*.cpp")))
         ext.sources = [wrapper] + sources
         import numpy
 
-        ext.include_dirs = [include, os.path.join("plugin", "src"), numpy.get_include()]
+        ext.include_dirs = [include] + [os.path.join(part, "include") for part in PLUGIN_PARTS] + [numpy.get_include()]
         ext.library_dirs = [lib]
         ext.libraries = ["OpenMM"]
-        if os.path.isfile(os.path.join(HERE, "plugin", "src", "WeightedLJKernel.cpp")):
-            ext.define_macros = [("OPENMM_MPC_HAVE_LJ_KERNEL", "1")]
         # -ffp-contract=off: no fused multiply-adds, so the collision rounds like the NumPy reference.
         ext.extra_compile_args = ["-std=c++17", "-O3", "-ffp-contract=off", "-fno-math-errno", "-Wno-unused-parameter",
                                   "-Wno-unused-variable"]
         # Installed: openmm_mpc/native/ and OpenMM.libs/ are both in site-packages; also the
         # build-time location for in-place builds.
-        ext.extra_link_args = ["-Wl,-rpath,$ORIGIN/../../OpenMM.libs/lib", "-Wl,-rpath," + lib]
+        ext.extra_link_args = ["-Wl,-rpath,$ORIGIN/" + "../" * NATIVE_EXTENSION.count(".") + "OpenMM.libs/lib",
+                               "-Wl,-rpath," + lib]
         super().build_extension(ext)
 
 
@@ -135,7 +141,7 @@ setup(
     ],
     extras_require={"test": ["pytest>=7"]},
     entry_points={"console_scripts": ["openmm-mpc=openmm_mpc.cli:main"]},
-    ext_modules=[Extension(NATIVE_EXTENSION, sources=[SWIG_INTERFACE], language="c++", optional=True)],
+    ext_modules=[Extension(NATIVE_EXTENSION, sources=[SWIG_INTERFACE], language="c++", optional=not REQUIRE_NATIVE)],
     cmdclass={"build_ext": OptionalNativeBuildExt},
     zip_safe=False,
 )

@@ -1,3 +1,5 @@
+import os
+
 import pytest
 from openmm import unit
 
@@ -20,3 +22,19 @@ def make_scene(box=(4.9, 2.1, 2.1), atomistic_width=0.7, buffer_width=0.9, therm
 @pytest.fixture
 def small_scene():
     return make_scene()
+
+
+# OPENMM_MPC_REQUIRE_NATIVE=1 (CI): the plugin must have been built, so a tests/native module that
+# skips itself because it does not import is a failure, not a skip.
+REQUIRE_NATIVE = os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0")
+NATIVE_TESTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "native")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    report = outcome.get_result()
+    if REQUIRE_NATIVE and report.skipped and str(collector.path).startswith(NATIVE_TESTS + os.sep):
+        report.outcome = "failed"
+        report.longrepr = (f"OPENMM_MPC_REQUIRE_NATIVE is set but {collector.path.name} skipped: "
+                           f"{report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr}")

@@ -13,7 +13,10 @@ The factories validate their arguments here, in Python, and raise ValueError/Typ
 parameter before C++ sees them. Each accepts ``openmm.unit`` quantities or bare numbers in MD units.
 """
 
+import glob
+import importlib.machinery
 import numbers
+import os
 
 import numpy as np
 from openmm import unit
@@ -25,6 +28,13 @@ try:
 
     from . import openmm_mpc_native as _native
 except ImportError as error:  # not built on this machine
+    # Required (OPENMM_MPC_REQUIRE_NATIVE=1, as CI sets) and built, yet it does not load (e.g. an
+    # undefined symbol): that is a broken plugin, not a missing one, and must not pass unnoticed.
+    # (A source checkout without the build has no extension file and still falls back.)
+    if os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0") and any(
+            glob.glob(os.path.join(os.path.dirname(__file__), "_openmm_mpc_native" + suffix))
+            for suffix in importlib.machinery.EXTENSION_SUFFIXES):
+        raise
     _native = None
     _IMPORT_ERROR = ImportError(f"the compiled extension openmm_mpc.native._openmm_mpc_native is missing or does not "
                                 f"load (the optional native build failed or was skipped at install time): {error}")

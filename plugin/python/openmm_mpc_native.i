@@ -1,11 +1,13 @@
-%module(package="openmm_mpc.native") openmm_mpc_native
+%module openmm_mpc_native
+
+// Declarations only: the C++ behind the %extend methods is plugin/python/src/OpenMMMPCPython.cpp.
+// The one function defined here, isNumpyAvailable, is what OpenMM's typemaps call; it must live in
+// the wrapper's translation unit, where NumPy's C API table is initialised (as in OpenMM's header.i).
 
 %{
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
-#include <string>
 
-/** NumPy's C API for OpenMM's typemaps (as in OpenMM's own header.i). */
 static bool isNumpyAvailable() {
     static bool initialized = false, available = false;
     if (!initialized) {
@@ -24,62 +26,13 @@ static bool isNumpyAvailable() {
 %include <stdint.i>
 
 %{
-#include "MPCForces.h"
-#include "MPCCollision.h"
+#include "OpenMMMPCPython.h"
 #include "OpenMM.h"
 #include "OpenMMAmoeba.h"
 #include "OpenMMDrude.h"
 #include "openmm/RPMDIntegrator.h"
 #include "openmm/RPMDMonteCarloBarostat.h"
-#include "openmm/internal/ThreadPool.h"
-#include <memory>
-#include <mutex>
-#include <string>
-#include <exception>
-#include <stdexcept>
 #include <vector>
-
-static PyObject* openmmMpcExceptionType() {
-    static PyObject* type = NULL;
-    if (type == NULL) {
-        PyObject* module = PyImport_ImportModule("openmm");
-        if (module != NULL) {
-            type = PyObject_GetAttrString(module, "OpenMMException");
-            Py_DECREF(module);
-        }
-        if (type == NULL) {
-            PyErr_Clear();
-            type = PyExc_RuntimeError;
-        }
-    }
-    return type;
-}
-
-/** A C-contiguous float64 buffer of a Python object (e.g. a NumPy array). */
-struct MPCDoubleBuffer {
-    Py_buffer view;
-    bool ok;
-    MPCDoubleBuffer(PyObject* obj, bool writable, const char* name) : ok(false) {
-        int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-        if (PyObject_GetBuffer(obj, &view, flags) != 0) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_TypeError, "%s: expected a C-contiguous%s float64 array", name, writable ? " writable" : "");
-            return;
-        }
-        if (view.itemsize != 8 || view.format == NULL || (std::string(view.format) != "d" && std::string(view.format) != "<d" && std::string(view.format) != "=d")) {
-            PyBuffer_Release(&view);
-            PyErr_Format(PyExc_TypeError, "%s: expected a float64 array", name);
-            return;
-        }
-        ok = true;
-    }
-    ~MPCDoubleBuffer() {
-        if (ok)
-            PyBuffer_Release(&view);
-    }
-    double* data() { return (double*) view.buf; }
-    Py_ssize_t size() const { return view.len / 8; }
-};
 %}
 
 %exception {
@@ -118,10 +71,6 @@ struct MPCDoubleBuffer {
     $result = PyLong_FromUnsignedLongLong($1);
 }
 
-%init %{
-    OpenMMMPC::registerSerializationProxies();
-%}
-
 namespace OpenMMMPC {
 
 class MPCCollisionForce : public OpenMM::Force {
@@ -152,77 +101,14 @@ public:
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
     std::vector<long long> getLastCollisionStats(OpenMM::Context& context) const;
-    std::vector<double> collide(const std::vector<double>& positions, const std::vector<double>& velocities,
-                                const std::vector<double>& masses, const std::vector<double>& boxLengths,
-                                long long collisionIndex, int numThreads = 1) const;
     bool usesPeriodicBoundaryConditions() const;
     %extend {
-        /**
-         * One collision on NumPy float64 arrays, in place: positions (N,3), velocities (N,3) overwritten,
-         * masses (N,), weights (N,) or None (slab mode: ignored), box 3 lengths. Returns
-         * [occupied, candidate, collided cells, collided particles].
-         */
+        /** One collision on NumPy float64 arrays, in place (plugin/python/include/OpenMMMPCPython.h). */
         PyObject* collideInPlace(PyObject* positions, PyObject* velocities, PyObject* masses, PyObject* weights,
                                  double boxX, double boxY, double boxZ, long long collisionIndex, int numThreads,
-                                 bool thermostatPass) {
-            MPCDoubleBuffer pos(positions, false, "positions");
-            if (!pos.ok) return NULL;
-            MPCDoubleBuffer vel(velocities, true, "velocities");
-            if (!vel.ok) return NULL;
-            MPCDoubleBuffer mass(masses, false, "masses");
-            if (!mass.ok) return NULL;
-            Py_ssize_t n = mass.size();
-            if (pos.size() != 3 * n || vel.size() != 3 * n) {
-                PyErr_SetString(PyExc_ValueError, "positions, velocities: need shape (N, 3) with N = len(masses)");
-                return NULL;
-            }
-            OpenMMMPC::CollisionParams params = self->collisionParams();
-            params.thermostatOnly = thermostatPass;
-            const double* w = NULL;
-            MPCDoubleBuffer* wbuf = NULL;
-            if (!params.useGeometry) {
-                if (weights == Py_None) {
-                    PyErr_SetString(PyExc_ValueError, "weights: required in per-particle mode");
-                    return NULL;
-                }
-                wbuf = new MPCDoubleBuffer(weights, false, "weights");
-                if (!wbuf->ok) { delete wbuf; return NULL; }
-                if (wbuf->size() != n) { delete wbuf; PyErr_SetString(PyExc_ValueError, "weights: need N values"); return NULL; }
-                w = wbuf->data();
-            }
-            const double box[3] = {boxX, boxY, boxZ};
-            OpenMMMPC::CollisionStats stats;
-            std::string error;
-            Py_BEGIN_ALLOW_THREADS
-            try {
-                // one cached pool and collider (scratch memory) per process, used under a lock
-                static std::mutex lock;
-                static std::unique_ptr<OpenMM::ThreadPool> pool;
-                static OpenMMMPC::MPCCollider collider;
-                std::lock_guard<std::mutex> guard(lock);
-                if (numThreads > 1 && (pool == nullptr || pool->getNumThreads() != numThreads))
-                    pool.reset(new OpenMM::ThreadPool(numThreads));
-                stats = collider.collide(params, (int) n, pos.data(), vel.data(), mass.data(), w, box, collisionIndex,
-                                         numThreads > 1 ? pool.get() : nullptr);
-            }
-            catch (std::exception& e) {
-                error = e.what();
-                if (error.empty()) error = "collision failed";
-            }
-            Py_END_ALLOW_THREADS
-            delete wbuf;
-            if (!error.empty()) {
-                PyErr_SetString(openmmMpcExceptionType(), error.c_str());
-                return NULL;
-            }
-            return Py_BuildValue("[LLLL]", stats.occupiedCells, stats.candidateCells, stats.collidedCells, stats.collidedParticles);
-        }
-        static OpenMMMPC::MPCCollisionForce& cast(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::MPCCollisionForce&>(force);
-        }
-        static bool isinstance(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::MPCCollisionForce*>(&force) != NULL;
-        }
+                                 bool thermostatPass);
+        static OpenMMMPC::MPCCollisionForce& cast(OpenMM::Force& force);
+        static bool isinstance(OpenMM::Force& force);
     }
 };
 
@@ -237,12 +123,8 @@ public:
     void updateParametersInContext(OpenMM::Context& context);
     bool usesPeriodicBoundaryConditions() const;
     %extend {
-        static OpenMMMPC::BufferForce& cast(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::BufferForce&>(force);
-        }
-        static bool isinstance(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::BufferForce*>(&force) != NULL;
-        }
+        static OpenMMMPC::BufferForce& cast(OpenMM::Force& force);
+        static bool isinstance(OpenMM::Force& force);
     }
 };
 
@@ -268,12 +150,8 @@ public:
     std::vector<double> getLastVirial(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const;
     %extend {
-        static OpenMMMPC::WeightedLJForce& cast(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::WeightedLJForce&>(force);
-        }
-        static bool isinstance(OpenMM::Force& force) {
-            return dynamic_cast<OpenMMMPC::WeightedLJForce*>(&force) != NULL;
-        }
+        static OpenMMMPC::WeightedLJForce& cast(OpenMM::Force& force);
+        static bool isinstance(OpenMM::Force& force);
     }
 };
 

@@ -8,23 +8,28 @@ PYTHON ?= /work/venv/bin/python
 CXX ?= g++
 # Portable x86-64 baseline; the pair loop dispatches to AVX2 at run time. No -march=native, no -ffast-math.
 CXXFLAGS ?= -O3 -std=c++17 -ffp-contract=off -fPIC -Wall -Wextra -Wno-psabi -Wno-unused-function -pthread
-SRC := ../../src
+CPU := ../../platforms/cpu
 BUILD := build
-INC := -I$(SRC) -I$(OPENMM)/include
+INC := -I$(CPU)/include -I$(CPU)/src -I../../openmmapi/include -I$(OPENMM)/include
+# The kernel's sources (neighbour list, pair loop, forces); it runs its threads on OpenMM's ThreadPool, so it links libOpenMM.
+KERNEL_SRC := $(addprefix $(CPU)/src/,WeightedLJKernel.cpp LJNeighbourList.cpp LJPairLoop.cpp)
+KERNEL_OBJ := $(patsubst $(CPU)/src/%.cpp,$(BUILD)/%.o,$(KERNEL_SRC))
+KERNEL_HDR := $(wildcard $(CPU)/include/WeightedLJKernel.h $(CPU)/src/LJ*.h $(CPU)/src/WeightedLJKernelImpl.h $(CPU)/src/Parallel.h)
+LIBS := -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
 
 all: $(BUILD)/test_lj $(BUILD)/bench_lj
 
 $(BUILD):
 	mkdir -p $(BUILD)
 
-$(BUILD)/WeightedLJKernel.o: $(SRC)/WeightedLJKernel.cpp $(SRC)/WeightedLJKernel.h | $(BUILD)
+$(BUILD)/%.o: $(CPU)/src/%.cpp $(KERNEL_HDR) | $(BUILD)
 	$(CXX) $(CXXFLAGS) $(INC) -c $< -o $@
 
-$(BUILD)/test_lj: test_lj.cpp $(BUILD)/WeightedLJKernel.o $(SRC)/WeightedLJKernel.h
-	$(CXX) $(CXXFLAGS) $(INC) test_lj.cpp $(BUILD)/WeightedLJKernel.o -o $@
+$(BUILD)/test_lj: test_lj.cpp $(KERNEL_OBJ)
+	$(CXX) $(CXXFLAGS) $(INC) test_lj.cpp $(KERNEL_OBJ) -o $@ $(LIBS)
 
-$(BUILD)/bench_lj: bench_lj.cpp $(BUILD)/WeightedLJKernel.o $(SRC)/WeightedLJKernel.h
-	$(CXX) $(CXXFLAGS) $(INC) bench_lj.cpp $(BUILD)/WeightedLJKernel.o -o $@
+$(BUILD)/bench_lj: bench_lj.cpp $(KERNEL_OBJ)
+	$(CXX) $(CXXFLAGS) $(INC) bench_lj.cpp $(KERNEL_OBJ) -o $@ $(LIBS)
 
 test: $(BUILD)/test_lj
 	./$(BUILD)/test_lj
@@ -34,9 +39,8 @@ test: $(BUILD)/test_lj
 	cmp $(BUILD)/dump_default.bin $(BUILD)/dump_sse2.bin && echo "AVX2 and SSE2 pair loops agree bitwise"
 
 # interleaved kernel vs OpenMM NonbondedForce in one C++ process (links libOpenMM of the wheel)
-$(BUILD)/bench_vs_openmm: bench_vs_openmm.cpp $(BUILD)/WeightedLJKernel.o $(SRC)/WeightedLJKernel.h
-	$(CXX) $(CXXFLAGS) $(INC) -DWLJ_OPENMM_PLUGIN_DIR='"$(OPENMM)/lib/plugins"' bench_vs_openmm.cpp $(BUILD)/WeightedLJKernel.o -o $@ \
-	    -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
+$(BUILD)/bench_vs_openmm: bench_vs_openmm.cpp $(KERNEL_OBJ)
+	$(CXX) $(CXXFLAGS) $(INC) -DWLJ_OPENMM_PLUGIN_DIR='"$(OPENMM)/lib/plugins"' bench_vs_openmm.cpp $(KERNEL_OBJ) -o $@ $(LIBS)
 
 bench-vs-openmm: $(BUILD)/bench_vs_openmm
 	./$(BUILD)/bench_vs_openmm

@@ -1,9 +1,11 @@
-#ifndef OPENMM_MPC_COLLISION_H_
-#define OPENMM_MPC_COLLISION_H_
+#ifndef OPENMM_MPC_COLLIDER_H_
+#define OPENMM_MPC_COLLIDER_H_
 
-// One SRD collision (random axis), the C++ port of openmm_mpc/reference/collision.py:collide().
+// One SRD collision (random axis) on the CPU, the C++ port of openmm_mpc/reference/collision.py:collide().
+// The passes live in src/CollisionCells.cpp (grid, binning, per-cell sums), src/CollisionRotation.cpp
+// (which cells collide, their axes, the new velocities) and src/CollisionThermostat.cpp (MBS rescaling).
 
-#include "SlabWeight.h"
+#include "internal/CollisionParams.h"
 #include <cstdint>
 #include <vector>
 
@@ -12,22 +14,6 @@ class ThreadPool;
 }
 
 namespace OpenMMMPC {
-
-struct CollisionParams {
-    double cellSize = 1.0;
-    double rotationAngle = 0.0;
-    uint64_t seed = 0;
-    bool useGeometry = true;          ///< w_cm = w(x_cm); else the mass-weighted mean of per-particle weights
-    SlabGeometryParams geometry;      ///< default: zero widths, w = 0 everywhere (pure MPC)
-    bool thermostat = false;
-    double kT = 0.0;                  ///< kJ/mol
-    bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1
-    bool thermostatAtomisticCells = false; ///< also rescale (unrotated) the cells with P = 0 (the LJ region)
-    /// A thermostat pass between collisions: nothing rotates; only the cells the two flags above name
-    /// are rescaled (cells with P = 1 are left alone); grid shift and Gamma draws from
-    /// DOMAIN_THERMOSTAT_PASS keyed on the MD step passed as the collision index.
-    bool thermostatOnly = false;
-};
 
 struct CollisionStats {
     long long occupiedCells = 0;
@@ -47,6 +33,20 @@ public:
                            const double* masses, const double* weights, const double boxLengths[3],
                            long long collisionIndex, OpenMM::ThreadPool* pool);
 private:
+    /** The randomly shifted cell grid of one collision or thermostat pass. */
+    struct Grid {
+        double cellSize, shift[3], box[3];
+        int64_t cells[3], numCells;
+        uint32_t step; ///< the Philox step counter: the collision index, or the MD step of a pass
+    };
+    /** The caller's arrays for one call. */
+    struct Particles {
+        int n;
+        const double* positions;
+        double* velocities;
+        const double* masses;
+        const double* weights; ///< per-particle mode only
+    };
     struct CellSums {
         long long count = 0;
         double mass = 0.0, weighted = 0.0, momentum[3] = {0.0, 0.0, 0.0};
@@ -55,6 +55,20 @@ private:
         double vcm[3], axis[3], scale; // scale == +0.0: the cell's velocities do not change
         bool rotate;                   // false: a buffer cell that is only thermostatted
     };
+
+    // CollisionCells.cpp
+    static Grid makeGrid(const CollisionParams& params, const double box[3], long long collisionIndex);
+    void binParticles(const Grid& grid, const Particles& particles, OpenMM::ThreadPool* pool);
+    void sumCells(const CollisionParams& params, const Grid& grid, const Particles& particles, OpenMM::ThreadPool* pool);
+    // CollisionRotation.cpp
+    CollisionStats chooseCells(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool);
+    void decideCell(const CollisionParams& params, const Grid& grid, int64_t cell, CollisionStats& stats);
+    void updateVelocities(const CollisionParams& params, const Particles& particles, OpenMM::ThreadPool* pool);
+    // CollisionThermostat.cpp
+    void rotatedKineticEnergies(const CollisionParams& params, const Grid& grid, const Particles& particles,
+                                OpenMM::ThreadPool* pool);
+    void thermostatScales(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool);
+
     std::vector<uint32_t> cellOfParticle;
     std::vector<double> shiftedX, kinetic, rotated;
     std::vector<CellSums> sums;

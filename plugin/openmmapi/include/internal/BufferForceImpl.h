@@ -1,0 +1,29 @@
+#ifndef OPENMM_MPC_BUFFER_FORCE_IMPL_H_
+#define OPENMM_MPC_BUFFER_FORCE_IMPL_H_
+
+#include "BufferForce.h"
+#include "internal/SlabWeight.h"
+#include "openmm/internal/CustomCPPForceImpl.h"
+#include <vector>
+
+namespace OpenMMMPC {
+
+/** The table interpolant as a force on the particles in the hybrid layers. */
+class BufferForceImpl : public OpenMM::CustomCPPForceImpl {
+public:
+    explicit BufferForceImpl(const BufferForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
+    const BufferForce& getOwner() const { return owner; }
+    void initialize(OpenMM::ContextImpl& context);
+    double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                        std::vector<OpenMM::Vec3>& forces);
+    void updateParametersInContext(OpenMM::ContextImpl& context) { copyTable(); }
+private:
+    void copyTable();
+    const BufferForce& owner;
+    SlabGeometryParams geometry;
+    std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
+};
+
+} // namespace OpenMMMPC
+
+#endif

@@ -1,0 +1,29 @@
+#ifndef OPENMM_MPC_COLLISION_PARAMS_H_
+#define OPENMM_MPC_COLLISION_PARAMS_H_
+
+// The parameters of one collision as a kernel sees them (MPCCollisionForce::collisionParams).
+
+#include "internal/SlabWeight.h"
+#include <cstdint>
+
+namespace OpenMMMPC {
+
+struct CollisionParams {
+    double cellSize = 1.0;
+    double rotationAngle = 0.0;
+    uint64_t seed = 0;
+    bool useGeometry = true;          ///< w_cm = w(x_cm); else the mass-weighted mean of per-particle weights
+    SlabGeometryParams geometry;      ///< default: zero widths, w = 0 everywhere (pure MPC)
+    bool thermostat = false;
+    double kT = 0.0;                  ///< kJ/mol
+    bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1
+    bool thermostatAtomisticCells = false; ///< also rescale (unrotated) the cells with P = 0 (the LJ region)
+    /// A thermostat pass between collisions: nothing rotates; only the cells the two flags above name
+    /// are rescaled (cells with P = 1 are left alone); grid shift and Gamma draws from
+    /// DOMAIN_THERMOSTAT_PASS keyed on the MD step passed as the collision index.
+    bool thermostatOnly = false;
+};
+
+} // namespace OpenMMMPC
+
+#endif

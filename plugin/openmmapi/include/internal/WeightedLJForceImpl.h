@@ -1,0 +1,35 @@
+#ifndef OPENMM_MPC_WEIGHTED_LJ_FORCE_IMPL_H_
+#define OPENMM_MPC_WEIGHTED_LJ_FORCE_IMPL_H_
+
+#include "WeightedLJForce.h"
+#include "WeightedLJKernel.h"
+#include "internal/SlabWeight.h"
+#include "openmm/internal/CustomCPPForceImpl.h"
+#include <memory>
+#include <vector>
+
+namespace OpenMMMPC {
+
+/** Weights from the slab (at every evaluation) or the force's per-particle values, then the CPU kernel. */
+class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl {
+public:
+    explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
+    const WeightedLJForce& getOwner() const { return owner; }
+    void initialize(OpenMM::ContextImpl& context);
+    double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                        std::vector<OpenMM::Vec3>& forces);
+    void updateParametersInContext(OpenMM::ContextImpl& context) { copyParameters(); }
+    const std::vector<double>& getVirial() const { return virial; }
+private:
+    void copyParameters();
+    const WeightedLJForce& owner;
+    int numParticles = 0;
+    bool slab = true;
+    SlabGeometryParams geometry;
+    std::vector<double> weights, virial;
+    std::unique_ptr<WeightedLJKernel> kernel;
+};
+
+} // namespace OpenMMMPC
+
+#endif

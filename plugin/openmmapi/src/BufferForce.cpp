@@ -1,0 +1,28 @@
+#include "BufferForce.h"
+#include "internal/BufferForceImpl.h"
+#include "openmm/OpenMMException.h"
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+BufferForce::BufferForce(const vector<double>& table, double center, double atomisticWidth, double bufferWidth)
+    : center(center), atomisticWidth(atomisticWidth), bufferWidth(bufferWidth) {
+    setTable(table);
+    if (!(atomisticWidth >= 0.0) || !(bufferWidth >= 0.0))
+        throw OpenMMException("BufferForce: widths must be >= 0");
+}
+
+void BufferForce::setTable(const vector<double>& table) {
+    if (table.size() < 2)
+        throw OpenMMException("BufferForce: the table needs at least 2 values");
+    this->table = table;
+}
+
+ForceImpl* BufferForce::createImpl() const {
+    return new BufferForceImpl(*this);
+}
+
+void BufferForce::updateParametersInContext(Context& context) {
+    dynamic_cast<BufferForceImpl&>(getImplInContext(context)).updateParametersInContext(getContextImpl(context));
+}

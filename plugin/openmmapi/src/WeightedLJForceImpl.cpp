@@ -1,0 +1,45 @@
+#include "internal/WeightedLJForceImpl.h"
+#include "internal/ImplUtilities.h"
+#include "openmm/OpenMMException.h"
+#include <algorithm>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+void WeightedLJForceImpl::initialize(ContextImpl& context) {
+    CustomCPPForceImpl::initialize(context);
+    numParticles = context.getSystem().getNumParticles();
+    copyParameters();
+    int threads = resolveThreads(context, owner.getNumThreads());
+    // On the Reference platform the list is rebuilt at every evaluation (skin 0): the forces then
+    // depend on the current positions only, so a restart from a checkpoint is bit-identical.
+    const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
+    kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
+    kernel->setCapDistance(owner.getCapDistance());
+    virial.assign(9, 0.0);
+}
+
+double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
+    double box[3];
+    orthorhombicBox(context, box, "WeightedLJForce");
+    if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
+        throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
+    if (slab) {
+        weights.resize(positions.size());
+        for (size_t i = 0; i < positions.size(); i++)
+            weights[i] = geometry.weight(positions[i][0], box[0]);
+    }
+    std::fill(forces.begin(), forces.end(), Vec3());
+    std::fill(virial.begin(), virial.end(), 0.0);
+    return kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+}
+
+void WeightedLJForceImpl::copyParameters() {
+    slab = owner.usesSlabGeometry();
+    geometry = slabOf(owner);
+    if (!slab) {
+        checkWeights(owner.getParticleWeights(), numParticles, "WeightedLJForce");
+        weights = owner.getParticleWeights();
+    }
+}

@@ -1,0 +1,28 @@
+#include "BufferForceProxy.h"
+#include "BufferForce.h"
+#include "ProxyHelpers.h"
+#include <memory>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+
+BufferForceProxy::BufferForceProxy() : SerializationProxy("OpenMMMPC_BufferForce") {
+}
+
+void BufferForceProxy::serialize(const void* object, SerializationNode& node) const {
+    const BufferForce& force = *reinterpret_cast<const BufferForce*>(object);
+    writeCommon(force, node);
+    node.setDoubleProperty("center", force.getSlabCenter());
+    node.setDoubleProperty("atomisticWidth", force.getAtomisticWidth());
+    node.setDoubleProperty("bufferWidth", force.getBufferWidth());
+    writeArray(node, "Table", force.getTable());
+}
+
+void* BufferForceProxy::deserialize(const SerializationNode& node) const {
+    checkVersion(node);
+    std::unique_ptr<BufferForce> force(new BufferForce(readArray(node, "Table"), node.getDoubleProperty("center"),
+                                                       node.getDoubleProperty("atomisticWidth"),
+                                                       node.getDoubleProperty("bufferWidth")));
+    readCommon(*force, node);
+    return force.release();
+}

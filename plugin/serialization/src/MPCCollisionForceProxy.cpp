@@ -1,0 +1,42 @@
+#include "MPCCollisionForceProxy.h"
+#include "MPCCollisionForce.h"
+#include "ProxyHelpers.h"
+#include <memory>
+#include <string>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+
+MPCCollisionForceProxy::MPCCollisionForceProxy() : SerializationProxy("OpenMMMPC_MPCCollisionForce") {
+}
+
+void MPCCollisionForceProxy::serialize(const void* object, SerializationNode& node) const {
+    const MPCCollisionForce& force = *reinterpret_cast<const MPCCollisionForce*>(object);
+    writeCommon(force, node);
+    node.setDoubleProperty("cellSize", force.getCellSize());
+    node.setIntProperty("collisionInterval", force.getCollisionInterval());
+    node.setDoubleProperty("rotationAngle", force.getRotationAngle());
+    node.setStringProperty("seed", std::to_string(force.getSeed())); // all 64 bits: an int property has 32
+    node.setBoolProperty("thermostat", force.getThermostatEnabled());
+    node.setDoubleProperty("temperature", force.getThermostatTemperature());
+    node.setBoolProperty("thermostatBufferCells", force.getThermostatBufferCells());
+    node.setBoolProperty("thermostatAtomisticCells", force.getThermostatAtomisticCells());
+    node.setIntProperty("thermostatPasses", force.getThermostatPasses());
+    node.setIntProperty("numThreads", force.getNumThreads());
+    writeWeightSource(force, node);
+}
+
+void* MPCCollisionForceProxy::deserialize(const SerializationNode& node) const {
+    checkVersion(node);
+    std::unique_ptr<MPCCollisionForce> force(new MPCCollisionForce(
+        node.getDoubleProperty("cellSize"), node.getIntProperty("collisionInterval"), node.getDoubleProperty("rotationAngle"),
+        std::stoull(node.getStringProperty("seed"))));
+    readCommon(*force, node);
+    force->setThermostat(node.getBoolProperty("thermostat"), node.getDoubleProperty("temperature"));
+    force->setThermostatBufferCells(node.getBoolProperty("thermostatBufferCells", false));
+    force->setThermostatAtomisticCells(node.getBoolProperty("thermostatAtomisticCells", false));
+    force->setThermostatPasses(node.getIntProperty("thermostatPasses", 0));
+    force->setNumThreads(node.getIntProperty("numThreads", 0));
+    readWeightSource(*force, node);
+    return force.release();
+}

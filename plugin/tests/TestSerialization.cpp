@@ -1,0 +1,111 @@
+// XML round trips of the three forces through OpenMM's XmlSerializer. Nothing here registers the
+// proxies: the library's static initializer must have done it.
+
+#include "BufferForce.h"
+#include "MPCCollisionForce.h"
+#include "TestUtilities.h"
+#include "WeightedLJForce.h"
+#include "openmm/serialization/XmlSerializer.h"
+#include <memory>
+#include <sstream>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+namespace {
+
+template <class T>
+std::unique_ptr<T> roundTrip(const T& force) {
+    std::stringstream buffer;
+    XmlSerializer::serialize<Force>(&force, "Force", buffer);
+    std::unique_ptr<Force> copy(XmlSerializer::deserialize<Force>(buffer));
+    T* typed = dynamic_cast<T*>(copy.get());
+    ASSERT(typed != nullptr);
+    copy.release();
+    return std::unique_ptr<T>(typed);
+}
+
+void assertSameWeightSource(const WeightSource& a, const WeightSource& b) {
+    ASSERT_EQUAL(a.usesSlabGeometry(), b.usesSlabGeometry());
+    ASSERT_EQUAL(a.getSlabCenter(), b.getSlabCenter());
+    ASSERT_EQUAL(a.getAtomisticWidth(), b.getAtomisticWidth());
+    ASSERT_EQUAL(a.getBufferWidth(), b.getBufferWidth());
+    ASSERT(a.getParticleWeights() == b.getParticleWeights());
+}
+
+// Doubles are compared exactly: the XML holds them with enough digits to read back the same value.
+void testMPCCollisionForce() {
+    MPCCollisionForce force(0.7, 30, 2.2077860, 18446744073709551557ULL); // a seed above 2^63: all 64 bits kept
+    force.setThermostat(true, 151.25);
+    force.setThermostatBufferCells(true);
+    force.setThermostatAtomisticCells(true);
+    force.setThermostatPasses(4);
+    force.setNumThreads(3);
+    force.setSlabGeometry(2.45, 0.7, 0.9);
+    force.setForceGroup(5);
+    force.setName("collision");
+    std::unique_ptr<MPCCollisionForce> copy = roundTrip(force);
+    ASSERT_EQUAL(force.getCellSize(), copy->getCellSize());
+    ASSERT_EQUAL(force.getCollisionInterval(), copy->getCollisionInterval());
+    ASSERT_EQUAL(force.getRotationAngle(), copy->getRotationAngle());
+    ASSERT_EQUAL(force.getSeed(), copy->getSeed());
+    ASSERT_EQUAL(force.getThermostatEnabled(), copy->getThermostatEnabled());
+    ASSERT_EQUAL(force.getThermostatTemperature(), copy->getThermostatTemperature());
+    ASSERT_EQUAL(force.getThermostatBufferCells(), copy->getThermostatBufferCells());
+    ASSERT_EQUAL(force.getThermostatAtomisticCells(), copy->getThermostatAtomisticCells());
+    ASSERT_EQUAL(force.getThermostatPasses(), copy->getThermostatPasses());
+    ASSERT_EQUAL(force.getNumThreads(), copy->getNumThreads());
+    ASSERT_EQUAL(force.getForceGroup(), copy->getForceGroup());
+    ASSERT_EQUAL(force.getName(), copy->getName());
+    assertSameWeightSource(force, *copy);
+    force.setParticleWeights({0.0, 0.25, 1.0 / 3.0, 1.0}); // per-particle mode
+    copy = roundTrip(force);
+    assertSameWeightSource(force, *copy);
+}
+
+void testBufferForce() {
+    BufferForce force({0.1, -2.5, 1.0 / 7.0, 3e5}, 2.45, 0.7, 0.9);
+    force.setForceGroup(2);
+    force.setName("buffer");
+    std::unique_ptr<BufferForce> copy = roundTrip(force);
+    ASSERT(force.getTable() == copy->getTable());
+    ASSERT_EQUAL(force.getSlabCenter(), copy->getSlabCenter());
+    ASSERT_EQUAL(force.getAtomisticWidth(), copy->getAtomisticWidth());
+    ASSERT_EQUAL(force.getBufferWidth(), copy->getBufferWidth());
+    ASSERT_EQUAL(force.getForceGroup(), copy->getForceGroup());
+    ASSERT_EQUAL(force.getName(), copy->getName());
+}
+
+void testWeightedLJForce() {
+    WeightedLJForce force(0.34, 0.99774, 0.85, 0.05);
+    force.setCapDistance(0.21);
+    force.setNumThreads(2);
+    force.setParticleWeights({1.0, 0.5, 0.0, 1e-9});
+    force.setForceGroup(1);
+    force.setName("lj");
+    std::unique_ptr<WeightedLJForce> copy = roundTrip(force);
+    ASSERT_EQUAL(force.getSigma(), copy->getSigma());
+    ASSERT_EQUAL(force.getEpsilon(), copy->getEpsilon());
+    ASSERT_EQUAL(force.getCutoff(), copy->getCutoff());
+    ASSERT_EQUAL(force.getSkin(), copy->getSkin());
+    ASSERT_EQUAL(force.getCapDistance(), copy->getCapDistance());
+    ASSERT_EQUAL(force.getNumThreads(), copy->getNumThreads());
+    ASSERT_EQUAL(force.getForceGroup(), copy->getForceGroup());
+    ASSERT_EQUAL(force.getName(), copy->getName());
+    assertSameWeightSource(force, *copy);
+    force.setSlabGeometry(1.5, 1.0, 0.25); // back to slab mode: the stored weights stay, the mode changes
+    copy = roundTrip(force);
+    ASSERT(copy->usesSlabGeometry());
+    ASSERT_EQUAL(force.getSlabCenter(), copy->getSlabCenter());
+}
+
+} // namespace
+
+int main() {
+    return runTests("TestSerialization", [] {
+        testMPCCollisionForce();
+        testBufferForce();
+        testWeightedLJForce();
+    });
+}
