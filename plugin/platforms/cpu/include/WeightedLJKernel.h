@@ -14,7 +14,8 @@
  * Implementation: cell list + Verlet half list (i<j) with skin over the active particles only,
  * particles re-sorted by cell at every list build, double precision throughout, 4-wide SIMD pair
  * loop (AVX2 at run time when the CPU has it, SSE2 otherwise; both give bit-identical results),
- * std::thread pool with per-thread force buffers reduced in a fixed order.
+ * OpenMM's ThreadPool with per-thread force buffers reduced in a fixed order. Sources: the neighbour
+ * list in src/LJNeighbourList.cpp, the pair loop in src/LJPairLoop.cpp, the rest in src/WeightedLJKernel.cpp.
  *
  * The neighbour list is rebuilt when
  *   - it was never built, or N or the number of threads changed,
@@ -31,8 +32,8 @@
  * handled by a cell search at every call until the next build (exact, same formula).
  *
  * Thread safety: one instance must not be used by two threads at the same time (compute() uses
- * internal scratch state); separate instances are independent. The instance owns numThreads - 1
- * worker threads (the caller is thread 0); they spin for at most 50 us after a task and then sleep.
+ * internal scratch state); separate instances are independent. With numThreads > 1 the instance
+ * owns an OpenMM::ThreadPool of numThreads workers (the caller waits); with one thread it runs inline.
  *
  * Accuracy: double precision throughout, same arithmetic as a brute-force minimum-image loop on the
  * caller's coordinates; results depend on the thread count only through the summation order
@@ -40,7 +41,8 @@
  * active particles at (almost) the same point give huge but finite forces (r^2 is clamped at
  * 1e-40 sigma^2).
  *
- * Cost (argon, rho* = 0.8, rc = 2.5 sigma, 2 cores): ~1e-8 s per list pair and core; a list build
+ * Cost (argon, rho* = 0.8, rc = 2.5 sigma, 2 cores; measured with the earlier private thread pool, not
+ * re-measured on OpenMM's ThreadPool): ~1e-8 s per list pair and core; a list build
  * costs ~2-3 force calls. Passing virial == nullptr saves ~5%. skin ~0.1 nm (0.3 sigma) is a good
  * default for dt of 2-10 fs.
  */

@@ -179,6 +179,18 @@ void WeightedLJKernel::Impl::buildRange(int t) {
         buildRangeSmall(t);
 }
 
+// Pads sorted particle i's list, out[before, used), to a multiple of 4 with the dummy slot Na (so that
+// every SIMD group is full), counts its pairs; returns the end of the padded list.
+size_t WeightedLJKernel::Impl::padList(std::vector<int>& out, size_t before, size_t used, int i, long long& pairs) {
+    const size_t cnt = used - before;
+    pairs += (long long)cnt;
+    const size_t padded = (cnt + 3) & ~(size_t)3;
+    if (out.size() < before + padded) out.resize(2 * (before + padded) + 64);
+    for (size_t q = cnt; q < padded; ++q) out[before + q] = Na;
+    nbCount[i] = (int)padded;
+    return before + padded;
+}
+
 void WeightedLJKernel::Impl::buildRangeSub(int t) {
     std::vector<int>& out = tlList[t];
     long long pairs = 0;
@@ -266,13 +278,7 @@ void WeightedLJKernel::Impl::buildRangeSub(int t) {
                 }
             }
         }
-        const size_t cnt = used - before;
-        pairs += (long long)cnt;
-        const size_t padded = (cnt + 3) & ~(size_t)3;
-        if (out.size() < before + padded) out.resize(2 * (before + padded) + 64);
-        for (size_t q = cnt; q < padded; ++q) out[before + q] = Na;
-        used = before + padded;
-        nbCount[i] = (int)padded;
+        used = padList(out, before, used, i, pairs);
     }
     tlUsed[t] = used;
     acc[t].out[7] = (double)pairs;
@@ -318,13 +324,7 @@ void WeightedLJKernel::Impl::buildRangeShift(int t) {
                 }
             }
         }
-        const size_t cnt = used - before;
-        pairs += (long long)cnt;
-        const size_t padded = (cnt + 3) & ~(size_t)3;
-        if (out.size() < before + padded) out.resize(2 * (before + padded) + 64);
-        for (size_t q = cnt; q < padded; ++q) out[before + q] = Na;
-        used = before + padded;
-        nbCount[i] = (int)padded;
+        used = padList(out, before, used, i, pairs);
     }
     tlUsed[t] = used;
     acc[t].out[7] = (double)pairs;

@@ -85,6 +85,7 @@ struct WeightedLJKernel::Impl {
     void buildRangeSub(int t);
     void buildRangeShift(int t);
     void buildRangeSmall(int t);
+    size_t padList(std::vector<int>& out, size_t before, size_t used, int i, long long& pairs);
         inline int cellIndex(double x, double y, double z) const {
             int c[3];
             const double p[3] = {x, y, z};
