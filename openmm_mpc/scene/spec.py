@@ -255,6 +255,18 @@ class Part:
             raise TypeError(f"{type(self).__name__}.replace: unknown fields {sorted(unknown)}")
         return dataclasses.replace(self, **changes)
 
+    def flags(self):
+        """Every on/off field, nested parts included, by its TOML key path below this part
+        (e.g. ``{"thermostat.buffer_cells": True}``): how a backend learns a part's options by name."""
+        found = {}
+        for name, spec in _specs(type(self)):
+            value = getattr(self, name)
+            if spec.kind == "flag":
+                found[name] = value
+            elif spec.kind == "part" and value is not None:
+                found.update({f"{name}.{key}": nested for key, nested in value.flags().items()})
+        return found
+
     def __repr__(self):
         def shown(value, spec):
             if value is None or spec.unit is None:

@@ -90,10 +90,8 @@ public:
     void setThermostat(bool enabled, double temperature);
     bool getThermostatEnabled() const;
     double getThermostatTemperature() const;
-    void setThermostatBufferCells(bool enabled);
-    bool getThermostatBufferCells() const;
-    void setThermostatAtomisticCells(bool enabled);
-    bool getThermostatAtomisticCells() const;
+    void setOption(const std::string& name, bool value);
+    bool getOption(const std::string& name) const;
     void setThermostatPasses(int passes);
     int getThermostatPasses() const;
     bool isThermostatPassStep(long long step) const;

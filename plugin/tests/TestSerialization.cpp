@@ -38,8 +38,8 @@ void assertSameWeightSource(const WeightSource& a, const WeightSource& b) {
 void testMPCCollisionForce() {
     MPCCollisionForce force(0.7, 30, 2.2077860, 18446744073709551557ULL); // a seed above 2^63: all 64 bits kept
     force.setThermostat(true, 151.25);
-    force.setThermostatBufferCells(true);
-    force.setThermostatAtomisticCells(true);
+    for (const std::string& name : force.getOptionNames())
+        force.setOption(name, true);
     force.setThermostatPasses(4);
     force.setNumThreads(3);
     force.setSlabGeometry(2.45, 0.7, 0.9);
@@ -52,8 +52,8 @@ void testMPCCollisionForce() {
     ASSERT_EQUAL(force.getSeed(), copy->getSeed());
     ASSERT_EQUAL(force.getThermostatEnabled(), copy->getThermostatEnabled());
     ASSERT_EQUAL(force.getThermostatTemperature(), copy->getThermostatTemperature());
-    ASSERT_EQUAL(force.getThermostatBufferCells(), copy->getThermostatBufferCells());
-    ASSERT_EQUAL(force.getThermostatAtomisticCells(), copy->getThermostatAtomisticCells());
+    for (const std::string& name : force.getOptionNames())
+        ASSERT_EQUAL(true, copy->getOption(name));
     ASSERT_EQUAL(force.getThermostatPasses(), copy->getThermostatPasses());
     ASSERT_EQUAL(force.getNumThreads(), copy->getNumThreads());
     ASSERT_EQUAL(force.getForceGroup(), copy->getForceGroup());

@@ -38,7 +38,7 @@ def test_parts_reach_the_forces_in_md_units():
     assert force.getRotationAngle() == pytest.approx(np.pi / 2, rel=1e-15)
     assert force.getSeed() == 2**64 - 1
     assert force.getThermostatEnabled() and force.getThermostatTemperature() == 150.0
-    assert force.getThermostatBufferCells() and not force.getThermostatAtomisticCells()
+    assert force.getOption("thermostat.buffer_cells") and not force.getOption("thermostat.atomistic_cells")
     assert force.getThermostatPasses() == 2
     lj = native.weighted_lj_force(LJ, 0.05, weights=[0.5, 1.0])
     assert lj.getEpsilon() == pytest.approx(0.99774, rel=1e-4)

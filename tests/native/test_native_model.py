@@ -134,7 +134,8 @@ def test_native_buffer_cell_thermostat_equals_numpy(per_position, atomistic_cell
     assert stats["collided_cells"] == expected_stats.collided_cells
     xml = openmm.XmlSerializer.serialize(force)
     restored = native.as_native(openmm.XmlSerializer.deserialize(xml))
-    assert restored.getThermostatBufferCells() and restored.getThermostatAtomisticCells() == atomistic_cells
+    assert restored.getOption("thermostat.buffer_cells")
+    assert restored.getOption("thermostat.atomistic_cells") == atomistic_cells
 
 
 def test_neighbor_list_skin_reaches_the_force_and_does_not_change_it():

@@ -108,9 +108,9 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
     thermostat = collision.thermostat
     if thermostat is not None:
         force.setThermostat(True, thermostat.temperature)
-        force.setThermostatBufferCells(thermostat.buffer_cells)
-        force.setThermostatAtomisticCells(thermostat.atomistic_cells)
         force.setThermostatPasses(thermostat.passes_between_collisions)
+    for name, value in collision.flags().items():  # the force knows its options by the parts' names
+        force.setOption(name, value)
     force.setNumThreads(int(num_threads))
     force.setName("MPCCollision")
     return force

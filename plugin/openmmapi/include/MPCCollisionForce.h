@@ -7,6 +7,8 @@
 #include "WeightSource.h"
 #include "openmm/Context.h"
 #include "openmm/Force.h"
+#include <map>
+#include <string>
 #include <vector>
 
 namespace OpenMMMPC {
@@ -30,12 +32,16 @@ public:
     void setThermostat(bool enabled, double temperature);
     bool getThermostatEnabled() const { return thermostat; }
     double getThermostatTemperature() const { return temperature; }
-    /** Also thermostat (rescale without rotation) the non-colliding cells with 0 < P < 1. Default false. */
-    void setThermostatBufferCells(bool enabled) { thermostatBufferCells = enabled; }
-    bool getThermostatBufferCells() const { return thermostatBufferCells; }
-    /** Also thermostat (rescale without rotation) the cells with P = 0, the LJ region. Default false. */
-    void setThermostatAtomisticCells(bool enabled) { thermostatAtomisticCells = enabled; }
-    bool getThermostatAtomisticCells() const { return thermostatAtomisticCells; }
+    /**
+     * Set an on/off option of the collision rule by name (all false by default), e.g.
+     * "thermostat.buffer_cells" (also rescale, without rotation, the non-colliding cells with
+     * 0 < P < 1) or "thermostat.atomistic_cells" (also the cells with P = 0, the LJ region).
+     * The names are those of internal/CollisionParams.h's collisionOptions(); another throws.
+     */
+    void setOption(const std::string& name, bool value);
+    bool getOption(const std::string& name) const;
+    /** The names setOption takes. */
+    std::vector<std::string> getOptionNames() const;
     /**
      * Thermostat passes m between collisions (0, the default: none). With collision interval n, pass
      * j = 1 ... m is at the step floor(j n / (m + 1)) after each collision step; the cells that the
@@ -63,8 +69,7 @@ private:
     int collisionInterval;
     unsigned long long seed;
     bool thermostat = false;
-    bool thermostatBufferCells = false;
-    bool thermostatAtomisticCells = false;
+    std::map<std::string, bool> options;
     int thermostatPasses = 0;
     double temperature = 0.0;
     int numThreads = 0;

@@ -19,6 +19,33 @@ MPCCollisionForce::MPCCollisionForce(double cellSize, int collisionInterval, dou
         throw OpenMMException("MPCCollisionForce: cellSize must be > 0");
     if (collisionInterval < 1)
         throw OpenMMException("MPCCollisionForce: collisionInterval must be >= 1");
+    for (const CollisionOption& option : collisionOptions())
+        options[option.name] = false;
+}
+
+void MPCCollisionForce::setOption(const std::string& name, bool value) {
+    auto option = options.find(name);
+    if (option == options.end()) {
+        std::string allowed;
+        for (const CollisionOption& known : collisionOptions())
+            allowed += std::string(allowed.empty() ? "" : ", ") + known.name;
+        throw OpenMMException("MPCCollisionForce: unknown option '" + name + "'; allowed: " + allowed);
+    }
+    option->second = value;
+}
+
+bool MPCCollisionForce::getOption(const std::string& name) const {
+    auto option = options.find(name);
+    if (option == options.end())
+        throw OpenMMException("MPCCollisionForce: unknown option '" + name + "'");
+    return option->second;
+}
+
+vector<std::string> MPCCollisionForce::getOptionNames() const {
+    vector<std::string> names;
+    for (const CollisionOption& option : collisionOptions())
+        names.push_back(option.name);
+    return names;
 }
 
 void MPCCollisionForce::setThermostat(bool enabled, double temperature) {
@@ -51,8 +78,8 @@ CollisionParams MPCCollisionForce::collisionParams() const {
     params.geometry = slabOf(*this);
     params.thermostat = thermostat;
     params.kT = BOLTZMANN * temperature;
-    params.thermostatBufferCells = thermostatBufferCells;
-    params.thermostatAtomisticCells = thermostatAtomisticCells;
+    for (const CollisionOption& option : collisionOptions())
+        params.*option.member = options.at(option.name);
     return params;
 }
 

@@ -1,5 +1,6 @@
 #include "MPCCollisionForceProxy.h"
 #include "MPCCollisionForce.h"
+#include "internal/CollisionParams.h"
 #include "ProxyHelpers.h"
 #include <memory>
 #include <string>
@@ -19,8 +20,8 @@ void MPCCollisionForceProxy::serialize(const void* object, SerializationNode& no
     node.setStringProperty("seed", std::to_string(force.getSeed())); // all 64 bits: an int property has 32
     node.setBoolProperty("thermostat", force.getThermostatEnabled());
     node.setDoubleProperty("temperature", force.getThermostatTemperature());
-    node.setBoolProperty("thermostatBufferCells", force.getThermostatBufferCells());
-    node.setBoolProperty("thermostatAtomisticCells", force.getThermostatAtomisticCells());
+    for (const CollisionOption& option : collisionOptions())
+        node.setBoolProperty(option.name, force.getOption(option.name));
     node.setIntProperty("thermostatPasses", force.getThermostatPasses());
     node.setIntProperty("numThreads", force.getNumThreads());
     writeWeightSource(force, node);
@@ -33,8 +34,8 @@ void* MPCCollisionForceProxy::deserialize(const SerializationNode& node) const {
         std::stoull(node.getStringProperty("seed"))));
     readCommon(*force, node);
     force->setThermostat(node.getBoolProperty("thermostat"), node.getDoubleProperty("temperature"));
-    force->setThermostatBufferCells(node.getBoolProperty("thermostatBufferCells", false));
-    force->setThermostatAtomisticCells(node.getBoolProperty("thermostatAtomisticCells", false));
+    for (const CollisionOption& option : collisionOptions())
+        force->setOption(option.name, node.getBoolProperty(option.name, false));
     force->setThermostatPasses(node.getIntProperty("thermostatPasses", 0));
     force->setNumThreads(node.getIntProperty("numThreads", 0));
     readWeightSource(*force, node);

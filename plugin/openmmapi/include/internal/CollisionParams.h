@@ -5,6 +5,7 @@
 
 #include "internal/SlabWeight.h"
 #include <cstdint>
+#include <vector>
 
 namespace OpenMMMPC {
 
@@ -23,6 +24,25 @@ struct CollisionParams {
     /// DOMAIN_THERMOSTAT_PASS keyed on the MD step passed as the collision index.
     bool thermostatOnly = false;
 };
+
+/**
+ * An on/off option of the collision rule: its name, which is the key of the Python part's flag
+ * under [collision] in a scene's TOML (e.g. "thermostat.buffer_cells"), and the parameter it sets.
+ * MPCCollisionForce::setOption, the XML proxy and the Python factory all go through this table,
+ * so a new option is one row here and the code that uses it.
+ */
+struct CollisionOption {
+    const char* name;
+    bool CollisionParams::*member;
+};
+
+inline const std::vector<CollisionOption>& collisionOptions() {
+    static const std::vector<CollisionOption> options = {
+        {"thermostat.buffer_cells", &CollisionParams::thermostatBufferCells},
+        {"thermostat.atomistic_cells", &CollisionParams::thermostatAtomisticCells},
+    };
+    return options;
+}
 
 } // namespace OpenMMMPC
 
