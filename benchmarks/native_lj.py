@@ -1,139 +1,107 @@
 """Native weighted LJ against OpenMM's NonbondedForce, and the coupled box against the all-LJ box.
 
-    python benchmarks/native_lj.py [--n 32000] [--threads 2] [--repeats 5] [--steps 20]
+    python benchmarks/native_lj.py [--box-x 14.0] [--cross 10.5] [--threads 2] [--repeats 5] [--steps 90] [--quick]
 
-Argon-like LJ (σ = 0.34 nm, ε = 0.99774 kJ/mol, m = 39.948 amu), ρ* = 0.8, r_c = 2.5σ, T = 150 K,
-cubic box, CPU platform, VerletIntegrator (dt = 0.01 ps). Both systems start from the same
-configuration, equilibrated briefly with NonbondedForce. Times are medians of ``--repeats`` blocks of
-``--steps`` steps, measured in one run.
+Every system comes from ``openmm_mpc.Scene.default()`` with only the box and the slab changed
+(``scene.replace``): argon-like LJ at ρ* = 0.8, T = 150 K, r_c = 2.5 σ, the default force cap
+(0.8 σ), MPC cells of 0.7 nm with the default collision (30 steps, 126.5°, MBS thermostat with its
+buffer-cell passes), 1.4 nm buffers, dt = 0.01 ps, native backend, CPU platform. The box is
+``--box-x`` × ``--cross`` × ``--cross`` nm (default 14.0 × 10.5 × 10.5: 31,417 particles; edges must
+be whole numbers of 0.7 nm cells). All systems start from the package's lattice. Times are medians
+of ``--repeats`` blocks of ``--steps`` steps, the blocks interleaved across the systems.
 
-1. Pure LJ box, w ≡ 1: time per step of WeightedLJForce (per-particle w = 1; and slab geometry
-   covering the box) over NonbondedForce. Target ≤ 1.5.
-2. Coupled box: a slab with a fraction f of the particles at w > 0 (f = 0.25, 0.5): weighted LJ
-   from the slab geometry + buffer force + MPC collision every 30 steps (a = 0.7 nm, 130°, MBS),
-   time per step (= per simulated ps, same dt) of the all-LJ NonbondedForce box over it
-   (the speedup). Target ≥ 0.8 / f.
+1. Pure LJ box, w ≡ 1: time per step of WeightedLJForce (per-particle w = 1; and w = 1 from a slab
+   covering the box), with the scene's σ, ε, r_c, skin and cap, over the fully atomistic scene
+   (the model builds a stock NonbondedForce). Target ≤ 1.5. These runs are NVE: their velocities are
+   redrawn at T during the warm-up until the lattice has melted (``benchtools.thermalize``).
+2. Coupled box: the slab's w > 0 region (atomistic part plus the two default 1.4 nm buffers) is a
+   fraction f = 0.25, 0.5 of the box length; the model's weighted LJ + buffer force + MPC collision.
+   The speedup is the time per step (= per simulated ps, same dt) of the all-LJ NonbondedForce box
+   over it. Target ≥ 0.8 / f.
+
+Before this version the coupled box had no force cap (and a hand-made setup): it heated to 10⁵ K
+and beyond after about 200 steps, so the earlier speedups were taken on a diverging system. Now every
+timed block must keep the kinetic temperature within ±5% of T (``benchtools``: why that band); a
+system that leaves it is named and the script exits with status 1.
+
+``--quick``: cross-section 3.5 nm (3,491 particles), 3 repeats.
 """
 
-import argparse
-import statistics
-import time
-
 import numpy as np
-import openmm
-from openmm import unit
 
-from openmm_mpc import SlabGeometry
-from openmm_mpc import native
+import benchtools
+import openmm_mpc
+from openmm_mpc import PeriodicBox, SlabGeometry
 
-SIGMA, EPSILON, MASS = 0.34, 0.99774, 39.948
-CUTOFF = 2.5 * SIGMA
-TEMPERATURE = 150.0
-DT = 0.01
+FRACTIONS = (0.25, 0.5)
 
 
-def start_configuration(n, seed=1):
-    box = (n / (0.8 / SIGMA**3)) ** (1 / 3)
-    per_edge = int(np.ceil(n ** (1 / 3)))
-    rng = np.random.default_rng(seed)
-    grid = np.stack(np.meshgrid(*[np.arange(per_edge)] * 3, indexing="ij"), -1).reshape(-1, 3)
-    chosen = rng.choice(len(grid), n, replace=False)
-    positions = (grid[chosen] + 0.5) * (box / per_edge) + rng.uniform(-0.02, 0.02, (n, 3)) * (box / per_edge)
-    kT = 0.00831446261815324 * TEMPERATURE
-    velocities = rng.normal(size=(n, 3)) * np.sqrt(kT / MASS)
-    velocities -= velocities.mean(axis=0)
-    return box, positions, velocities
+def weighted_lj(scene, **weights):
+    """The native WeightedLJForce with the scene's LJ parameters (not reachable from a scene when w ≡ 1)."""
+    from openmm_mpc import native  # the native backend's force factory: the only non-top-level import here
 
-
-def nonbonded():
-    force = openmm.NonbondedForce()
-    force.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
-    force.setCutoffDistance(CUTOFF)
-    force.setUseDispersionCorrection(False)
-    force.setUseSwitchingFunction(False)
-    return force
-
-
-def context(box, positions, velocities, forces, threads):
-    system = openmm.System()
-    system.setDefaultPeriodicBoxVectors(openmm.Vec3(box, 0, 0), openmm.Vec3(0, box, 0), openmm.Vec3(0, 0, box))
-    for _ in range(len(positions)):
-        system.addParticle(MASS)
-    for force in forces:
-        if isinstance(force, openmm.NonbondedForce):
-            for _ in range(len(positions)):
-                force.addParticle(0.0, SIGMA, EPSILON)
-        system.addForce(force)
-    integrator = openmm.VerletIntegrator(DT)
-    ctx = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": str(threads)})
-    ctx.setPositions(positions)
-    ctx.setVelocities(velocities)
-    return ctx, integrator
-
-
-def time_per_step(runs, steps, repeats):
-    """Median seconds per step of each (context, integrator), blocks interleaved across the runs so that
-    all see the same machine load."""
-    for ctx, integrator in runs:
-        integrator.step(steps)  # warm up (neighbour lists, thread pools)
-    times = [[] for _ in runs]
-    for _ in range(repeats):
-        for index, (ctx, integrator) in enumerate(runs):
-            start = time.perf_counter()
-            integrator.step(steps)
-            ctx.getState(getEnergy=False)
-            times[index].append((time.perf_counter() - start) / steps)
-    return [statistics.median(t) for t in times]
+    lj = scene.lennard_jones
+    return native.weighted_lj_force(lj.sigma, lj.epsilon, lj.cutoff, scene.run.neighbor_list_skin,
+                                    cap_distance=lj.cap_distance, **weights)
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--n", type=int, default=32000)
-    parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--steps", type=int, default=20)
-    parser.add_argument("--equilibration", type=int, default=100)
+    parser = benchtools.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--box-x", type=benchtools.positive_float, default=14.0, help="box length along x, nm")
+    parser.add_argument("--cross", type=benchtools.positive_float, default=10.5, help="box y and z edges, nm")
+    parser.add_argument("--threads", type=benchtools.positive_int, default=2)
+    parser.add_argument("--repeats", type=benchtools.positive_int, default=5)
+    parser.add_argument("--steps", type=benchtools.positive_int, default=90, help="MD steps per timed block")
+    parser.add_argument("--warmup", type=benchtools.positive_int, default=600,
+                        help="untimed steps of the coupled boxes first")
+    parser.add_argument("--quick", action="store_true", help="cross-section 3.5 nm, 3 repeats")
     args = parser.parse_args()
+    if args.quick:
+        args.cross, args.repeats = 3.5, 3
+    default = openmm_mpc.Scene.default()
+    length = args.box_x
+    scene = default.replace(box=PeriodicBox(length, args.cross, args.cross), backend="native")
+    buffer_width = default.geometry.buffer_width
+    plain = scene.replace(geometry=SlabGeometry(length, 0.0))
+    coupled = {}
+    for fraction in FRACTIONS:
+        if fraction * length < 2 * buffer_width:
+            raise ValueError(f"--box-x: f = {fraction} of {length} nm is narrower than the two {buffer_width} nm buffers")
+        coupled[fraction] = scene.replace(geometry=SlabGeometry(fraction * length - 2 * buffer_width, buffer_width))
 
-    box, positions, velocities = start_configuration(args.n)
-    ctx, integrator = context(box, positions, velocities, [nonbonded()], args.threads)
-    integrator.step(args.equilibration)
-    state = ctx.getState(getPositions=True, getVelocities=True)
-    positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-    velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-    del ctx, integrator
-    print(f"N = {args.n}, box = {box:.3f} nm, CPU platform, {args.threads} threads, median of {args.repeats} x "
-          f"{args.steps} steps")
-
-    runs = {"nonbonded": context(box, positions, velocities, [nonbonded()], args.threads),
-            "weighted w=1": context(box, positions, velocities,
-                                    [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, weights=np.ones(args.n))],
-                                    args.threads),
-            "weighted slab w=1": context(box, positions, velocities,
-                                         [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF,
-                                                                   geometry=SlabGeometry(2 * box, 0.0, center=0.5 * box))],
-                                         args.threads)}
+    properties = {"Threads": str(args.threads)}
+    plain_model = openmm_mpc.build_model(plain)
+    runs = {"NonbondedForce": benchtools.Run.of(plain_model.create_simulation(properties=properties))}
+    n = plain.n_particles
+    for name, weights in (("weighted w=1", {"weights": np.ones(n)}),
+                          ("weighted slab w=1", {"geometry": SlabGeometry(2 * length, 0.0, center=0.5 * length)})):
+        system = benchtools.system_with(plain_model, [weighted_lj(scene, **weights)])
+        runs[name] = benchtools.Run.of(benchtools.context_for(plain_model, system, args.threads))
+    for run in runs.values():
+        benchtools.thermalize(run, scene.state.temperature)
     active = {}
-    for fraction in (0.25, 0.5):
-        # a slab whose w > 0 region (atomistic part plus two buffers of 0.05 L) is a fraction f of the box
-        buffer_width = 0.05 * box
-        geometry = SlabGeometry(fraction * box - 2 * buffer_width, buffer_width, center=0.5 * box)
-        active[fraction] = float(np.mean(geometry.switching_weight(np.mod(positions[:, 0], box), box) > 0))
-        cells = int(round(box / 0.7))
-        forces = [native.weighted_lj_force(SIGMA, EPSILON, CUTOFF, geometry=geometry),
-                  native.buffer_force(np.zeros(101), geometry),
-                  native.mpc_collision_force(box / cells, 30, 130 * unit.degree, 7, geometry=geometry,
-                                             temperature=TEMPERATURE)]
-        runs[f"coupled {fraction}"] = context(box, positions, velocities, forces, args.threads)
-    t = dict(zip(runs, time_per_step(list(runs.values()), args.steps, args.repeats)))
-    t_nb = t["nonbonded"]
+    for fraction, coupled_scene in coupled.items():
+        model = openmm_mpc.build_model(coupled_scene)
+        x = model.positions.value_in_unit(model.positions.unit)[:, 0]
+        active[fraction] = float(np.mean(coupled_scene.geometry.switching_weight(x, length) > 0))
+        runs[f"coupled f={fraction}"] = run = benchtools.Run.of(model.create_simulation(properties=properties))
+        run.step(args.warmup)
+    print(f"N = {n}, box {length} x {args.cross} x {args.cross} nm, CPU platform, {args.threads} threads, "
+          f"median of {args.repeats} x {args.steps} steps, interleaved")
+    log = benchtools.TemperatureLog(scene.state.temperature)
+    t = {name: seconds / args.steps for name, seconds in
+         benchtools.interleaved(runs, args.steps, args.repeats, log).items()}
+    t_nb = t["NonbondedForce"]
     print(f"pure LJ: NonbondedForce {1e3 * t_nb:.2f} ms/step; WeightedLJForce w=1 per particle "
           f"{1e3 * t['weighted w=1']:.2f} ms/step (ratio {t['weighted w=1'] / t_nb:.2f}), w=1 from slab geometry "
           f"{1e3 * t['weighted slab w=1']:.2f} ms/step (ratio {t['weighted slab w=1'] / t_nb:.2f}); target <= 1.5")
-    for fraction in (0.25, 0.5):
-        t_c = t[f"coupled {fraction}"]
-        print(f"coupled f = {fraction} (measured fraction with w > 0: {active[fraction]:.3f}): {1e3 * t_c:.2f} ms/step, "
+    for fraction in FRACTIONS:
+        t_c = t[f"coupled f={fraction}"]
+        print(f"coupled f = {fraction} (slab {coupled[fraction].geometry.atomistic_width:.2f} nm + 2 x {buffer_width} nm; "
+              f"fraction with w > 0 at the start: {active[fraction]:.3f}): {1e3 * t_c:.2f} ms/step, "
               f"speedup over all-LJ NonbondedForce {t_nb / t_c:.2f}; target >= {0.8 / fraction:.1f}")
+    log.check()
+
 
 if __name__ == "__main__":
-    main()
+    benchtools.run_main(main)
