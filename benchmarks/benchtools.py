@@ -143,11 +143,12 @@ class TemperatureLog:
             sys.exit(1)
 
 
-def interleaved(runs, steps, repeats, log, samples=4, warmup=0):
+def interleaved(runs, steps, repeats, log, samples=4, warmup=0, reset=None):
     """Median wall seconds of a block of each run, the blocks interleaved so that all see the same load.
 
     ``runs``: name -> :class:`Run`; ``steps``: an int or name -> steps per block. Each block's kinetic T
-    goes to ``log`` (a :class:`TemperatureLog`) under the run's name.
+    goes to ``log`` (a :class:`TemperatureLog`) under the run's name. ``reset``: name -> a callable run
+    (untimed) before each block of that run.
     """
     steps = steps if isinstance(steps, dict) else {name: steps for name in runs}
     for name, run in runs.items():
@@ -156,11 +157,28 @@ def interleaved(runs, steps, repeats, log, samples=4, warmup=0):
     times = {name: [] for name in runs}
     for _ in range(repeats):
         for name, run in runs.items():
+            if reset and name in reset:
+                reset[name]()
             start = time.perf_counter()
-            temperatures = run.sampled_steps(steps[name], samples)
+            try:
+                temperatures = run.sampled_steps(steps[name], samples)
+            except openmm.OpenMMException as error:  # e.g. NaN coordinates: the run diverged
+                sys.exit(f"FAILED: {name}: {error}")
             times[name].append(time.perf_counter() - start)
             log.add(name, temperatures)
     return {name: statistics.median(values) for name, values in times.items()}
+
+
+def plain_nonbonded(scene):
+    """Plain OpenMM LJ written by hand: NonbondedForce on the scene's particles, cutoff, no dispersion correction."""
+    lj = scene.lennard_jones
+    force = openmm.NonbondedForce()
+    force.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
+    force.setCutoffDistance(lj.cutoff)
+    force.setUseDispersionCorrection(False)
+    for _ in range(scene.n_particles):
+        force.addParticle(0.0, lj.sigma, lj.epsilon)
+    return force
 
 
 def system_with(model, forces, clone=False):

@@ -2,8 +2,20 @@
 
 Prints ms per call (median of repeats) and ratios against plain OpenMM (NonbondedForce LJ on the
 same particles, fully atomistic) measured in the same run. CPU platform, 2 threads by default.
+The scene is ``openmm_mpc.Scene.default()`` on the reference backend.
 
-    python benchmarks/reference_costs.py [--threads 2] [--repeats 7]
+The MD costs are blocks of ``--steps`` steps, interleaved across the systems: each force of the
+coupled model alone in a Context (and no force), every block started from the same state of the
+coupled run after ``--warmup`` steps (the forces alone have no thermostat, and MPC particles
+streaming into the slab without collisions build up overlaps); plain NonbondedForce on all
+particles, every block started from the lattice melted at T (``benchtools.thermalize``); and the
+coupled Simulation itself, which runs on. Every timed block must keep
+the kinetic temperature within ±5% of 150 K (``benchtools``: why that band); a system that leaves
+it is named and the script exits with status 1.
+
+    python benchmarks/reference_costs.py [--threads 2] [--repeats 7] [--steps 100] [--quick]
+
+``--quick``: 3 repeats.
 """
 
 import argparse
@@ -14,6 +26,7 @@ import numpy as np
 import openmm
 from openmm import unit
 
+import benchtools
 import openmm_mpc
 from openmm_mpc.reference.collision import collide
 
@@ -28,42 +41,25 @@ def median_ms(function, repeats, inner=1):
     return float(np.median(times))
 
 
-def context_with(model, forces, threads):
-    system = openmm.System()
-    system.setDefaultPeriodicBoxVectors(*model.system.getDefaultPeriodicBoxVectors())
-    for index in range(model.system.getNumParticles()):
-        system.addParticle(model.system.getParticleMass(index))
-    for force in forces:
-        system.addForce(openmm.XmlSerializer.clone(force))
-    context = openmm.Context(system, openmm.VerletIntegrator(0.01), openmm.Platform.getPlatformByName("CPU"),
-                             {"Threads": str(threads)})
-    context.setPositions(model.positions)
-    context.setVelocities(model.velocities)
-    return context
-
-
-def plain_nonbonded(scene):
-    lj = scene.lennard_jones
-    force = openmm.NonbondedForce()
-    force.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
-    force.setCutoffDistance(lj.cutoff)
-    force.setUseDispersionCorrection(False)
-    for _ in range(scene.n_particles):
-        force.addParticle(0.0, lj.sigma, lj.epsilon)
-    return force
-
-
 def floor_table_gb_force(scene, bins=2000):
-    """The CustomGBForce alternative: w = table(floor(x/h)) computed per particle inside the force."""
+    """The CustomGBForce alternative: w = table(floor(x/h)) computed per particle inside the force.
+
+    With the scene's force cap (constant force below ``cap_distance``, as in the weighted LJ force):
+    without it, particles that overlap when they stream into the slab make the run diverge.
+    """
     lj = scene.lennard_jones
+    cap = lj.cap_distance
+    s6 = (lj.sigma / cap) ** 6
+    cap_energy, cap_force = 4 * lj.epsilon * (s6 * s6 - s6), 24 * lj.epsilon * (2 * s6 * s6 - s6) / cap
     force = openmm.CustomGBForce()
     force.addComputedValue("dummy", "0", openmm.CustomGBForce.ParticlePair)
     force.addComputedValue("w", "wtab(floor(xw/h)); xw = x - lx*floor(x/lx)", openmm.CustomGBForce.SingleParticle)
-    force.addEnergyTerm("w1*w2*4*eps*((sig/r)^12 - (sig/r)^6)", openmm.CustomGBForce.ParticlePair)
+    force.addEnergyTerm("w1*w2*select(step(r - cap), 4*eps*(s6*s6 - s6), cap_u + cap_f*(cap - r)); s6 = (sig/r)^6",
+                        openmm.CustomGBForce.ParticlePair)
     grid = (np.arange(bins + 1) + 0.5) * scene.box.lengths[0] / bins
     force.addTabulatedFunction("wtab", openmm.Discrete1DFunction(scene.geometry.switching_weight(grid, scene.box.lengths[0])))
     for name, value in (("h", scene.box.lengths[0] / bins), ("lx", scene.box.lengths[0]), ("eps", lj.epsilon),
-                        ("sig", lj.sigma)):
+                        ("sig", lj.sigma), ("cap", cap), ("cap_u", cap_energy), ("cap_f", cap_force)):
         force.addGlobalParameter(name, value)
     force.setNonbondedMethod(openmm.CustomGBForce.CutoffPeriodic)
     force.setCutoffDistance(lj.cutoff)
@@ -73,37 +69,46 @@ def floor_table_gb_force(scene, bins=2000):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--threads", type=int, default=2)
-    parser.add_argument("--repeats", type=int, default=7)
-    parser.add_argument("--steps", type=int, default=100, help="MD steps per timed repeat")
+    parser = benchtools.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--threads", type=benchtools.positive_int, default=2)
+    parser.add_argument("--repeats", type=benchtools.positive_int, default=7)
+    parser.add_argument("--steps", type=benchtools.positive_int, default=100, help="MD steps per timed block")
+    parser.add_argument("--warmup", type=benchtools.positive_int, default=500, help="untimed steps of the coupled run")
     parser.add_argument("--json", help="also write the results to this file")
+    parser.add_argument("--quick", action="store_true", help="3 repeats")
     args = parser.parse_args()
+    if args.quick:
+        args.repeats = 3
     scene = openmm_mpc.Scene.default().replace(backend="reference")
     model = openmm_mpc.build_model(scene)
-    steps = args.steps
-
-    def step_ms(context):
-        """ms per MD step from the initial state (reset before each repeat: no driver keeps these stable)."""
-        def run():
-            context.setPositions(model.positions)
-            context.setVelocities(model.velocities)
-            context.getIntegrator().step(steps)
-        return median_ms(run, args.repeats) / steps
-
-    results = {"n_particles": scene.n_particles, "threads": args.threads}
-    results["nonbonded_lj_step_ms"] = step_ms(context_with(model, [plain_nonbonded(scene)], args.threads))
-    results["weighted_lj_step_ms"] = step_ms(context_with(model, [model.lj_force], args.threads))
-    results["buffer_force_step_ms"] = step_ms(context_with(model, [model.buffer_force.force], args.threads))
-    results["empty_step_ms"] = step_ms(context_with(model, [], args.threads))
-    results["custom_gb_floor_table_step_ms"] = step_ms(context_with(model, [floor_table_gb_force(scene)], args.threads))
-
     simulation = model.create_simulation(properties={"Threads": str(args.threads)})
-    simulation.step(200)
+    simulation.step(args.warmup)
     context = simulation.context
     state = context.getState(getPositions=True, getVelocities=True)
     positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+
+    alone = {"nonbonded_lj": [benchtools.plain_nonbonded(scene)], "weighted_lj": [model.lj_force],
+             "buffer_force": [model.buffer_force.force], "empty": [],
+             "custom_gb_floor_table": [floor_table_gb_force(scene)]}
+    runs, reset = {}, {}
+    for name, forces in alone.items():
+        system = benchtools.system_with(model, forces, clone=True)
+        if name == "nonbonded_lj":  # all particles interact: from the lattice, melted at T (see benchtools)
+            part = benchtools.context_for(model, system, args.threads)
+            benchtools.thermalize(benchtools.Run.of(part), scene.state.temperature)
+            start = part.getState(getPositions=True, getVelocities=True)
+        else:
+            part = benchtools.context_for(model, system, args.threads, positions, velocities)
+            start = state
+        runs[name] = benchtools.Run.of(part)
+        reset[name] = lambda part=part, start=start: part.setState(start)
+    runs["coupled"] = benchtools.Run.of(simulation)
+    log = benchtools.TemperatureLog(scene.state.temperature)
+    times = benchtools.interleaved(runs, args.steps, args.repeats, log, reset=reset)
+    results = {"n_particles": scene.n_particles, "threads": args.threads}
+    for name, seconds in times.items():
+        results[f"{name}_step_ms"] = seconds / args.steps * 1e3
     results["get_state_ms"] = median_ms(lambda: context.getState(getPositions=True, getVelocities=True), args.repeats, 20)
     results["collision_numpy_ms"] = median_ms(lambda: collide(positions, velocities, model.masses, scene.box.lengths,
                                                               scene.collision, 1, 5, geometry=scene.geometry,
@@ -114,10 +119,6 @@ def main():
     changed = np.nonzero((weights > 0) & (weights < 1))[0]
     results["buffer_particles"] = int(changed.size)
     results["weight_refresh_ms"] = median_ms(lambda: sink.update(weights, changed, context), args.repeats, 5)
-
-    start = time.perf_counter()
-    simulation.step(steps * args.repeats)
-    results["coupled_step_ms"] = (time.perf_counter() - start) / (steps * args.repeats) * 1e3
     results["coupled_over_nonbonded"] = results["coupled_step_ms"] / results["nonbonded_lj_step_ms"]
     results["weighted_lj_over_nonbonded"] = results["weighted_lj_step_ms"] / results["nonbonded_lj_step_ms"]
     results["custom_gb_over_weighted_lj"] = results["custom_gb_floor_table_step_ms"] / results["weighted_lj_step_ms"]
@@ -126,7 +127,8 @@ def main():
     if args.json:
         with open(args.json, "w") as stream:
             json.dump(results, stream, indent=2)
+    log.check()
 
 
 if __name__ == "__main__":
-    main()
+    benchtools.run_main(main)
