@@ -143,6 +143,17 @@ class TemperatureLog:
             sys.exit(1)
 
 
+def interleaved_calls(functions, repeats):
+    """Median wall seconds of each function (no MD), the calls interleaved so that all see the same load."""
+    times = [[] for _ in functions]
+    for _ in range(repeats):
+        for index, function in enumerate(functions):
+            start = time.perf_counter()
+            function()
+            times[index].append(time.perf_counter() - start)
+    return [statistics.median(values) for values in times]
+
+
 def interleaved(runs, steps, repeats, log, samples=4, warmup=0, reset=None):
     """Median wall seconds of a block of each run, the blocks interleaved so that all see the same load.
 

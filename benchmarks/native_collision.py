@@ -1,108 +1,94 @@
-"""The MPC collision alone: native (C++) against the NumPy reference, N = 32,000 and 128,000.
+"""The MPC collision alone: native (C++) against the NumPy reference, N ≈ 31,000 and 127,000.
 
-    python benchmarks/native_collision.py [--repeats 7]
+    python benchmarks/native_collision.py [--repeats 7] [--quick]
 
-~10 particles per cell (a = 0.7 nm), slab geometry (P = 1 − w(x_cm); 3/4 of the box is MPC),
-MBS thermostat on. Times are medians; the ratio is NumPy time / native time measured in the same
-run. "native" times call the C++ collision on NumPy arrays in place (MPCCollisionForce.collideInPlace, what
-openmm_mpc.native.collide wraps after validating its arguments), the calls of both interleaved; "in Context"
-is the extra time per MD step of a Context whose MPCCollisionForce collides every step (CPU
-platform), including the copies of positions and velocities out of and into the Context.
+The scenes are ``openmm_mpc.Scene.default()`` with only the box and the slab changed
+(``scene.replace``): default density (ρ* = 0.8, 6.98 particles per 0.7 nm cell), the default collision
+(126.5°, MBS thermostat at 150 K with buffer cells), a slab whose w > 0 region (atomistic part plus
+the default 1.4 nm buffers) is a quarter of the box (P = 1 − w(x_cm); 3/4 of the box is MPC); boxes
+14.0 × 10.5 × 10.5 nm (31,417 particles) and 28.0 × 16.8 × 13.3 nm (127,340). Positions and velocities
+are the package's start state (lattice, Maxwell–Boltzmann at T); the collision force is the
+native model's (``build_model(scene).collision_force``).
+
+Times are medians; the ratio is NumPy time / native time measured in the same run. "native" times
+call the C++ collision on NumPy arrays in place (``MPCCollisionForce.collideInPlace``, what
+``openmm_mpc.native.collide`` wraps after validating its arguments), the calls of both interleaved.
+"in Context" is the extra time per MD step of a Context whose only force is the scene's collision
+force set to collide every step (no passes between collisions), over one with no force (CPU platform),
+including the copies of positions and velocities out of and into the Context; blocks interleaved,
+each timed block's kinetic T checked to stay within ±5% of 150 K (``benchtools``: why that band; a
+failure names the system and exits with status 1).
+
+``--quick``: only the smaller box, 3 repeats.
 """
 
-import argparse
 import os
-import statistics
-import time
 
-import numpy as np
-import openmm
-from openmm import unit
+import benchtools
+import openmm_mpc
+from openmm_mpc import PeriodicBox, SlabGeometry
 
-from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
-from openmm_mpc import native
-from openmm_mpc._units import BOLTZMANN
-from openmm_mpc.reference.collision import collide
-
-CELL = 0.7
-KT = BOLTZMANN * 150.0
-MASS = 39.948
+BOXES = ((14.0, 10.5, 10.5), (28.0, 16.8, 13.3))
 SEED = 2024
 
 
-def interleaved_medians(functions, repeats):
-    """Median wall time of each function, the calls interleaved so that all see the same machine load."""
-    times = [[] for _ in functions]
-    for _ in range(repeats):
-        for index, function in enumerate(functions):
-            start = time.perf_counter()
-            function()
-            times[index].append(time.perf_counter() - start)
-    return [statistics.median(t) for t in times]
+def scene_for(lengths):
+    default = openmm_mpc.Scene.default()
+    buffer_width = default.geometry.buffer_width
+    return default.replace(box=PeriodicBox(*lengths), backend="native",
+                           geometry=SlabGeometry(0.25 * lengths[0] - 2 * buffer_width, buffer_width))
 
 
-def median_time(function, repeats):
-    return interleaved_medians([function], repeats)[0]
-
-
-def setup(cells):
-    box = np.asarray(cells, dtype=float) * CELL
-    n = int(10 * np.prod(cells))
-    rng = np.random.default_rng(1)
-    positions = rng.uniform(0, 1, (n, 3)) * box
-    masses = np.full(n, MASS)
-    velocities = rng.normal(size=(n, 3)) * np.sqrt(KT / MASS)
-    geometry = SlabGeometry(0.15 * box[0], 0.05 * box[0], center=0.5 * box[0])
-    return box, positions, velocities, masses, geometry
-
-
-def in_context_overhead(box, positions, velocities, masses, force, threads, steps=20, repeats=5):
-    """Seconds per step added by a force colliding every step, CPU platform."""
-    result = []
-    for with_force in (False, True):
-        system = openmm.System()
-        system.setDefaultPeriodicBoxVectors(*(openmm.Vec3(*row) for row in np.diag(box)))
-        for m in masses:
-            system.addParticle(m)
-        if with_force:
-            system.addForce(force)
-        integrator = openmm.VerletIntegrator(0.001)
-        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName("CPU"), {"Threads": str(threads)})
-        context.setPositions(positions)
-        context.setVelocities(velocities)
-        integrator.step(2)
-        advance = integrator.step
-        result.append(median_time(lambda: advance(steps), repeats) / steps)
-        del context, integrator
-    return result[1] - result[0]
+def in_context_overhead(scene, threads, log, steps=20, repeats=5):
+    """Seconds per step added by the scene's collision force colliding every step, CPU platform."""
+    collision = scene.collision
+    every_step = collision.replace(collision_interval=1,
+                                   thermostat=collision.thermostat.replace(passes_between_collisions=0))
+    model = openmm_mpc.build_model(scene.replace(collision=every_step))
+    runs = {}
+    for name, forces in ((f"N={scene.n_particles} no force", []),
+                         (f"N={scene.n_particles} collision every step", [model.collision_force])):
+        system = benchtools.system_with(model, forces, clone=True)
+        runs[name] = benchtools.Run.of(benchtools.context_for(model, system, threads))
+    without, with_force = benchtools.interleaved(runs, steps, repeats, log, warmup=2).values()
+    return (with_force - without) / steps
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeats", type=int, default=7)
+    parser = benchtools.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=benchtools.positive_int, default=7)
+    parser.add_argument("--quick", action="store_true", help="only the smaller box, 3 repeats")
     args = parser.parse_args()
+    from openmm_mpc import native  # the native backend's array interface (not in the top-level API)
+    from openmm_mpc.reference.collision import collide  # the NumPy reference (not in the top-level API)
+
+    boxes = BOXES[:1] if args.quick else BOXES
+    if args.quick:
+        args.repeats = 3
     print(f"cores available: {os.cpu_count()}; median of {args.repeats}")
     print(f"{'N':>8} {'numpy ms':>9} {'native 1T ms':>12} {'native 2T ms':>12} {'ratio 1T':>8} {'ratio 2T':>8} "
           f"{'in Context 2T ms':>16} {'collisions/s/core (1T)':>22}")
-    for cells in ((20, 16, 10), (40, 20, 16)):
-        box, positions, velocities, masses, geometry = setup(cells)
+    log = None
+    for lengths in boxes:
+        scene = scene_for(lengths)
+        log = log or benchtools.TemperatureLog(scene.state.temperature)
+        model = openmm_mpc.build_model(scene)
+        positions, velocities = (quantity.value_in_unit(quantity.unit) for quantity in (model.positions, model.velocities))
+        masses, box, rule, force = model.masses, scene.box.lengths, scene.collision, model.collision_force
         n = len(masses)
-        rule = SRDCollision(CELL, 1, 130 * unit.degree, MBSThermostat(150.0))
-        force = native.collision_force(rule, SEED, geometry=geometry)
         _, stats = native.collide(force, positions, velocities, masses, box, 5)
         work = velocities.copy()
-        t_numpy, t1, t2 = interleaved_medians([
-            lambda: collide(positions, velocities, masses, box, rule, SEED, 5, geometry=geometry, kT=KT),
-            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 1),
-            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 2)], args.repeats)
-        times = {1: t1, 2: t2}
-        context_force = native.collision_force(rule, SEED, geometry=geometry, num_threads=2)
-        t_context = in_context_overhead(box, positions, velocities, masses, context_force, threads=2)
-        rate = stats["collided_particles"] / times[1]
-        print(f"{n:>8} {1e3 * t_numpy:>9.2f} {1e3 * times[1]:>12.2f} {1e3 * times[2]:>12.2f} "
-              f"{t_numpy / times[1]:>8.1f} {t_numpy / times[2]:>8.1f} {1e3 * t_context:>16.2f} {rate:>22.3e}")
+        t_numpy, t1, t2 = benchtools.interleaved_calls([
+            lambda: collide(positions, velocities, masses, box, rule, SEED, 5, geometry=scene.geometry, kT=scene.kT),
+            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 1, False),
+            lambda: force.collideInPlace(positions, work, masses, None, *box, 5, 2, False)], args.repeats)
+        t_context = in_context_overhead(scene, 2, log)
+        rate = stats["collided_particles"] / t1
+        print(f"{n:>8} {1e3 * t_numpy:>9.2f} {1e3 * t1:>12.2f} {1e3 * t2:>12.2f} "
+              f"{t_numpy / t1:>8.1f} {t_numpy / t2:>8.1f} {1e3 * t_context:>16.2f} {rate:>22.3e}")
         print(f"{'':>8} ({stats['collided_particles']} of {n} particles in {stats['collided_cells']} colliding cells)")
+    log.check()
 
 
 if __name__ == "__main__":
-    main()
+    benchtools.run_main(main)
