@@ -23,10 +23,16 @@ beside it: a knob's error below it is not resolved.
 Cost: wall seconds per simulated ns, and its ratio to the same box fully atomistic with OpenMM's
 NonbondedForce at the default 0.01 ps time step, timed in the same run.
 
+Every variant is ``openmm_mpc.Scene.default()`` with one knob changed (``scene.replace``; the cutoff
+variants keep the default force cap). The kinetic temperature of every timed run (sampled 10 times
+over it, checked in blocks of 5 samples) must stay within ±5% of 150 K (``benchtools``: why that
+band); the fully atomistic box, which has no thermostat, has its velocities redrawn at T during its
+warm-up until the lattice has melted. A run that leaves the band is named and the script exits with
+status 1 before it writes the CSV or the figure.
+
     python benchmarks/pareto.py [--quick] [--steps 20000]   (--quick: 4,000 steps, 17 variants in about 2 minutes on 2 quiet cores)
 """
 
-import argparse
 import csv
 import os
 import time
@@ -35,10 +41,10 @@ import mdtraj
 import numpy as np
 from openmm import unit
 
+import benchtools
 import openmm_mpc
-from openmm_mpc import ProfileReporter, SlabGeometry
+from openmm_mpc import LennardJones, ProfileReporter, SlabGeometry
 from openmm_mpc.reporters import PeriodicReporter
-from openmm_mpc.scene import LennardJones
 from openmm_mpc.structure import radial_distribution, slab_centers
 
 COLLISION_TIME = 0.3  # ps, kept for every time step
@@ -59,9 +65,7 @@ def variant_scene(options):
     collision = scene.collision
     interval = options.get("collision_interval", int(round(COLLISION_TIME / time_step)))
     backend = "reference" if "weight_refresh_interval" in options else "native"
-    scene = scene.replace(time_step=time_step, backend=backend,
-                          collision=type(collision)(collision.cell_size, interval, collision.rotation_angle,
-                                                    collision.thermostat))
+    scene = scene.replace(time_step=time_step, backend=backend, collision=collision.replace(collision_interval=interval))
     if "buffer_width" in options:
         scene = scene.replace(geometry=SlabGeometry(scene.geometry.atomistic_width, options["buffer_width"]))
     for key in ("neighbor_list_skin", "weight_refresh_interval"):
@@ -82,7 +86,6 @@ def region_means(model, reporter):
     regions = {"lj": weight == 1.0, "buffer": (weight > 0) & (weight < 1), "mpc": weight == 0.0}
     counts = np.array(reporter.counts, dtype=float)  # (samples, bins)
     kinetic = np.array(reporter.twice_kinetic)
-    from openmm_mpc._units import BOLTZMANN
 
     means = {}
     for name, mask in regions.items():
@@ -90,7 +93,7 @@ def region_means(model, reporter):
             continue
         n = counts[:, mask].sum(1)
         density = n / (reporter.bin_volume * mask.sum())
-        temperature = kinetic[:, mask].sum(1) / (3 * BOLTZMANN * n)
+        temperature = kinetic[:, mask].sum(1) / (3 * benchtools.BOLTZMANN * n)
         # Samples 100 steps (1 ps at 0.01 ps) apart are correlated; 10 blocks give the error.
         blocks = lambda series: np.array_split(series, 10)  # noqa: E731
         block_error = lambda series: np.std([b.mean() for b in blocks(series)], ddof=1) / np.sqrt(10)  # noqa: E731
@@ -137,7 +140,7 @@ def structure_and_diffusion(model, frames, frame_ps):
     return gr, diffusion
 
 
-def run_variant(name, options, steps, progress):
+def run_variant(name, options, steps, progress, log):
     scene = variant_scene(options)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation(properties={"Threads": str(options.get("threads", 2))})
@@ -148,21 +151,25 @@ def run_variant(name, options, steps, progress):
     frames = FrameRecorder(int(round(FRAME_PS / scene.run.time_step)))
     simulation.reporters += [reporter, frames]
     start = time.perf_counter()
-    simulation.step(simulated_steps)
+    temperatures = benchtools.Run.of(simulation).sampled_steps(simulated_steps, 10)
     wall = time.perf_counter() - start
+    for block in np.array_split(temperatures, 2):
+        log.add(f"{name} {options}", block)
     simulated_ns = simulated_steps * scene.run.time_step / 1000
     progress(f"{name} {options}: {wall:.1f} s for {simulated_ns * 1000:.0f} ps")
     gr, diffusion = structure_and_diffusion(model, frames.frames, FRAME_PS)
     return scene, region_means(model, reporter), wall / simulated_ns, gr, diffusion
 
 
-def atomistic_cost(steps):
+def atomistic_cost(steps, log):
     scene = openmm_mpc.Scene.default()
     plain = scene.replace(geometry=SlabGeometry(scene.box.lengths[0], 0.0))
-    simulation = openmm_mpc.build_model(plain).create_simulation(properties={"Threads": "2"})
-    simulation.step(200)
+    run = benchtools.Run.of(openmm_mpc.build_model(plain).create_simulation(properties={"Threads": "2"}))
+    benchtools.thermalize(run, scene.state.temperature)
     start = time.perf_counter()
-    simulation.step(steps)
+    temperatures = run.sampled_steps(steps, 10)
+    for block in np.array_split(temperatures, 2):
+        log.add("fully atomistic NonbondedForce", block)
     return (time.perf_counter() - start) / (steps * scene.run.time_step / 1000)
 
 
@@ -178,10 +185,11 @@ def pareto_front(costs, errors):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--steps", type=int, default=20000, help="MD steps at 0.01 ps (scaled for other time steps)")
+    parser = benchtools.Parser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=benchtools.positive_int, default=20000, help="MD steps at 0.01 ps (scaled for other time steps)")
     parser.add_argument("--quick", action="store_true", help="4,000 steps per variant")
-    parser.add_argument("--knobs", nargs="+", help="only these knobs (the reference run is always made)")
+    parser.add_argument("--knobs", nargs="+", choices=sorted({name for name, _ in VARIANTS} - {"reference"}),
+                        help="only these knobs (the reference run is always made)")
     parser.add_argument("--replot", action="store_true", help="only redraw the figure from --csv")
     here = os.path.dirname(os.path.abspath(__file__))
     parser.add_argument("--csv", default=os.path.join(here, "results", "pareto.csv"))
@@ -195,12 +203,13 @@ def main():
     def progress(message):
         print(message, flush=True)
 
-    atomistic = atomistic_cost(min(steps, 5000))
+    log = benchtools.TemperatureLog(openmm_mpc.Scene.default().state.temperature)
+    atomistic = atomistic_cost(min(steps, 5000), log)
     rows, reference = [], None
     for name, options in VARIANTS:
         if args.knobs and name != "reference" and name not in args.knobs:
             continue
-        scene, means, cost, gr, diffusion = run_variant(name, options, steps, progress)
+        scene, means, cost, gr, diffusion = run_variant(name, options, steps, progress, log)
         if name == "reference":
             reference, reference_gr, reference_diffusion = means, gr, diffusion
         r = gr.r.value_in_unit(unit.nanometer)
@@ -228,6 +237,7 @@ def main():
                      "temperature_drift": abs(box_t / t0 - 1), "gr_error": gr_error, "gr_error_noise": gr_noise,
                      **diffusion_errors,
                      **{f"T_{r}_K": means[r][2] for r in means}, **{f"rho_{r}_nm3": means[r][0] for r in means}})
+    log.check()
     os.makedirs(os.path.dirname(args.csv), exist_ok=True)
     keys = sorted({key for row in rows for key in row}, key=lambda key: list(rows[0]).index(key) if key in rows[0] else 99)
     with open(args.csv, "w", newline="") as stream:
@@ -291,4 +301,4 @@ def replot(csv_path, figure_path):
 
 
 if __name__ == "__main__":
-    main()
+    benchtools.run_main(main)
