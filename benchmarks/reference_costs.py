@@ -18,7 +18,6 @@ it is named and the script exits with status 1.
 ``--quick``: 3 repeats.
 """
 
-import argparse
 import json
 import time
 
@@ -124,10 +123,10 @@ def main():
     results["custom_gb_over_weighted_lj"] = results["custom_gb_floor_table_step_ms"] / results["weighted_lj_step_ms"]
     for key, value in results.items():
         print(f"{key:32s} {value:.4g}" if isinstance(value, float) else f"{key:32s} {value}")
+    log.check()
     if args.json:
         with open(args.json, "w") as stream:
             json.dump(results, stream, indent=2)
-    log.check()
 
 
 if __name__ == "__main__":
