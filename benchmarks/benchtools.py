@@ -144,10 +144,10 @@ class TemperatureLog:
 
 
 def interleaved_calls(functions, repeats):
-    """Median wall seconds of each function (no MD), the calls interleaved so that all see the same load."""
+    """Median wall seconds of each function (no MD), the calls interleaved as in :func:`interleaved`."""
     times = [[] for _ in functions]
-    for _ in range(repeats):
-        for index, function in enumerate(functions):
+    for repeat in range(repeats):
+        for index, function in (reversed if repeat % 2 else list)(list(enumerate(functions))):
             start = time.perf_counter()
             function()
             times[index].append(time.perf_counter() - start)
@@ -155,7 +155,8 @@ def interleaved_calls(functions, repeats):
 
 
 def interleaved(runs, steps, repeats, log, samples=4, warmup=0, reset=None):
-    """Median wall seconds of a block of each run, the blocks interleaved so that all see the same load.
+    """Median wall seconds of a block of each run, the blocks interleaved so that all see the same load
+    (every other round in reverse order, so that no run is always first after another).
 
     ``runs``: name -> :class:`Run`; ``steps``: an int or name -> steps per block. Each block's kinetic T
     goes to ``log`` (a :class:`TemperatureLog`) under the run's name. ``reset``: name -> a callable run
@@ -166,8 +167,8 @@ def interleaved(runs, steps, repeats, log, samples=4, warmup=0, reset=None):
         if warmup:
             run.step(warmup)
     times = {name: [] for name in runs}
-    for _ in range(repeats):
-        for name, run in runs.items():
+    for repeat in range(repeats):
+        for name, run in (reversed if repeat % 2 else list)(list(runs.items())):
             if reset and name in reset:
                 reset[name]()
             start = time.perf_counter()
