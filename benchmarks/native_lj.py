@@ -60,9 +60,9 @@ def main():
         args.cross, args.repeats = 3.5, 3
     default = openmm_mpc.Scene.default()
     length = args.box_x
-    scene = default.replace(box=PeriodicBox(length, args.cross, args.cross), backend="native")
     buffer_width = default.geometry.buffer_width
-    plain = scene.replace(geometry=SlabGeometry(length, 0.0))
+    scene = plain = default.replace(box=PeriodicBox(length, args.cross, args.cross), backend="native",
+                                    geometry=SlabGeometry(length, 0.0))
     coupled = {}
     for fraction in FRACTIONS:
         if fraction * length < 2 * buffer_width:
