@@ -21,7 +21,7 @@ class CoupledModel:
     ----------
     scene : Scene
     backend : str or None
-        "auto", "reference" or "native"; None (default) takes the scene's run.backend.
+        "auto", "reference" or "native"; None (default) takes the scene's execution.backend.
 
     Attributes
     ----------
