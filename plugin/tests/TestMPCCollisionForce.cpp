@@ -10,7 +10,7 @@
 #include "openmm/Platform.h"
 #include "openmm/State.h"
 #include "openmm/VerletIntegrator.h"
-#include "openmm/internal/ThreadPool.h"
+#include "Parallel.h"
 #include <cstring>
 #include <map>
 #include <memory>
@@ -174,7 +174,7 @@ void testResultDoesNotDependOnTheThreadCount() {
     const CollisionStats stats = serial.collide(params, 2000, fluid.positions.data(), reference.data(), fluid.masses.data(),
                                                 nullptr, BOX, 11, nullptr);
     for (int threads : {2, 3, 5}) {
-        ThreadPool pool(threads);
+        Workers pool(threads);
         MPCCollider collider;
         vector<double> velocities = fluid.velocities;
         const CollisionStats s = collider.collide(params, 2000, fluid.positions.data(), velocities.data(),

@@ -1,5 +1,6 @@
 #include "internal/MPCCollisionForceImpl.h"
 #include "internal/ImplUtilities.h"
+#include "Parallel.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/System.h"
 
@@ -15,8 +16,7 @@ void MPCCollisionForceImpl::initialize(ContextImpl& context) {
         masses[i] = system.getParticleMass(i);
     copyParameters();
     int threads = resolveThreads(context, owner.getNumThreads());
-    if (threads > 1)
-        pool.reset(new ThreadPool(threads));
+    pool = makeWorkers(threads);
 }
 
 void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& forcesInvalid) {

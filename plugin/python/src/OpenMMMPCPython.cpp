@@ -1,7 +1,7 @@
 #include "OpenMMMPCPython.h"
 #include "MPCCollider.h"
+#include "Parallel.h"
 #include "internal/CollisionParams.h"
-#include "openmm/internal/ThreadPool.h"
 #include <exception>
 #include <memory>
 #include <mutex>
@@ -101,11 +101,11 @@ PyObject* OpenMMMPC_MPCCollisionForce_collideInPlace(MPCCollisionForce* self, Py
     try {
         // one cached pool and collider (scratch memory) per process, used under a lock
         static std::mutex lock;
-        static std::unique_ptr<OpenMM::ThreadPool> pool;
+        static std::unique_ptr<Workers> pool;
         static MPCCollider collider;
         std::lock_guard<std::mutex> guard(lock);
-        if (numThreads > 1 && (pool == nullptr || pool->getNumThreads() != numThreads))
-            pool.reset(new OpenMM::ThreadPool(numThreads));
+        if (numThreads > 1 && threadCount(pool.get()) != numThreads)
+            pool = makeWorkers(numThreads);
         stats = collider.collide(params, (int) n, pos.data(), vel.data(), mass.data(), w, box, collisionIndex,
                                  numThreads > 1 ? pool.get() : nullptr);
     }

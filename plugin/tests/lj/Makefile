@@ -14,7 +14,7 @@ INC := -I$(CPU)/include -I$(CPU)/src -I../../openmmapi/include -I$(OPENMM)/inclu
 # The kernel's sources (neighbour list, pair loop, forces); it runs its threads on OpenMM's ThreadPool, so it links libOpenMM.
 KERNEL_SRC := $(addprefix $(CPU)/src/,WeightedLJKernel.cpp LJNeighbourList.cpp LJPairLoop.cpp)
 KERNEL_OBJ := $(patsubst $(CPU)/src/%.cpp,$(BUILD)/%.o,$(KERNEL_SRC))
-KERNEL_HDR := $(wildcard $(CPU)/include/WeightedLJKernel.h $(CPU)/src/LJ*.h $(CPU)/src/WeightedLJKernelImpl.h $(CPU)/src/Parallel.h)
+KERNEL_HDR := $(wildcard $(CPU)/include/WeightedLJKernel.h $(CPU)/src/LJ*.h $(CPU)/src/WeightedLJKernelImpl.h $(CPU)/include/Parallel.h)
 LIBS := -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
 
 all: $(BUILD)/test_lj $(BUILD)/bench_lj

@@ -5,7 +5,7 @@
 #include "MPCCollider.h"
 #include "internal/CollisionParams.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
-#include "openmm/internal/ThreadPool.h"
+#include "Parallel.h"
 #include <memory>
 #include <vector>
 
@@ -33,7 +33,7 @@ private:
     MPCCollider collider;
     std::vector<double> masses, weights;
     std::vector<OpenMM::Vec3> positions, velocities;
-    std::unique_ptr<OpenMM::ThreadPool> pool; ///< none with one thread
+    std::unique_ptr<Workers> pool; ///< none with one thread
     CollisionStats lastStats;
     long long lastCollisionIndex = -1;
 };

@@ -9,11 +9,9 @@
 #include <cstdint>
 #include <vector>
 
-namespace OpenMM {
-class ThreadPool;
-}
-
 namespace OpenMMMPC {
+
+class Workers;
 
 struct CollisionStats {
     long long occupiedCells = 0;
@@ -31,7 +29,7 @@ class MPCCollider {
 public:
     CollisionStats collide(const CollisionParams& params, int numParticles, const double* positions, double* velocities,
                            const double* masses, const double* weights, const double boxLengths[3],
-                           long long collisionIndex, OpenMM::ThreadPool* pool);
+                           long long collisionIndex, Workers* pool);
 private:
     /** The randomly shifted cell grid of one collision or thermostat pass. */
     struct Grid {
@@ -58,16 +56,16 @@ private:
 
     // CollisionCells.cpp
     static Grid makeGrid(const CollisionParams& params, const double box[3], long long collisionIndex);
-    void binParticles(const Grid& grid, const Particles& particles, OpenMM::ThreadPool* pool);
-    void sumCells(const CollisionParams& params, const Grid& grid, const Particles& particles, OpenMM::ThreadPool* pool);
+    void binParticles(const Grid& grid, const Particles& particles, Workers* pool);
+    void sumCells(const CollisionParams& params, const Grid& grid, const Particles& particles, Workers* pool);
     // CollisionRotation.cpp
-    CollisionStats chooseCells(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool);
+    CollisionStats chooseCells(const CollisionParams& params, const Grid& grid, Workers* pool);
     void decideCell(const CollisionParams& params, const Grid& grid, int64_t cell, CollisionStats& stats);
-    void updateVelocities(const CollisionParams& params, const Particles& particles, OpenMM::ThreadPool* pool);
+    void updateVelocities(const CollisionParams& params, const Particles& particles, Workers* pool);
     // CollisionThermostat.cpp
     void rotatedKineticEnergies(const CollisionParams& params, const Grid& grid, const Particles& particles,
-                                OpenMM::ThreadPool* pool);
-    void thermostatScales(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool);
+                                Workers* pool);
+    void thermostatScales(const CollisionParams& params, const Grid& grid, Workers* pool);
 
     std::vector<uint32_t> cellOfParticle;
     std::vector<double> shiftedX, kinetic, rotated;

@@ -33,7 +33,7 @@
  *
  * Thread safety: one instance must not be used by two threads at the same time (compute() uses
  * internal scratch state); separate instances are independent. With numThreads > 1 the instance
- * owns an OpenMM::ThreadPool of numThreads workers (the caller waits); with one thread it runs inline.
+ * owns a team of numThreads threads (Parallel.h: the caller and OpenMM::ThreadPool workers); with one thread it runs inline.
  *
  * Accuracy: double precision throughout, same arithmetic as a brute-force minimum-image loop on the
  * caller's coordinates; results depend on the thread count only through the summation order

@@ -70,7 +70,7 @@ MPCCollider::Grid MPCCollider::makeGrid(const CollisionParams& params, const dou
 // The cell of each particle on the shifted grid, and its shifted x. With T threads, each chunk of the
 // index range also sorts its particles by the thread that owns their cell (in index order), so that
 // every owner visits its particles in increasing index order: chunk 0's, then chunk 1's, ...
-void MPCCollider::binParticles(const Grid& grid, const Particles& particles, OpenMM::ThreadPool* pool) {
+void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Workers* pool) {
     const int n = particles.n;
     const double a = grid.cellSize;
     std::atomic<bool> nonFinite(false);
@@ -116,7 +116,7 @@ void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Ope
 
 // Per cell: particle count, mass, the mass-weighted sum of x (slab mode) or of w, momentum.
 void MPCCollider::sumCells(const CollisionParams& params, const Grid& grid, const Particles& particles,
-                           OpenMM::ThreadPool* pool) {
+                           Workers* pool) {
     sums.assign(grid.numCells, CellSums());
     const bool geometry = params.useGeometry;
     const double* masses = particles.masses;

@@ -23,7 +23,7 @@ inline void randomAxis(const double u[4], double axis[3]) {
 } // namespace
 
 // Per cell (threads own ranges of cells): whether it collides, is only rescaled, or is left alone.
-CollisionStats MPCCollider::chooseCells(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool) {
+CollisionStats MPCCollider::chooseCells(const CollisionParams& params, const Grid& grid, Workers* pool) {
     rotations.resize(grid.numCells);
     std::vector<CollisionStats> threadStats(threadCount(pool));
     parallel(pool, [&](int thread, int numThreads) {
@@ -90,7 +90,7 @@ void MPCCollider::decideCell(const CollisionParams& params, const Grid& grid, in
 }
 
 // Per particle (threads own ranges of particles): the members of colliding cells get their new velocity.
-void MPCCollider::updateVelocities(const CollisionParams& params, const Particles& particles, OpenMM::ThreadPool* pool) {
+void MPCCollider::updateVelocities(const CollisionParams& params, const Particles& particles, Workers* pool) {
     const double cosA = std::cos(params.rotationAngle), sinA = std::sin(params.rotationAngle);
     const bool thermostat = params.thermostat;
     parallel(pool, [&](int thread, int numThreads) {

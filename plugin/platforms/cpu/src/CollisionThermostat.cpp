@@ -32,7 +32,7 @@ double OpenMMMPC::gammaVariate(uint64_t seed, uint32_t index, uint32_t step, uin
 // Per cell (threads own ranges of cells, particles in index order): twice the kinetic energy of the
 // relative velocities after the rotation, which are kept for updateVelocities.
 void MPCCollider::rotatedKineticEnergies(const CollisionParams& params, const Grid& grid, const Particles& particles,
-                                         OpenMM::ThreadPool* pool) {
+                                         Workers* pool) {
     const double cosA = std::cos(params.rotationAngle), sinA = std::sin(params.rotationAngle);
     const double* velocities = particles.velocities;
     kinetic.assign(grid.numCells, 0.0);
@@ -56,7 +56,7 @@ void MPCCollider::rotatedKineticEnergies(const CollisionParams& params, const Gr
 }
 
 // Per cell: the scale factor sqrt(target / kinetic) of the thermostatted cells.
-void MPCCollider::thermostatScales(const CollisionParams& params, const Grid& grid, OpenMM::ThreadPool* pool) {
+void MPCCollider::thermostatScales(const CollisionParams& params, const Grid& grid, Workers* pool) {
     const uint32_t domain = params.thermostatOnly ? DOMAIN_THERMOSTAT_PASS : DOMAIN_COLLISION;
     parallel(pool, [&](int thread, int numThreads) {
         int64_t c0, c1;

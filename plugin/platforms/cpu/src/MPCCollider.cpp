@@ -11,7 +11,7 @@ using namespace OpenMMMPC;
 // the result does not depend on the number of threads.
 CollisionStats MPCCollider::collide(const CollisionParams& params, int n, const double* positions, double* velocities,
                                     const double* masses, const double* weights, const double box[3],
-                                    long long collisionIndex, OpenMM::ThreadPool* pool) {
+                                    long long collisionIndex, Workers* pool) {
     if (!params.useGeometry && weights == nullptr)
         throw OpenMM::OpenMMException("MPCCollisionForce: per-particle mode needs particle weights");
     if (params.thermostatOnly && !(params.thermostat && (params.thermostatBufferCells || params.thermostatAtomisticCells)))

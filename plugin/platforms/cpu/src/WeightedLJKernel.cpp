@@ -52,7 +52,7 @@ WeightedLJKernel::Impl::Impl(double sigma_, double epsilon_, double cutoff_, dou
 void WeightedLJKernel::Impl::setThreads(int nt) {
     if (nt <= 0) nt = std::max(1u, std::thread::hardware_concurrency());
     if (nt == numThreads) return;
-    pool.reset(nt > 1 ? new OpenMM::ThreadPool(nt) : nullptr);
+    pool = makeWorkers(nt);
     numThreads = nt;
     acc.assign(nt, ThreadAcc());
     tlList.resize(nt);

@@ -8,7 +8,6 @@
 #include "LJVector.h"
 #include "Parallel.h"
 #include "WeightedLJKernel.h"
-#include "openmm/internal/ThreadPool.h"
 #include <memory>
 #include <vector>
 
@@ -35,7 +34,7 @@ struct WeightedLJKernel::Impl {
     double rc2, sig2, c48, c24, c4, uc, tiny;
     double rcap = 0.0, rcap2 = 0.0, fcap = 0.0;
     int numThreads = 0;
-    std::unique_ptr<OpenMM::ThreadPool> pool;  // none with one thread
+    std::unique_ptr<Workers> pool;  // none with one thread
 
     // state of the last build
     bool valid = false;
@@ -74,7 +73,7 @@ struct WeightedLJKernel::Impl {
 
     Impl(double sigma, double epsilon, double cutoff, double skin, int numThreads);
     void setThreads(int numThreads);
-    /** Runs f(t) on each of the numThreads threads (OpenMM's ThreadPool), returns when all are done. */
+    /** Runs f(t) on each of the numThreads threads (Parallel.h: on OpenMM's ThreadPool), returns when all are done. */
     template <class F>
     void runThreads(F& f);
 
