@@ -52,8 +52,6 @@ void MPCCollisionForceImpl::copyParameters() {
     params = owner.collisionParams();
     passParams = params;
     passParams.thermostatOnly = owner.getThermostatPasses() > 0;
-    if (passParams.thermostatOnly && !(params.thermostat && (params.thermostatBufferCells || params.thermostatAtomisticCells)))
-        throw OpenMMException("MPCCollisionForce: thermostat passes need the thermostat with buffer or atomistic cells");
     if (!params.useGeometry) {
         checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
         weights = owner.getParticleWeights();
