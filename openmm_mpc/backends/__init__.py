@@ -1,6 +1,8 @@
 """Backends: each turns the scene's parts into OpenMM forces (reference: stock OpenMM forces and NumPy;
 native: the C++ plugin). :func:`select_backend` picks one; :mod:`.base` says what each answers."""
 
+from openmm_mpc.backends.base import Backend
+
 
 def native_available():
     """True when the native plugin is built and imports."""
@@ -9,7 +11,7 @@ def native_available():
     return native.is_available()
 
 
-def select_backend(name):
+def select_backend(name) -> Backend:
     """The backend called ``name`` ("auto", "reference" or "native"; validated by the run settings).
 
     "auto" takes the native backend where the plugin is built, else the reference one.
