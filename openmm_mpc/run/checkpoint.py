@@ -1,30 +1,45 @@
 """Checkpoints of a coupled run: the OpenMM checkpoint plus everything openmm-mpc keeps itself.
 
-A checkpoint is two files written atomically in one directory: ``checkpoint.chk`` (OpenMM's
-binary checkpoint: positions, velocities, step count, box) and ``checkpoint_state.npz`` (the
-driver's per-particle w and collision count, the buffer-force table, the profile reporter's
-accumulators). Collisions and identity updates are keyed on the step count, so a restart
-continues the same trajectory (bit for bit on the Reference platform).
+A checkpoint is one file, ``checkpoint.npz``, written atomically (a temporary file renamed): the
+OpenMM checkpoint of the Context (positions, velocities, step count, box) as bytes, the driver's
+per-particle w and collision count, the buffer-force table, the profile reporter's accumulators,
+the run identity and the checkpoint interval. One file, one rename: a run killed at any moment
+leaves the previous checkpoint or the new one, never a mix. Collisions and identity updates are
+keyed on the step count, so a restart continues the same trajectory (bit for bit on the
+Reference platform).
 
 A checkpoint is not a reporter: :func:`step_with_checkpoints` steps the simulation to each
 checkpoint step and writes it after ``Simulation.step`` has returned, when every reporter due at
 that step (the coupling driver's collision and identity update included) has run.
 """
 
+import io
 import os
 
 import numpy as np
 
-CHECKPOINT = "checkpoint.chk"
-STATE = "checkpoint_state.npz"
+from openmm_mpc.run.output import write_atomically
+from openmm_mpc.run.record import CHECKPOINT_FILE
 
 
-def save_checkpoint(directory, model, simulation, profiles=None):
-    """Write a checkpoint of ``simulation`` (built from ``model``) into ``directory``."""
-    os.makedirs(directory, exist_ok=True)
-    chk_tmp = os.path.join(directory, ".tmp-" + CHECKPOINT)
-    simulation.saveCheckpoint(chk_tmp)
-    arrays = {"step": np.array(simulation.currentStep)}
+def save_checkpoint(directory, model, simulation, profiles=None, run_id=None, interval=None):
+    """Write a checkpoint of ``simulation`` (built from ``model``) into ``directory`` atomically.
+
+    Parameters
+    ----------
+    directory : str
+    model : CoupledModel
+    simulation : openmm.app.Simulation
+    profiles : ProfileReporter or None
+        Its accumulators are kept (default None: none).
+    run_id : str or None
+        The run identity (:func:`openmm_mpc.run.record.run_identity`) to record.
+    interval : int or None
+        The run's checkpoint interval, taken again by a resume that names none.
+    """
+    arrays = {"step": np.array(simulation.currentStep),
+              "openmm_checkpoint": np.frombuffer(simulation.context.createCheckpoint(), dtype=np.uint8),
+              "run_id": np.array(run_id or ""), "checkpoint_every": np.array(interval or 0)}
     if model.driver is not None:
         arrays["weights"] = model.driver.weights
         arrays["collision_count"] = np.array(model.driver.collision_count)
@@ -34,27 +49,45 @@ def save_checkpoint(directory, model, simulation, profiles=None):
         arrays["profile_counts"] = np.array(profiles.counts)
         arrays["profile_twice_kinetic"] = np.array(profiles.twice_kinetic)
         arrays["profile_weight_sums"] = np.array(profiles.weight_sums)
-    state_tmp = os.path.join(directory, ".tmp-" + STATE)
-    with open(state_tmp, "wb") as stream:
-        np.savez(stream, **arrays)
-    # Both renames after both writes: a kill leaves the previous pair or the new pair, never a mix
-    # of a new OpenMM checkpoint with old openmm-mpc state for long (the step is checked on load).
-    os.replace(chk_tmp, os.path.join(directory, CHECKPOINT))
-    os.replace(state_tmp, os.path.join(directory, STATE))
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    write_atomically(os.path.join(directory, CHECKPOINT_FILE), buffer.getvalue(), mode="wb")
+
+
+def checkpoint_header(directory):
+    """The step, run identity and checkpoint interval of the checkpoint in ``directory``.
+
+    Returns
+    -------
+    dict
+        ``step`` (int), ``run_id`` (str or None), ``checkpoint_every`` (int or None).
+
+    Raises
+    ------
+    ValueError
+        If there is no checkpoint.
+    """
+    path = os.path.join(directory, CHECKPOINT_FILE)
+    if not os.path.isfile(path):
+        raise ValueError(f"resume: no checkpoint file {path}")
+    with np.load(path) as arrays:
+        return {"step": int(arrays["step"]), "run_id": str(arrays["run_id"]) or None,
+                "checkpoint_every": int(arrays["checkpoint_every"]) or None}
 
 
 def load_checkpoint(directory, model, simulation, profiles=None):
-    """Restore a checkpoint written by :func:`save_checkpoint` into a fresh simulation of ``model``."""
-    chk = os.path.join(directory, CHECKPOINT)
-    state_path = os.path.join(directory, STATE)
-    for path in (chk, state_path):
-        if not os.path.isfile(path):
-            raise ValueError(f"resume: no checkpoint file {path}")
-    simulation.loadCheckpoint(chk)
-    with np.load(state_path) as arrays:
-        if int(arrays["step"]) != simulation.currentStep:
-            raise ValueError(f"resume: checkpoint files disagree (OpenMM at step {simulation.currentStep}, "
-                             f"openmm-mpc state at step {int(arrays['step'])}); the run was killed while writing")
+    """Restore a checkpoint written by :func:`save_checkpoint` into a fresh simulation of ``model``.
+
+    Returns
+    -------
+    int
+        The step the checkpoint holds.
+    """
+    path = os.path.join(directory, CHECKPOINT_FILE)
+    if not os.path.isfile(path):
+        raise ValueError(f"resume: no checkpoint file {path}")
+    with np.load(path) as arrays:
+        simulation.context.loadCheckpoint(arrays["openmm_checkpoint"].tobytes())
         if model.driver is not None:
             weights = arrays["weights"]
             changed = np.nonzero(weights != model.driver.weights)[0]

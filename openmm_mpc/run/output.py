@@ -1,18 +1,25 @@
-"""Writing run outputs: atomic files, the summary, the profile figure."""
+"""Writing run outputs: atomic files and the summary (the figures are in :mod:`openmm_mpc.run.figures`)."""
 
 import json
 import os
-import tempfile
+import secrets
 
 import numpy as np
 
 
-def write_atomically(path, text):
-    """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
+def write_atomically(path, text, mode="w"):
+    """Write ``text`` (str, or bytes with ``mode="wb"``) to ``path`` through a temporary file and a rename.
+
+    The temporary file lies in the same directory (a rename there is atomic), so a reader or a
+    run killed at any moment sees the old file or the new one, never half of one. It is created
+    with permissions 0666 less the umask, as :func:`open` would create ``path`` (not the 0600 of
+    :func:`tempfile.mkstemp`).
+    """
     directory = os.path.dirname(os.path.abspath(path))
-    handle, temporary = tempfile.mkstemp(dir=directory, prefix=".tmp-")
+    temporary = os.path.join(directory, f".tmp-{os.path.basename(path)}-{os.getpid()}-{secrets.token_hex(4)}")
     try:
-        with os.fdopen(handle, "w") as stream:
+        handle = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        with os.fdopen(handle, mode) as stream:
             stream.write(text)
         os.replace(temporary, path)
     except BaseException:
@@ -22,6 +29,7 @@ def write_atomically(path, text):
 
 
 def write_json(path, data):
+    """Write ``data`` as indented JSON to ``path`` atomically (NumPy values as plain numbers, NaN as null)."""
     write_atomically(path, json.dumps(data, indent=2, default=_jsonable) + "\n")
 
 
@@ -33,61 +41,8 @@ def _jsonable(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def plot_profiles(path, profiles, scene):
-    """Density, temperature and mean w against x, with the targets, to a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    x = profiles["x_nm"]
-    figure, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-    axes[0].errorbar(x, profiles["number_density_nm3"], yerr=profiles["number_density_error"], fmt="o-", ms=3)
-    axes[0].axhline(scene.state.number_density, color="k", ls="--", lw=1, label="target")
-    axes[0].set_ylabel("number density (nm$^{-3}$)")
-    axes[1].errorbar(x, profiles["temperature_K"], yerr=profiles["temperature_error"], fmt="o-", ms=3, color="C3")
-    axes[1].axhline(scene.state.temperature, color="k", ls="--", lw=1, label="target")
-    axes[1].set_ylabel("temperature (K)")
-    fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
-    if not scene.identity.per_particle:  # w follows x: draw w(x)
-        axes[2].plot(fine_x, scene.geometry.switching_weight(fine_x, scene.box.lengths[0]), "k-", lw=1, label="w(x)")
-    axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
-    axes[2].set_ylabel("identity w")
-    axes[2].set_xlabel("x (nm)")
-    for axis in axes:
-        axis.legend(loc="best", fontsize=8)
-    figure.suptitle(f"{scene.n_particles} particles, {scene.identity!r}")
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
-
-
-def plot_iterations(path, iteration, model):
-    """Density profile of each iteration and the final force table, to a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from openmm_mpc.analysis.reporters import ProfileReporter
-
-    scene = model.scene
-    x = ProfileReporter(model, 1).bin_centers
-    figure, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
-    colors = plt.cm.viridis(np.linspace(0, 1, len(iteration.history)))
-    for item, color in zip(iteration.history, colors):
-        axes[0].plot(x, item.density / scene.state.number_density, color=color, lw=1,
-                     label=f"{item.iteration}: {item.max_density_deviation:.3f}")
-    axes[0].axhline(1.0, color="k", ls="--", lw=1)
-    axes[0].set_ylabel(r"$\rho(x)/\rho_0$ (smoothed)")
-    axes[0].legend(fontsize=7, ncol=3, title="iteration: max deviation", title_fontsize=7)
-    axes[1].plot(iteration.grid, iteration.best.force, "k-", lw=1)
-    axes[1].set_title(f"table of iteration {iteration.best.iteration}", fontsize=8)
-    axes[1].set_ylabel("F$_{th}$ (kJ mol$^{-1}$ nm$^{-1}$)")
-    axes[1].set_xlabel("x (nm)")
-    figure.tight_layout()
-    figure.savefig(path, dpi=110)
-    plt.close(figure)
+# The figures moved to openmm_mpc.run.figures; these names stay importable from here.
+from openmm_mpc.run.figures import plot_iterations, plot_profiles  # noqa: E402,F401
 
 
 def log(message):

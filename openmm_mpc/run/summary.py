@@ -35,12 +35,13 @@ def profile_summary(scene, profiles):
     -------
     dict
         ``density_profile`` (nm⁻³), ``temperature_profile`` (K), ``mean_weight_profile``,
-        ``max_density_deviation`` = max |ρ(x)/ρ₀ − 1| and ``max_temperature_deviation`` =
-        max |T(x)/T − 1| over the bins; the profiles and deviations are None without samples.
+        ``max_density_deviation_fraction`` = max |ρ(x)/ρ₀ − 1| and
+        ``max_temperature_deviation_fraction`` = max |T(x)/T − 1| over the bins; the profiles and
+        deviations are None without samples.
     """
     if not profiles.n_samples:
-        return {"density_profile": None, "temperature_profile": None,
-                "max_density_deviation": None, "max_temperature_deviation": None}
+        return {"profile_samples": 0, "density_profile": None, "temperature_profile": None,
+                "max_density_deviation_fraction": None, "max_temperature_deviation_fraction": None}
     profile = profiles.profiles()
     density = profile["number_density_nm3"]
     temperature = profile["temperature_K"]
@@ -51,9 +52,22 @@ def profile_summary(scene, profiles):
         "temperature_profile": {"x_nm": profile["x_nm"], "temperature_K": temperature,
                                 "error_K": profile["temperature_error"]},
         "mean_weight_profile": {"x_nm": profile["x_nm"], "mean_weight": profile["mean_weight"]},
-        "max_density_deviation": float(np.nanmax(np.abs(density / scene.state.number_density - 1))),
-        "max_temperature_deviation": float(np.nanmax(np.abs(temperature / scene.state.temperature - 1))),
+        "max_density_deviation_fraction": float(np.nanmax(np.abs(density / scene.state.number_density - 1))),
+        "max_temperature_deviation_fraction": float(np.nanmax(np.abs(temperature / scene.state.temperature - 1))),
     }
+
+
+def collision_count(model, simulation):
+    """MPC collisions done up to the simulation's current step (None where nothing collides).
+
+    The reference backend's driver counts them; the native backend's collision force reports the
+    index of its last collision (collision k is at step k × collision_interval), so the count is
+    that index, or, before the first collision of this process, the collision steps passed.
+    """
+    if model.collision_force is None:
+        return model.driver.collision_count if model.driver is not None else None
+    last = int(model.collision_force.getLastCollisionStats(simulation.context)[0])
+    return last if last >= 0 else simulation.currentStep // model.scene.collision.collision_interval
 
 
 def summarise(model, simulation, profiles, initial, final, wall, steps):
@@ -75,18 +89,19 @@ def summarise(model, simulation, profiles, initial, final, wall, steps):
     Returns
     -------
     dict
-        Plain values (kJ/mol, ps, s) and the profiles of :func:`profile_summary`.
+        Plain values, each key naming its unit (kJ/mol, ps, s) or saying it is a count or a
+        fraction, and the profiles of :func:`profile_summary`; docs/outputs.md describes each key.
     """
     scene = model.scene
     data = {
-        "n_particles": scene.n_particles, "steps": steps,
+        "n_particles": scene.n_particles, "steps_this_process": steps,
         "simulated_time_ps": simulation.currentStep * scene.run.time_step, "wall_seconds": wall,
         "steps_per_second": steps / wall if wall > 0 else None,
         "backend": model.backend, "platform": simulation.context.getPlatform().getName(),
         "potential_energy_kJ_per_mol": final.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole),
         "kinetic_energy_kJ_per_mol": final.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole),
-        "momentum_drift": momentum_drift(model, initial, final),
-        "collisions": model.driver.collision_count if model.driver is not None else None,
+        "momentum_drift_thermal_momenta": momentum_drift(model, initial, final),
+        "collision_count": collision_count(model, simulation),
     }
     data.update(profile_summary(scene, profiles))
     return data

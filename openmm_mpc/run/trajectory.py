@@ -1,9 +1,16 @@
-"""The run's trajectory file: a fresh one, or the one of a resumed run cut back to its checkpoint."""
+"""The run's trajectory file: a fresh one, or the one of a resumed run cut back to its checkpoint.
+
+The file records the run identity (:func:`openmm_mpc.run.record.run_identity`) as the HDF5
+attribute ``openmm_mpc_run_id`` of its root group, so a resume can check it continues the run
+that wrote the frames.
+"""
 
 import os
 
+RUN_ID_ATTRIBUTE = "openmm_mpc_run_id"
 
-def open_trajectory(path, interval, start_step=0):
+
+def open_trajectory(path, interval, start_step=0, run_id=None):
     """An mdtraj HDF5Reporter writing positions and velocities to ``path`` every ``interval`` steps.
 
     Parameters
@@ -16,6 +23,8 @@ def open_trajectory(path, interval, start_step=0):
         Step the run starts from. 0 (default): a new run, a stale file at ``path`` is removed.
         Otherwise a resumed run: the file keeps the ``start_step // interval`` frames written up to
         the checkpoint and the new frames are appended.
+    run_id : str or None
+        The run identity, recorded in a new file (default None: none).
 
     Returns
     -------
@@ -25,14 +34,26 @@ def open_trajectory(path, interval, start_step=0):
     from mdtraj.formats import HDF5TrajectoryFile
     from mdtraj.reporters import HDF5Reporter
 
-    if start_step:
+    if start_step and os.path.exists(path):
         truncate_trajectory(path, start_step // interval)
         target = HDF5TrajectoryFile(path, "a")
     else:
         if os.path.exists(path):
             os.unlink(path)
-        target = path
+        target = HDF5TrajectoryFile(path, "w")
+        if run_id is not None:
+            target._handle.set_node_attr("/", RUN_ID_ATTRIBUTE, run_id)
+            target.flush()
     return HDF5Reporter(target, interval, velocities=True, enforcePeriodicBox=False)
+
+
+def trajectory_identity(path):
+    """The run identity recorded in the trajectory ``path``; None if it records none."""
+    import tables
+
+    with tables.open_file(path, "r") as handle:
+        attributes = handle.root._v_attrs
+        return str(attributes[RUN_ID_ATTRIBUTE]) if RUN_ID_ATTRIBUTE in attributes._v_attrnames else None
 
 
 def truncate_trajectory(path, frames):

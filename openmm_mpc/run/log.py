@@ -1,0 +1,79 @@
+"""The run's own log: the progress lines as a CSV file in the output directory."""
+
+import csv
+import io
+import os
+import time
+
+import openmm
+from openmm import unit
+
+from openmm_mpc.run.output import write_atomically
+
+#: The columns of log.csv, units in the names (as openmm.app.StateDataReporter's CSV, in plain names).
+COLUMNS = ("step", "time_ps", "temperature_K", "potential_energy_kJ_per_mol", "kinetic_energy_kJ_per_mol",
+           "speed_ns_per_day")
+
+
+class CSVLogReporter:
+    """A Simulation reporter that appends one CSV row every ``interval`` steps, flushed at once.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file. A new run (``start_step`` 0) replaces it; a resumed run keeps the rows up to
+        ``start_step`` (a killed run may have logged past its checkpoint) and appends.
+    interval : int
+        MD steps between rows.
+    start_step : int
+        The step the run starts from (default 0).
+
+    Notes
+    -----
+    The temperature is 2 E_kin / (n_dof k_B) with n_dof = 3 N − constraints − 3 when the system
+    removes the centre-of-mass motion, as StateDataReporter computes it. The speed is that since
+    the previous row (the first row: since the reporter was made), in ns of simulated time per day.
+    """
+
+    def __init__(self, path, interval, start_step=0):
+        self.interval = int(interval)
+        kept = io.StringIO()
+        csv.writer(kept).writerows([COLUMNS] + (_rows_up_to(path, start_step) if start_step else []))
+        write_atomically(path, kept.getvalue())  # a kill now leaves the old log or the cut one
+        self._stream = open(path, "a", newline="")
+        self._writer = csv.writer(self._stream)
+        self._dof = None
+        self._last = (start_step, time.perf_counter())
+
+    def describeNextReport(self, simulation):
+        return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": None,
+                "include": ["energy"]}
+
+    def report(self, simulation, state):
+        if self._dof is None:
+            system = simulation.system
+            self._dof = 3 * system.getNumParticles() - system.getNumConstraints() - 3 * any(
+                isinstance(force, openmm.CMMotionRemover) for force in system.getForces())
+        kinetic = state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
+        temperature = 2 * kinetic / (self._dof * unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
+            unit.kilojoule_per_mole / unit.kelvin))
+        step, now = simulation.currentStep, time.perf_counter()
+        elapsed_ps = (step - self._last[0]) * simulation.integrator.getStepSize().value_in_unit(unit.picosecond)
+        speed = elapsed_ps * 1e-3 * 86400 / (now - self._last[1]) if now > self._last[1] else float("nan")
+        self._last = (step, now)
+        self._writer.writerow([step, f"{state.getTime().value_in_unit(unit.picosecond):.6g}", f"{temperature:.6g}",
+                               f"{state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole):.10g}",
+                               f"{kinetic:.10g}", f"{speed:.4g}"])
+        self._stream.flush()
+
+    def close(self):
+        self._stream.close()
+
+
+def _rows_up_to(path, step):
+    """The data rows of the CSV log ``path`` up to ``step`` (none if the file is missing)."""
+    if not os.path.exists(path):
+        return []
+    with open(path, newline="") as stream:
+        rows = list(csv.reader(stream))[1:]
+    return [row for row in rows if row and row[0].isdigit() and int(row[0]) <= step]
