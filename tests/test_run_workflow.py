@@ -12,7 +12,8 @@ from openmm import unit
 from openmm_mpc import Scene, build_model
 from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.backends.reference.collision import collide
-from openmm_mpc.run.checkpoint import STATE, step_with_checkpoints
+from openmm_mpc.run.checkpoint import step_with_checkpoints
+from openmm_mpc.run.record import CHECKPOINT_FILE
 from openmm_mpc.run.guard import InstabilityError
 from openmm_mpc.run.summary import profile_summary
 from openmm_mpc.run.trajectory import open_trajectory, truncate_trajectory
@@ -83,12 +84,12 @@ def test_resume_continues_to_the_requested_total_and_appends_the_frames(tmp_path
     out = str(tmp_path / "split")
     first = run_scene(scene.replace(steps=30), out, checkpoint_every=30)
     assert first["resumed_from_step"] is None
-    with np.load(tmp_path / "split" / STATE) as arrays:
+    with np.load(tmp_path / "split" / CHECKPOINT_FILE) as arrays:
         assert int(arrays["step"]) == 30
     resumed = run_scene(scene, out, resume=True)
     assert resumed["resumed_from_step"] == 30 and resumed["steps"] == 60
     assert resumed["simulated_time_ps"] == pytest.approx(60 * scene.run.time_step, rel=1e-12)
-    assert resumed["collisions"] == straight["collisions"] == 2
+    assert resumed["collision_count"] == straight["collision_count"] == 2
     frames = [mdtraj.load(str(tmp_path / name / "trajectory.h5")) for name in ("straight", "split")]
     assert frames[0].n_frames == frames[1].n_frames == 6
     assert np.array_equal(frames[0].xyz, frames[1].xyz)
@@ -134,9 +135,9 @@ def test_summary_of_a_run_without_the_buffer_force(tmp_path):
     bin_volume = scene.box.volume / len(summary["density_profile"]["x_nm"])
     assert np.sum(summary["density_profile"]["number_density_nm3"]) * bin_volume == pytest.approx(scene.n_particles,
                                                                                                    rel=1e-12)
-    assert summary["momentum_drift"] < 1e-6
-    assert 0 <= summary["max_density_deviation"] < 1 and 0 <= summary["max_temperature_deviation"] < 1
-    assert summary["collisions"] == 100 // scene.collision.collision_interval
+    assert summary["momentum_drift_thermal_momenta"] < 1e-6
+    assert 0 <= summary["max_density_deviation_fraction"] < 1 and 0 <= summary["max_temperature_deviation_fraction"] < 1
+    assert summary["collision_count"] == 100 // scene.collision.collision_interval
     for key in ("wall_seconds", "steps_per_second", "backend", "platform", "temperature_profile",
                 "potential_energy_kJ_per_mol", "kinetic_energy_kJ_per_mol"):
         assert summary[key] is not None, key
@@ -153,7 +154,7 @@ def test_summary_of_a_run_without_the_buffer_force(tmp_path):
 def test_summary_without_profile_samples_has_no_deviations():
     profiles = ProfileReporter(build_model(make_scene()), 10)
     data = profile_summary(make_scene(), profiles)
-    assert data["max_density_deviation"] is None and data["density_profile"] is None
+    assert data["max_density_deviation_fraction"] is None and data["density_profile"] is None
 
 
 def test_the_guard_stops_a_blow_up_and_keeps_the_last_good_state(tmp_path):

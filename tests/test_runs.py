@@ -190,19 +190,19 @@ def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
                  "--no-buffer-force"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     for key in ("n_particles", "steps", "simulated_time_ps", "wall_seconds", "steps_per_second", "backend", "platform",
-                "density_profile", "temperature_profile", "max_density_deviation", "max_temperature_deviation",
-                "momentum_drift"):
+                "density_profile", "temperature_profile", "max_density_deviation_fraction",
+                "max_temperature_deviation_fraction", "momentum_drift_thermal_momenta"):
         assert summary[key] is not None, key
     assert summary["steps"] == 200 and summary["simulated_time_ps"] == pytest.approx(2.0)
     assert set(summary["density_profile"]) >= {"x_nm", "number_density_nm3"}
     assert set(summary["temperature_profile"]) >= {"x_nm", "temperature_K"}
-    assert summary["momentum_drift"] < 1e-6
+    assert summary["momentum_drift_thermal_momenta"] < 1e-6
     # The profiles are means over the samples from step 40 on (9 of them): they hold every particle,
     # and the reported deviation is the largest one of that profile.
     density = np.array(summary["density_profile"]["number_density_nm3"])
     bin_volume = 11.2 / density.size * 3.5 * 3.5
     assert summary["profile_samples"] == 9 and np.sum(density) * bin_volume == pytest.approx(2793, rel=1e-12)
-    assert summary["max_density_deviation"] == pytest.approx(np.max(np.abs(density / (0.8 / 0.34**3) - 1)), rel=1e-12)
+    assert summary["max_density_deviation_fraction"] == pytest.approx(np.max(np.abs(density / (0.8 / 0.34**3) - 1)), rel=1e-12)
     # The energies are the final state's, and its kinetic temperature is 150 K to within 10%: six
     # collisions of the MBS thermostat hold the MPC region (56% of the particles) at 150 K, and the
     # rest (lattice melt, buffer heating) moves it by a few per cent in 2 ps (measured: 156 K); the
