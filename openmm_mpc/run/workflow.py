@@ -157,6 +157,8 @@ def _run(scene, model, simulation, out, identity, checkpoint_every, resume, stop
     def save():
         save_checkpoint(out, model, simulation, profiles, run_id=identity, interval=checkpoint_every)
 
+    if not resume:
+        save()  # step 0: a run killed before its first interval can be resumed too
     initial = simulation.context.getState(getVelocities=True)
     start = time.perf_counter()
     signum = None
