@@ -8,21 +8,38 @@
 
 import argparse
 import sys
+import traceback
 
-from openmm_mpc.run.equilibrate import equilibrate_buffer_force
+import openmm
+
+from openmm_mpc import __version__
+from openmm_mpc.backends import native
+from openmm_mpc.run import progress
+from openmm_mpc.run.equilibrate import NotConverged, equilibrate_buffer_force
 from openmm_mpc.run.guard import InstabilityError
 from openmm_mpc.run.match import match_scene
+from openmm_mpc.run.preflight import check_output_directory, check_output_file, check_platform
 from openmm_mpc.run.transport import measure_scene_transport
-from openmm_mpc.run.workflow import load_scene, resumed_scene_file, run_scene
+from openmm_mpc.run.workflow import RunInterrupted, load_scene, resumed_scene_file, run_scene
 from openmm_mpc.scene.scene import BACKENDS, PLATFORMS
 from openmm_mpc.transport.campaigns.measure import FLUIDS
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 
 
+#: Exit codes: done; bad input (one line naming the parameter; argparse's own too); the run went
+#: unstable; equilibrate did not converge. A run stopped by a signal exits 130 (SIGINT) or 143 (SIGTERM).
+EXIT_OK, EXIT_USAGE, EXIT_UNSTABLE, EXIT_NOT_CONVERGED = 0, 2, 3, 4
+
+
 def _parser():
     parser = argparse.ArgumentParser(prog="python -m openmm_mpc", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"openmm-mpc {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--debug", action="store_true", help="on an error, print the traceback too")
+    common.add_argument("--quiet", action="store_true", help="no progress lines (they are only shown on a terminal)")
     commands = parser.add_subparsers(dest="command", required=True)
-    run = commands.add_parser("run", help="run a scene and write its outputs")
+    add = lambda name, help: commands.add_parser(name, help=help, parents=[common])  # noqa: E731
+    run = add("run", "run a scene and write its outputs")
     run.add_argument("--config", help="scene TOML file (default: the built-in default scene with its shipped "
                                       "buffer-force table)")
     run.add_argument("--no-buffer-force", action="store_true",
@@ -33,12 +50,15 @@ def _parser():
     run.add_argument("--platform", choices=PLATFORMS, help="OpenMM platform (default: the scene's execution.platform)")
     run.add_argument("--seed", type=int, help="random seed (default: the scene's run.seed)")
     run.add_argument("--report-interval", type=int, help="steps between frames and profile samples")
-    run.add_argument("--threads", type=int, help="CPU platform threads (default: OpenMM's choice)")
-    run.add_argument("--checkpoint-every", type=int, metavar="N", help="write a checkpoint into --out every N steps")
+    run.add_argument("--threads", type=int, help="CPU platform threads, >= 1 (default: OpenMM's choice)")
+    run.add_argument("--checkpoint-every", type=int, metavar="N",
+                     help="write a checkpoint into --out every N steps (N >= 0; 0 or absent: only at the end)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="a new run into an --out holding another run's files removes them first (default: refused)")
     run.add_argument("--resume", metavar="DIR", help="continue the run in DIR (its scene.toml and checkpoint) up to "
                                                     "--steps in total, writing the same outputs there")
 
-    match = commands.add_parser("match", help="MPC parameters whose analytic D and eta equal the LJ fluid's")
+    match = add("match", "MPC parameters whose analytic D and eta equal the LJ fluid's")
     match.add_argument("--config", help="scene TOML giving density, temperature, mass, time step and box "
                                         "(default: the built-in default scene)")
     match.add_argument("--target-D", type=float, default=SEED_DIFFUSION, help="target D, nm^2/ps (default 0.0056)")
@@ -56,12 +76,13 @@ def _parser():
     match.add_argument("--json", action="store_true", help="print one JSON object")
     match.add_argument("--write-scene", metavar="FILE.toml", help="write the scene with the matched MPC parameters")
 
-    equilibrate = commands.add_parser("equilibrate", help="iterate the buffer force to a flat density and save it")
+    equilibrate = add("equilibrate", "iterate the buffer force to a flat density and save it (exit 4 if it does "
+                                     "not converge)")
     equilibrate.add_argument("--config", help="scene TOML (default: the built-in default scene)")
     equilibrate.add_argument("--out", default="runs/equilibrate", help="output directory (default: runs/equilibrate)")
-    equilibrate.add_argument("--iterations", type=int, default=30, help="most iterations (default 30)")
+    equilibrate.add_argument("--iterations", type=int, default=30, help="most iterations, >= 1 (default 30)")
     equilibrate.add_argument("--equilibration-steps", type=int, default=500, help="steps after each update (default 500)")
-    equilibrate.add_argument("--sampling-steps", type=int, default=6000, help="steps sampled per iteration (default 6000)")
+    equilibrate.add_argument("--sampling-steps", type=int, default=6000, help="steps sampled per iteration, >= 20 (default 6000)")
     equilibrate.add_argument("--tolerance", type=float, default=0.02, help="flatness target, max |rho/rho0 - 1|")
     equilibrate.add_argument("--relaxation", type=float, default=1.0,
                              help="under-relaxation factor in (0, 1] (default 1: the ideal-gas compressibility "
@@ -75,10 +96,10 @@ def _parser():
     equilibrate.add_argument("--backend", choices=BACKENDS)
     equilibrate.add_argument("--seed", type=int)
 
-    transport = commands.add_parser("transport", help="measure D and eta of a scene's fluid by simulation")
+    transport = add("transport", "measure D and eta of a scene's fluid by simulation")
     transport.add_argument("--config", help="scene TOML (default: the built-in default scene)")
     transport.add_argument("--fluid", choices=FLUIDS, default="mpc", help="which fluid to measure (default mpc)")
-    transport.add_argument("--frames", type=int, default=3000)
+    transport.add_argument("--frames", type=int, default=3000, help="frames sampled, >= 10 per block (default 3000)")
     transport.add_argument("--frame-interval", type=int, default=20, help="MD steps between frames (default 20)")
     transport.add_argument("--equilibration", type=int, default=1000, help="MD steps before sampling")
     transport.add_argument("--max-lag", type=float, help="Green-Kubo integration limit, ps (default: a fifth of a block)")
@@ -107,7 +128,10 @@ def run(args):
         scene = scene.replace(buffer_force_table=None)
     scene = _with_overrides(scene, steps=args.steps, seed=args.seed, backend=args.backend, platform=args.platform,
                             report_interval=args.report_interval, threads=args.threads)
-    return run_scene(scene, args.out, checkpoint_every=args.checkpoint_every, resume=bool(args.resume))
+    check_output_directory(args.out, "out")
+    check_platform(scene.execution.platform)
+    return run_scene(scene, args.out, checkpoint_every=args.checkpoint_every, resume=bool(args.resume),
+                     overwrite=args.overwrite)
 
 
 def match(args):
@@ -119,6 +143,8 @@ def match(args):
 
 def equilibrate(args):
     scene = _with_overrides(load_scene(args.config), backend=args.backend, seed=args.seed)
+    check_output_directory(args.out, "out")
+    check_platform(scene.execution.platform)
     return equilibrate_buffer_force(scene, args.out, iterations=args.iterations,
                                     equilibration_steps=args.equilibration_steps, sampling_steps=args.sampling_steps,
                                     tolerance=args.tolerance, relaxation=args.relaxation, smoothing=args.smoothing,
@@ -127,6 +153,9 @@ def equilibrate(args):
 
 def transport(args):
     scene = _with_overrides(load_scene(args.config), backend=args.backend)
+    if args.out:
+        check_output_file(args.out, "out")
+    check_platform(scene.execution.platform)
     return measure_scene_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,
                                    equilibration=args.equilibration, max_lag_ps=args.max_lag, n_blocks=args.blocks,
                                    forcing_collisions=args.forcing_collisions, out=args.out)
@@ -135,19 +164,43 @@ def transport(args):
 COMMANDS = {"run": run, "match": match, "equilibrate": equilibrate, "transport": transport}
 
 
+def _one_line(error):
+    """The message of ``error`` on one line (a user error is one line, whatever raised it)."""
+    text = " ".join(str(error).split()) or type(error).__name__
+    if isinstance(error, OSError) and error.filename and str(error.filename) not in text:
+        text += f": {error.filename}"
+    return text
+
+
+def _fail(args, prefix, error, code):
+    if getattr(args, "debug", False):
+        traceback.print_exception(error, file=sys.stderr)
+    print(f"openmm-mpc: {prefix}{_one_line(error)}", file=sys.stderr)
+    return code
+
+
 def main(argv=None):
     """Run the command of ``argv`` (default: sys.argv[1:]); returns the exit code.
 
-    0: done; 2: bad input (one line naming the parameter; argparse also exits with 2 on a bad
-    flag); 3: the run went unstable.
+    0: done; 2: bad input, a missing or unwritable file, an unavailable platform (one line naming
+    the parameter and what is allowed; argparse also exits with 2 on a bad flag); 3: the run went
+    unstable; 4: ``equilibrate`` did not converge; 130/143: the run stopped on SIGINT/SIGTERM
+    (after writing its summary, final state and checkpoint). ``--debug`` adds the traceback.
     """
     args = _parser().parse_args(argv)
+    progress.set_quiet(args.quiet)
+    if getattr(args, "backend", None) != "reference":
+        warning = native.take_fallback_warning()  # the reason the run will be slow: the first line it prints
+        if warning:
+            print(f"openmm-mpc: warning: {warning}", file=sys.stderr, flush=True)
     try:
         COMMANDS[args.command](args)
-    except (ValueError, TypeError) as error:
-        print(f"openmm-mpc: error: {error}", file=sys.stderr)
-        return 2
+    except RunInterrupted as error:
+        return _fail(args, "", error, error.exit_code)
     except InstabilityError as error:
-        print(f"openmm-mpc: run stopped: {error}", file=sys.stderr)
-        return 3
-    return 0
+        return _fail(args, "run stopped: ", error, EXIT_UNSTABLE)
+    except NotConverged as error:
+        return _fail(args, "error: ", error, EXIT_NOT_CONVERGED)
+    except (ValueError, TypeError, OSError, openmm.OpenMMException) as error:
+        return _fail(args, "error: ", error, EXIT_USAGE)
+    return EXIT_OK

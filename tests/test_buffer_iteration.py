@@ -120,26 +120,45 @@ def test_scene_naming_a_table_applies_it(tmp_path):
         make_scene(buffer_width=0.0).replace(buffer_force_table=str(path))
 
 
-def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
+def test_equilibrate_cli_writes_a_reusable_table_only_when_converged(tmp_path, capsys):
+    """Two iterations at the default tolerance do not converge: exit 4, one line saying so, the record and
+    figure but no scene.toml or thermodynamic_force.csv (before: exit 0 and iteration 0's all-zero table
+    named by scene.toml). A tolerance the start meets converges: exit 0 and a scene.toml that reuses it."""
     import json
     from openmm_mpc.cli import main
     scene = make_scene()
     scene.to_toml(tmp_path / "scene.toml")
     out = tmp_path / "eq"
-    assert main(["equilibrate", "--config", str(tmp_path / "scene.toml"), "--out", str(out), "--iterations", "2",
-                 "--equilibration-steps", "30", "--sampling-steps", "200", "--backend", "reference"]) == 0
+    options = ["--config", str(tmp_path / "scene.toml"), "--out", str(out), "--iterations", "2",
+               "--equilibration-steps", "30", "--sampling-steps", "200", "--backend", "reference"]
+    assert main(["equilibrate", *options]) == 4
+    lines = [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("openmm-mpc: error: equilibrate: did not converge after 2")
     record = json.loads((out / "iterations.json").read_text())
-    assert len(record["iterations"]) == 2 and (out / "thermodynamic_force.png").stat().st_size > 0
-    x, force = read_table(out / "thermodynamic_force.csv")
+    assert len(record["iterations"]) == 2 and record["converged"] is False
+    assert (out / "thermodynamic_force.png").stat().st_size > 0
+    assert not (out / "scene.toml").exists() and not (out / "thermodynamic_force.csv").exists()
+    best = record["iterations"][record["table_from_iteration"]]
+    assert best["max_density_deviation"] == min(item["max_density_deviation"] for item in record["iterations"])
+    assert np.any(np.array(record["iterations"][1]["force_kJ_per_mol_nm"]) != 0.0)  # the first update acted
+    kept = out / "thermodynamic_force_unconverged.csv"
+    assert kept.exists() == bool(np.any(np.array(best["force_kJ_per_mol_nm"]) != 0.0))
+    if kept.exists():
+        x, force = read_table(kept)
+        assert np.allclose(force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer),
+                           best["force_kJ_per_mol_nm"], rtol=1e-9, atol=1e-12)
+
+    converged = tmp_path / "converged"
+    options[options.index(str(out))] = str(converged)
+    assert main(["equilibrate", *options, "--tolerance", "10"]) == 0
+    record = json.loads((converged / "iterations.json").read_text())
+    assert record["converged"] is True and len(record["iterations"]) == 1
+    x, force = read_table(converged / "thermodynamic_force.csv")
     x = x.value_in_unit(unit.nanometer)
     force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
     outside = ~scene.geometry.in_buffer(x, scene.box.lengths[0])
     assert np.all(force[outside] == 0.0)
-    best = record["iterations"][record["table_from_iteration"]]
-    assert best["max_density_deviation"] == min(item["max_density_deviation"] for item in record["iterations"])
-    assert np.allclose(force, best["force_kJ_per_mol_nm"], rtol=1e-9, atol=1e-12)
-    assert np.any(np.array(record["iterations"][1]["force_kJ_per_mol_nm"]) != 0.0)  # the first update acted
-    reused = build_model(Scene.from_toml(out / "scene.toml")).buffer_force
+    reused = build_model(Scene.from_toml(converged / "scene.toml")).buffer_force
     assert np.allclose(reused.table, np.interp(reused.grid, x, force), rtol=0, atol=1e-9)
 
 

@@ -30,11 +30,11 @@ def test_run_defaults_to_the_default_scene_with_its_shipped_table(recorded):
     assert scene.buffer_force_table == DEFAULT_BUFFER_FORCE_TABLE and out == "runs/default"
     assert scene.replace(buffer_force_table=None) == Scene.default().replace(steps=20, report_interval=10,
                                                                               backend="reference")
-    assert options == {"checkpoint_every": None, "resume": False} and scene.execution.threads is None
+    assert options == {"checkpoint_every": None, "resume": False, "overwrite": False} and scene.execution.threads is None
     assert cli.main(["run", "--no-buffer-force", "--seed", "5", "--checkpoint-every", "40", "--threads", "2"]) == 0
     scene, _, options = recorded[1]
     assert scene.buffer_force_table is None and scene.run.seed == 5 and scene.execution.threads == 2
-    assert options == {"checkpoint_every": 40, "resume": False}
+    assert options == {"checkpoint_every": 40, "resume": False, "overwrite": False}
 
 
 def test_resume_takes_the_runs_own_scene_with_the_new_total(recorded, tmp_path):

@@ -132,7 +132,7 @@ def test_the_shipped_table_refuses_a_scene_it_was_not_iterated_for():
 
     scene = Scene.default_with_buffer_force()
     assert scene.replace(seed=3).buffer_force_table == scene.buffer_force_table  # run settings are free
-    with pytest.raises(ValueError, match="buffer_force_table: the shipped table.*geometry"):
+    with pytest.raises(ValueError, match="buffer_force_table: .*holds the shipped table.*geometry"):
         scene.replace(geometry=SlabGeometry(2.8, 1.4))
     assert scene.replace(geometry=SlabGeometry(2.8, 1.4), buffer_force_table=None).buffer_force_table is None
 

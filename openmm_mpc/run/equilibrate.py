@@ -3,17 +3,57 @@
 :func:`equilibrate_buffer_force` is what ``python -m openmm_mpc equilibrate`` does. The output
 directory gets ``thermodynamic_force.csv`` (the table), ``scene.toml`` (the scene with that
 table, ready for ``run --config``), ``iterations.json`` and ``thermodynamic_force.png``.
+
+An iteration that does not converge writes no ``scene.toml`` and no ``thermodynamic_force.csv``:
+its flattest table, when that is not the all-zero start, goes to
+``thermodynamic_force_unconverged.csv``, and :class:`NotConverged` is raised after the record
+and the figure are written.
 """
 
 import os
 
+import numpy as np
+
+from openmm_mpc._units import require_int
 from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.buffer.iteration import run_iteration, write_table
 from openmm_mpc.model import build_model
 from openmm_mpc.run.guard import StabilityGuard
-from openmm_mpc.run.output import log, plot_iterations, write_json
+from openmm_mpc.run.figures import plot_iterations
+from openmm_mpc.run.output import log, write_json
+from openmm_mpc.run.progress import Progress
 
 TABLE_FILE = "thermodynamic_force.csv"
+#: Where the flattest table of an iteration that did not converge goes (never named by a scene.toml).
+UNCONVERGED_TABLE_FILE = "thermodynamic_force_unconverged.csv"
+#: MD steps between the profile samples of one iteration.
+SAMPLE_INTERVAL = 20
+
+
+class NotConverged(RuntimeError):
+    """The buffer-force iteration ended above its tolerance; ``iteration`` holds its history."""
+
+    def __init__(self, message, iteration):
+        super().__init__(message)
+        self.iteration = iteration
+
+
+def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
+                              edge_taper, compressibility):
+    """ValueError naming the first option out of its range (the options of :func:`equilibrate_buffer_force`)."""
+    require_int(iterations, "iterations", minimum=1)
+    require_int(equilibration_steps, "equilibration_steps", minimum=0)
+    require_int(sampling_steps, "sampling_steps", minimum=SAMPLE_INTERVAL,
+                what=f" (the profile is sampled every {SAMPLE_INTERVAL} steps)")
+    if not tolerance > 0:
+        raise ValueError(f"tolerance: must be > 0, got {tolerance}")
+    if not 0 < relaxation <= 1:
+        raise ValueError(f"relaxation: must be in (0, 1], got {relaxation}")
+    for name, value in (("smoothing", smoothing), ("edge_taper", edge_taper)):
+        if not value >= 0:
+            raise ValueError(f"{name}: must be >= 0 nm, got {value}")
+    if compressibility is not None and not compressibility > 0:
+        raise ValueError(f"compressibility: must be > 0 nm^3 mol/kJ, got {compressibility}")
 
 
 def iteration_record(iteration, model, tolerance, relaxation):
@@ -73,22 +113,42 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
     -------
     ThermodynamicForceIteration
         Its ``best`` is the table written.
+
+    Raises
+    ------
+    ValueError
+        An option out of its range (before anything runs).
+    NotConverged
+        The iteration ended above ``tolerance`` (the record, the figure and a non-zero flattest
+        table under :data:`UNCONVERGED_TABLE_FILE` are written; no scene.toml).
     """
+    check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
+                              edge_taper, compressibility)
     os.makedirs(out, exist_ok=True)
     model = build_model(scene)
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
+    progress = Progress(iterations, "equilibrate: iteration", min_interval=0.0)
     iteration = run_iteration(model, simulation, iterations=iterations, equilibration_steps=equilibration_steps,
-                              sampling_steps=sampling_steps, progress=log, relaxation=relaxation,
-                              tolerance=tolerance, compressibility=compressibility,
+                              sampling_steps=sampling_steps, sample_interval=SAMPLE_INTERVAL,
+                              progress=lambda line: progress.advance(note=line.partition(": ")[2]),
+                              relaxation=relaxation, tolerance=tolerance, compressibility=compressibility,
                               smoothing=smoothing, edge_taper=edge_taper)
-    table = os.path.join(out, TABLE_FILE)
     # The force measured flattest (the last one when converged): later iterations only add noise.
     best = iteration.best
-    write_table(table, iteration.grid, best.force)
-    scene.replace(buffer_force_table=table).to_toml(os.path.join(out, "scene.toml"))
     write_json(os.path.join(out, "iterations.json"), iteration_record(iteration, model, tolerance, relaxation))
     plot_iterations(os.path.join(out, "thermodynamic_force.png"), iteration, model)
-    log(f"{'converged' if iteration.converged else 'NOT converged'} after {len(iteration.history)} iterations; "
-        f"table of iteration {best.iteration} (max |rho/rho0 - 1| = {best.max_density_deviation:.4f}) in {table}")
+    done = (f"after {len(iteration.history)} iterations; flattest: iteration {best.iteration}, "
+            f"max |rho/rho0 - 1| = {best.max_density_deviation:.4f} (tolerance {tolerance})")
+    if not iteration.converged:
+        kept = ""
+        if np.any(np.asarray(best.force) != 0.0):
+            write_table(os.path.join(out, UNCONVERGED_TABLE_FILE), iteration.grid, best.force)
+            kept = f"; its table is in {os.path.join(out, UNCONVERGED_TABLE_FILE)}"
+        raise NotConverged(f"equilibrate: did not converge {done}{kept}; no scene.toml written (more --iterations "
+                           "or --sampling-steps, or a larger --tolerance)", iteration)
+    table = os.path.join(out, TABLE_FILE)
+    write_table(table, iteration.grid, best.force)
+    scene.replace(buffer_force_table=table).to_toml(os.path.join(out, "scene.toml"))
+    log(f"converged {done}; table in {table}")
     return iteration

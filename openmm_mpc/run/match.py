@@ -11,8 +11,12 @@ from openmm import unit
 
 from openmm_mpc.physics.collision import SRDCollision
 from openmm_mpc.run.output import log
+from openmm_mpc.run.progress import Progress
 from openmm_mpc.scene.scene import PeriodicBox
 from openmm_mpc.transport.matching import match_mpc_to_targets
+
+#: Most pure-MPC runs of ``match --measured`` (each corrects the D target once).
+MEASURED_CORRECTIONS = 5
 
 
 def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_per_cell=5.0, tolerance=0.02,
@@ -56,13 +60,15 @@ def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_
         return matched, matched.to_json()
     from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured
 
+    runs = Progress(MEASURED_CORRECTIONS, "match --measured: pure-MPC run", min_interval=0.0)
+
     def progress(row):
-        log(f"iteration {row['iteration']}: D goal {row['D_goal_nm2_per_ps']:.5g}, "
-            f"{row['collision_interval_steps']} steps, alpha {row['rotation_angle_deg']:.4g} deg -> measured D "
-            f"{row['D_measured_nm2_per_ps']:.5g} nm^2/ps")
+        runs.advance(note=f"D goal {row['D_goal_nm2_per_ps']:.5g}, {row['collision_interval_steps']} steps, alpha "
+                          f"{row['rotation_angle_deg']:.4g} deg -> measured D {row['D_measured_nm2_per_ps']:.5g} "
+                          "nm^2/ps")
     matched, measured_mpc, _ = match_mpc_to_measured(scene, target_diffusion, target_eta,
                                                      measured_tolerance=measured_tolerance, progress=progress,
-                                                     **options)
+                                                     max_iterations=MEASURED_CORRECTIONS, **options)
     data = matched.to_json()
     data.update({"D_analytic_nm2_per_ps": data["D_nm2_per_ps"], "D_nm2_per_ps": float(measured_mpc.diffusion),
                  "D_source": "measured (pure MPC, Green-Kubo + Yeh-Hummer)",

@@ -5,10 +5,26 @@
 
 import json
 
-from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, require_int
 from openmm_mpc.run.output import write_json
 from openmm_mpc.transport.campaigns.measure import measure_transport
 from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
+
+
+#: Fewest frames per block of the error estimate (the Green-Kubo integrals need a few lags).
+MIN_FRAMES_PER_BLOCK = 10
+
+
+def check_transport_options(frames, frame_interval, equilibration, max_lag_ps, n_blocks, forcing_collisions):
+    """ValueError naming the first option out of its range (the options of :func:`measure_scene_transport`)."""
+    require_int(n_blocks, "blocks", minimum=1)
+    require_int(frames, "frames", minimum=MIN_FRAMES_PER_BLOCK * n_blocks,
+                what=f" ({MIN_FRAMES_PER_BLOCK} frames per block, {n_blocks} blocks)")
+    require_int(frame_interval, "frame_interval", minimum=1)
+    require_int(equilibration, "equilibration", minimum=0)
+    require_int(forcing_collisions, "forcing_collisions", minimum=0)
+    if max_lag_ps is not None and not max_lag_ps > 0:
+        raise ValueError(f"max_lag: must be > 0 ps, got {max_lag_ps}")
 
 
 def periodic_forcing_viscosity(scene, collisions, n_blocks):
@@ -59,6 +75,7 @@ def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, 
         The result of :func:`openmm_mpc.transport.campaigns.measure.measure_transport`, with
         ``periodic_forcing`` when measured.
     """
+    check_transport_options(frames, frame_interval, equilibration, max_lag_ps, n_blocks, forcing_collisions)
     result = measure_transport(scene, fluid, frames=frames, frame_interval=frame_interval,
                                equilibration=equilibration, max_lag_ps=max_lag_ps, n_blocks=n_blocks)
     if fluid == "mpc" and forcing_collisions:

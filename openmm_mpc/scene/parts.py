@@ -13,6 +13,12 @@ DEFAULT_CUTOFF_SIGMA = 2.5
 DEFAULT_CAP_SIGMA = 0.8
 
 
+def tidy(value, digits=12):
+    """``value`` rounded to ``digits`` significant digits: a derived default such as 2.5 σ without the
+    noise of the product (0.85, not 0.8500000000000001), so it is written and read back as is."""
+    return float(f"{value:.{digits}g}")
+
+
 class LennardJones(Part):
     """Lennard-Jones fluid: U(r) = 4ε[(σ/r)¹² − (σ/r)⁶], truncated and shifted at ``cutoff``.
 
@@ -25,7 +31,7 @@ class LennardJones(Part):
     --------
     >>> from openmm import unit
     >>> lj = LennardJones(0.34, 120 * unit.kelvin, 39.948)
-    >>> round(lj.cutoff, 12), round(lj.cap_distance, 12)
+    >>> lj.cutoff, lj.cap_distance
     (0.85, 0.272)
     """
 
@@ -39,9 +45,9 @@ class LennardJones(Part):
 
     def _check(self):
         if self.cutoff is None:
-            self._set("cutoff", DEFAULT_CUTOFF_SIGMA * self.sigma)
+            self._set("cutoff", tidy(DEFAULT_CUTOFF_SIGMA * self.sigma))
         if self.cap_distance is None:
-            self._set("cap_distance", DEFAULT_CAP_SIGMA * self.sigma)
+            self._set("cap_distance", tidy(DEFAULT_CAP_SIGMA * self.sigma))
         if not 0.0 < self.cap_distance < self.cutoff:
             raise ValueError(f"cap_distance: must be in (0, cutoff = {self.cutoff} nm), got {self.cap_distance} nm")
 

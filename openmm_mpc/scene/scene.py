@@ -12,7 +12,12 @@ together; its TOML form is in :mod:`openmm_mpc.scene.toml`.
 """
 
 import dataclasses
+import functools
+import hashlib
+import math
 import os
+
+import numpy as np
 
 from openmm import unit
 
@@ -31,6 +36,40 @@ __all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", 
 # The buffer-force table iterated for Scene.default(), shipped as package data.
 DEFAULT_BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "data",
                                           "default_buffer_force.csv")
+
+
+def table_digest(path):
+    """SHA-256 of the numbers of a buffer-force table file (header and formatting aside), or None
+    if the file does not hold a table of numbers."""
+    try:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except (OSError, ValueError):
+        return None
+    return hashlib.sha256(np.ascontiguousarray(data, dtype=float).tobytes()).hexdigest()
+
+
+def _same_values(a, b):
+    """Equal TOML values, floats to rounding (a file written before derived defaults were rounded still
+    matches: its cutoff 0.8500000000000001 nm is 2.5 σ)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same_values(a[key], b[key]) for key in a)
+    if isinstance(a, float) and isinstance(b, float):
+        return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    return a == b
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_digest():
+    return table_digest(DEFAULT_BUFFER_FORCE_TABLE)
+
+
+def is_shipped_table(path):
+    """Whether the file ``path`` holds the shipped table, under whatever name (compared by content)."""
+    if os.path.samefile(path, DEFAULT_BUFFER_FORCE_TABLE):
+        return True
+    if os.path.getsize(path) > 4 * os.path.getsize(DEFAULT_BUFFER_FORCE_TABLE):
+        return False  # far larger than the shipped table: not worth reading
+    return table_digest(path) == _shipped_digest()
 
 
 @dataclasses.dataclass(eq=True)
@@ -98,7 +137,7 @@ class Scene:
             self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
             if not os.path.isfile(self.buffer_force_table):
                 raise ValueError(f"buffer_force_table: no such file {self.buffer_force_table}")
-            if os.path.samefile(self.buffer_force_table, DEFAULT_BUFFER_FORCE_TABLE):
+            if is_shipped_table(self.buffer_force_table):
                 self._check_shipped_table_fits()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
@@ -153,14 +192,21 @@ class Scene:
         return max(1, int(round(self.box.lengths[0] / width)))
 
     def _check_shipped_table_fits(self):
-        """The shipped table was iterated for the default scene; elsewhere it would act silently wrong."""
+        """The shipped table was iterated for the default scene; elsewhere it would act silently wrong.
+
+        The table is a force along x: the fluid, its state point, the slab and the box length
+        along x must be the default's; the lateral edges may differ (the pressure balance the
+        table makes is a bulk property).
+        """
         default = Scene.default()
-        changed = [name for name in ("lennard_jones", "state", "box", "geometry")
-                   if getattr(self, name) != getattr(default, name)]
+        changed = [name for name in ("lennard_jones", "state", "geometry")
+                   if not _same_values(getattr(self, name).to_dict(), getattr(default, name).to_dict())]
+        if not _same_values(self.box.x, default.box.x):
+            changed.append("box x")
         if changed:
-            raise ValueError(f"buffer_force_table: the shipped table belongs to the default scene, and this scene's "
-                             f"{', '.join(changed)} differ; use buffer_force_table=None, or iterate a table for it "
-                             "with `openmm-mpc equilibrate`")
+            raise ValueError(f"buffer_force_table: {self.buffer_force_table} holds the shipped table, which belongs "
+                             f"to the default scene, and this scene's {', '.join(changed)} differ; use "
+                             "buffer_force_table=None, or iterate a table for it with `openmm-mpc equilibrate`")
 
     def replace(self, **changes):
         """A copy with some parts replaced (validated again); run and execution settings by keyword too.

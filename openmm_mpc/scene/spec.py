@@ -43,7 +43,15 @@ class Unit:
     toml: object = None
 
     def to_toml(self, value):
-        return value if self.toml is None else (value * self.md).value_in_unit(self.toml)
+        """``value`` (MD unit) in the TOML file's unit: the shortest decimal that reads back to ``value``."""
+        if self.toml is None:
+            return value
+        converted = (value * self.md).value_in_unit(self.toml)
+        for digits in range(12, 17):  # no float noise from the conversion, and an exact round trip
+            shortest = float(f"{converted:.{digits}g}")
+            if (shortest * self.toml).value_in_unit(self.md) == value:
+                return shortest
+        return converted
 
     def from_toml(self, value):
         if self.toml is None or isinstance(value, bool) or not isinstance(value, numbers.Real):
@@ -301,7 +309,17 @@ class Part:
                    if key not in data and item.default is MISSING and item.default_factory is MISSING]
         if missing:
             raise ValueError(f"{where}: missing keys {missing}")
-        return cls(**{fields[key].name: fields[key].metadata["spec"].from_toml(value) for key, value in data.items()})
+        arguments = {fields[key].name: fields[key].metadata["spec"].from_toml(value) for key, value in data.items()}
+        for key in data:  # values held in another unit than the file's: say the rule in the file's unit
+            spec = fields[key].metadata["spec"]
+            if spec.unit is not None and spec.unit.toml is not None:
+                try:
+                    spec.validate(fields[key].name, arguments[fields[key].name])
+                except ValueError:
+                    rule = spec.rule_text.split(";")[0]
+                    raise ValueError(f"{where}.{key}: must be {rule} ({spec.unit.toml.get_name()}s, as this "
+                                     f"key's name says), got {data[key]!r}") from None
+        return cls(**arguments)
 
 
 def tagged_from_dict(classes, data, section, default):

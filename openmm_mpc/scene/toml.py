@@ -77,9 +77,23 @@ def dumps(data):
 
 
 def load(path):
-    """The tables of the TOML file ``path`` and the directory relative paths in it start from."""
-    with open(path, "rb") as stream:
-        return tomllib.load(stream), os.path.dirname(os.path.abspath(path))
+    """The tables of the TOML file ``path`` and the directory relative paths in it start from.
+
+    A missing file, a directory, an unreadable file or a TOML syntax error raises ValueError
+    naming the file (and, for a syntax error, the line and column).
+    """
+    path = os.fspath(path)
+    if os.path.isdir(path):
+        raise ValueError(f"config: {path} is a directory; allowed: a scene TOML file")
+    if not os.path.isfile(path):
+        raise ValueError(f"config: no such file {path}; allowed: an existing scene TOML file")
+    try:
+        with open(path, "rb") as stream:
+            return tomllib.load(stream), os.path.dirname(os.path.abspath(path))
+    except tomllib.TOMLDecodeError as error:
+        raise ValueError(f"config: {path} is not valid TOML: {error}") from None
+    except OSError as error:
+        raise ValueError(f"config: cannot read {path} ({error.strerror})") from None
 
 
 def _table_path(section, base_directory):

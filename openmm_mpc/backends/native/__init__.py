@@ -24,6 +24,7 @@ import glob
 import importlib.machinery
 import numbers
 import os
+import warnings
 
 import numpy as np
 from openmm import unit
@@ -49,7 +50,7 @@ except ImportError as error:  # not built on this machine
 else:
     _IMPORT_ERROR = None
 
-__all__ = ["is_available", "import_error", "collision_force", "buffer_force", "weighted_lj_force", "collide",
+__all__ = ["is_available", "import_error", "fallback_reason", "take_fallback_warning", "NativeFallbackWarning", "collision_force", "buffer_force", "weighted_lj_force", "collide",
            "set_particle_weights", "set_buffer_table", "as_native", "MPCCollisionForce", "BufferForce",
            "WeightedLJForce"]
 
@@ -61,9 +62,54 @@ else:
     MPCCollisionForce = BufferForce = WeightedLJForce = None
 
 
-def is_available():
-    """True when the compiled plugin imports (with its weighted-LJ kernel)."""
+class NativeFallbackWarning(UserWarning):
+    """Backend "auto" runs the reference backend because the native plugin does not import."""
+
+
+_fallback_warned = False
+
+
+def _loaded():
     return _native is not None and bool(_native.hasWeightedLJKernel())
+
+
+def fallback_reason():
+    """Why backend "auto" runs the (about ten times slower) reference backend here, with the fix; None when
+    the plugin loads."""
+    if _loaded():
+        return None
+    package = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    root = os.path.dirname(package)
+    if os.path.isfile(os.path.join(root, "setup.py")):
+        cause = (f"openmm_mpc was imported from the source tree {package}, which holds no compiled native plugin "
+                 f"({_IMPORT_ERROR})")
+    else:
+        cause = f"the native plugin does not import ({_IMPORT_ERROR})"
+    return (f"{cause}; backend 'auto' falls back to the reference backend, about 10x slower. Fix: install with "
+            "`pip install .` (with a C++17 compiler) and run from outside the source tree, or build in place with "
+            "`python setup.py build_ext --inplace`")
+
+
+def take_fallback_warning():
+    """The fallback warning's text, once per process (None after the first call, or when the plugin loads):
+    for a caller that shows it itself (the command line prints it as its first line)."""
+    global _fallback_warned
+    reason = None if _fallback_warned else fallback_reason()
+    _fallback_warned = _fallback_warned or reason is not None
+    return reason
+
+
+def is_available():
+    """True when the compiled plugin imports (with its weighted-LJ kernel).
+
+    When it does not, the first call warns (:class:`NativeFallbackWarning`) with the cause and the fix.
+    """
+    if _loaded():
+        return True
+    reason = take_fallback_warning()
+    if reason is not None:
+        warnings.warn(reason, NativeFallbackWarning, stacklevel=2)
+    return False
 
 
 def import_error():

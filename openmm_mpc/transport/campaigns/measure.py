@@ -39,8 +39,12 @@ def pair_virial_off_diagonal(positions, box, lj):
     return products.sum(axis=0)
 
 
-def sample(model, simulation, frames, frame_interval, with_stress=False):
-    """Run and collect unwrapped positions, velocities and (optionally) off-diagonal stresses per frame."""
+def sample(model, simulation, frames, frame_interval, with_stress=False, progress=None):
+    """Run and collect unwrapped positions, velocities and (optionally) off-diagonal stresses per frame.
+
+    ``progress`` (a :class:`~openmm_mpc.run.progress.Progress` counting MD steps, or None) is advanced
+    by ``frame_interval`` per frame.
+    """
     scene = model.scene
     box = np.array(scene.box.lengths)
     n = scene.n_particles
@@ -50,6 +54,8 @@ def sample(model, simulation, frames, frame_interval, with_stress=False):
     volume = float(np.prod(box))
     for frame in range(frames):
         simulation.step(frame_interval)
+        if progress is not None:
+            progress.advance(frame_interval)
         state = simulation.context.getState(getPositions=True, getVelocities=True)
         positions[frame] = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities[frame] = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
@@ -60,15 +66,18 @@ def sample(model, simulation, frames, frame_interval, with_stress=False):
     return positions, velocities, stress
 
 
-def equilibrate_temperature(model, simulation, steps, every=100):
+def equilibrate_temperature(model, simulation, steps, every=100, progress=None):
     """Run ``steps`` MD steps, rescaling the velocities to the scene's T every ``every`` steps.
 
     A pure LJ box has no thermostat, and the lattice start is not at the liquid's energy; the
-    rescaling brings it to T before the (unthermostatted) sampling starts.
+    rescaling brings it to T before the (unthermostatted) sampling starts. ``progress`` (a
+    :class:`~openmm_mpc.run.progress.Progress` counting MD steps, or None) is advanced as it runs.
     """
     target = model.scene.state.temperature
     for _ in range(max(1, steps // every)):
         simulation.step(every)
+        if progress is not None:
+            progress.advance(every)
         velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(
             unit.nanometer / unit.picosecond)
         temperature = kinetic_temperature(velocities, model.masses)
@@ -90,6 +99,10 @@ def measure_transport(scene, fluid="mpc", frames=2000, frame_interval=5, equilib
         MD steps run before sampling, with the temperature rescaled to T every 100 steps.
     max_lag_ps : float or None
         Upper limit of the Green–Kubo integrals, ps; default a fifth of a block.
+    n_blocks : int
+        Blocks of the error estimates.
+    progress : Progress or None
+        Counts the MD steps run; None (default): a new one, shown on a terminal.
 
     Returns
     -------
@@ -98,9 +111,13 @@ def measure_transport(scene, fluid="mpc", frames=2000, frame_interval=5, equilib
     run_scene = fluid_scene(scene, fluid)
     model = build_model(run_scene)
     simulation = model.create_simulation()
-    equilibrate_temperature(model, simulation, equilibration)
+    if progress is None:
+        from openmm_mpc.run.progress import Progress
+
+        progress = Progress(max(1, equilibration // 100) * 100 + frames * frame_interval, f"transport {fluid}: step")
+    equilibrate_temperature(model, simulation, equilibration, progress=progress)
     with_stress = fluid == "lj"
-    positions, velocities, stress = sample(model, simulation, frames, frame_interval, with_stress)
+    positions, velocities, stress = sample(model, simulation, frames, frame_interval, with_stress, progress)
     frame_time = frame_interval * run_scene.run.time_step
     block_frames = frames // n_blocks
     max_lag = int(round(max_lag_ps / frame_time)) if max_lag_ps else max(2, block_frames // 5)
