@@ -1,0 +1,69 @@
+"""The run's figures (regions shaded, run length and samples stated) and the progress lines."""
+
+import io
+
+import numpy as np
+import pytest
+
+from openmm_mpc import Scene
+from openmm_mpc.run import figures, progress
+from openmm_mpc.run.progress import Progress, duration_text
+
+
+def test_the_default_scenes_regions_are_the_slab_its_buffers_and_the_mpc_rest():
+    """Slab 2.1 nm about x = 5.6 nm, buffers 1.4 nm: LJ [4.55, 6.65], buffers [3.15, 4.55] and [6.65, 8.05]."""
+    spans = figures.region_spans(Scene.default())
+    assert [kind for _, _, kind in spans] == ["mpc", "buffer", "lj", "buffer", "mpc"]
+    edges = [start for start, _, _ in spans[1:]]
+    assert np.allclose(edges, [3.15, 4.55, 6.65, 8.05], atol=11.2 / 1200)
+    assert spans[0][0] == 0.0 and spans[-1][1] == pytest.approx(11.2)
+
+
+def test_the_profile_figure_says_the_run_length_and_samples(tmp_path):
+    scene = Scene.default().replace(steps=5000, report_interval=100)
+    assert figures.run_description(scene, n_samples=40, start_step=1000) == (
+        "5000 steps of 0.01 ps (50 ps), 40 samples every 100 steps from step 1000")
+    x = np.linspace(0.175, 11.025, 32)
+    profiles = {"x_nm": x, "number_density_nm3": np.full(32, 20.35), "number_density_error": np.full(32, 0.1),
+                "temperature_K": np.full(32, 150.0), "temperature_error": np.full(32, 1.0),
+                "mean_weight": scene.geometry.switching_weight(x, 11.2)}
+    path = tmp_path / "profiles.png"
+    figures.plot_profiles(str(path), profiles, scene, n_samples=40, start_step=1000)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+class FakeClock:
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self):
+        return self.now
+
+
+def test_progress_lines_give_the_time_left(monkeypatch):
+    stream = io.StringIO()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    clock = FakeClock()
+    counter = Progress(4, "equilibrate: iteration", enabled=True, min_interval=0.0, clock=clock)
+    clock.now = 30.0
+    counter.advance(note="max 0.1")
+    clock.now = 125.0
+    counter.advance(3)
+    assert stream.getvalue().splitlines() == [
+        "openmm-mpc: equilibrate: iteration 1/4 (max 0.1), 30s elapsed, ~1m30s left",
+        "openmm-mpc: equilibrate: iteration 4/4, 2m05s elapsed"]
+    assert duration_text(2.4999999999999907) == "2s" and duration_text(7322) == "2h02m"
+
+
+def test_progress_is_quiet_off_a_terminal_and_with_quiet(monkeypatch):
+    stream = io.StringIO()  # not a terminal
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    Progress(2, "steps").advance(2)
+    assert stream.getvalue() == "" and progress.shown_by_default() is False
+    stream.isatty = lambda: True
+    assert progress.shown_by_default() is True
+    progress.set_quiet(True)
+    try:
+        assert progress.shown_by_default() is False
+    finally:
+        progress.set_quiet(False)
