@@ -67,3 +67,20 @@ def test_progress_is_quiet_off_a_terminal_and_with_quiet(monkeypatch):
         assert progress.shown_by_default() is False
     finally:
         progress.set_quiet(False)
+
+
+def test_step_progress_counts_the_steps_of_a_simulation(monkeypatch):
+    from conftest import make_scene
+    from openmm_mpc import build_model
+    from openmm_mpc.run.progress import StepProgress
+
+    stream = io.StringIO()
+    monkeypatch.setattr(progress.sys, "stderr", stream)
+    simulation = build_model(make_scene()).create_simulation()
+    simulation.step(30)
+    reporter = StepProgress(40, "script", interval=10, enabled=True)
+    reporter.progress.min_interval = 0.0
+    simulation.reporters.append(reporter)
+    simulation.step(40)
+    lines = stream.getvalue().splitlines()
+    assert [line.split(",")[0] for line in lines] == [f"openmm-mpc: script: step {k}/40" for k in (10, 20, 30, 40)]

@@ -22,6 +22,7 @@ import numpy as np
 from openmm import unit
 
 import openmm_mpc
+from openmm_mpc.run.progress import Progress
 from openmm_mpc import MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
 from openmm_mpc.transport import srd_transport
 from openmm_mpc.transport.campaigns.measure import sample
@@ -51,7 +52,8 @@ def measure(name, collisions, n_blocks=5):
     simulation.step(20 * interval)
     n = scene.n_particles
     start = time.perf_counter()
-    positions, velocities, _ = sample(model, simulation, collisions, interval)
+    positions, velocities, _ = sample(model, simulation, collisions, interval,
+                                      progress=Progress(collisions * interval, f"mpc_transport {name}: step"))
     wall = time.perf_counter() - start
     dt = interval * scene.run.time_step
     box = np.array(scene.box.lengths)

@@ -27,6 +27,7 @@ import numpy as np
 from openmm import unit
 
 import openmm_mpc
+from openmm_mpc.run.progress import StepProgress
 from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
 from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
@@ -81,6 +82,8 @@ def main():
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
     dt = scene.run.time_step
+    simulation.reporters.append(StepProgress(int(round(args.equilibration_ps / dt)) + int(round(args.ps / dt)),
+                                             f"profiles {label}"))
     start = time.perf_counter()
     simulation.step(int(round(args.equilibration_ps / dt)))
     block_steps = int(round(args.ps / dt / args.blocks))

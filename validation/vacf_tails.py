@@ -35,6 +35,7 @@ import time
 import numpy as np
 
 import openmm_mpc
+from openmm_mpc.run.progress import StepProgress
 from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
@@ -76,7 +77,7 @@ def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermost
     start = simulation.currentStep
     vacf = VelocityAutocorrelationReporter(SAMPLE_STEPS, max_lag, block, N_BLOCKS, start_step=start)
     current = TransverseCurrentReporter(model.masses, box_length, SAMPLE_STEPS, start_step=start)
-    simulation.reporters += [vacf, current]
+    simulation.reporters += [vacf, current, StepProgress(samples * SAMPLE_STEPS, f"vacf_tails {name}")]
     wall = time.perf_counter()
     chunk = max(SAMPLE_STEPS, samples * SAMPLE_STEPS // 20)
     done = 0

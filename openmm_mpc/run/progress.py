@@ -86,3 +86,34 @@ class Progress:
         if self.enabled and due:
             self.last_shown = now
             print(f"openmm-mpc: {self.line(note)}", file=sys.stderr, flush=True)
+
+
+class StepProgress:
+    """An OpenMM reporter that shows a :class:`Progress` of MD steps: ``simulation.reporters.append(
+    StepProgress(total_steps, "profiles"))`` before a long ``simulation.step``.
+
+    Parameters
+    ----------
+    total : int
+        MD steps to come, counted from the simulation's step when the reporter first reports.
+    label : str
+        What runs, e.g. the script's name.
+    interval : int
+        MD steps between checks (default 100; lines still come at most every 5 s).
+    enabled : bool or None
+        As for :class:`Progress`.
+    """
+
+    def __init__(self, total, label, interval=100, enabled=None):
+        self.progress = Progress(total, f"{label}: step", enabled=enabled)
+        self.interval = max(1, int(interval))
+        self.start_step = None
+
+    def describeNextReport(self, simulation):  # noqa: N802 - OpenMM's reporter interface
+        steps = self.interval - simulation.currentStep % self.interval
+        return {"steps": steps, "periodic": None, "include": []}
+
+    def report(self, simulation, state):
+        if self.start_step is None:
+            self.start_step = simulation.currentStep - self.interval
+        self.progress.advance(simulation.currentStep - self.start_step - self.progress.done)
