@@ -33,6 +33,8 @@ class CSVLogReporter:
     The temperature is 2 E_kin / (n_dof k_B) with n_dof = 3 N − constraints − 3 when the system
     removes the centre-of-mass motion, as StateDataReporter computes it. The speed is that since
     the previous row (the first row: since the reporter was made), in ns of simulated time per day.
+    A row holds the state after every reporter due at its step (the coupling driver's collision
+    included) has run, as the checkpoint and the final state do.
     """
 
     def __init__(self, path, interval, start_step=0):
@@ -50,6 +52,9 @@ class CSVLogReporter:
                 "include": ["energy"]}
 
     def report(self, simulation, state):
+        # A state of its own, not the one OpenMM took for this step's group of reports: that one
+        # precedes the coupling driver's collision and identity update of this step.
+        state = simulation.context.getState(getEnergy=True)
         if self._dof is None:
             system = simulation.system
             self._dof = 3 * system.getNumParticles() - system.getNumConstraints() - 3 * any(

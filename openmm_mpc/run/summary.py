@@ -60,14 +60,15 @@ def profile_summary(scene, profiles):
 def collision_count(model, simulation):
     """MPC collisions done up to the simulation's current step (None where nothing collides).
 
-    The reference backend's driver counts them; the native backend's collision force reports the
-    index of its last collision (collision k is at step k × collision_interval), so the count is
-    that index, or, before the first collision of this process, the collision steps passed.
+    The reference backend's driver counts them (its collision of step k × collision_interval comes
+    after that step); the native backend's collision force reports the index of its last collision
+    (collision k comes at the start of the step after step k × collision_interval), so the count is
+    that index, or, before the first collision of this process, the collision starts passed.
     """
     if model.collision_force is None:
         return model.driver.collision_count if model.driver is not None else None
     last = int(model.collision_force.getLastCollisionStats(simulation.context)[0])
-    return last if last >= 0 else simulation.currentStep // model.scene.collision.collision_interval
+    return last if last >= 0 else max(0, simulation.currentStep - 1) // model.scene.collision.collision_interval
 
 
 def summarise(model, simulation, profiles, initial, final, wall, steps):
