@@ -54,6 +54,15 @@ def save_checkpoint(directory, model, simulation, profiles=None, run_id=None, in
     write_atomically(os.path.join(directory, CHECKPOINT_FILE), buffer.getvalue(), mode="wb")
 
 
+def _existing_checkpoint(directory):
+    """The checkpoint file of ``directory``; ValueError naming it if there is none."""
+    path = os.path.join(directory, CHECKPOINT_FILE)
+    if not os.path.isfile(path):
+        raise ValueError(f"resume: no checkpoint file {path}; a run writes one at its start, so this directory "
+                         f"holds no started run: start one (with --overwrite if it holds files of a run)")
+    return path
+
+
 def checkpoint_header(directory):
     """The step, run identity and checkpoint interval of the checkpoint in ``directory``.
 
@@ -67,10 +76,7 @@ def checkpoint_header(directory):
     ValueError
         If there is no checkpoint.
     """
-    path = os.path.join(directory, CHECKPOINT_FILE)
-    if not os.path.isfile(path):
-        raise ValueError(f"resume: no checkpoint file {path}")
-    with np.load(path) as arrays:
+    with np.load(_existing_checkpoint(directory)) as arrays:
         return {"step": int(arrays["step"]), "run_id": str(arrays["run_id"]) or None,
                 "checkpoint_every": int(arrays["checkpoint_every"]) or None}
 
@@ -83,10 +89,7 @@ def load_checkpoint(directory, model, simulation, profiles=None):
     int
         The step the checkpoint holds.
     """
-    path = os.path.join(directory, CHECKPOINT_FILE)
-    if not os.path.isfile(path):
-        raise ValueError(f"resume: no checkpoint file {path}")
-    with np.load(path) as arrays:
+    with np.load(_existing_checkpoint(directory)) as arrays:
         simulation.context.loadCheckpoint(arrays["openmm_checkpoint"].tobytes())
         if model.driver is not None:
             weights = arrays["weights"]
