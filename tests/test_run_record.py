@@ -154,3 +154,24 @@ def test_every_summary_key_is_documented_with_a_unit_or_as_a_count_or_fraction(t
     assert not missing
     assert all(f"`{name}`" in docs for name in RUN_FILES)
     assert json.loads((tmp_path / "run" / "summary.json").read_text())["run_id"] == summary["run_id"]
+
+
+def test_overwrite_keeps_the_table_the_new_scene_reads_from_the_old_run(tmp_path):
+    """``--config out/scene.toml --out out --overwrite``: the scene names the run's own copy of the
+    buffer-force table, so overwriting must not delete it before it is read (before: the copy was
+    removed with the old run's files and the run failed on the missing table)."""
+    from openmm_mpc.buffer.iteration import read_table, write_table
+
+    out = tmp_path / "run"
+    table = tmp_path / "table.csv"
+    box_x = make_scene().box.lengths[0]
+    x = np.linspace(0.0, box_x, 11)
+    write_table(str(table), x, np.sin(x))
+    scene = make_scene(platform="Reference", steps=20, report_interval=10).replace(buffer_force_table=str(table))
+    run_scene(scene, str(out))
+    again = Scene.from_toml(str(out / "scene.toml"))
+    assert os.path.samefile(again.buffer_force_table, out / TABLE_FILE)
+    run_scene(again, str(out), overwrite=True)
+    force_unit = unit.kilojoule_per_mole / unit.nanometer
+    np.testing.assert_array_equal(read_table(str(out / TABLE_FILE))[1].value_in_unit(force_unit),
+                                  read_table(str(table))[1].value_in_unit(force_unit))  # the same bytes' values

@@ -59,7 +59,7 @@ def run_identity(scene):
     return f"{digest}-seed{scene.run.seed}"
 
 
-def prepare_run_directory(out, overwrite=False):
+def prepare_run_directory(out, overwrite=False, keep=()):
     """Make ``out`` ready for a new run: created if missing; RunDirectoryError if it holds a run's files.
 
     Parameters
@@ -68,6 +68,9 @@ def prepare_run_directory(out, overwrite=False):
     overwrite : bool
         Remove the files a run writes (:data:`RUN_FILES`, and temporary files of an atomic write
         that was killed) instead of refusing; other files are left alone (default False).
+    keep : iterable of str
+        Files the new run still reads (its scene's buffer-force table may be the old run's copy,
+        named by ``--config out/scene.toml``): never removed.
     """
     if os.path.exists(out) and not os.path.isdir(out):
         raise RunDirectoryError(f"--out {out}: exists and is not a directory; choose another --out")
@@ -77,8 +80,11 @@ def prepare_run_directory(out, overwrite=False):
         raise RunDirectoryError(f"--out {out}: holds the results of another run ({', '.join(present)}); "
                                 f"pass --overwrite to replace them, --resume {out} to continue that run, "
                                 f"or choose another --out")
+    kept = [path for path in keep if path is not None and os.path.exists(path)]
     for name in present + [name for name in os.listdir(out) if name.startswith(".tmp-")]:
-        os.unlink(os.path.join(out, name))
+        path = os.path.join(out, name)
+        if not any(os.path.samefile(path, other) for other in kept):
+            os.unlink(path)
 
 
 def write_scene_record(scene, out):

@@ -132,7 +132,7 @@ def run_scene(scene, out, checkpoint_every=None, resume=False, overwrite=False):
         model = build_model(scene)
         simulation = model.create_simulation()  # the CPU threads come from scene.execution
         if not resume:
-            prepare_run_directory(out, overwrite)
+            prepare_run_directory(out, overwrite, keep=[scene.buffer_force_table])
         write_scene_record(scene.replace(backend=model.backend), out)  # what ran, not "auto"
         return _run(scene, model, simulation, out, identity, checkpoint_every, resume, stop)
 
