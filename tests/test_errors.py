@@ -136,7 +136,9 @@ def test_the_fallback_to_the_reference_backend_warns_once_with_cause_and_fix(wit
     """Defect 7: before, backend "auto" fell back silently (about 10x slower)."""
     from openmm_mpc.backends import select_backend
 
-    with pytest.warns(native.NativeFallbackWarning, match=r"source tree .*No module named.*pip install \."):
+    # The cause depends on where openmm_mpc was imported from (the source tree, or an install
+    # without the plugin); both name the import error and the fix.
+    with pytest.warns(native.NativeFallbackWarning, match=r"(source tree|does not import).*No module named.*pip install \."):
         backend = select_backend("auto")
     assert type(backend).__name__ == "ReferenceBackend"
     with warnings.catch_warnings():
@@ -147,7 +149,7 @@ def test_the_fallback_to_the_reference_backend_warns_once_with_cause_and_fix(wit
 def test_the_cli_prints_the_fallback_warning_as_its_first_line(without_plugin, recorded, capsys):
     assert cli.main(["run", "--steps", "10"]) == 0
     first = error_lines(capsys)[0]
-    assert first.startswith("openmm-mpc: warning: openmm_mpc was imported from the source tree ")
+    assert first.startswith("openmm-mpc: warning: ") and "No module named" in first
     assert "falls back to the reference backend" in first and "pip install ." in first
 
 

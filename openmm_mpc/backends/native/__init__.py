@@ -85,7 +85,7 @@ def fallback_reason():
                  f"({_IMPORT_ERROR})")
     else:
         cause = f"the native plugin does not import ({_IMPORT_ERROR})"
-    return (f"{cause}; backend 'auto' falls back to the reference backend, about 10x slower. Fix: install with "
+    return (f"{cause}; backend 'auto' falls back to the reference backend, which is much slower (benchmarks/README.md). Fix: install with "
             "`pip install .` (with a C++17 compiler) and run from outside the source tree, or build in place with "
             "`python setup.py build_ext --inplace`")
 
