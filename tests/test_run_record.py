@@ -175,3 +175,14 @@ def test_overwrite_keeps_the_table_the_new_scene_reads_from_the_old_run(tmp_path
     force_unit = unit.kilojoule_per_mole / unit.nanometer
     np.testing.assert_array_equal(read_table(str(out / TABLE_FILE))[1].value_in_unit(force_unit),
                                   read_table(str(table))[1].value_in_unit(force_unit))  # the same bytes' values
+
+
+def test_progress_lines_carry_no_float_noise(tmp_path, capsys):
+    """Defect 8: progress times printed as 2.4999999999999907 (a sum of 0.01 ps steps): each line's
+    time is now step × 0.01 ps written with at most 6 significant digits, and so is its temperature."""
+    run_scene(make_scene(platform="Reference", steps=250, report_interval=50), str(tmp_path / "run"))
+    rows = [line.split() for line in capsys.readouterr().err.splitlines() if line[:1].isdigit()]
+    assert len(rows) >= 10
+    for row in rows:
+        assert row[1] == f"{int(row[0]) * 0.01:.6g}"
+        assert len(row[2].replace(".", "").replace("-", "").lstrip("0")) <= 6

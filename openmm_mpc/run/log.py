@@ -5,14 +5,27 @@ import io
 import os
 import time
 
+
 import openmm
-from openmm import unit
+from openmm import app, unit
 
 from openmm_mpc.run.output import write_atomically
 
 #: The columns of log.csv, units in the names (as openmm.app.StateDataReporter's CSV, in plain names).
 COLUMNS = ("step", "time_ps", "temperature_K", "potential_energy_kJ_per_mol", "kinetic_energy_kJ_per_mol",
            "speed_ns_per_day")
+
+
+class ProgressReporter(app.StateDataReporter):
+    """openmm.app.StateDataReporter whose numbers are printed to 6 significant digits.
+
+    The simulated time is a sum of time steps, so it carries rounding (49.99999999999862 ps after
+    5000 steps of 0.01 ps); the progress lines are for reading, and log.csv holds the same values.
+    """
+
+    def _constructReportValues(self, simulation, state):
+        values = super()._constructReportValues(simulation, state)
+        return [float(f"{value:.6g}") if isinstance(value, float) else value for value in values]
 
 
 class CSVLogReporter:

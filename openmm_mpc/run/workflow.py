@@ -21,7 +21,7 @@ from openmm_mpc.run.figures import plot_profiles
 from openmm_mpc.run.checkpoint import (check_checkpoint_interval, checkpoint_header, load_checkpoint, save_checkpoint,
                                        step_with_checkpoints)
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
-from openmm_mpc.run.log import CSVLogReporter
+from openmm_mpc.run.log import CSVLogReporter, ProgressReporter
 from openmm_mpc.run.output import log, write_atomically, write_json
 from openmm_mpc.run.record import (FINAL_STATE_FILE, LAST_GOOD_STATE_FILE, LOG_FILE, PROFILES_FIGURE, SCENE_FILE,
                                    SUMMARY_FILE, TRAJECTORY_FILE, RunDirectoryError, check_resumable,
@@ -146,7 +146,7 @@ def _run(scene, model, simulation, out, identity, checkpoint_every, resume, stop
     start_step = load_checkpoint(out, model, simulation, profiles) if resume else 0
     trajectory = open_trajectory(os.path.join(out, TRAJECTORY_FILE), interval, start_step, run_id=identity)
     progress_interval = max(1, steps // PROGRESS_LINES)
-    progress = app.StateDataReporter(sys.stderr, progress_interval, step=True, time=True, temperature=True,
+    progress = ProgressReporter(sys.stderr, progress_interval, step=True, time=True, temperature=True,
                                      speed=True, remainingTime=True, totalSteps=steps, separator="  ")
     csv_log = CSVLogReporter(os.path.join(out, LOG_FILE), progress_interval, start_step)
     guard = StabilityGuard(model, interval=min(interval, GUARD_INTERVAL))
