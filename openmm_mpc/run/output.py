@@ -41,9 +41,6 @@ def _jsonable(value):
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-# The figures moved to openmm_mpc.run.figures; these names stay importable from here.
-from openmm_mpc.run.figures import plot_iterations, plot_profiles  # noqa: E402,F401
-
 
 def log(message):
     """Print one ``openmm-mpc: …`` line to standard error (where the progress goes, away from results)."""

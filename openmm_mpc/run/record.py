@@ -9,7 +9,6 @@ scene it resumes (:func:`run_identity`), so that two runs are never mixed.
 import hashlib
 import json
 import os
-import shutil
 
 from openmm_mpc.run.output import write_atomically
 from openmm_mpc.scene import toml

@@ -13,7 +13,6 @@ import sys
 import time
 
 import openmm
-from openmm import app
 
 from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.model import build_model
