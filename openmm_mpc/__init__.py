@@ -9,7 +9,7 @@ Build a :class:`Scene` (or take :meth:`Scene.default`), turn it into an OpenMM S
     simulation.step(1000)
 """
 
-from openmm_mpc.physics.geometry import SlabGeometry
+from openmm_mpc.physics.geometry import SlabGeometry, SphereGeometry
 from openmm_mpc.physics.identity import ConstantIdentity, PositionIdentity, RandomWalkIdentity
 from openmm_mpc.model import CoupledModel, build_model
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision
@@ -20,6 +20,6 @@ from openmm_mpc.physics.switching import CosSquaredSwitching
 __version__ = "0.1.0"
 
 __all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", "ExecutionSettings",
-           "SlabGeometry", "CosSquaredSwitching",
+           "SlabGeometry", "SphereGeometry", "CosSquaredSwitching",
            "SRDCollision", "MBSThermostat", "PositionIdentity", "ConstantIdentity", "RandomWalkIdentity",
            "CoupledModel", "build_model", "ProfileReporter"]

@@ -58,7 +58,7 @@ class CoupledModel:
         self.masses = np.full(scene.n_particles, scene.lennard_jones.mass)
         self.topology = builder.build_topology(scene)
         self.system = builder.build_base_system(scene)
-        self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths[0],
+        self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths,
                                                               scene.run.seed)
         sinks = []
         self.lj_force = self.collision_force = None
@@ -100,11 +100,11 @@ class CoupledModel:
         """Current per-particle w as held by the driver (the initial ones when there is no driver)."""
         return self.driver.weights if self.driver is not None else self.initial_weights
 
-    def current_weights(self, x):
-        """w of each particle: per-particle values, or w(x) from its x (nm) where w follows position."""
+    def current_weights(self, positions):
+        """w of each particle: per-particle values, or w from its position (N×3, nm) where w follows position."""
         if self.scene.identity.per_particle:
             return self.weights()
-        return self.scene.geometry.switching_weight(x, self.scene.box.lengths[0])
+        return self.scene.geometry.switching_weight(positions, self.scene.box.lengths)
 
     def integrator(self):
         """A new VerletIntegrator (leapfrog) at the scene's time step.

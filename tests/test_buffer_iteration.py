@@ -5,6 +5,7 @@ import openmm
 import pytest
 from openmm import unit
 
+from openmm_mpc.physics.geometry import points_along_x
 from openmm_mpc import Scene, build_model
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.buffer.iteration import ThermodynamicForceIteration, mirror_symmetric, read_table, write_table
@@ -68,7 +69,7 @@ def test_update_is_minus_c_grad_rho_inside_the_buffer_only():
     assert result.max_density_deviation == pytest.approx(4.0 / n0, rel=0.02)
     grid = iteration.grid
     grid_distance = np.abs(grid - scene.geometry.center)
-    inside = scene.geometry.in_buffer(grid, scene.box.lengths[0])
+    inside = scene.geometry.in_buffer(points_along_x(grid), scene.box.lengths)
     assert np.all(iteration.force[~inside] == 0.0)
     # Away from the kinks at distance 1 and 3 by the smoothing kernel (truncated at 4σ = 0.2 nm),
     # the central-difference stencil (0.05 nm) and the bin-to-grid interpolation (0.05 nm): ∇ρ = ∓g.
@@ -133,7 +134,7 @@ def test_equilibrate_cli_writes_a_reusable_table(tmp_path):
     x, force = read_table(out / "thermodynamic_force.csv")
     x = x.value_in_unit(unit.nanometer)
     force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
-    outside = ~scene.geometry.in_buffer(x, scene.box.lengths[0])
+    outside = ~scene.geometry.in_buffer(points_along_x(x), scene.box.lengths)
     assert np.all(force[outside] == 0.0)
     best = record["iterations"][record["table_from_iteration"]]
     assert best["max_density_deviation"] == min(item["max_density_deviation"] for item in record["iterations"])
@@ -165,7 +166,7 @@ def test_shipped_example_table_loads_and_acts_only_in_the_buffers():
     scene = Scene.from_toml(path)
     x, force = read_table(scene.buffer_force_table)
     x, force = x.value_in_unit(unit.nanometer), force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
-    inside = scene.geometry.in_buffer(x, scene.box.lengths[0])
+    inside = scene.geometry.in_buffer(points_along_x(x), scene.box.lengths)
     assert np.all(force[~inside] == 0.0) and np.abs(force[inside]).max() > 1.0
     # Mirror symmetry about the slab centre: F(x_c + s) = −F(x_c − s) (to the 1e-10 of the CSV digits).
     mirrored = np.interp(np.mod(2 * scene.geometry.center - x, scene.box.lengths[0]), x, force)

@@ -33,7 +33,7 @@ def test_force_is_the_interpolated_table_inside_the_buffer_only(model_and_contex
     table = 5.0 * np.sin(2 * np.pi * x / scene.box.lengths[0]) + 1.0
     model.buffer_force.set_table(x * unit.nanometer, table * unit.kilojoule_per_mole / unit.nanometer, context)
     forces, positions, _ = buffer_forces(model, context)
-    inside = scene.geometry.in_buffer(positions[:, 0], scene.box.lengths[0])
+    inside = scene.geometry.in_buffer(positions, scene.box.lengths)
     assert 50 < inside.sum() < len(inside) - 50
     expected_x = np.interp(positions[:, 0], x, table)  # the internal grid is finer; F is piecewise linear in x
     grid_x = model.buffer_force.grid
@@ -74,7 +74,7 @@ def test_table_units_and_errors(model_and_context):
     # kcal/(mol Å) is converted: 1 kcal/(mol Å) = 41.84 kJ/(mol nm).
     model.buffer_force.set_table(x * unit.nanometer, np.ones(10) * unit.kilocalorie_per_mole / unit.angstrom, context)
     forces, positions, _ = buffer_forces(model, context)
-    inside = scene.geometry.in_buffer(positions[:, 0], scene.box.lengths[0])
+    inside = scene.geometry.in_buffer(positions, scene.box.lengths)
     assert np.allclose(forces[inside, 0], 41.84, rtol=1e-12)
 
 

@@ -7,15 +7,16 @@ from openmm_mpc import ConstantIdentity, PositionIdentity, RandomWalkIdentity, R
 from openmm_mpc.physics.identity import identity_from_dict
 
 BOX_X = 11.2
-COUPLED = SlabGeometry(2.1, 1.4).placed(BOX_X)       # LJ slab, buffers, MPC outside
-PURE_MPC = SlabGeometry(0.0, 0.0).placed(BOX_X)      # w = 0 everywhere
-PURE_LJ = SlabGeometry(BOX_X, 0.0).placed(BOX_X)     # the slab fills the box: w = 1 everywhere
-NO_BUFFER = SlabGeometry(2.1, 0.0).placed(BOX_X)     # LJ and MPC, a step between them
+BOX = (BOX_X, 3.5, 3.5)
+COUPLED = SlabGeometry(2.1, 1.4).placed(BOX)       # LJ slab, buffers, MPC outside
+PURE_MPC = SlabGeometry(0.0, 0.0).placed(BOX)      # w = 0 everywhere
+PURE_LJ = SlabGeometry(BOX_X, 0.0).placed(BOX)     # the slab fills the box: w = 1 everywhere
+NO_BUFFER = SlabGeometry(2.1, 0.0).placed(BOX)     # LJ and MPC, a step between them
 
 
 def answers(identity, geometry):
-    return (identity.has_lj(geometry, BOX_X), identity.has_mpc(geometry, BOX_X),
-            identity.weights_fixed(geometry, BOX_X), identity.has_buffer(geometry))
+    return (identity.has_lj(geometry, BOX), identity.has_mpc(geometry, BOX),
+            identity.weights_fixed(geometry, BOX), identity.has_buffer(geometry))
 
 
 @pytest.mark.parametrize("geometry, expected", [
@@ -31,9 +32,9 @@ def test_position_identity_answers_from_the_geometry(geometry, expected):
 def test_position_identity_weights_are_w_of_x_refreshed_at_the_run_interval():
     identity = PositionIdentity()
     positions = np.array([[5.6, 1.0, 1.0], [5.6 + 1.75, 0.0, 0.0], [0.1, 0.0, 0.0]])
-    np.testing.assert_allclose(identity.initial_weights(positions, COUPLED, BOX_X, 1), [1.0, 0.5, 0.0], atol=1e-15)
-    np.testing.assert_array_equal(identity.next_weights(None, positions, COUPLED, BOX_X, 1, 5),
-                                  identity.initial_weights(positions, COUPLED, BOX_X, 1))
+    np.testing.assert_allclose(identity.initial_weights(positions, COUPLED, BOX, 1), [1.0, 0.5, 0.0], atol=1e-15)
+    np.testing.assert_array_equal(identity.next_weights(None, positions, COUPLED, BOX, 1, 5),
+                                  identity.initial_weights(positions, COUPLED, BOX, 1))
     assert identity.weight_update_interval(RunSettings(weight_refresh_interval=7)) == 7
     assert not identity.per_particle
 
@@ -44,19 +45,19 @@ def test_constant_identity_ignores_the_geometry(weight, has_lj, has_mpc):
     for geometry in (COUPLED, PURE_MPC, PURE_LJ):
         assert answers(identity, geometry) == (has_lj, has_mpc, True, False)  # fixed, never a buffer
     assert identity.weight_update_interval(RunSettings()) is None  # nothing to refresh
-    np.testing.assert_array_equal(identity.initial_weights(np.zeros((3, 3)), COUPLED, BOX_X, 1), [weight] * 3)
+    np.testing.assert_array_equal(identity.initial_weights(np.zeros((3, 3)), COUPLED, BOX, 1), [weight] * 3)
 
 
 def test_random_walk_identity_walks_reproducibly_and_stays_in_the_unit_interval():
     identity = RandomWalkIdentity(0.3, update_interval=4)
     assert answers(identity, PURE_MPC) == (True, True, False, False)  # w may go anywhere in [0, 1]
     assert identity.weight_update_interval(RunSettings()) == 4
-    start = identity.initial_weights(np.zeros((2000, 3)), COUPLED, BOX_X, seed=9)
+    start = identity.initial_weights(np.zeros((2000, 3)), COUPLED, BOX, seed=9)
     assert 0.0 <= start.min() and start.max() <= 1.0 and abs(start.mean() - 0.5) < 0.05  # uniform: σ_mean = 0.0065
     walked = identity.advance(start, seed=9, update_index=3)
-    np.testing.assert_array_equal(walked, identity.next_weights(start, None, COUPLED, BOX_X, 9, 3))  # pure
+    np.testing.assert_array_equal(walked, identity.next_weights(start, None, COUPLED, BOX, 9, 3))  # pure
     assert 0.0 <= walked.min() and walked.max() <= 1.0 and np.any(walked != start)
-    fixed = RandomWalkIdentity(0.3, initial_weight=0.25).initial_weights(np.zeros((3, 3)), COUPLED, BOX_X, 9)
+    fixed = RandomWalkIdentity(0.3, initial_weight=0.25).initial_weights(np.zeros((3, 3)), COUPLED, BOX, 9)
     np.testing.assert_array_equal(fixed, [0.25] * 3)
 
 

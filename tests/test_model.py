@@ -67,7 +67,7 @@ def test_momentum_remover_stops_the_buffer_force_from_making_a_flow():
     velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
     positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     momentum = np.sum(model.masses[:, None] * velocities, axis=0)
-    in_buffer = scene.geometry.in_buffer(positions[:, 0], scene.box.lengths[0]).sum()
+    in_buffer = scene.geometry.in_buffer(positions, scene.box.lengths).sum()
     one_step = 20.0 * in_buffer * scene.run.time_step  # ± the few particles that crossed an edge in the last step
     assert momentum[0] == pytest.approx(one_step, rel=0.05)
     assert np.abs(momentum[1:]).max() < 1e-9 * one_step

@@ -8,6 +8,7 @@ import pytest
 from openmm import unit
 from scipy import stats
 
+from openmm_mpc.physics.geometry import points_along_x
 from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.backends.reference.collision import assign_cells, collide, grid_shift
@@ -77,7 +78,7 @@ def test_collision_probability_uses_w_at_the_centre_of_mass_not_at_the_cell_cent
     geometry = SlabGeometry(2.1, 0.7, center=4.9)  # buffer as wide as one cell: from x = 5.95 to 6.65
     xi0 = 0.25
     x0 = 4.9 + 1.05 + xi0 * 0.7
-    p_true = 1.0 - geometry.switching_weight(np.array([x0]), box[0])[0]
+    p_true = 1.0 - geometry.switching_weight(points_along_x([x0]), box)[0]
     assert p_true == pytest.approx(np.sin(np.pi * xi0 / 2) ** 2, rel=1e-12)  # 0.146
     rng = np.random.default_rng(5)
     centres = np.array([(x0, (j + 0.5) * a, (k + 0.5) * a) for j in range(6) for k in range(6)])
@@ -95,7 +96,7 @@ def test_collision_probability_uses_w_at_the_centre_of_mass_not_at_the_cell_cent
         # What a rule taking w at the cell's geometric centre would give for each cluster's cell.
         shift = grid_shift(seed, index, a)[0]
         centre = (np.floor((x0 + shift) / a) + 0.5) * a - shift
-        p_geometric_centre += centres.shape[0] * (1.0 - geometry.switching_weight(np.array([centre]), box[0])[0])
+        p_geometric_centre += centres.shape[0] * (1.0 - geometry.switching_weight(points_along_x([centre]), box)[0])
     trials = centres.shape[0] * len(indices)
     sigma = np.sqrt(p_true * (1 - p_true) / trials)  # ≈ 0.0042
     assert abs(collided / trials - p_true) < 4 * sigma
@@ -123,10 +124,10 @@ def test_slab_geometry_weights_at_known_positions():
     """Slab of 2 nm centred at 5 nm in a 10 nm box, 1.2 nm buffers: w = 1 for |x − 5| < 1, then
     cos²(π (|x − 5| − 1) / 2.4), 0 beyond 2.2 nm; periodic in x."""
     geometry = SlabGeometry(2.0, 1.2, center=5.0)
-    box_x = 10.0
+    box = (10.0, 3.0, 3.0)
     x = np.array([5.0, 5.9, 6.4, 3.6, 6.6, 3.2, 7.2, 8.0, 0.5, 16.4, -3.6])
     expected = np.array([1.0, 1.0, 0.75, 0.75, 0.5, 0.25, 0.0, 0.0, 0.0, 0.75, 0.75])
     # The depth (|x − 5| − 1)/1.2 is rounded (a few ε of 1), and w' ≤ π/2: 1e-14 is > 10× that.
-    np.testing.assert_allclose(geometry.switching_weight(x, box_x), expected, rtol=0, atol=1e-14)
-    np.testing.assert_array_equal(geometry.in_buffer(x, box_x),
+    np.testing.assert_allclose(geometry.switching_weight(points_along_x(x), box), expected, rtol=0, atol=1e-14)
+    np.testing.assert_array_equal(geometry.in_buffer(points_along_x(x), box),
                                   [False, False, True, True, True, True, False, False, False, True, True])

@@ -127,7 +127,7 @@ def test_fraction_of_colliding_cells_in_a_band_of_constant_w(weight):
 def test_position_mode_uses_w_at_the_cell_centre_of_mass():
     """Cells deep in the LJ slab never collide, cells in the MPC region always do."""
     positions, velocities, masses = fluid()
-    geometry = SlabGeometry(4.2, 1.4).placed(BOX[0])
+    geometry = SlabGeometry(4.2, 1.4).placed(BOX)
     rule = SRDCollision(0.7, 1, 130 * unit.degree)
     new, _ = collide(positions, velocities, masses, BOX, rule, 1, 1, geometry=geometry)
     distance = geometry.distance_from_center(positions[:, 0], BOX[0])
@@ -161,7 +161,7 @@ def test_buffer_cell_thermostat_rescales_without_rotating_and_spares_the_lj_regi
     """With buffer_cells, non-colliding cells with 0 < P < 1 are rescaled (momentum kept, no rotation);
     cells with P = 0 (w = 1) are untouched; the relative kinetic energy of all touched cells is canonical."""
     positions, velocities, masses = fluid(n_per_cell=8)
-    geometry = SlabGeometry(2.8, 4.2).placed(BOX[0])
+    geometry = SlabGeometry(2.8, 4.2).placed(BOX)
     plain = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0))
     buffered = SRDCollision(0.7, 1, 130 * unit.degree, MBSThermostat(150.0, buffer_cells=True))
     with_plain, stats_plain = collide(positions, velocities, masses, BOX, plain, 3, 4, geometry=geometry, kT=KT)

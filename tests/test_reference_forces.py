@@ -38,7 +38,7 @@ def test_forces_equal_numpy_pair_sum_on_reference():
     model = build_model(scene)
     rng = np.random.default_rng(0)
     positions = straddling_positions(scene, rng)
-    weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+    weights = scene.geometry.switching_weight(positions, scene.box.lengths)
     assert 0.2 < np.mean((weights > 0) & (weights < 1)) < 0.8
     for index, weight in enumerate(weights):
         model.lj_force.setParticleParameters(index, [weight])
@@ -67,7 +67,7 @@ def test_no_gradient_of_w_term():
     pair = np.array([[x0, 1.0, 1.0], [x0 + 0.37, 1.0, 1.0]])
     positions[-2:] = pair
     positions[:-2, 0] = 0.0
-    weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+    weights = scene.geometry.switching_weight(positions, scene.box.lengths)
     assert 0 < weights[-2] < 1 and weights[-1] < weights[-2]
     for index, weight in enumerate(weights):
         model.lj_force.setParticleParameters(index, [weight])

@@ -53,7 +53,7 @@ def test_profiles_of_a_known_state_are_exact():
     np.testing.assert_array_equal(profiles["number_density_error"], 0.0)
     # Mean w of each bin is the mean of w(x) over its particles (position identity).
     bins = np.minimum((positions[:, 0] / box[0] * n_bins).astype(int), n_bins - 1)
-    w = model.scene.geometry.switching_weight(positions[:, 0], box[0])
+    w = model.scene.geometry.switching_weight(positions, box)
     np.testing.assert_allclose(profiles["mean_weight"], np.bincount(bins, w) / np.bincount(bins), rtol=1e-12, atol=0)
 
 

@@ -128,9 +128,9 @@ def test_weight_refresh_keeps_lj_weights_equal_to_w_of_x():
     model = build_model(scene)
     simulation = model.create_simulation()
     simulation.step(7)
-    x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 0]
+    x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
     held = np.array([model.lj_force.getParticleParameters(i)[0] for i in range(scene.n_particles)])
-    assert np.array_equal(held, scene.geometry.switching_weight(x, scene.box.lengths[0]))
+    assert np.array_equal(held, scene.geometry.switching_weight(x, scene.box.lengths))
 
 
 def test_profile_reporter_counts_every_particle():

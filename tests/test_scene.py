@@ -68,7 +68,7 @@ def test_unknown_identity_mode_and_geometry_in_toml(tmp_path):
     with pytest.raises(ValueError, match="identity.mode"):
         Scene.from_dict(data)
     data = Scene.default().to_dict()
-    data["geometry"]["kind"] = "sphere"
+    data["geometry"]["kind"] = "cylinder"
     with pytest.raises(ValueError, match="geometry.kind"):
         Scene.from_dict(data)
     data = Scene.default().to_dict()

@@ -1,4 +1,4 @@
-"""Reporters for openmm.app.Simulation: profiles along x of density, temperature and mean w."""
+"""Reporters for openmm.app.Simulation: profiles of density, temperature and mean w in the geometry's coordinate."""
 
 import warnings
 
@@ -23,7 +23,10 @@ class PeriodicReporter:
 
 
 class ProfileReporter(PeriodicReporter):
-    """Accumulates density, temperature and mean-w profiles along x, one sample per report.
+    """Accumulates density, temperature and mean-w profiles, one sample per report, binned in the
+    scene geometry's own coordinate: x for a slab (bins of equal width over [0, L_x)), the distance
+    r from the centre for a sphere (shells of equal volume over [0, L_min/2]; the box corners
+    beyond are in no bin). The number density of a bin is its count over its volume.
 
     Parameters
     ----------
@@ -32,9 +35,21 @@ class ProfileReporter(PeriodicReporter):
     report_interval : int
         MD steps between samples.
     n_bins : int or None
-        Bins along x; default: the scene's ``profile_bin_count`` (about σ/2 wide).
+        Number of bins; default: the scene's ``profile_bin_count`` (about σ/2 wide along the coordinate).
     start_step : int
         Samples before this step are skipped (equilibration). Default 0.
+
+    Examples
+    --------
+    >>> from openmm_mpc import CoupledModel, PeriodicBox, Scene, SphereGeometry
+    >>> scene = Scene.default().replace(box=PeriodicBox(4.9, 4.9, 4.9), geometry=SphereGeometry(0.7, 0.9))
+    >>> model = CoupledModel(scene)
+    >>> simulation = model.create_simulation()
+    >>> reporter = ProfileReporter(model, report_interval=10)
+    >>> simulation.reporters.append(reporter)
+    >>> simulation.step(100)
+    >>> sorted(reporter.profiles())[:2]
+    ['mean_weight', 'number_density_error']
 
     Notes
     -----
@@ -49,10 +64,12 @@ class ProfileReporter(PeriodicReporter):
         self.report_interval = int(report_interval)
         self.start_step = int(start_step)
         scene = model.scene
-        self.box_x = scene.box.lengths[0]
+        self.geometry = scene.geometry
+        self.box_lengths = scene.box.lengths
         self.n_bins = int(n_bins or scene.profile_bin_count)
-        self.edges = np.linspace(0.0, self.box_x, self.n_bins + 1)
-        self.bin_volume = self.box_x / self.n_bins * scene.box.lengths[1] * scene.box.lengths[2]
+        self.edges = self.geometry.profile_edges(self.box_lengths, self.n_bins)
+        #: Volume of each bin (all are equal), nm³.
+        self.bin_volume = self.geometry.bin_volume(self.box_lengths, self.n_bins)
         self.counts = []
         self.twice_kinetic = []
         self.weight_sums = []
@@ -60,14 +77,16 @@ class ProfileReporter(PeriodicReporter):
     def report(self, simulation, state):
         if not self.sampling(simulation):
             return
-        x = np.mod(state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 0], self.box_x)
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-        bins = np.minimum((x / self.box_x * self.n_bins).astype(np.int64), self.n_bins - 1)
-        weights = self.model.current_weights(x)
-        self.counts.append(np.bincount(bins, minlength=self.n_bins))
+        # Index n_bins: outside every bin (a sphere's box corners); dropped below.
+        bins = self.geometry.profile_bins(positions, self.box_lengths, self.n_bins)
+        weights = self.model.current_weights(positions)
+        n = self.n_bins
+        self.counts.append(np.bincount(bins, minlength=n + 1)[:n])
         self.twice_kinetic.append(np.bincount(bins, weights=self.model.masses * np.sum(velocities**2, axis=1),
-                                              minlength=self.n_bins))
-        self.weight_sums.append(np.bincount(bins, weights=weights, minlength=self.n_bins))
+                                              minlength=n + 1)[:n])
+        self.weight_sums.append(np.bincount(bins, weights=weights, minlength=n + 1)[:n])
 
     @property
     def n_samples(self):
@@ -75,7 +94,7 @@ class ProfileReporter(PeriodicReporter):
 
     @property
     def bin_centers(self):
-        """Bin centres along x, nm."""
+        """Bin centres in the geometry's coordinate (mid-points of the edges), nm."""
         return 0.5 * (self.edges[1:] + self.edges[:-1])
 
     def profiles(self, n_blocks=None):
@@ -92,7 +111,7 @@ class ProfileReporter(PeriodicReporter):
 
         Returns
         -------
-        dict with NumPy arrays: ``x_nm``, ``number_density_nm3``, ``number_density_error``,
+        dict with NumPy arrays: ``x_nm`` (a slab) or ``r_nm`` (a sphere), ``number_density_nm3``, ``number_density_error``,
         ``temperature_K``, ``temperature_error``, ``mean_weight``.
         """
         if not self.counts:
@@ -126,5 +145,5 @@ class ProfileReporter(PeriodicReporter):
             temperature_error = spread(block_temperature)
         else:
             density_error, temperature_error = spread(density), spread(per_sample_temperature)
-        return {"x_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": density_error,
+        return {f"{self.geometry.coordinate_name}_nm": self.bin_centers, "number_density_nm3": density.mean(0), "number_density_error": density_error,
                 "temperature_K": temperature, "temperature_error": temperature_error, "mean_weight": mean_weight}

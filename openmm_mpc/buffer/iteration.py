@@ -14,6 +14,7 @@ from openmm import unit
 from scipy.ndimage import gaussian_filter1d
 
 from openmm_mpc._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
+from openmm_mpc.physics.geometry import SlabGeometry, points_along_x
 
 TABLE_HEADER = "x_nm,force_kJ_per_mol_nm"
 
@@ -88,6 +89,9 @@ class ThermodynamicForceIteration:
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
+        if not isinstance(scene.geometry, SlabGeometry):
+            raise ValueError(f"model: the iteration works along a slab's x; a {type(scene.geometry).__name__} "
+                             f"is not supported yet")
         self.model = model
         self.n0 = scene.state.number_density
         kT = BOLTZMANN * scene.state.temperature
@@ -125,7 +129,7 @@ class ThermodynamicForceIteration:
         density = mirror_symmetric(profile["number_density_nm3"], x, scene.geometry.center, box_x)
         smooth = gaussian_filter1d(density, self.smoothing / bin_width, mode="wrap")
         deviation = np.abs(smooth / self.n0 - 1)
-        buffer_bins = scene.geometry.in_buffer(x, box_x)
+        buffer_bins = scene.geometry.in_buffer(points_along_x(x), scene.box.lengths)
         result = IterationResult(len(self.history), float(deviation.max()),
                                  float(deviation[buffer_bins].max()) if buffer_bins.any() else 0.0,
                                  smooth, profile["number_density_error"], self.force.copy())
@@ -141,7 +145,7 @@ class ThermodynamicForceIteration:
             self.force = best.force.copy()
         else:
             gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
-            in_buffer = scene.geometry.in_buffer(self.grid, box_x)
+            in_buffer = scene.geometry.in_buffer(points_along_x(self.grid), scene.box.lengths)
             step = np.interp(self.grid, x, gradient, period=box_x)
             # The taper scales the increment, not the accumulated force: tapering the sum at every
             # iteration would make F = −t s / (1 − t) the fixed point in the taper zones, i.e. leave

@@ -1,4 +1,5 @@
-"""The table of the buffer force, shared by both backends: F(x) sampled on a uniform grid over the box."""
+"""The table of the buffer force, shared by both backends: F sampled on a uniform grid in the
+geometry's coordinate (x over the box for a slab, r over [0, L_min/2] for a sphere)."""
 
 import numpy as np
 from openmm import unit
@@ -10,43 +11,55 @@ TABLE_SPACING = 0.01
 
 
 class BufferForceTable:
-    """A force F_x(x) on n_bins + 1 uniform nodes over [0, box_x], linear in between.
+    """A force F(q) on n_bins + 1 uniform nodes over [0, extent], linear in between, with q the
+    geometry's coordinate: F_x(x) over [0, L_x] (periodic) for a slab, the radial F(r) along the
+    outward normal r̂ over [0, L_min/2] for a sphere.
 
     Subclasses hold the OpenMM force (``self.force``) and push a new table into it in ``_apply``.
     The force acts only on particles strictly inside the geometry's buffers (0 < w < 1).
 
     Parameters
     ----------
-    geometry : SlabGeometry
+    geometry : SlabGeometry or SphereGeometry
         Placed geometry (its centre set).
-    box_x : float
-        Box length along x, nm.
+    box_lengths : sequence of 3 float
+        Box edge lengths, nm.
     n_bins : int or None
         Number of table intervals; default None: intervals of about 0.01 nm (1120 in the default
         box), fine against the 0.1 nm over which the iterated force changes.
+
+    Examples
+    --------
+    >>> from openmm_mpc import SphereGeometry
+    >>> BufferForceTable(SphereGeometry(0.7, 0.9).placed((4.9,) * 3), (4.9,) * 3).n_bins  # 2.45 nm / 0.01 nm
+    245
     """
 
-    def __init__(self, geometry, box_x, n_bins=None):
+    def __init__(self, geometry, box_lengths, n_bins=None):
+        extent = geometry.extent(box_lengths)
         if n_bins is None:
-            n_bins = max(2, int(round(float(box_x) / TABLE_SPACING)))
+            n_bins = max(2, int(round(extent / TABLE_SPACING)))
         if n_bins < 2:
             raise ValueError(f"n_bins: need at least 2 table intervals, got {n_bins}")
         self.geometry = geometry
-        self.box_x = float(box_x)
+        self.box_lengths = tuple(float(length) for length in box_lengths)
+        #: The coordinate's range [0, extent], nm (L_x for a slab).
+        self.extent = extent
         self.n_bins = int(n_bins)
-        self.bin_width = self.box_x / self.n_bins
+        self.bin_width = self.extent / self.n_bins
         self.grid = np.arange(self.n_bins + 1) * self.bin_width
         self.table = np.zeros(self.n_bins + 1)
 
     def set_table(self, x, force_x, context=None):
-        """Set F(x) from samples; linear interpolation (periodic) onto the grid.
+        """Set F from samples; linear interpolation onto the grid (periodic for a slab).
 
         Parameters
         ----------
         x : Quantity or array-like
-            Sample positions along x, nm (need not be sorted; wrapped into the box).
+            Sample coordinates, nm: x for a slab (need not be sorted; wrapped into the box), r for
+            a sphere (sorted; held constant beyond the first and last sample).
         force_x : Quantity or array-like
-            F_x at those positions, kJ/(mol nm).
+            F at those coordinates, kJ/(mol nm): F_x for a slab, the outward F_r for a sphere.
         context : openmm.Context or None
             If given, the new table is pushed into this running Context.
         """
@@ -54,12 +67,15 @@ class BufferForceTable:
         values = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
         if x.shape != values.shape or x.ndim != 1 or x.size < 2:
             raise ValueError(f"force_x: needs one value per x sample (got {values.shape} and {x.shape}, at least 2)")
-        self.table = np.interp(self.grid, np.mod(x, self.box_x), values, period=self.box_x)
+        if self.geometry.periodic_coordinate:
+            self.table = np.interp(self.grid, np.mod(x, self.extent), values, period=self.extent)
+        else:
+            self.table = np.interp(self.grid, x, values)
         self._apply(self.table, context)
 
     def _apply(self, table, context):
         raise NotImplementedError
 
     def force_on(self, x):
-        """F_x that the table gives at positions ``x`` (nm), ignoring the buffer mask: for checks."""
-        return np.interp(np.mod(x, self.box_x), self.grid, self.table)
+        """F that the table gives at coordinates ``x`` (nm), ignoring the buffer mask: for checks."""
+        return np.interp(np.mod(x, self.extent) if self.geometry.periodic_coordinate else x, self.grid, self.table)

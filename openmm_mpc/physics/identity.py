@@ -7,10 +7,10 @@ from openmm_mpc.scene.spec import Part, integer, number, tagged_from_dict
 
 
 class PositionIdentity(Part):
-    """w = w(x) from the scene's geometry (the coupled LJ–MPC box).
+    """w = w(position) from the scene's geometry (the coupled LJ–MPC box).
 
     Each identity answers what the model needs to know about it, given the scene's placed
-    ``geometry`` and box length ``box_x`` (nm): whether any particle can feel LJ forces
+    ``geometry`` and box edge lengths ``box_lengths`` (3 values, nm): whether any particle can feel LJ forces
     (``has_lj``), whether any cell can collide (``has_mpc``), whether w ever changes
     (``weights_fixed``), whether there is a buffer (``has_buffer``), the initial w, and how w is
     renewed between steps (``weight_update_interval``, ``next_weights``).
@@ -19,7 +19,7 @@ class PositionIdentity(Part):
     --------
     >>> from openmm_mpc import PositionIdentity, SlabGeometry
     >>> identity = PositionIdentity()
-    >>> identity.has_buffer(SlabGeometry(2.1, 1.4).placed(11.2))
+    >>> identity.has_buffer(SlabGeometry(2.1, 1.4).placed((11.2, 3.5, 3.5)))
     True
     """
 
@@ -28,28 +28,28 @@ class PositionIdentity(Part):
     #: w follows from the geometry (a force can evaluate it from positions), not per-particle values.
     per_particle = False
 
-    def has_lj(self, geometry, box_x):
-        return geometry.total_width > 0
+    def has_lj(self, geometry, box_lengths):
+        return not geometry.is_empty
 
-    def has_mpc(self, geometry, box_x):
-        return geometry.atomistic_width < box_x
+    def has_mpc(self, geometry, box_lengths):
+        return not geometry.fills_box(box_lengths)
 
-    def weights_fixed(self, geometry, box_x):
-        return geometry.total_width == 0 or geometry.atomistic_width >= box_x
+    def weights_fixed(self, geometry, box_lengths):
+        return geometry.is_empty or geometry.fills_box(box_lengths)
 
     def has_buffer(self, geometry):
         return geometry.buffer_width > 0
 
-    def initial_weights(self, positions, geometry, box_x, seed):
-        """w(x) of each particle at ``positions`` (N×3, nm)."""
-        return geometry.switching_weight(positions[:, 0], box_x)
+    def initial_weights(self, positions, geometry, box_lengths, seed):
+        """w of each particle at ``positions`` (N×3, nm)."""
+        return geometry.switching_weight(positions, box_lengths)
 
     def weight_update_interval(self, run):
         """MD steps between refreshes of per-particle w, for forces that hold w per particle."""
         return run.weight_refresh_interval
 
-    def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
-        return geometry.switching_weight(positions[:, 0], box_x)
+    def next_weights(self, weights, positions, geometry, box_lengths, seed, update_index):
+        return geometry.switching_weight(positions, box_lengths)
 
 
 
@@ -68,13 +68,13 @@ class ConstantIdentity(Part):
 
     weight: float = number(low=0.0, high=1.0, doc="The switching weight of every particle, dimensionless")
 
-    def has_lj(self, geometry, box_x):
+    def has_lj(self, geometry, box_lengths):
         return self.weight > 0
 
-    def has_mpc(self, geometry, box_x):
+    def has_mpc(self, geometry, box_lengths):
         return self.weight < 1
 
-    def weights_fixed(self, geometry, box_x):
+    def weights_fixed(self, geometry, box_lengths):
         return True
 
     def has_buffer(self, geometry):
@@ -83,7 +83,7 @@ class ConstantIdentity(Part):
     def weight_update_interval(self, run):
         return None
 
-    def initial_weights(self, positions, geometry, box_x, seed):
+    def initial_weights(self, positions, geometry, box_lengths, seed):
         return np.full(len(positions), self.weight)
 
 
@@ -108,13 +108,13 @@ class RandomWalkIdentity(Part):
     initial_weight: float = number(None, low=0.0, high=1.0, optional=True,
                                    doc="Starting w of every particle; None draws w uniformly in [0, 1]")
 
-    def has_lj(self, geometry, box_x):
+    def has_lj(self, geometry, box_lengths):
         return True
 
-    def has_mpc(self, geometry, box_x):
+    def has_mpc(self, geometry, box_lengths):
         return True
 
-    def weights_fixed(self, geometry, box_x):
+    def weights_fixed(self, geometry, box_lengths):
         return False
 
     def has_buffer(self, geometry):
@@ -123,10 +123,10 @@ class RandomWalkIdentity(Part):
     def weight_update_interval(self, run):
         return self.update_interval
 
-    def next_weights(self, weights, positions, geometry, box_x, seed, update_index):
+    def next_weights(self, weights, positions, geometry, box_lengths, seed, update_index):
         return self.advance(weights, seed, update_index)
 
-    def initial_weights(self, positions, geometry, box_x, seed):
+    def initial_weights(self, positions, geometry, box_lengths, seed):
         if self.initial_weight is not None:
             return np.full(len(positions), self.initial_weight)
         return np.random.default_rng([seed, DOMAIN_IDENTITY_WALK]).uniform(0.0, 1.0, len(positions))

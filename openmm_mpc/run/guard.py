@@ -48,12 +48,12 @@ class StabilityGuard:
         return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False,
                 "include": ["positions", "velocities"]}
 
-    def region_of(self, x):
-        """'LJ region', 'buffer (w = …)' or 'MPC region' for a particle at x (nm)."""
+    def region_of(self, position):
+        """'LJ region', 'buffer (w = …)' or 'MPC region' for a particle at ``position`` (3 values, nm)."""
         scene = self.model.scene
         if scene.identity.per_particle:  # w is not a function of x
             return repr(scene.identity)
-        weight = float(scene.geometry.switching_weight(np.array([x]), scene.box.lengths[0])[0])
+        weight = float(scene.geometry.switching_weight(np.reshape(position, (1, 3)), scene.box.lengths)[0])
         return "LJ region (w = 1)" if weight == 1.0 else "MPC region (w = 0)" if weight == 0.0 else f"buffer (w = {weight:.4f})"
 
     def check(self, step, positions, velocities):
@@ -108,7 +108,7 @@ class StabilityGuard:
 
     def _message(self, step, particle, positions, what, cause):
         x = positions[particle, 0] % self.model.scene.box.lengths[0] if np.isfinite(positions[particle, 0]) else float("nan")
-        where = self.region_of(x) if np.isfinite(x) else "unknown region"
+        where = self.region_of(positions[particle]) if np.all(np.isfinite(positions[particle])) else "unknown region"
         kept = (f"; last good state at step {self.last_good_step} kept" if self.last_good_step is not None
                 else "; no good state was recorded yet")
         return f"unstable at step {step}: particle {particle} in the {where} at x = {x:.3f} nm: {what}. Likely cause: {cause}{kept}"

@@ -6,6 +6,8 @@ import tempfile
 
 import numpy as np
 
+from openmm_mpc.physics.geometry import points_along_x
+
 
 def write_atomically(path, text):
     """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
@@ -50,7 +52,7 @@ def plot_profiles(path, profiles, scene):
     axes[1].set_ylabel("temperature (K)")
     fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
     if not scene.identity.per_particle:  # w follows x: draw w(x)
-        axes[2].plot(fine_x, scene.geometry.switching_weight(fine_x, scene.box.lengths[0]), "k-", lw=1, label="w(x)")
+        axes[2].plot(fine_x, scene.geometry.switching_weight(points_along_x(fine_x), scene.box.lengths), "k-", lw=1, label="w(x)")
     axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
     axes[2].set_ylabel("identity w")
     axes[2].set_xlabel("x (nm)")

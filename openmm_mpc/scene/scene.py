@@ -4,7 +4,8 @@ A scene is built from small parts, each validated on construction from its decla
 (:mod:`openmm_mpc.scene.spec`): the LJ fluid (:class:`~openmm_mpc.scene.parts.LennardJones`), its
 state point (:class:`~openmm_mpc.scene.parts.StatePoint`), the periodic box
 (:class:`~openmm_mpc.scene.parts.PeriodicBox`), the resolution geometry
-(:class:`~openmm_mpc.physics.geometry.SlabGeometry`), the collision rule
+(:class:`~openmm_mpc.physics.geometry.SlabGeometry` or
+:class:`~openmm_mpc.physics.geometry.SphereGeometry`), the collision rule
 (:class:`~openmm_mpc.physics.collision.SRDCollision`), the identity, what is run
 (:class:`~openmm_mpc.scene.settings.RunSettings`) and where it executes
 (:class:`~openmm_mpc.scene.settings.ExecutionSettings`). :class:`Scene` checks how the parts fit
@@ -18,7 +19,7 @@ from openmm import unit
 
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cells
-from openmm_mpc.physics.geometry import SlabGeometry
+from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
 from openmm_mpc.physics.identity import IDENTITIES, PositionIdentity
 from openmm_mpc.scene import toml
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
@@ -42,8 +43,8 @@ class Scene:
     lennard_jones : LennardJones
     state : StatePoint
     box : PeriodicBox
-    geometry : SlabGeometry
-        Its centre defaults to the middle of the box.
+    geometry : SlabGeometry or SphereGeometry
+        Its centre defaults to the middle of the box; it must fit in the box (``check_fits``).
     collision : SRDCollision
     identity : PositionIdentity, ConstantIdentity or RandomWalkIdentity
         Default PositionIdentity.
@@ -53,7 +54,8 @@ class Scene:
         Where it executes (platform, backend, threads, Verlet skin). Default ExecutionSettings().
     buffer_force_table : str or None
         CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
-        applied in the buffers from the start; None (default) for no force.
+        applied in the buffers from the start; None (default) for no force. Tables are iterated
+        along x, so a sphere refuses one.
 
     Examples
     --------
@@ -65,7 +67,7 @@ class Scene:
     lennard_jones: LennardJones
     state: StatePoint
     box: PeriodicBox
-    geometry: SlabGeometry
+    geometry: object
     collision: SRDCollision
     identity: object = dataclasses.field(default_factory=PositionIdentity)
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
@@ -74,7 +76,7 @@ class Scene:
 
     def __post_init__(self):
         for name, kind in (("lennard_jones", LennardJones), ("state", StatePoint), ("box", PeriodicBox),
-                           ("geometry", SlabGeometry), ("collision", SRDCollision), ("run", RunSettings),
+                           ("geometry", GEOMETRIES), ("collision", SRDCollision), ("run", RunSettings),
                            ("execution", ExecutionSettings), ("identity", IDENTITIES)):
             if not isinstance(getattr(self, name), kind):
                 raise TypeError(f"{name}: expected {kind}, got {type(getattr(self, name)).__name__}")
@@ -82,10 +84,8 @@ class Scene:
         if self.lennard_jones.cutoff > 0.5 * min(lengths):
             raise ValueError(f"cutoff: {self.lennard_jones.cutoff} nm is larger than half the smallest box edge "
                              f"({0.5 * min(lengths)} nm); allowed: cutoff <= {0.5 * min(lengths)} nm")
-        if self.geometry.total_width > lengths[0] * (1 + 1e-12):
-            raise ValueError(f"geometry: atomistic_width + 2 buffer_width = {self.geometry.total_width} nm is wider "
-                             f"than the box along x ({lengths[0]} nm)")
-        self.geometry = self.geometry.placed(lengths[0])
+        self.geometry.check_fits(lengths)
+        self.geometry = self.geometry.placed(lengths)
         a = self.collision.cell_size
         for axis, length in zip("xyz", lengths):
             if whole_cells(length, a) is None:
@@ -95,6 +95,10 @@ class Scene:
             if not self.has_buffer:
                 raise ValueError("buffer_force_table: the scene has no buffer (needs position identity and "
                                  "buffer_width > 0)")
+            if not self.geometry.periodic_coordinate:
+                raise ValueError(f"buffer_force_table: a table file holds F(x) along a slab's x; the "
+                                 f"{type(self.geometry).__name__} takes a radial table F(r), which the iteration "
+                                 f"does not make yet (set one with model.buffer_force.set_table(r, force_r))")
             self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
             if not os.path.isfile(self.buffer_force_table):
                 raise ValueError(f"buffer_force_table: no such file {self.buffer_force_table}")
@@ -124,12 +128,12 @@ class Scene:
     @property
     def has_lj(self):
         """Whether any particle can ever have w > 0 (and so feel LJ forces)."""
-        return self.identity.has_lj(self.geometry, self.box.lengths[0])
+        return self.identity.has_lj(self.geometry, self.box.lengths)
 
     @property
     def has_mpc(self):
         """Whether any cell can ever have a collision probability > 0."""
-        return self.identity.has_mpc(self.geometry, self.box.lengths[0])
+        return self.identity.has_mpc(self.geometry, self.box.lengths)
 
     @property
     def has_buffer(self):
@@ -139,7 +143,7 @@ class Scene:
     @property
     def weights_fixed(self):
         """Whether w never changes during the run."""
-        return self.identity.weights_fixed(self.geometry, self.box.lengths[0])
+        return self.identity.weights_fixed(self.geometry, self.box.lengths)
 
     @property
     def fully_atomistic(self):
@@ -148,9 +152,10 @@ class Scene:
 
     @property
     def profile_bin_count(self):
-        """Number of x bins for profiles: bins of about σ/2 unless the run settings say otherwise."""
+        """Number of profile bins over the geometry's coordinate (x over L_x, or r over L_min/2):
+        about σ/2 each unless the run settings say otherwise."""
         width = self.run.profile_bin_width or 0.5 * self.lennard_jones.sigma
-        return max(1, int(round(self.box.lengths[0] / width)))
+        return max(1, int(round(self.geometry.extent(self.box.lengths) / width)))
 
     def _check_shipped_table_fits(self):
         """The shipped table was iterated for the default scene; elsewhere it would act silently wrong."""

@@ -2,7 +2,7 @@
 
 A part is a frozen :mod:`dataclasses` class deriving from :class:`Part`; each of its fields is
 declared with one of the helpers below (:func:`quantity`, :func:`integer`, :func:`number`,
-:func:`flag`, :func:`choice`, :func:`component`, :func:`part`), which records the field's unit,
+:func:`vector`, :func:`flag`, :func:`choice`, :func:`component`, :func:`part`), which records the field's unit,
 bounds or allowed values, TOML key, default and description. From that one declaration the part
 gets its validation (messages start with the field's name), its TOML form (:meth:`Part.to_dict`,
 :meth:`Part.from_dict`), equality, ``repr``, :meth:`Part.replace` and the ``Parameters`` section
@@ -27,7 +27,7 @@ import typing
 
 from openmm import unit
 
-from openmm_mpc._units import require_int, to_md
+from openmm_mpc._units import require_int, to_md, to_md_array
 
 MISSING = dataclasses.MISSING
 
@@ -133,6 +133,17 @@ def quantity(unit_, default=MISSING, *, low=None, high=None, low_open=False, hig
     def check(value, name):
         return check_bounds(to_md(value, unit_.md, name) if convert is None else convert(value, name), name)
     return _declare(Spec("quantity", doc, check, unit_, optional, "Quantity or float", rule or bounds_text), default)
+
+
+def vector(unit_, default=MISSING, *, optional=False, doc=""):
+    """A point or vector of 3 finite reals held as a tuple of floats in ``unit_``'s MD unit (a list in TOML)."""
+    def check(value, name):
+        array = to_md_array(value, unit_.md, name)
+        if array.shape != (3,):
+            raise ValueError(f"{name}: expected 3 components ({unit_.text}), got shape {array.shape}")
+        return tuple(float(component) for component in array)
+    return _declare(Spec("vector", doc, check, unit_, optional, "sequence of 3 Quantity or float", "",
+                         dump=list, load=tuple), default)
 
 
 def number(default=MISSING, *, low=None, high=None, low_open=False, high_open=False, optional=False, doc=""):
@@ -271,6 +282,8 @@ class Part:
         def shown(value, spec):
             if value is None or spec.unit is None:
                 return repr(value)
+            if spec.kind == "vector":
+                return "(" + ", ".join(f"{component:g}" for component in value) + f") {spec.unit.text}"
             return f"{spec.unit.to_toml(value):g} {'deg' if spec.unit.toml is not None else spec.unit.text}"
         return f"{type(self).__name__}(" + ", ".join(f"{name}={shown(getattr(self, name), spec)}"
                                                      for name, spec in _specs(type(self))) + ")"

@@ -76,10 +76,15 @@ namespace OpenMMMPC {
 class MPCCollisionForce : public OpenMM::Force {
 public:
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
+    void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     void setParticleWeights(const std::vector<double>& weights);
+    bool usesGeometry() const;
     bool usesSlabGeometry() const;
+    bool usesSphereGeometry() const;
     double getSlabCenter() const;
+    std::vector<double> getSphereCenter() const;
     double getAtomisticWidth() const;
+    double getAtomisticRadius() const;
     double getBufferWidth() const;
     const std::vector<double>& getParticleWeights() const;
     MPCCollisionForce(double cellSize, int collisionInterval, double rotationAngle, unsigned long long seed);
@@ -115,8 +120,12 @@ public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const;
+    void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
+    bool usesSphereGeometry() const;
     double getSlabCenter() const;
+    std::vector<double> getSphereCenter() const;
     double getAtomisticWidth() const;
+    double getAtomisticRadius() const;
     double getBufferWidth() const;
     void updateParametersInContext(OpenMM::Context& context);
     bool usesPeriodicBoundaryConditions() const;
@@ -129,10 +138,15 @@ public:
 class WeightedLJForce : public OpenMM::Force {
 public:
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
+    void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     void setParticleWeights(const std::vector<double>& weights);
+    bool usesGeometry() const;
     bool usesSlabGeometry() const;
+    bool usesSphereGeometry() const;
     double getSlabCenter() const;
+    std::vector<double> getSphereCenter() const;
     double getAtomisticWidth() const;
+    double getAtomisticRadius() const;
     double getBufferWidth() const;
     const std::vector<double>& getParticleWeights() const;
     WeightedLJForce(double sigma, double epsilon, double cutoff, double skin);

@@ -165,9 +165,7 @@ void testResultDoesNotDependOnTheThreadCount() {
     const Fluid fluid = randomFluid(2000, 3);
     CollisionParams params = pureMPC(true); // the thermostat too, and a slab so that some cells do not collide
     params.useGeometry = true;
-    params.geometry.center = 2.45;
-    params.geometry.atomisticWidth = 1.4;
-    params.geometry.bufferWidth = 1.0;
+    params.geometry = RegionGeometry::slab(2.45, 1.4, 1.0);
     params.thermostatBufferCells = true;
     vector<double> reference = fluid.velocities;
     MPCCollider serial;

@@ -64,6 +64,28 @@ void testMPCCollisionForce() {
     assertSameWeightSource(force, *copy);
 }
 
+void assertSameSphere(const RegionSource& a, const RegionSource& b) {
+    ASSERT(a.usesSphereGeometry() && b.usesSphereGeometry());
+    ASSERT(a.getSphereCenter() == b.getSphereCenter());
+    ASSERT_EQUAL(a.getAtomisticRadius(), b.getAtomisticRadius());
+    ASSERT_EQUAL(a.getBufferWidth(), b.getBufferWidth());
+}
+
+void testSerializationOfTheSphere() {
+    MPCCollisionForce collision(0.7, 30, 2.2, 7);
+    collision.setSphereGeometry(1.0, 1.5, 2.0, 0.5, 1.0 / 3.0);
+    std::unique_ptr<MPCCollisionForce> copy = roundTrip(collision);
+    assertSameSphere(collision, *copy);
+    ASSERT(copy->usesGeometry() && !copy->usesSlabGeometry());
+    BufferForce buffer({7.0, -1.0, 2.0, 3.0, -4.0}, 0.0, 0.0, 0.0);
+    buffer.setSphereGeometry(1.0, 1.5, 2.0, 0.5, 1.0);
+    std::unique_ptr<BufferForce> bufferCopy = roundTrip(buffer);
+    assertSameSphere(buffer, *bufferCopy);
+    ASSERT(buffer.getTable() == bufferCopy->getTable());
+    collision.setSlabGeometry(2.0, 1.0, 0.5); // back to a slab: the mode follows
+    ASSERT(roundTrip(collision)->usesSlabGeometry() && !roundTrip(collision)->usesSphereGeometry());
+}
+
 void testBufferForce() {
     BufferForce force({0.1, -2.5, 1.0 / 7.0, 3e5}, 2.45, 0.7, 0.9);
     force.setForceGroup(2);
@@ -106,6 +128,7 @@ int main() {
     return runTests("TestSerialization", [] {
         testMPCCollisionForce();
         testBufferForce();
+        testSerializationOfTheSphere();
         testWeightedLJForce();
     });
 }

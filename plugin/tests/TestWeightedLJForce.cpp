@@ -3,7 +3,7 @@
 
 #include "TestUtilities.h"
 #include "WeightedLJForce.h"
-#include "internal/SlabWeight.h"
+#include "internal/RegionWeight.h"
 #include "openmm/Context.h"
 #include "openmm/Platform.h"
 #include "openmm/State.h"
@@ -90,22 +90,46 @@ void assertMatches(const PairSum& expected, const State& state) {
     ASSERT_NEAR_SCALED(expected.energy, state.getPotentialEnergy(), EPSILON * expected.forces.size(), 1e-10);
 }
 
+void testSphereWeightsAgainstBruteForce() {
+    // Sphere of R = 0.35 nm and a 0.7 nm shell (to half the smallest edge) centred near a corner, so that the shell wraps through
+    // the box faces: w from the minimum-image r, written here independently of RegionWeight.h.
+    const vector<Vec3> positions = randomPositions(300, 2);
+    const double center[3] = {0.2, 1.9, 1.2}, radius = 0.35, shell = 0.7;
+    vector<double> w;
+    int zero = 0, partial = 0, one = 0;
+    for (const Vec3& p : positions) {
+        double r2 = 0.0;
+        for (int k = 0; k < 3; k++) {
+            double d = p[k] - center[k];
+            d -= BOX[k] * std::round(d / BOX[k]);
+            r2 += d * d;
+        }
+        const double depth = (std::sqrt(r2) - radius) / shell;
+        w.push_back(depth <= 0.0 ? 1.0 : depth >= 1.0 ? 0.0 : std::pow(std::cos(0.5 * M_PI * depth), 2));
+        zero += w.back() == 0.0;
+        one += w.back() == 1.0;
+        partial += w.back() > 0.0 && w.back() < 1.0;
+    }
+    ASSERT(zero > 50 && partial > 30 && one > 0); // all three kinds of particle are there (shell: ~70 expected)
+    WeightedLJForce* force = new WeightedLJForce(SIGMA, EPSILON, CUTOFF, SKIN);
+    force->setSphereGeometry(center[0], center[1], center[2], radius, shell);
+    ASSERT(force->usesGeometry() && force->usesSphereGeometry() && !force->usesSlabGeometry());
+    assertMatches(bruteForce(positions, w), evaluate(force, positions));
+}
+
 void testSlabWeightsAgainstBruteForce() {
     const vector<Vec3> positions = randomPositions(300, 1);
-    SlabGeometryParams slab;
-    slab.center = 2.1;
-    slab.atomisticWidth = 1.0;
-    slab.bufferWidth = 0.8;
+    const RegionGeometry slab = RegionGeometry::slab(2.1, 1.0, 0.8);
     vector<double> w;
     int zero = 0, partial = 0;
     for (const Vec3& r : positions) {
-        w.push_back(slab.weight(r[0], BOX[0]));
+        w.push_back(slab.weightAt(slab.distance(r[0], BOX[0])));
         zero += w.back() == 0.0;
         partial += w.back() > 0.0 && w.back() < 1.0;
     }
     ASSERT(zero > 50 && partial > 50); // all three kinds of particle are there
     WeightedLJForce* force = new WeightedLJForce(SIGMA, EPSILON, CUTOFF, SKIN);
-    force->setSlabGeometry(slab.center, slab.atomisticWidth, slab.bufferWidth);
+    force->setSlabGeometry(2.1, 1.0, 0.8);
     const State state = evaluate(force, positions);
     assertMatches(bruteForce(positions, w), state);
     for (size_t i = 0; i < positions.size(); i++)
@@ -150,6 +174,7 @@ void testThreadCountChangesOnlyTheSummationOrder() {
 int main() {
     return runTests("TestWeightedLJForce", [] {
         testSlabWeightsAgainstBruteForce();
+        testSphereWeightsAgainstBruteForce();
         testParticleWeightsAgainstBruteForce();
         testThreadCountChangesOnlyTheSummationOrder();
     });

@@ -5,6 +5,7 @@ import openmm
 import pytest
 from openmm import unit
 
+from openmm_mpc.physics.geometry import points_along_x
 from openmm_mpc import MBSThermostat, SlabGeometry, SRDCollision
 from openmm_mpc.backends.reference.collision import assign_cells, collide, grid_shift
 
@@ -253,8 +254,8 @@ def test_thermostat_pass_matches_numpy_and_leaves_mpc_cells_alone(mode, flags):
     mass = np.bincount(flat, masses, n_cells)
     with np.errstate(invalid="ignore"):
         if mode == "geometry":
-            w_cell = GEOMETRY.placed(BOX[0]).switching_weight(np.bincount(flat, masses * shifted[:, 0], n_cells) / mass
-                                                              - shift[0], BOX[0])
+            w_cell = GEOMETRY.placed(BOX).switching_weight(points_along_x(
+                np.bincount(flat, masses * shifted[:, 0], n_cells) / mass - shift[0]), BOX)
         else:
             w_cell = np.bincount(flat, masses * kw["weights"], n_cells) / mass
     changed_cells = np.unique(flat[np.any(got != velocities, axis=1)])

@@ -44,7 +44,7 @@ def test_buffer_force_is_the_interpolated_table_inside_the_buffer_only(platform)
     forces, energy = forces_energy(context)
     x = np.mod(positions[:, 0], box[0])
     nodes = np.linspace(0.0, box[0], len(table))
-    expected = np.where(GEOMETRY.in_buffer(positions[:, 0], box[0]), np.interp(x, nodes, table), 0.0)
+    expected = np.where(GEOMETRY.in_buffer(positions, box), np.interp(x, nodes, table), 0.0)
     assert 0 < np.count_nonzero(expected) < len(expected)
     tolerance = 1e-12 if platform == "Reference" else 1e-5
     assert np.max(np.abs(forces[:, 0] - expected)) <= tolerance * np.max(np.abs(table))
@@ -113,7 +113,7 @@ def weighted_lj_numpy(positions, weights, box):
 @pytest.mark.parametrize("platform, tolerance", [("Reference", 1e-9), ("CPU", 1e-5)])
 def test_weighted_lj_with_slab_weights_matches_numpy(platform, tolerance):
     positions = lj_positions()
-    weights = GEOMETRY.switching_weight(positions[:, 0], LJ_BOX[0])
+    weights = GEOMETRY.switching_weight(positions, LJ_BOX)
     assert np.any(weights == 0) and np.any((weights > 0) & (weights < 1)) and np.any(weights == 1)
     force = native.weighted_lj_force(LJ, 0.05, geometry=GEOMETRY, num_threads=2)
     context, _ = make_context(make_system(np.full(len(positions), 39.948), LJ_BOX, [force]), positions,

@@ -35,7 +35,7 @@ def test_native_lj_with_capped_core_matches_the_pair_sum():
     model = build_model(scene)
     rng = np.random.default_rng(3)
     positions = rng.uniform(size=(scene.n_particles, 3)) * scene.box.lengths
-    weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+    weights = scene.geometry.switching_weight(positions, scene.box.lengths)
     box = np.array(scene.box.lengths)
     expected, energy, scale = weighted_lj_pair_sum(positions, weights, box, scene.lennard_jones)
     delta = positions[:, None] - positions[None]
@@ -117,7 +117,7 @@ def test_native_buffer_cell_thermostat_equals_numpy(per_position, atomistic_cell
     positions = rng.uniform(size=(n, 3)) * box
     velocities = rng.normal(size=(n, 3)) * 0.2
     masses = np.full(n, 39.948)
-    geometry = SlabGeometry(2.1, 2.8).placed(box[0])
+    geometry = SlabGeometry(2.1, 2.8).placed(box)
     weights = None if per_position else rng.uniform(size=n)
     if not per_position:
         weights[: n // 3] = 1.0  # LJ-region particles: cells of w = 1 exist for the atomistic-cell thermostat

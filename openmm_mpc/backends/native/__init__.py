@@ -6,12 +6,13 @@ round-trips them):
 - :func:`collision_force` → ``MPCCollisionForce``: no force; every ``collision_interval`` steps it
   performs the SRD collision of :func:`openmm_mpc.backends.reference.collision.collide` on the
   Context's velocities (collision index = step count / interval, same Philox stream).
-- :func:`buffer_force` → ``BufferForce``: tabulated F_x(x) in the slab's hybrid layers.
+- :func:`buffer_force` → ``BufferForce``: tabulated F_x(x) in a slab's hybrid layers, or F(r) r̂ in a
+  sphere's shell.
 - :func:`weighted_lj_force` → ``WeightedLJForce``: f_ij = w_i w_j f_ij^LJ with its own neighbour list.
 
 The factories take the scene's parts, which validated themselves when they were built
 (:class:`~openmm_mpc.physics.collision.SRDCollision`, :class:`~openmm_mpc.scene.scene.LennardJones`,
-:class:`~openmm_mpc.physics.geometry.SlabGeometry`), and do not validate them again.
+:class:`~openmm_mpc.physics.geometry.SlabGeometry`, :class:`~openmm_mpc.physics.geometry.SphereGeometry`), and do not validate them again.
 
 Example
 -------
@@ -76,10 +77,28 @@ def _require():
         raise ImportError(f"openmm_mpc.backends.native: the compiled plugin is not available ({_IMPORT_ERROR})")
 
 
+#: How each geometry (by its ``kind``) is handed to a native force: its setter and arguments.
+REGION_SETTERS = {
+    "slab": lambda force, g: force.setSlabGeometry(float(g.center), float(g.atomistic_width), float(g.buffer_width)),
+    "sphere": lambda force, g: force.setSphereGeometry(*(float(c) for c in g.center), float(g.atomistic_radius),
+                                                       float(g.buffer_width)),
+}
+
+
+def _set_region(force, geometry):
+    """Give ``force`` the placed ``geometry`` (cos² switching); TypeError for a kind the plugin lacks."""
+    try:
+        setter = REGION_SETTERS[geometry.tag[1]]
+    except KeyError:
+        raise TypeError(f"geometry: the native backend has no {type(geometry).__name__}; "
+                        f"it has {sorted(REGION_SETTERS)}") from None
+    setter(force, geometry)
+
+
 def _set_weight_source(force, geometry, weights):
-    """w from the placed slab ``geometry`` (cos² switching) or the per-particle ``weights``."""
+    """w from the placed ``geometry`` (a slab or a sphere, cos² switching) or the per-particle ``weights``."""
     if geometry is not None:
-        force.setSlabGeometry(float(geometry.center), float(geometry.atomistic_width), float(geometry.buffer_width))
+        _set_region(force, geometry)
     elif weights is not None:
         force.setParticleWeights(np.ascontiguousarray(weights, dtype=float))
 
@@ -94,8 +113,8 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
     collision : SRDCollision
     seed : int
         Philox key, in [0, 2**64) (validated by the run settings).
-    geometry : SlabGeometry or None
-        Placed slab: P = 1 − w(x_cm) per cell.
+    geometry : SlabGeometry, SphereGeometry or None
+        Placed geometry: P = 1 − w(r_cm) per cell, at the cell's centre of mass.
     weights : array-like or None
         Per-particle w in [0, 1] instead (P = 1 − mass-weighted mean w). Neither: w = 0 (pure MPC).
     num_threads : int
@@ -119,7 +138,7 @@ def collision_force(collision, seed, geometry=None, weights=None, num_threads=0)
 def weighted_lj_force(lennard_jones, skin, geometry=None, weights=None, num_threads=0):
     """f_ij = w_i w_j f_ij^LJ of ``lennard_jones`` (its cutoff and capped core), energy Σ w_i w_j (U(r) − U(r_c)).
 
-    w comes from the placed slab ``geometry`` at the current positions at every evaluation, or
+    w comes from the placed ``geometry`` (slab or sphere) at the current positions at every evaluation, or
     from the per-particle ``weights``. ``skin`` (nm) is the Verlet-list margin. Particles with
     w = 0 do no work.
     """
@@ -134,14 +153,15 @@ def weighted_lj_force(lennard_jones, skin, geometry=None, weights=None, num_thre
 
 
 def buffer_force(table, geometry):
-    """Tabulated F_x (kJ/mol/nm) on n+1 equally spaced nodes over [0, Lx], applied where 0 < w(x) < 1.
+    """Tabulated F (kJ/mol/nm) on n+1 equally spaced nodes, applied where 0 < w < 1.
 
-    The node spacing follows the Context's box (h = Lx / n). A particle's energy is
-    −∫₀^x F of the linear interpolant (x wrapped into [0, Lx)).
+    A slab: F_x(x) over [0, Lx] (h = Lx / n from the Context's box); a particle's energy is
+    −∫₀^x F of the linear interpolant (x wrapped into [0, Lx)). A sphere: F(r) along r̂ over
+    [0, L_min/2] (h = L_min / 2n); the energy is −∫₀^q F with q = r clamped to the shell.
     """
     _require()
-    force = _native.BufferForce(np.ascontiguousarray(table, dtype=float), float(geometry.center),
-                                float(geometry.atomistic_width), float(geometry.buffer_width))
+    force = _native.BufferForce(np.ascontiguousarray(table, dtype=float), 0.0, 0.0, 0.0)
+    _set_region(force, geometry)
     force.setName("BufferForce")
     return force
 
@@ -201,7 +221,7 @@ def collide(force, positions, velocities, masses, box_lengths, collision_index, 
     if isinstance(collision_index, bool) or not isinstance(collision_index, numbers.Integral) or collision_index < 0:
         raise ValueError(f"collision_index: must be an integer >= 0, got {collision_index!r}")
     w = None
-    if not force.usesSlabGeometry():
+    if not force.usesGeometry():
         w = np.ascontiguousarray(force.getParticleWeights() if weights is None else weights, dtype=float)
         if w.size != n:
             raise ValueError(f"weights: expected {n} values (one per particle), got {w.size}")

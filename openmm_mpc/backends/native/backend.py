@@ -8,8 +8,8 @@ from openmm_mpc.buffer.table import BufferForceTable
 class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
-    def __init__(self, geometry, box_x, n_bins=None):
-        super().__init__(geometry, box_x, n_bins)
+    def __init__(self, geometry, box_lengths, n_bins=None):
+        super().__init__(geometry, box_lengths, n_bins)
         self.force = buffer_force(self.table, geometry)
 
     def _apply(self, table, context):
@@ -52,4 +52,4 @@ class NativeBackend:
         return force, self._sink(scene, force)
 
     def buffer_force(self, scene):
-        return NativeBufferForce(scene.geometry, scene.box.lengths[0])
+        return NativeBufferForce(scene.geometry, scene.box.lengths)

@@ -31,4 +31,4 @@ class ReferenceBackend:
         return None, None
 
     def buffer_force(self, scene):
-        return BufferForce(scene.geometry, scene.box.lengths[0], scene.n_particles)
+        return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles)

@@ -74,8 +74,8 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
         Cell size, rotation angle and thermostat.
     seed, collision_index : int
         Key and counter of the random numbers.
-    geometry : SlabGeometry or None
-        With a geometry, a cell's collision probability is 1 − w(x_cm) at its centre of mass;
+    geometry : SlabGeometry, SphereGeometry or None
+        With a geometry, a cell's collision probability is 1 − w(r_cm) at its centre of mass;
     weights : numpy.ndarray or None
         otherwise 1 − (mass-weighted mean of the particles' ``weights``).
     kT : float or None
@@ -98,9 +98,11 @@ def collide(positions, velocities, masses, box_lengths, collision, seed, collisi
     # Collision probability per cell; only cells with >= 2 particles and P > 0 are visited (and, with
     # an atomistic-cell thermostat, those with P = 0, to be rescaled).
     if geometry is not None:
-        x_cm = np.zeros(n_cells)
-        x_cm[occupied] = np.bincount(flat, weights=masses * shifted[:, 0], minlength=n_cells)[occupied] / cell_mass[occupied]
-        cell_weight = geometry.switching_weight(x_cm - shift[0], box_lengths[0])
+        r_cm = np.zeros((n_cells, 3))
+        for k in range(3):
+            r_cm[occupied, k] = (np.bincount(flat, weights=masses * shifted[:, k], minlength=n_cells)[occupied]
+                                 / cell_mass[occupied])
+        cell_weight = geometry.switching_weight(r_cm - shift, box_lengths)
     else:
         cell_weight = np.zeros(n_cells)
         cell_weight[occupied] = np.bincount(flat, weights=masses * weights, minlength=n_cells)[occupied] / cell_mass[occupied]

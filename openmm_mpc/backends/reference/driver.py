@@ -73,7 +73,7 @@ class CouplingDriver:
         # as the native collision force does (it collides at the start of the next step).
         new_weights = None
         if self.weight_interval and step % self.weight_interval == 0:
-            new_weights = scene.identity.next_weights(self.weights, positions, scene.geometry, scene.box.lengths[0],
+            new_weights = scene.identity.next_weights(self.weights, positions, scene.geometry, scene.box.lengths,
                                                       scene.run.seed, step // self.weight_interval)
         if new_weights is not None:
             changed = np.nonzero(new_weights != self.weights)[0]

@@ -52,38 +52,74 @@ def plain_lj_force(lj, n_particles):
     return force
 
 
+def _slab_coordinate(table):
+    """F_x(x) in both layers: the energy masked to 0 < s − a/2 < b (s = |x − x_c|, minimum image)."""
+    geometry = table.geometry
+    half = 0.5 * geometry.atomistic_width
+    expression = (
+        "inside*(phi(k) - fx(k)*d - 0.5*slope(k)*d^2);"
+        "d = xw - k*bin_width; k = floor(xw/bin_width); xw = x1 - box_x*floor(x1/box_x);"
+        "inside = step(s - half_width)*step(outer_edge - s)*(1 - delta(s - half_width))*(1 - delta(s - outer_edge));"
+        "s = abs(dx - box_x*floor(dx/box_x + 0.5)); dx = x1 - slab_center")
+    return expression, (("bin_width", table.bin_width), ("box_x", table.extent), ("half_width", half),
+                        ("outer_edge", half + geometry.buffer_width), ("slab_center", geometry.center))
+
+
+def _sphere_coordinate(table):
+    """F(r) r̂ in the shell: r clamped to [R, R + b], so the energy is constant (and continuous) outside it."""
+    geometry = table.geometry
+    expression = (
+        "phi(k) - fx(k)*d - 0.5*slope(k)*d^2;"
+        "d = q - k*bin_width; k = min(floor(q/bin_width), last_node); q = min(max(r, inner_radius), outer_radius);"
+        "r = sqrt(dx^2 + dy^2 + dz^2);"
+        + "".join(f"d{axis} = d{axis}0 - box_{axis}*floor(d{axis}0/box_{axis} + 0.5); d{axis}0 = {axis}1 - center_{axis};"
+                  for axis in "xyz"))
+    return expression, (("bin_width", table.bin_width), ("last_node", table.n_bins - 1),
+                        ("inner_radius", geometry.atomistic_radius), ("outer_radius", geometry.outer_radius),
+                        *((f"box_{axis}", length) for axis, length in zip("xyz", table.box_lengths)),
+                        *((f"center_{axis}", value) for axis, value in zip("xyz", geometry.center)))
+
+
+#: The energy expression of the buffer force in each geometry's coordinate, by its ``kind``.
+COORDINATE_EXPRESSIONS = {"slab": _slab_coordinate, "sphere": _sphere_coordinate}
+
+
 class BufferForce(BufferForceTable):
-    """Tabulated force F(x) along x, acting only on particles strictly inside the buffers (0 < w < 1).
+    """Tabulated force along the geometry's coordinate, acting only on particles strictly inside
+    the buffers (0 < w < 1): F_x(x) along x for a slab, F(r) along the outward normal r̂ in the
+    shell of a sphere (r the minimum-image distance to its centre).
 
     Built as a CustomCompoundBondForce with one one-particle bond per particle (CustomExternalForce
-    cannot hold tables). The table index k = floor(x/h) is a Discrete1DFunction lookup, whose
-    derivative is zero, and the energy φ_k − F_k d − ½ g_k d² (d = x − k h, g_k the slope) has
-    −dU/dx = F_k + g_k d: exactly the linear interpolation of the table, with a continuous
-    energy U = −∫F dx inside each buffer.
+    cannot hold tables). The table index k = floor(q/h) is a Discrete1DFunction lookup, whose
+    derivative is zero, and the energy φ_k − F_k d − ½ g_k d² (d = q − k h, g_k the slope) has
+    −dU/dq = F_k + g_k d: exactly the linear interpolation of the table, with a continuous
+    energy U = −∫F dq inside each buffer (for the sphere, everywhere: outside the shell r is
+    clamped to its edges, where U is constant).
 
     Parameters
     ----------
-    geometry : SlabGeometry
+    geometry : SlabGeometry or SphereGeometry
         Placed geometry (its centre set).
-    box_x : float
-        Box length along x, nm.
+    box_lengths : sequence of 3 float
+        Box edge lengths, nm.
     n_particles : int
     n_bins : int or None
-        Number of table intervals over [0, box_x); default None: about 0.01 nm apart (1120 in the
-        default box).
+        Number of table intervals over the coordinate's range; default None: about 0.01 nm apart
+        (1120 in the default box).
+
+    Examples
+    --------
+    >>> from openmm_mpc import SphereGeometry
+    >>> box = (4.9, 4.9, 4.9)
+    >>> force = BufferForce(SphereGeometry(0.7, 0.9).placed(box), box, n_particles=10)
+    >>> force.set_table([0.0, 2.45], [5.0, 5.0])  # 5 kJ/(mol nm) outwards in the shell
     """
 
-    def __init__(self, geometry, box_x, n_particles, n_bins=None):
-        super().__init__(geometry, box_x, n_bins)
-        half = 0.5 * geometry.atomistic_width
-        expression = (
-            "inside*(phi(k) - fx(k)*d - 0.5*slope(k)*d^2);"
-            "d = xw - k*bin_width; k = floor(xw/bin_width); xw = x1 - box_x*floor(x1/box_x);"
-            "inside = step(s - half_width)*step(outer_edge - s)*(1 - delta(s - half_width))*(1 - delta(s - outer_edge));"
-            "s = abs(dx - box_x*floor(dx/box_x + 0.5)); dx = x1 - slab_center")
+    def __init__(self, geometry, box_lengths, n_particles, n_bins=None):
+        super().__init__(geometry, box_lengths, n_bins)
+        expression, parameters = COORDINATE_EXPRESSIONS[geometry.tag[1]](self)
         self.force = openmm.CustomCompoundBondForce(1, expression)
-        for name, value in (("bin_width", self.bin_width), ("box_x", self.box_x), ("half_width", half),
-                            ("outer_edge", half + geometry.buffer_width), ("slab_center", geometry.center)):
+        for name, value in parameters:
             self.force.addGlobalParameter(name, value)
         self._tables = {}
         for name in ("phi", "fx", "slope"):

@@ -1,6 +1,7 @@
 #ifndef OPENMM_MPC_BUFFER_FORCE_H_
 #define OPENMM_MPC_BUFFER_FORCE_H_
 
+#include "WeightSource.h"
 #include "openmm/Context.h"
 #include "openmm/Force.h"
 #include <vector>
@@ -8,18 +9,19 @@
 namespace OpenMMMPC {
 
 /**
- * A tabulated force along x, F_x(x) linearly interpolated from n+1 equally spaced values on [0, Lx]
- * (kJ/mol/nm), applied only to particles strictly inside the slab's hybrid layers. The energy of a
- * particle there is U(x) = -integral_0^x F of the interpolant (x wrapped into [0, Lx)).
+ * A tabulated force in the region's coordinate, linearly interpolated from n+1 equally spaced values
+ * (kJ/mol/nm), applied only to particles strictly inside the hybrid layer.
+ * Slab (the constructor's region): F_x(x) on [0, Lx]; the energy of a particle in a layer is
+ * U(x) = -integral_0^x F of the interpolant (x wrapped into [0, Lx)), 0 elsewhere.
+ * Sphere (setSphereGeometry): F(r) along the outward normal on [0, L_min/2], r the minimum-image
+ * distance to the centre; U(r) = -integral_0^q F with q = r clamped to the shell [R, R + b], so that
+ * U is continuous everywhere and constant (no force) outside the shell.
  */
-class BufferForce : public OpenMM::Force {
+class BufferForce : public OpenMM::Force, public RegionSource {
 public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const { return table; }
-    double getSlabCenter() const { return center; }
-    double getAtomisticWidth() const { return atomisticWidth; }
-    double getBufferWidth() const { return bufferWidth; }
     /** Copy the table into a Context. */
     void updateParametersInContext(OpenMM::Context& context);
     bool usesPeriodicBoundaryConditions() const { return true; }
@@ -27,7 +29,6 @@ protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
     std::vector<double> table;
-    double center, atomisticWidth, bufferWidth;
 };
 
 } // namespace OpenMMMPC

@@ -6,11 +6,11 @@ using namespace OpenMM;
 using namespace OpenMMMPC;
 using std::vector;
 
-BufferForce::BufferForce(const vector<double>& table, double center, double atomisticWidth, double bufferWidth)
-    : center(center), atomisticWidth(atomisticWidth), bufferWidth(bufferWidth) {
+BufferForce::BufferForce(const vector<double>& table, double center, double atomisticWidth, double bufferWidth) {
     setTable(table);
     if (!(atomisticWidth >= 0.0) || !(bufferWidth >= 0.0))
         throw OpenMMException("BufferForce: widths must be >= 0");
+    setSlabGeometry(center, atomisticWidth, bufferWidth);
 }
 
 void BufferForce::setTable(const vector<double>& table) {

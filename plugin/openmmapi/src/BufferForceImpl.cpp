@@ -10,9 +10,7 @@ using std::vector;
 
 void BufferForceImpl::initialize(ContextImpl& context) {
     CustomCPPForceImpl::initialize(context);
-    geometry.center = owner.getSlabCenter();
-    geometry.atomisticWidth = owner.getAtomisticWidth();
-    geometry.bufferWidth = owner.getBufferWidth();
+    geometry = geometryOf(owner);
     copyTable();
 }
 
@@ -21,22 +19,45 @@ double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& p
     orthorhombicBox(context, box, "BufferForce");
     const double lx = box[0];
     const int intervals = (int) table.size() - 1;
-    const double h = lx / intervals;
     double energy = 0.0;
+    if (geometry.sphere) { // F(r) r-hat in the shell; outside it r is clamped to the shell's edges
+        const double h = 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals;
+        const double outer = geometry.inner + geometry.bufferWidth;
+        for (size_t i = 0; i < positions.size(); i++) {
+            forces[i] = Vec3();
+            double d[3];
+            for (int k = 0; k < 3; k++)
+                d[k] = RegionGeometry::minimumImage(positions[i][k] - geometry.center[k], box[k]);
+            const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            double radial;
+            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
+            if (r > geometry.inner && r < outer)
+                for (int k = 0; k < 3; k++)
+                    forces[i][k] = radial * d[k] / r;
+        }
+        return energy;
+    }
+    const double h = lx / intervals;
     for (size_t i = 0; i < positions.size(); i++) {
         forces[i] = Vec3();
-        double x = positions[i][0];
-        if (!geometry.inBuffer(x, lx))
+        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+        if (!geometry.inBuffer(r, box))
             continue;
+        double x = r[0];
         x -= lx * std::floor(x / lx);
-        double scaled = x / h;
-        int node = std::min(std::max((int) std::floor(scaled), 0), intervals - 1);
-        double t = scaled - node;
-        double f0 = table[node], f1 = table[node + 1];
-        forces[i][0] = f0 + t * (f1 - f0);
-        energy -= h * (cumulative[node] + t * f0 + 0.5 * t * t * (f1 - f0));
+        energy += interpolate(x, h, forces[i][0]);
     }
     return energy;
+}
+
+double BufferForceImpl::interpolate(double q, double h, double& force) const {
+    const int intervals = (int) table.size() - 1;
+    double scaled = q / h;
+    int node = std::min(std::max((int) std::floor(scaled), 0), intervals - 1);
+    double t = scaled - node;
+    double f0 = table[node], f1 = table[node + 1];
+    force = f0 + t * (f1 - f0);
+    return -h * (cumulative[node] + t * f0 + 0.5 * t * t * (f1 - f0));
 }
 
 void BufferForceImpl::copyTable() {

@@ -38,10 +38,9 @@ void OpenMMMPC::checkWeights(const vector<double>& weights, int numParticles, co
                               ") differs from the number of particles (" + std::to_string(numParticles) + ")");
 }
 
-OpenMMMPC::SlabGeometryParams OpenMMMPC::slabOf(const WeightSource& source) {
-    SlabGeometryParams g;
-    g.center = source.getSlabCenter();
-    g.atomisticWidth = source.getAtomisticWidth();
-    g.bufferWidth = source.getBufferWidth();
-    return g;
+OpenMMMPC::RegionGeometry OpenMMMPC::geometryOf(const RegionSource& source) {
+    if (!source.usesSphereGeometry())
+        return RegionGeometry::slab(source.getSlabCenter(), source.getAtomisticWidth(), source.getBufferWidth());
+    const std::vector<double> center = source.getSphereCenter();
+    return RegionGeometry::ball(center.data(), source.getAtomisticRadius(), source.getBufferWidth());
 }

@@ -74,8 +74,8 @@ CollisionParams MPCCollisionForce::collisionParams() const {
     params.cellSize = cellSize;
     params.rotationAngle = rotationAngle;
     params.seed = seed;
-    params.useGeometry = usesSlabGeometry();
-    params.geometry = slabOf(*this);
+    params.useGeometry = usesGeometry();
+    params.geometry = geometryOf(*this);
     params.thermostat = thermostat;
     params.kT = BOLTZMANN * temperature;
     for (const CollisionOption& option : collisionOptions())

@@ -25,10 +25,12 @@ double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3
     orthorhombicBox(context, box, "WeightedLJForce");
     if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
         throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
-    if (slab) {
+    if (fromGeometry) {
         weights.resize(positions.size());
-        for (size_t i = 0; i < positions.size(); i++)
-            weights[i] = geometry.weight(positions[i][0], box[0]);
+        for (size_t i = 0; i < positions.size(); i++) {
+            const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+            weights[i] = geometry.weight(r, box);
+        }
     }
     std::fill(forces.begin(), forces.end(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
@@ -36,9 +38,9 @@ double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3
 }
 
 void WeightedLJForceImpl::copyParameters() {
-    slab = owner.usesSlabGeometry();
-    geometry = slabOf(owner);
-    if (!slab) {
+    fromGeometry = owner.usesGeometry();
+    geometry = geometryOf(owner);
+    if (!fromGeometry) {
         checkWeights(owner.getParticleWeights(), numParticles, "WeightedLJForce");
         weights = owner.getParticleWeights();
     }

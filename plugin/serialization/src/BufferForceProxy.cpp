@@ -12,9 +12,7 @@ BufferForceProxy::BufferForceProxy() : SerializationProxy("OpenMMMPC_BufferForce
 void BufferForceProxy::serialize(const void* object, SerializationNode& node) const {
     const BufferForce& force = *reinterpret_cast<const BufferForce*>(object);
     writeCommon(force, node);
-    node.setDoubleProperty("center", force.getSlabCenter());
-    node.setDoubleProperty("atomisticWidth", force.getAtomisticWidth());
-    node.setDoubleProperty("bufferWidth", force.getBufferWidth());
+    writeRegion(force, node);
     writeArray(node, "Table", force.getTable());
 }
 
@@ -23,6 +21,7 @@ void* BufferForceProxy::deserialize(const SerializationNode& node) const {
     std::unique_ptr<BufferForce> force(new BufferForce(readArray(node, "Table"), node.getDoubleProperty("center"),
                                                        node.getDoubleProperty("atomisticWidth"),
                                                        node.getDoubleProperty("bufferWidth")));
+    readRegion(*force, node);
     readCommon(*force, node);
     return force.release();
 }

@@ -42,17 +42,42 @@ inline void readCommon(OpenMM::Force& force, const OpenMM::SerializationNode& no
     force.setName(node.getStringProperty("name", force.getName()));
 }
 
-inline void writeWeightSource(const WeightSource& source, OpenMM::SerializationNode& node) {
-    node.setBoolProperty("slab", source.usesSlabGeometry());
+/** The region: a slab's center, atomisticWidth, bufferWidth; a sphere adds sphere = true, its radius and
+ *  centerY, centerZ (center is its x). Files without "sphere" (written before spheres) hold a slab. */
+inline void writeRegion(const RegionSource& source, OpenMM::SerializationNode& node) {
     node.setDoubleProperty("center", source.getSlabCenter());
     node.setDoubleProperty("atomisticWidth", source.getAtomisticWidth());
     node.setDoubleProperty("bufferWidth", source.getBufferWidth());
+    if (source.usesSphereGeometry()) {
+        const std::vector<double> center = source.getSphereCenter();
+        node.setBoolProperty("sphere", true);
+        node.setDoubleProperty("centerY", center[1]);
+        node.setDoubleProperty("centerZ", center[2]);
+        node.setDoubleProperty("radius", source.getAtomisticRadius());
+    }
+}
+
+/** ``Source``: the class whose setters to call (WeightSource's leave per-particle mode). */
+template <class Source>
+inline void readRegion(Source& source, const OpenMM::SerializationNode& node) {
+    if (node.getBoolProperty("sphere", false))
+        source.setSphereGeometry(node.getDoubleProperty("center"), node.getDoubleProperty("centerY"),
+                                 node.getDoubleProperty("centerZ"), node.getDoubleProperty("radius"),
+                                 node.getDoubleProperty("bufferWidth"));
+    else
+        source.setSlabGeometry(node.getDoubleProperty("center"), node.getDoubleProperty("atomisticWidth"),
+                               node.getDoubleProperty("bufferWidth"));
+}
+
+/** "slab": w from the region (its name from before spheres), else the per-particle weights. */
+inline void writeWeightSource(const WeightSource& source, OpenMM::SerializationNode& node) {
+    node.setBoolProperty("slab", source.usesGeometry());
+    writeRegion(source, node);
     writeArray(node, "ParticleWeights", source.getParticleWeights());
 }
 
 inline void readWeightSource(WeightSource& source, const OpenMM::SerializationNode& node) {
-    source.setSlabGeometry(node.getDoubleProperty("center"), node.getDoubleProperty("atomisticWidth"),
-                           node.getDoubleProperty("bufferWidth"));
+    readRegion(source, node);
     if (!node.getBoolProperty("slab"))
         source.setParticleWeights(readArray(node, "ParticleWeights"));
 }

@@ -2,13 +2,13 @@
 #define OPENMM_MPC_BUFFER_FORCE_IMPL_H_
 
 #include "BufferForce.h"
-#include "internal/SlabWeight.h"
+#include "internal/RegionWeight.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <vector>
 
 namespace OpenMMMPC {
 
-/** The table interpolant as a force on the particles in the hybrid layers. */
+/** The table interpolant as a force on the particles in the hybrid layers: along x (slab) or r (sphere). */
 class BufferForceImpl : public OpenMM::CustomCPPForceImpl {
 public:
     explicit BufferForceImpl(const BufferForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
@@ -19,8 +19,10 @@ public:
     void updateParametersInContext(OpenMM::ContextImpl& context) { copyTable(); }
 private:
     void copyTable();
+    /** U and F_r of the interpolant at coordinate q on nodes h apart. */
+    double interpolate(double q, double h, double& force) const;
     const BufferForce& owner;
-    SlabGeometryParams geometry;
+    RegionGeometry geometry;
     std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
 };
 

@@ -3,7 +3,7 @@
 
 // The parameters of one collision as a kernel sees them (MPCCollisionForce::collisionParams).
 
-#include "internal/SlabWeight.h"
+#include "internal/RegionWeight.h"
 #include <cstdint>
 #include <vector>
 
@@ -13,8 +13,8 @@ struct CollisionParams {
     double cellSize = 1.0;
     double rotationAngle = 0.0;
     uint64_t seed = 0;
-    bool useGeometry = true;          ///< w_cm = w(x_cm); else the mass-weighted mean of per-particle weights
-    SlabGeometryParams geometry;      ///< default: zero widths, w = 0 everywhere (pure MPC)
+    bool useGeometry = true;          ///< w_cm = w(r_cm); else the mass-weighted mean of per-particle weights
+    RegionGeometry geometry;          ///< default: a slab of zero widths, w = 0 everywhere (pure MPC)
     bool thermostat = false;
     double kT = 0.0;                  ///< kJ/mol
     bool thermostatBufferCells = false; ///< also rescale (unrotated) the non-colliding cells with 0 < P < 1

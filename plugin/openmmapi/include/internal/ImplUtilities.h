@@ -4,7 +4,7 @@
 // What the three force implementations ask of a Context in the same way.
 
 #include "WeightSource.h"
-#include "internal/SlabWeight.h"
+#include "internal/RegionWeight.h"
 #include "openmm/internal/ContextImpl.h"
 #include <vector>
 
@@ -19,8 +19,8 @@ void orthorhombicBox(OpenMM::ContextImpl& context, double box[3], const char* wh
 /** Throws (naming ``who``) unless there is one weight per particle. */
 void checkWeights(const std::vector<double>& weights, int numParticles, const char* who);
 
-/** The slab switching function of a weight source. */
-SlabGeometryParams slabOf(const WeightSource& source);
+/** The region (slab or sphere) of a force, as the kernels evaluate it. */
+RegionGeometry geometryOf(const RegionSource& source);
 
 } // namespace OpenMMMPC
 

@@ -3,14 +3,14 @@
 
 #include "WeightedLJForce.h"
 #include "WeightedLJKernel.h"
-#include "internal/SlabWeight.h"
+#include "internal/RegionWeight.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <memory>
 #include <vector>
 
 namespace OpenMMMPC {
 
-/** Weights from the slab (at every evaluation) or the force's per-particle values, then the CPU kernel. */
+/** Weights from the region (at every evaluation) or the force's per-particle values, then the CPU kernel. */
 class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl {
 public:
     explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
@@ -24,8 +24,8 @@ private:
     void copyParameters();
     const WeightedLJForce& owner;
     int numParticles = 0;
-    bool slab = true;
-    SlabGeometryParams geometry;
+    bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
+    RegionGeometry geometry;
     std::vector<double> weights, virial;
     std::unique_ptr<WeightedLJKernel> kernel;
 };

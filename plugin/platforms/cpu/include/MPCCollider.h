@@ -48,6 +48,7 @@ private:
     struct CellSums {
         long long count = 0;
         double mass = 0.0, weighted = 0.0, momentum[3] = {0.0, 0.0, 0.0};
+        double weightedYZ[2] = {0.0, 0.0}; ///< a sphere: the mass-weighted sums of y and z
     };
     struct CellRotation {
         double vcm[3], axis[3], scale; // scale == +0.0: the cell's velocities do not change
@@ -68,7 +69,7 @@ private:
     void thermostatScales(const CollisionParams& params, const Grid& grid, Workers* pool);
 
     std::vector<uint32_t> cellOfParticle;
-    std::vector<double> shiftedX, kinetic, rotated;
+    std::vector<double> shifted, kinetic, rotated; ///< shifted: each particle's wrapped x y z on the shifted grid
     std::vector<CellSums> sums;
     std::vector<CellRotation> rotations;
     std::vector<std::vector<int> > ownerLists; ///< [chunk * T + owner]: particles of a chunk in the owner's cells

@@ -67,14 +67,14 @@ MPCCollider::Grid MPCCollider::makeGrid(const CollisionParams& params, const dou
     return grid;
 }
 
-// The cell of each particle on the shifted grid, and its shifted x. With T threads, each chunk of the
+// The cell of each particle on the shifted grid, and its wrapped position on the shifted grid. With T threads, each chunk of the
 // index range also sorts its particles by the thread that owns their cell (in index order), so that
 // every owner visits its particles in increasing index order: chunk 0's, then chunk 1's, ...
 void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Workers* pool) {
     const int n = particles.n;
     const double a = grid.cellSize;
     std::atomic<bool> nonFinite(false);
-    auto cellOf = [&](int i, double& x) -> uint32_t {
+    auto cellOf = [&](int i, double* wrapped) -> uint32_t {
         int64_t index[3];
         for (int k = 0; k < 3; k++) {
             double s = numpyMod(particles.positions[3 * i + k] + grid.shift[k], grid.box[k]);
@@ -82,14 +82,13 @@ void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Wor
                 nonFinite = true;
                 s = 0.0;
             }
-            if (k == 0)
-                x = s;
+            wrapped[k] = s;
             index[k] = std::min((int64_t) (s / a), grid.cells[k] - 1);
         }
         return (uint32_t) (index[0] + grid.cells[0] * (index[1] + grid.cells[1] * index[2]));
     };
     cellOfParticle.resize(n);
-    shiftedX.resize(n);
+    shifted.resize(3 * (size_t) n);
     const int maxThreads = threadCount(pool);
     if ((int) ownerLists.size() < maxThreads * maxThreads)
         ownerLists.resize(maxThreads * maxThreads);
@@ -98,14 +97,14 @@ void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Wor
         threadRange(n, thread, numThreads, begin, end);
         if (numThreads == 1) {
             for (int i = begin; i < end; i++)
-                cellOfParticle[i] = cellOf(i, shiftedX[i]);
+                cellOfParticle[i] = cellOf(i, &shifted[3 * (size_t) i]);
             return;
         }
         std::vector<int>* lists = &ownerLists[thread * numThreads];
         for (int t = 0; t < numThreads; t++)
             lists[t].clear();
         for (int i = begin; i < end; i++) {
-            const uint32_t c = cellOf(i, shiftedX[i]);
+            const uint32_t c = cellOf(i, &shifted[3 * (size_t) i]);
             cellOfParticle[i] = c;
             lists[(int) ((((int64_t) c + 1) * numThreads - 1) / grid.numCells)].push_back(i);
         }
@@ -114,11 +113,12 @@ void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Wor
         throw OpenMM::OpenMMException("MPCCollisionForce: a particle position is not finite");
 }
 
-// Per cell: particle count, mass, the mass-weighted sum of x (slab mode) or of w, momentum.
+// Per cell: particle count, mass, the mass-weighted sum of x (a region; of y and z too for a sphere) or of w, momentum.
 void MPCCollider::sumCells(const CollisionParams& params, const Grid& grid, const Particles& particles,
                            Workers* pool) {
     sums.assign(grid.numCells, CellSums());
     const bool geometry = params.useGeometry;
+    const bool sphere = geometry && params.geometry.sphere;
     const double* masses = particles.masses;
     const double* velocities = particles.velocities;
     auto accumulate = [&](int i) {
@@ -126,7 +126,11 @@ void MPCCollider::sumCells(const CollisionParams& params, const Grid& grid, cons
         const double m = masses[i];
         cs.count++;
         cs.mass += m;
-        cs.weighted += m * (geometry ? shiftedX[i] : particles.weights[i]);
+        const double* wrapped = &shifted[3 * (size_t) i];
+        cs.weighted += m * (geometry ? wrapped[0] : particles.weights[i]);
+        if (sphere)
+            for (int k = 0; k < 2; k++)
+                cs.weightedYZ[k] += m * wrapped[k + 1];
         for (int k = 0; k < 3; k++)
             cs.momentum[k] += m * velocities[3 * i + k];
     };

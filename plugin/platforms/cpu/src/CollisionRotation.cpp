@@ -51,8 +51,12 @@ void MPCCollider::decideCell(const CollisionParams& params, const Grid& grid, in
     stats.occupiedCells++;
     if (cs.count < 2)
         return;
-    const double cellWeight = params.useGeometry ? params.geometry.weight(cs.weighted / cs.mass - grid.shift[0], grid.box[0])
-                                                 : cs.weighted / cs.mass;
+    double cellWeight = cs.weighted / cs.mass;
+    if (params.useGeometry) { // w at the centre of mass, back in the unshifted frame
+        const double cm[3] = {cs.weighted / cs.mass - grid.shift[0], cs.weightedYZ[0] / cs.mass - grid.shift[1],
+                              cs.weightedYZ[1] / cs.mass - grid.shift[2]};
+        cellWeight = params.geometry.weight(cm, grid.box);
+    }
     const double collisionProbability = 1.0 - cellWeight;
     const bool thermostat = params.thermostat;
     if (params.thermostatOnly) { // rescaled only: the buffer cells and/or the LJ-region cells
