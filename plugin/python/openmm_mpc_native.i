@@ -120,6 +120,7 @@ public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const;
+    void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
     void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     bool usesSphereGeometry() const;
     double getSlabCenter() const;
