@@ -211,6 +211,16 @@ def test_momentum_remover_stops_the_radial_buffer_force_from_making_a_flow():
     assert momentum <= 1.1 * one_step  # 10%: the few particles that crossed an edge in the last step
 
 
+def test_the_default_shells_resolve_the_buffer_at_half_sigma():
+    scene = sphere_scene()
+    edges = SPHERE.profile_edges(BOX, scene.profile_bin_count)
+    half_sigma = 0.5 * scene.lennard_jones.sigma
+    in_buffer = edges[1:] > R
+    # The count is rounded, so the widest shell beyond R is within a few per cent of σ/2.
+    assert np.diff(edges)[in_buffer].max() <= 1.05 * half_sigma
+    assert np.diff(edges)[in_buffer].max() >= 0.9 * half_sigma
+
+
 def test_coupled_sphere_run_keeps_the_temperature():
     """300 steps (10 collisions) of the coupled sphere with no buffer force, the MBS thermostat at 150 K.
     N ≈ 2400: the kinetic temperature fluctuates by T sqrt(2/(3N)) ≈ 1.7% (2.5 K); ±5% is three of

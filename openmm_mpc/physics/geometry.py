@@ -142,6 +142,10 @@ class SlabGeometry(SwitchedRegion, Part):
         """Volume of each (equal) bin, nm³."""
         return box_lengths[0] / n_bins * box_lengths[1] * box_lengths[2]
 
+    def profile_bin_count(self, box_lengths, width):
+        """Bins about ``width`` (nm) wide over [0, L_x]."""
+        return max(1, int(round(box_lengths[0] / width)))
+
     def buffer_intervals(self, box_x):
         """The two hybrid layers as (start, end) x intervals in [0, box_x), nm (may wrap)."""
         half = 0.5 * self.atomistic_width
@@ -233,6 +237,16 @@ class SphereGeometry(SwitchedRegion, Part):
     def bin_volume(self, box_lengths, n_bins):
         """Volume of each (equal) shell, nm³."""
         return 4.0 / 3.0 * np.pi * self.extent(box_lengths) ** 3 / n_bins
+
+    def profile_bin_count(self, box_lengths, width):
+        """Shells of equal volume that are at most about ``width`` (nm) thick from R outward.
+
+        A shell at radius r is (L_min/2)³ / (3 n r²) thick, largest at the inner edge of the
+        buffer, where n makes it ``width`` (at r = ``width`` for R < ``width``); the core inside R
+        is resolved more coarsely.
+        """
+        inner = max(self.atomistic_radius, width)
+        return max(1, int(round(self.extent(box_lengths) ** 3 / (3.0 * inner**2 * width))))
 
 
 GEOMETRIES = (SlabGeometry, SphereGeometry)

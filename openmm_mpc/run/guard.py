@@ -107,11 +107,16 @@ class StabilityGuard:
         return float(np.sum(masses * np.sum(peculiar**2, axis=1)) / (degrees_of_freedom * BOLTZMANN))
 
     def _message(self, step, particle, positions, what, cause):
-        x = positions[particle, 0] % self.model.scene.box.lengths[0] if np.isfinite(positions[particle, 0]) else float("nan")
-        where = self.region_of(positions[particle]) if np.all(np.isfinite(positions[particle])) else "unknown region"
+        scene = self.model.scene
+        finite = bool(np.all(np.isfinite(positions[particle])))
+        # Where it is in the geometry's own coordinate: x for a slab, r from the centre for a sphere.
+        coordinate = scene.geometry.coordinate(positions[particle:particle + 1], scene.box.lengths)[0] if finite \
+            else float("nan")
+        where = self.region_of(positions[particle]) if finite else "unknown region"
         kept = (f"; last good state at step {self.last_good_step} kept" if self.last_good_step is not None
                 else "; no good state was recorded yet")
-        return f"unstable at step {step}: particle {particle} in the {where} at x = {x:.3f} nm: {what}. Likely cause: {cause}{kept}"
+        return (f"unstable at step {step}: particle {particle} in the {where} at {scene.geometry.coordinate_name} = "
+                f"{coordinate:.3f} nm: {what}. Likely cause: {cause}{kept}")
 
     def report(self, simulation, state):
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)

@@ -152,10 +152,10 @@ class Scene:
 
     @property
     def profile_bin_count(self):
-        """Number of profile bins over the geometry's coordinate (x over L_x, or r over L_min/2):
-        about σ/2 each unless the run settings say otherwise."""
+        """Number of profile bins in the geometry's coordinate (x, or r in shells of equal volume):
+        about σ/2 wide (across a sphere's buffer) unless the run settings say otherwise."""
         width = self.run.profile_bin_width or 0.5 * self.lennard_jones.sigma
-        return max(1, int(round(self.geometry.extent(self.box.lengths) / width)))
+        return self.geometry.profile_bin_count(self.box.lengths, width)
 
     def _check_shipped_table_fits(self):
         """The shipped table was iterated for the default scene; elsewhere it would act silently wrong."""
