@@ -90,6 +90,13 @@ def test_the_scene_answers_from_the_sphere():
     assert scene.has_lj and scene.has_mpc and scene.has_buffer and not scene.weights_fixed
 
 
+def test_one_fluid_restrictions_of_a_sphere_scene_are_uniform():
+    from openmm_mpc.transport.campaigns.measure import fluid_scene
+
+    assert fluid_scene(sphere_scene(), "lj").fully_atomistic
+    assert not fluid_scene(sphere_scene(), "mpc").has_lj
+
+
 def test_collision_probability_is_one_minus_w_at_the_cells_centre_of_mass():
     """Candidate cells (>= 2 particles, P > 0) are exactly those whose centre of mass, computed here
     on the shifted grid and shifted back, has w(r_cm) < 1; collided ones are among them."""

@@ -21,7 +21,9 @@ def fluid_scene(scene, fluid):
     if fluid == "coupled" or scene.identity.per_particle:  # w not from the geometry: nothing to restrict
         return scene
     width = scene.box.lengths[0] if fluid == "lj" else 0.0
-    return scene.replace(geometry=SlabGeometry(width, 0.0, scene.geometry.center, scene.geometry.switching))
+    # w is uniform either way; a slab's own centre is kept (a sphere's is a point, not a plane).
+    center = scene.geometry.center if isinstance(scene.geometry, SlabGeometry) else None
+    return scene.replace(geometry=SlabGeometry(width, 0.0, center, scene.geometry.switching))
 
 
 def pair_virial_off_diagonal(positions, box, lj):
