@@ -12,7 +12,8 @@ round-trips them):
 
 The factories take the scene's parts, which validated themselves when they were built
 (:class:`~openmm_mpc.physics.collision.SRDCollision`, :class:`~openmm_mpc.scene.scene.LennardJones`,
-:class:`~openmm_mpc.physics.geometry.SlabGeometry`, :class:`~openmm_mpc.physics.geometry.SphereGeometry`), and do not validate them again.
+:class:`~openmm_mpc.physics.geometry.SlabGeometry`, :class:`~openmm_mpc.physics.geometry.SphereGeometry`),
+and do not validate them again.
 
 Example
 -------
