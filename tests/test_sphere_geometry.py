@@ -246,3 +246,12 @@ def test_coupled_sphere_run_keeps_the_temperature():
     scale = np.sum(model.masses * np.linalg.norm(velocities, axis=1))
     assert np.abs(momentum).max() <= 1e-9 * scale and np.abs(start).max() <= 1e-9 * scale
     assert np.all(np.abs(np.array(temperatures) / 150.0 - 1) < 0.05), temperatures
+
+
+def test_a_sphere_scene_runs_through_the_workflow_with_profiles_in_r(tmp_path):
+    from openmm_mpc.run.workflow import run_scene
+
+    summary = run_scene(sphere_scene(platform="Reference", steps=60, report_interval=10), str(tmp_path))
+    assert summary["profile_samples"] > 0
+    assert set(summary["density_profile"]) == {"r_nm", "number_density_nm3", "error_nm3"}
+    assert (tmp_path / "profiles.png").is_file()

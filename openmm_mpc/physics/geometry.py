@@ -129,6 +129,10 @@ class SlabGeometry(SwitchedRegion, Part):
         """The coordinate's range [0, L_x], nm."""
         return float(box_lengths[0])
 
+    def points_at(self, coordinate):
+        """Points (N×3, nm) whose coordinate is ``coordinate``: on the x axis."""
+        return points_along_x(coordinate)
+
     def profile_bins(self, positions, box_lengths, n_bins):
         """Index of the equal-width x bin of each position (all in [0, n_bins))."""
         x = self.coordinate(positions, box_lengths)
@@ -224,6 +228,10 @@ class SphereGeometry(SwitchedRegion, Part):
     def extent(self, box_lengths):
         """The coordinate's range [0, L_min/2], nm."""
         return 0.5 * float(min(box_lengths))
+
+    def points_at(self, coordinate):
+        """Points (N×3, nm) at distances ``coordinate`` (≤ L_min/2) from the centre, along +x."""
+        return np.asarray(self.center) + points_along_x(coordinate)
 
     def profile_bins(self, positions, box_lengths, n_bins):
         """Index of the equal-volume shell of each position; n_bins beyond L_min/2 (in no bin)."""

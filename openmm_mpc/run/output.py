@@ -6,8 +6,6 @@ import tempfile
 
 import numpy as np
 
-from openmm_mpc.physics.geometry import points_along_x
-
 
 def write_atomically(path, text):
     """Write ``text`` to ``path`` through a temporary file and a rename: never half a file."""
@@ -36,13 +34,14 @@ def _jsonable(value):
 
 
 def plot_profiles(path, profiles, scene):
-    """Density, temperature and mean w against x, with the targets, to a PNG."""
+    """Density, temperature and mean w against the geometry's coordinate (x or r), with the targets, to a PNG."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    x = profiles["x_nm"]
+    name = scene.geometry.coordinate_name
+    x = profiles[f"{name}_nm"]
     figure, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
     axes[0].errorbar(x, profiles["number_density_nm3"], yerr=profiles["number_density_error"], fmt="o-", ms=3)
     axes[0].axhline(scene.state.number_density, color="k", ls="--", lw=1, label="target")
@@ -50,12 +49,13 @@ def plot_profiles(path, profiles, scene):
     axes[1].errorbar(x, profiles["temperature_K"], yerr=profiles["temperature_error"], fmt="o-", ms=3, color="C3")
     axes[1].axhline(scene.state.temperature, color="k", ls="--", lw=1, label="target")
     axes[1].set_ylabel("temperature (K)")
-    fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
-    if not scene.identity.per_particle:  # w follows x: draw w(x)
-        axes[2].plot(fine_x, scene.geometry.switching_weight(points_along_x(fine_x), scene.box.lengths), "k-", lw=1, label="w(x)")
+    fine_x = np.linspace(0.0, scene.geometry.extent(scene.box.lengths), 600)
+    if not scene.identity.per_particle:  # w follows position: draw it along the coordinate
+        axes[2].plot(fine_x, scene.geometry.switching_weight(scene.geometry.points_at(fine_x), scene.box.lengths),
+                     "k-", lw=1, label=f"w({name})")
     axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
     axes[2].set_ylabel("identity w")
-    axes[2].set_xlabel("x (nm)")
+    axes[2].set_xlabel(f"{name} (nm)")
     for axis in axes:
         axis.legend(loc="best", fontsize=8)
     figure.suptitle(f"{scene.n_particles} particles, {scene.identity!r}")

@@ -23,7 +23,8 @@ def momentum_drift(model, initial, final):
 
 
 def profile_summary(scene, profiles):
-    """The profile part of the summary: the x profiles and their largest relative deviations.
+    """The profile part of the summary: the profiles in the geometry's coordinate (``x_nm`` for a
+    slab, ``r_nm`` for a sphere) and their largest relative deviations.
 
     Parameters
     ----------
@@ -44,13 +45,14 @@ def profile_summary(scene, profiles):
     profile = profiles.profiles()
     density = profile["number_density_nm3"]
     temperature = profile["temperature_K"]
+    key = f"{scene.geometry.coordinate_name}_nm"
     return {
         "profile_samples": profiles.n_samples,
-        "density_profile": {"x_nm": profile["x_nm"], "number_density_nm3": density,
+        "density_profile": {key: profile[key], "number_density_nm3": density,
                             "error_nm3": profile["number_density_error"]},
-        "temperature_profile": {"x_nm": profile["x_nm"], "temperature_K": temperature,
+        "temperature_profile": {key: profile[key], "temperature_K": temperature,
                                 "error_K": profile["temperature_error"]},
-        "mean_weight_profile": {"x_nm": profile["x_nm"], "mean_weight": profile["mean_weight"]},
+        "mean_weight_profile": {key: profile[key], "mean_weight": profile["mean_weight"]},
         "max_density_deviation": float(np.nanmax(np.abs(density / scene.state.number_density - 1))),
         "max_temperature_deviation": float(np.nanmax(np.abs(temperature / scene.state.temperature - 1))),
     }
