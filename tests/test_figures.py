@@ -26,10 +26,23 @@ def test_the_profile_figure_says_the_run_length_and_samples(tmp_path):
     x = np.linspace(0.175, 11.025, 32)
     profiles = {"x_nm": x, "number_density_nm3": np.full(32, 20.35), "number_density_error": np.full(32, 0.1),
                 "temperature_K": np.full(32, 150.0), "temperature_error": np.full(32, 1.0),
-                "mean_weight": scene.geometry.switching_weight(x, 11.2)}
+                "mean_weight": scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths)}
     path = tmp_path / "profiles.png"
     figures.plot_profiles(str(path), profiles, scene, n_samples=40, start_step=1000)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_sphere_scenes_regions_are_shells_in_r():
+    """A sphere of R = 0.7 nm with a 0.9 nm shell in a 4.9 nm cube: LJ [0, 0.7], buffer [0.7, 1.6],
+    MPC beyond, up to half the box edge (the range of r the profiles bin)."""
+    from openmm_mpc import SphereGeometry
+    from conftest import make_scene
+
+    scene = make_scene(box=(4.9, 4.9, 4.9)).replace(geometry=SphereGeometry(0.7, 0.9))
+    spans = figures.region_spans(scene)
+    assert [kind for _, _, kind in spans] == ["lj", "buffer", "mpc"]
+    assert np.allclose([spans[1][0], spans[2][0]], [0.7, 1.6], atol=2.45 / 1200)
+    assert spans[-1][1] == pytest.approx(2.45)
 
 
 class FakeClock:

@@ -21,25 +21,25 @@ def _pyplot():
 
 
 def region_spans(scene, points=1200):
-    """The LJ, buffer and MPC stretches of x of a position-identity scene.
+    """The LJ, buffer and MPC stretches of the geometry's coordinate (x or r) of a position-identity scene.
 
     Parameters
     ----------
     scene : Scene
     points : int
-        Resolution of the classification along x (default 1200 points over the box).
+        Resolution of the classification along the coordinate (default 1200 points over its range).
 
     Returns
     -------
     list of (start_nm, end_nm, kind)
-        Contiguous stretches in [0, Lx], ``kind`` one of "lj", "buffer", "mpc"; empty when w
+        Contiguous stretches of the coordinate's range, ``kind`` one of "lj", "buffer", "mpc"; empty when w
         does not follow from position (per-particle identities).
     """
     if scene.identity.per_particle:
         return []
-    length = scene.box.lengths[0]
-    x = np.linspace(0.0, length, points + 1)
-    w = scene.geometry.switching_weight(x, length)
+    geometry, box = scene.geometry, scene.box.lengths
+    x = np.linspace(0.0, geometry.extent(box), points + 1)
+    w = geometry.switching_weight(geometry.points_at(x), box)
     kinds = np.where(w >= 1.0, "lj", np.where(w <= 0.0, "mpc", "buffer"))
     spans, start = [], 0
     for index in range(1, len(x)):
@@ -70,7 +70,8 @@ def run_description(scene, n_samples=None, start_step=None):
 
 
 def plot_profiles(path, profiles, scene, n_samples=None, start_step=None):
-    """Density, temperature and mean w against x, with the targets and the regions shaded, to a PNG.
+    """Density, temperature and mean w against the geometry's coordinate (x or r), with the targets
+    and the regions shaded, to a PNG.
 
     Parameters
     ----------
@@ -86,7 +87,9 @@ def plot_profiles(path, profiles, scene, n_samples=None, start_step=None):
         First step sampled (stated in the title when given).
     """
     plt = _pyplot()
-    x = profiles["x_nm"]
+    geometry, box = scene.geometry, scene.box.lengths
+    name = geometry.coordinate_name
+    x = profiles[f"{name}_nm"]
     spans = region_spans(scene)
     figure, axes = plt.subplots(3, 1, figsize=(7, 8.4), sharex=True)
     axes[0].errorbar(x, profiles["number_density_nm3"], yerr=profiles["number_density_error"], fmt="o-", ms=3)
@@ -95,15 +98,15 @@ def plot_profiles(path, profiles, scene, n_samples=None, start_step=None):
     axes[1].errorbar(x, profiles["temperature_K"], yerr=profiles["temperature_error"], fmt="o-", ms=3, color="C3")
     axes[1].axhline(scene.state.temperature, color="k", ls="--", lw=1, label="target")
     axes[1].set_ylabel("temperature (K)")
-    fine_x = np.linspace(0.0, scene.box.lengths[0], 600)
-    if not scene.identity.per_particle:  # w follows x: draw w(x)
-        axes[2].plot(fine_x, scene.geometry.switching_weight(fine_x, scene.box.lengths[0]), "k-", lw=1, label="w(x)")
+    fine_x = np.linspace(0.0, geometry.extent(box), 600)
+    if not scene.identity.per_particle:  # w follows position: draw it along the coordinate
+        axes[2].plot(fine_x, geometry.switching_weight(geometry.points_at(fine_x), box), "k-", lw=1, label=f"w({name})")
     axes[2].plot(x, profiles["mean_weight"], "o", ms=3, color="C2", label="mean w of particles")
     axes[2].set_ylabel("identity w")
-    axes[2].set_xlabel("x (nm)")
+    axes[2].set_xlabel(f"{name} (nm)")
     for axis in axes:
         shade_regions(axis, spans)
-        axis.set_xlim(0.0, scene.box.lengths[0])
+        axis.set_xlim(0.0, geometry.extent(box))
         axis.legend(loc="best", fontsize=7)
     buffer_note = "with buffer force" if scene.buffer_force_table else "no buffer force"
     figure.suptitle(f"{scene.n_particles} particles, {scene.identity!r}, {buffer_note}\n"
