@@ -80,8 +80,8 @@ def main():
     active = {}
     for fraction, coupled_scene in coupled.items():
         model = openmm_mpc.build_model(coupled_scene)
-        x = model.positions.value_in_unit(model.positions.unit)[:, 0]
-        active[fraction] = float(np.mean(coupled_scene.geometry.switching_weight(x, length) > 0))
+        positions = model.positions.value_in_unit(model.positions.unit)
+        active[fraction] = float(np.mean(coupled_scene.geometry.switching_weight(positions, coupled_scene.box.lengths) > 0))
         runs[f"coupled f={fraction}"] = run = benchtools.Run.of(model.create_simulation(properties=properties))
         run.step(args.warmup)
     print(f"N = {n}, box {length} x {args.cross} x {args.cross} nm, CPU platform, {args.threads} threads, "

@@ -82,7 +82,7 @@ def region_means(model, reporter):
     """Density and temperature means (and standard errors) over the LJ, buffer and MPC regions."""
     scene = model.scene
     x = reporter.bin_centers
-    weight = scene.geometry.switching_weight(x, scene.box.lengths[0])
+    weight = scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths)
     regions = {"lj": weight == 1.0, "buffer": (weight > 0) & (weight < 1), "mpc": weight == 0.0}
     counts = np.array(reporter.counts, dtype=float)  # (samples, bins)
     kinetic = np.array(reporter.twice_kinetic)

@@ -56,7 +56,7 @@ def floor_table_gb_force(scene, bins=2000):
     force.addEnergyTerm("w1*w2*select(step(r - cap), 4*eps*(s6*s6 - s6), cap_u + cap_f*(cap - r)); s6 = (sig/r)^6",
                         openmm.CustomGBForce.ParticlePair)
     grid = (np.arange(bins + 1) + 0.5) * scene.box.lengths[0] / bins
-    force.addTabulatedFunction("wtab", openmm.Discrete1DFunction(scene.geometry.switching_weight(grid, scene.box.lengths[0])))
+    force.addTabulatedFunction("wtab", openmm.Discrete1DFunction(scene.geometry.switching_weight(scene.geometry.points_at(grid), scene.box.lengths)))
     for name, value in (("h", scene.box.lengths[0] / bins), ("lx", scene.box.lengths[0]), ("eps", lj.epsilon),
                         ("sig", lj.sigma), ("cap", cap), ("cap_u", cap_energy), ("cap_f", cap_force)):
         force.addGlobalParameter(name, value)
@@ -114,7 +114,7 @@ def main():
                                                               kT=scene.kT), args.repeats, 5)
     results["set_velocities_ms"] = median_ms(lambda: context.setVelocities(velocities), args.repeats, 20)
     sink = model.driver.weight_sinks[0]
-    weights = scene.geometry.switching_weight(positions[:, 0], scene.box.lengths[0])
+    weights = scene.geometry.switching_weight(positions, scene.box.lengths)
     changed = np.nonzero((weights > 0) & (weights < 1))[0]
     results["buffer_particles"] = int(changed.size)
     results["weight_refresh_ms"] = median_ms(lambda: sink.update(weights, changed, context), args.repeats, 5)

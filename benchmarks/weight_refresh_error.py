@@ -43,9 +43,9 @@ def measure(interval, steps, equilibration, threads, log):
         simulation.step(1)
         context = simulation.context
         temperatures.append(run.temperature())
-        x = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 0]
+        positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         held = model.driver.weights.copy()
-        exact = scene.geometry.switching_weight(x, scene.box.lengths[0])
+        exact = scene.geometry.switching_weight(positions, scene.box.lengths)
         used = lj_forces(context)
         changed = np.nonzero(exact != held)[0]
         if changed.size:
