@@ -10,7 +10,6 @@ kinetic temperature of the slab. Frames every 0.5 ps; errors from 10 blocks (5 f
     python validation/atomistic_thermostat.py [--steps 30000] [--seed 7]   (about 2 minutes)
 """
 
-import argparse
 import json
 import os
 import sys
@@ -20,9 +19,12 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import ProfileReporter
+from openmm_mpc.run.progress import StepProgress
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "benchmarks"))
 from pareto import FrameRecorder, structure_and_diffusion  # noqa: E402
+
+from _common import parser_for, replacing, start  # noqa: E402
 
 
 def run(atomistic_cells, steps, seed):
@@ -32,6 +34,8 @@ def run(atomistic_cells, steps, seed):
         atomistic_cells=atomistic_cells)), seed=seed)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
+    label = "atomistic cells" if atomistic_cells else "default"
+    simulation.reporters.append(StepProgress(5000 + steps, f"atomistic_thermostat {label}"))
     simulation.step(5000)
     frames, profile = FrameRecorder(50), ProfileReporter(model, 100)
     simulation.reporters += [frames, profile]
@@ -44,12 +48,13 @@ def run(atomistic_cells, steps, seed):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--steps", type=int, default=30000)
     parser.add_argument("--seed", type=int, default=7)
     parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
                                                       "atomistic_thermostat.json"))
     args = parser.parse_args()
+    start(args, args.out)
     results = {}
     for atomistic_cells in (False, True):
         gr, diffusion, slab_temperature = run(atomistic_cells, args.steps, args.seed)
@@ -67,7 +72,7 @@ def main():
                / results["default"]["D_lj_slab_nm2_per_ps"] - 1,
                "gr_max_abs_difference": float(np.max(np.abs(results[True].g - results[False].g)[window])),
                "gr_difference_noise": float(np.max(np.hypot(results[True].error, results[False].error)[window]))}
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(summary, stream, indent=1)
     print(json.dumps(summary, indent=1))
 

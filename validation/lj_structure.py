@@ -33,7 +33,6 @@ the density and temperature measured in the slab (its g scaled by n_atomistic/n_
         --atomistic-density N --atomistic-temperature T --out OTHER.json --figure OTHER.png
 """
 
-import argparse
 import json
 import os
 import time
@@ -47,9 +46,12 @@ from openmm_mpc import SlabGeometry
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.run.output import write_json
+from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.analysis.structure import radial_distribution, slab_centers
 from openmm_mpc.buffer.iteration import read_table, run_iteration, write_table
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature, sample
+
+from _common import parser_for, replacing, start
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ACCEPTANCE, GOAL = 0.03, 0.02
@@ -151,8 +153,11 @@ def run_coupled(scene, layer, args):
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
+    progress = StepProgress(args.equilibration_steps + args.sampling_steps, "lj_structure coupled, no buffer force")
+    simulation.reporters.append(progress)
     simulation.step(args.equilibration_steps)
     runs = [dict(measure("coupled, no buffer force", model, simulation, args, layer, layer), label="no buffer force")]
+    simulation.reporters.remove(progress)
     if args.no_buffer_force:
         return runs, None
     if args.buffer_force_table:
@@ -165,20 +170,23 @@ def run_coupled(scene, layer, args):
         best = iteration.best
         x, force = iteration.grid, best.force
         table_path = os.path.splitext(args.out)[0] + "_buffer_force.csv"
-        write_table(table_path, x, force)
+        with replacing(table_path):
+            write_table(table_path, x, force)
         table_info = {"source": "iterated here", "written_to": os.path.relpath(table_path, os.path.join(HERE, "..")),
                       "iterations": len(iteration.history), "sampling_steps_per_iteration": args.table_sampling_steps,
                       "table_from_iteration": best.iteration,
                       "table_max_density_deviation_smoothed": best.max_density_deviation,
                       "deviation_per_iteration": [item.max_density_deviation for item in iteration.history]}
     model.buffer_force.set_table(x, force, simulation.context)
+    simulation.reporters.append(StepProgress(args.equilibration_steps + args.sampling_steps,
+                                             "lj_structure coupled, buffer force"))
     simulation.step(args.equilibration_steps)
     runs.append(dict(measure("coupled, buffer force", model, simulation, args, layer, layer), label="buffer force"))
     return runs, table_info
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--equilibration-steps", type=int, default=5000, help="MD steps before each sampling (default 5000)")
     parser.add_argument("--sampling-steps", type=int, default=20000, help="MD steps sampled per run (default 20000)")
     parser.add_argument("--frame-interval", type=int, default=50, help="MD steps between frames (default 50)")
@@ -203,6 +211,9 @@ def main():
     parser.add_argument("--out", default=os.path.join(HERE, "results", "lj_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "lj_structure.png"))
     args = parser.parse_args()
+    iterated_table = None if args.buffer_force_table or args.no_buffer_force or args.coupled_from else \
+        os.path.splitext(args.out)[0] + "_buffer_force.csv"
+    start(args, args.out, args.figure, iterated_table)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     started = time.perf_counter()
 
@@ -226,6 +237,8 @@ def main():
     atomistic_scene = coupled_scene.replace(geometry=SlabGeometry(box_x, 0.0), state=atomistic_state)
     atomistic_model = openmm_mpc.build_model(atomistic_scene)
     atomistic_simulation = atomistic_model.create_simulation()
+    atomistic_simulation.reporters.append(StepProgress(args.equilibration_steps + args.sampling_steps,
+                                                       "lj_structure fully atomistic"))
     equilibrate_temperature(atomistic_model, atomistic_simulation, args.equilibration_steps)
     atomistic = measure("fully atomistic", atomistic_model, atomistic_simulation, args, None,
                         slab_centers(atomistic_scene.geometry, args.half_width))
@@ -245,7 +258,8 @@ def main():
         d = run["difference"]
         print(f"lj_structure: {run['name']}: max |dg| = {d['max_abs_delta_g']:.4f} +- {d['max_abs_delta_g_error']:.4f} "
               f"at r = {d['r_of_max_nm']:.2f} nm", flush=True)
-    plot(args.figure, r, atomistic, runs, args.r_min, args.half_width)
+    with replacing(args.figure):
+        plot(args.figure, r, atomistic, runs, args.r_min, args.half_width)
 
     result = {
         "state_point": {"temperature_K": coupled_scene.state.temperature,
@@ -262,7 +276,8 @@ def main():
         "r_nm": r, "atomistic": atomistic, "coupled": runs,
         "wall_seconds": time.perf_counter() - started,
     }
-    write_json(args.out, result)
+    with replacing(args.out):
+        write_json(args.out, result)
     summary = {run["name"]: {key: value for key, value in run["difference"].items() if not key.startswith("delta")}
                for run in runs}
     print(json.dumps(summary, indent=1))

@@ -22,9 +22,12 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import PeriodicBox, SlabGeometry, SRDCollision
+from openmm_mpc.run.progress import Progress
 from openmm_mpc.transport import MatchingError, match_mpc_to_targets
 from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured, measure_pure_mpc
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
+
+from _common import parser_for, replacing, start
 
 TARGET_ETA = SEED_VISCOSITY_PA_S * unit.pascal * unit.second
 
@@ -43,7 +46,7 @@ def calibration_from_default():
 def scan_particles_per_cell(values=(5.0, 7.0, 10.0), goals=(SEED_DIFFUSION, 0.0046)):
     scene = openmm_mpc.Scene.default()
     density = scene.state.number_density
-    rows = []
+    rows, runs = [], Progress(len(values) * len(goals), "mpc_calibration scan: run")
     for particles_per_cell in values:
         for goal in goals:
             row = {"particles_per_cell": particles_per_cell, "D_goal_nm2_per_ps": goal}
@@ -54,6 +57,7 @@ def scan_particles_per_cell(values=(5.0, 7.0, 10.0), goals=(SEED_DIFFUSION, 0.00
                                                max_particles_per_cell=particles_per_cell)
             except MatchingError as error:
                 rows.append({**row, "analytic_match": str(error)})
+                runs.advance()
                 continue
             length = 9 * matched.cell_size
             candidate = scene.replace(box=PeriodicBox(length, length, length), geometry=SlabGeometry(0.0, 0.0),
@@ -71,13 +75,15 @@ def scan_particles_per_cell(values=(5.0, 7.0, 10.0), goals=(SEED_DIFFUSION, 0.00
                          "nu_measured_nm2_per_ps": measured.kinematic_viscosity,
                          "nu_measured_error": measured.kinematic_viscosity_error})
             print(json.dumps(rows[-1]), flush=True)
+            runs.advance()
     return rows
 
 
 def main():
+    start(parser_for(__doc__, user_paths=False).parse_args())
     result = {"calibration_from_default": calibration_from_default(), "scan": scan_particles_per_cell()}
     path = os.path.join(os.path.dirname(__file__), "results", "mpc_calibration.json")
-    with open(path, "w") as stream:
+    with replacing(path), open(path, "w") as stream:
         json.dump(result, stream, indent=2, default=float)
     print(json.dumps(result["calibration_from_default"], indent=1, default=float))
 

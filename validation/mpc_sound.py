@@ -18,7 +18,6 @@ vacf_tails.py measured. Writes JSON and a figure.
     python validation/mpc_sound.py   (about 1 minute)
 """
 
-import argparse
 import json
 import os
 
@@ -29,9 +28,12 @@ from scipy.optimize import curve_fit
 import openmm_mpc
 from openmm_mpc import PeriodicBox
 from openmm_mpc.model import build_model
+from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import periodic_box_tail
+
+from _common import parser_for, replacing, start
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -56,6 +58,7 @@ def current_samples(system, samples, harmonics, box_length=7.0):
         stride, equilibration = 10, 2000
     model = build_model(fast)
     simulation = model.create_simulation()
+    simulation.reporters.append(StepProgress(equilibration + samples * stride, f"mpc_sound {system}"))
     if model.fully_atomistic:
         equilibrate_temperature(model, simulation, equilibration)  # NVE: rescale to T first, as vacf_tails.py
     else:
@@ -123,7 +126,7 @@ def measured_mode_sum(times, lags, k_grid, phi_transverse, phi_longitudinal, dif
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--system", default="mpc", choices=list(VACF_RUNS))
     parser.add_argument("--samples", type=int, default=4000,
                         help="current samples (pure MPC: one per 0.3 ps collision; others: one per 0.1 ps)")
@@ -133,6 +136,7 @@ def main():
     stem = "mpc_sound" if args.system == "mpc" else f"mode_sum_{args.system}"
     args.out = args.out or os.path.join(HERE, "results", f"{stem}.json")
     args.figure = args.figure or os.path.join(HERE, "..", "docs", "figures", f"{stem}.png")
+    start(args, args.out, args.figure)
     harmonics = tuple(range(1, 11))
     currents, transverse_currents, dt, length, n_particles = current_samples(args.system, args.samples, harmonics)
     max_lag = int(round(60.0 / dt))
@@ -183,7 +187,7 @@ def main():
                                  "its_transverse_part": float(np.interp(t, times, mode_transverse)),
                                  "its_longitudinal_part": float(np.interp(t, times, mode_longitudinal))}
                         for t in (2.0, 4.0, 6.0, 8.0, 10.0)}}
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(result, stream, indent=1)
     print(json.dumps({key: value for key, value in result.items()}, indent=1))
 
@@ -207,7 +211,8 @@ def main():
     axes[1].set_xlim(0, 15), axes[1].set_ylim(-0.002, 0.01)
     axes[1].set_xlabel("t (ps)"), axes[1].set_ylabel("VACF / VACF(0)"), axes[1].legend(fontsize=7)
     figure.tight_layout()
-    figure.savefig(args.figure, dpi=110)
+    with replacing(args.figure):
+        figure.savefig(args.figure, dpi=110)
 
 
 if __name__ == "__main__":

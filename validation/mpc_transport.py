@@ -13,7 +13,6 @@ collisions) in the default 11.2 × 3.5 × 3.5 nm box; velocities are sampled onc
     python validation/mpc_transport.py [--collisions N] [--out validation/results]   (about 8 minutes)
 """
 
-import argparse
 import json
 import os
 import time
@@ -28,6 +27,8 @@ from openmm_mpc.transport import srd_transport
 from openmm_mpc.transport.campaigns.measure import sample
 from openmm_mpc.transport.estimators import (autocorrelation_complex, einstein_diffusion, green_kubo_diffusion,
                                              transverse_current, transverse_current_viscosity, velocity_autocorrelation)
+
+from _common import parser_for, replacing, start
 
 SETS = {
     "matched": dict(density=0.8 / 0.34**3, interval=30, angle=126.5, collisions=20000),
@@ -106,21 +107,24 @@ def plot(results, path):
     axes[0].set_xlabel("t (ps)"), axes[0].set_ylabel("VACF / VACF(0)"), axes[0].legend(fontsize=7)
     axes[1].set_xlabel("t (ps)"), axes[1].set_ylabel("transverse current ACF / ACF(0)"), axes[1].legend(fontsize=7)
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    with replacing(path):
+        figure.savefig(path, dpi=110)
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--collisions", type=int, help="collisions sampled per set (default: 20000 matched, 5000 dense)")
     parser.add_argument("--sets", nargs="+", default=list(SETS), choices=list(SETS))
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results"))
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures", "mpc_transport.png"))
     args = parser.parse_args()
+    out = os.path.join(args.out, "mpc_transport.json")
+    start(args, out, args.figure)
     os.makedirs(args.out, exist_ok=True)
     results = [measure(name, args.collisions or SETS[name]["collisions"]) for name in args.sets]
     plot(results, args.figure)
     public = [{key: value for key, value in result.items() if not key.startswith("_")} for result in results]
-    with open(os.path.join(args.out, "mpc_transport.json"), "w") as stream:
+    with replacing(out), open(out, "w") as stream:
         json.dump(public, stream, indent=2)
     for result in public:
         print(json.dumps(result, indent=1))

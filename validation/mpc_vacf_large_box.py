@@ -25,7 +25,6 @@ vacf_tails.py.
     python validation/mpc_vacf_large_box.py --cells 20 --sample-ps 300          (a 2-minute check)
 """
 
-import argparse
 import json
 import os
 import time
@@ -35,8 +34,11 @@ import numpy as np
 import openmm_mpc
 from openmm_mpc.analysis.correlation import VelocityAutocorrelationReporter
 from openmm_mpc.model import build_model
+from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
+
+from _common import parser_for, replacing, start
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIT_WINDOW_PS = (30.0, 80.0)
@@ -78,18 +80,20 @@ def fit_exponent(times, normalized, error, blocks, window, offset):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--cells", type=int, default=48, help="cube edge in MPC cells (default 48: 33.6 nm)")
     parser.add_argument("--sample-ps", type=float, default=3000.0)
     parser.add_argument("--max-lag-ps", type=float, default=100.0)
     parser.add_argument("--out", default=os.path.join(HERE, "results", "mpc_vacf_large_box.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "mpc_vacf_large_box.png"))
     args = parser.parse_args()
+    start(args, args.out, args.figure)
 
     scene = pure_mpc_cube(openmm_mpc.Scene.default(), args.cells)
     dt = scene.run.time_step  # one collision per step
     model = build_model(scene)
     simulation = model.create_simulation()
+    simulation.reporters.append(StepProgress(100 + int(round(args.sample_ps / dt)), "mpc_vacf_large_box"))
     simulation.step(100)  # 30 ps: the start is Maxwellian at T already; let the cell statistics settle
     max_lag = int(round(args.max_lag_ps / dt))
     samples = int(round(args.sample_ps / dt))
@@ -135,7 +139,7 @@ def main():
               "_t": times.tolist(), "_c": normalized.tolist(), "_err": error.tolist(),
               "_lattice": [float("nan")] + lattice.tolist(), "_continuum": [float("nan")] + continuum.tolist()}
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(result, stream, indent=1)
     for fit in fits:
         print(f"window {fit['window_ps']} ps: exponent {fit['exponent']:.3f} ± {fit['exponent_error_fit']:.3f} (fit), "
@@ -171,7 +175,8 @@ def plot(result, path):
     axis.legend(fontsize=8)
     figure.tight_layout()
     os.makedirs(os.path.dirname(path), exist_ok=True)
-    figure.savefig(path, dpi=120)
+    with replacing(path):
+        figure.savefig(path, dpi=120)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ with an error bar below 5%.
     python validation/mpc_viscosity.py   (about 4 minutes on 2 cores)
 """
 
-import argparse
 import json
 import os
 import time
@@ -27,9 +26,12 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import ConstantIdentity, MBSThermostat, PeriodicBox, SlabGeometry, SRDCollision, StatePoint
+from openmm_mpc.run.progress import Progress
 from openmm_mpc.transport import srd_transport
 from openmm_mpc.transport.campaigns.calibration import measure_pure_mpc
 from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
+
+from _common import parser_for, replacing, start
 
 TEMPERATURE = 150.0
 DENSITY = 0.8 / 0.34**3  # the default state point, nm^-3
@@ -51,7 +53,7 @@ def scene_for(name):
                                MBSThermostat(TEMPERATURE)))
 
 
-def measure(name, collisions, cells, progress):
+def measure(name, collisions, cells, progress, runs):
     scene = scene_for(name)
     spec = SETS[name]
     interval_ps = spec["interval"] * scene.run.time_step
@@ -72,9 +74,11 @@ def measure(name, collisions, cells, progress):
                       "nu_over_analytic_error": entry["nu_error"] / analytic.kinematic_viscosity,
                       "wall_seconds": time.perf_counter() - start})
         row["viscosity"].append(entry)
+        runs.advance()
         progress(f"{name} {cells_per_edge} cells: nu {entry['nu_nm2_per_ps']:.5f} +- {entry['nu_error']:.5f} "
                  f"(analytic {analytic.kinematic_viscosity:.5f}, ratio {entry['nu_over_analytic']:.3f})")
     diffusion = measure_pure_mpc(scene, collisions=3000, cells_per_edge=10)
+    runs.advance()
     row.update({"D_measured": diffusion.diffusion, "D_measured_error": diffusion.diffusion_periodic_error,
                 "D_over_analytic": diffusion.diffusion / analytic.diffusion})
     ratios = np.array([entry["nu_over_analytic"] for entry in row["viscosity"]])
@@ -105,11 +109,12 @@ def plot(rows, path):
     axis.set_ylabel("measured / SRD formula")
     axis.legend(fontsize=8)
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    with replacing(path):
+        figure.savefig(path, dpi=110)
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--sets", nargs="+", default=list(SETS), choices=list(SETS))
     parser.add_argument("--collisions", type=int, default=4000, help="sampled collisions per run (default 4000)")
     parser.add_argument("--cells", type=int, nargs="+", default=[10, 15], help="box edges in cells (default 10 15)")
@@ -117,12 +122,14 @@ def main():
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "mpc_viscosity.png"))
     args = parser.parse_args()
+    start(args, args.out, args.figure)
 
     def progress(message):
         print(message, flush=True)
 
-    rows = [measure(name, args.collisions, args.cells, progress) for name in args.sets]
-    with open(args.out, "w") as stream:
+    runs = Progress(len(args.sets) * (len(args.cells) + 1), "mpc_viscosity: run")
+    rows = [measure(name, args.collisions, args.cells, progress, runs) for name in args.sets]
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(rows, stream, indent=2)
     plot(rows, args.figure)
 

@@ -18,7 +18,6 @@ much longer than the density's correlation time). Pass: max |ρ/ρ0 − 1| ≤ 2
     python validation/profiles.py --box-factor 4 --ps 2000   (about 12 minutes on 2 cores)
 """
 
-import argparse
 import json
 import os
 import time
@@ -32,6 +31,8 @@ from openmm_mpc import PeriodicBox, ProfileReporter, SlabGeometry
 from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.buffer.iteration import read_table, write_table
+
+from _common import parser_for, replacing, start
 
 TOLERANCE = 0.02
 
@@ -54,13 +55,14 @@ def scene_for(box_factor, table, table_out, atomistic_thermostat=False):
         grid = np.linspace(0.0, length, int(round(length / 0.01)) + 1)
         inside = (grid >= x[0]) & (grid <= x[-1])
         moved = np.where(inside, np.interp(grid, x, force), 0.0)
-        write_table(table_out, grid, moved)
+        with replacing(table_out):
+            write_table(table_out, grid, moved)
         return scene.replace(buffer_force_table=table_out)
     return scene.replace(buffer_force_table=table)
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--box-factor", type=int, default=1, help="box length along x over the default's (default 1)")
     parser.add_argument("--table", default="shipped", help="shipped, none, or a table CSV (default shipped)")
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time, ps (default 2000)")
@@ -76,6 +78,7 @@ def main():
     label += "_atomistic_thermostat" if args.atomistic_thermostat else ""
     out = args.out or os.path.join(here, "results", f"profiles_{label}.json")
     figure = args.figure or os.path.join(here, "..", "docs", "figures", f"profiles_{label}.png")
+    start(args, out, figure)
     scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"),
                       args.atomistic_thermostat)
     model = openmm_mpc.build_model(scene)
@@ -121,7 +124,7 @@ def main():
     }
     result["passed"] = bool(result["max_abs_density_deviation"] <= TOLERANCE
                             and result["max_abs_temperature_deviation"] <= TOLERANCE)
-    with open(out, "w") as stream:
+    with replacing(out), open(out, "w") as stream:
         json.dump(result, stream, indent=1)
     plot(result, scene, figure)
     print(json.dumps({key: value for key, value in result.items() if not isinstance(value, list)}, indent=1))
@@ -150,7 +153,8 @@ def plot(result, scene, path):
                       f"max |ΔT/T0| = {result['max_abs_temperature_deviation']:.3f}", fontsize=9)
     axes[1].set_xlabel("x (nm)")
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    with replacing(path):
+        figure.savefig(path, dpi=110)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ it; the measured ratio is printed against that.
     python validation/random_walk_heating.py   (about 1 minute)
 """
 
-import argparse
 import json
 import os
 
@@ -26,19 +25,24 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity, SlabGeometry
 from openmm_mpc._units import kinetic_temperature
+from openmm_mpc.run.progress import StepProgress
+
+from _common import parser_for, replacing, start
 
 CASES = {"constant w = 0.5": ConstantIdentity(0.5),
          "random walk, step 0.1 every 10 steps": RandomWalkIdentity(0.1, update_interval=10),
          "random walk, step 0.05 every 10 steps": RandomWalkIdentity(0.05, update_interval=10)}
 
 
-def heating(identity, intervals, seed):
+def heating(name, identity, intervals, seed):
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0),
                                                identity=identity, seed=seed)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     interval = scene.collision.collision_interval
-    simulation.step(3000 - simulation.currentStep % interval)  # equilibrate; stop just before a collision step
+    equilibration = 3000 - simulation.currentStep % interval
+    simulation.reporters.append(StepProgress(equilibration + intervals * interval, f"random_walk_heating {name}"))
+    simulation.step(equilibration)  # equilibrate; stop just before a collision step
     temperatures = []
     for _ in range(intervals * interval):
         simulation.step(1)
@@ -55,21 +59,22 @@ def heating(identity, intervals, seed):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--intervals", type=int, default=20)
     parser.add_argument("--seed", type=int, default=5)
     parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
                                                       "random_walk_heating.json"))
     args = parser.parse_args()
+    start(args, args.out)
     results = {}
     for name, identity in CASES.items():
-        results[name] = heating(identity, args.intervals, args.seed)
+        results[name] = heating(name, identity, args.intervals, args.seed)
         row = results[name]
         print(f"{name}: T after collision {row['T_after_collision_K']:.1f} K, mean {row['T_mean_K']:.1f} K, "
               f"heating {row['heating_K_per_ps']:.1f} +- {row['heating_error_K_per_ps']:.1f} K/ps", flush=True)
     fast, slow = (results[name]["heating_K_per_ps"] for name in list(CASES)[1:])
     results["rate_ratio_step_0.1_over_0.05"] = fast / slow
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(results, stream, indent=1)
     print(f"rate ratio (step 0.1 / step 0.05): {fast / slow:.2f} (4 if the heating went as the diffusion of w, 2 if linear in the step)")
 

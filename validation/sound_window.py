@@ -25,6 +25,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+from _common import parser_for, replacing, start  # noqa: E402
 from mpc_sound import longitudinal_sum  # noqa: E402
 
 from openmm_mpc import Scene  # noqa: E402
@@ -54,6 +55,7 @@ def exponent(times, values, window):
 
 
 def main():
+    start(parser_for(__doc__, progress=False, user_paths=False).parse_args())
     n = Scene.default().state.number_density
     times = np.linspace(0.5, 100.0, 2000)
     results = {}
@@ -78,7 +80,8 @@ def main():
                 row[f"box_{length:g}_nm"] = {f"{w[0]:g}-{w[1]:g}": exponent(times, lattice, w) for w in WINDOWS_PS}
             rows.append(row)
         results[system] = {"D_nm2_per_ps": diffusion, "nu_nm2_per_ps": nu, "models": rows}
-    with open(os.path.join(HERE, "results", "sound_window.json"), "w") as stream:
+    path = os.path.join(HERE, "results", "sound_window.json")
+    with replacing(path), open(path, "w") as stream:
         json.dump(results, stream, indent=1)
     for system, entry in results.items():
         for row in entry["models"]:

@@ -33,7 +33,6 @@ outside 0.5–2 T0) and records what happened. Cases:
     python validation/stress.py [--cases ...] [--long-steps 1000000]   (about 15 minutes on 2 quiet cores)
 """
 
-import argparse
 import json
 import os
 import sys
@@ -46,6 +45,9 @@ import openmm_mpc
 from openmm_mpc import ProfileReporter, SlabGeometry
 from openmm_mpc._units import BOLTZMANN, kinetic_temperature
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
+from openmm_mpc.run.progress import StepProgress
+
+from _common import parser_for, replacing, start
 
 # Largest |Δρ|/(√2 s) over the ~66 σ/2 bins between the first and last window: for independent
 # Gaussian bins the chance that any exceeds 4 is 66 · 6e-5 ≈ 0.4% (s estimated from 20 windows
@@ -81,6 +83,7 @@ def long_run(steps, window, progress):
     scene = openmm_mpc.Scene.default_with_buffer_force()
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
+    simulation.reporters.append(StepProgress(20_000 + max(1, steps // window) * window, "stress long"))
     simulation.step(20_000)  # the density profile relaxes from the lattice start over ~10^4 steps
     temperature, density = scene.state.temperature, scene.state.number_density
     windows, densities, failure = [], [], None
@@ -147,6 +150,8 @@ def short_case(name, steps=2000, flow_speed=0.5, with_table=False):
         model.system.removeForce(next(i for i, force in enumerate(model.system.getForces())
                                       if force is model.momentum_remover or force.getName() == "CMMotionRemover"))
     simulation = model.create_simulation()
+    total = steps // 200 * 200 if name == "strong_flow" else steps + (200 if name == "overlapping_start" else 0)
+    simulation.reporters.append(StepProgress(total, f"stress {name}"))
     temperature = scene.state.temperature
     result = {"case": name, "steps": steps, "n_particles": scene.n_particles, "buffer_force_table": with_table}
     if name == "overlapping_start":
@@ -208,7 +213,7 @@ def short_case(name, steps=2000, flow_speed=0.5, with_table=False):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--cases", nargs="+", default=list(CASES), choices=CASES)
     parser.add_argument("--long-steps", type=int, default=1_000_000)
     parser.add_argument("--window", type=int, default=50_000)
@@ -216,6 +221,7 @@ def main():
     parser.add_argument("--flow-speeds", type=float, nargs="+", default=[0.1, 0.2, 0.3, 0.5], help="nm/ps")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "stress.json"))
     args = parser.parse_args()
+    start(args, args.out)
 
     def progress(message):
         print(message, file=sys.stderr, flush=True)
@@ -233,7 +239,7 @@ def main():
             results.append(short_case(case))
         progress(json.dumps({key: value for key, value in results[-1].items()
                              if key not in ("windows", "window_density_profiles_nm3")}))
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(results, stream, indent=2)
 
 

@@ -8,7 +8,6 @@ of integration error where the coupling plays no part).
     python validation/timestep_scan.py [--time 20] [--steps-list 0.005 0.01 ...]
 """
 
-import argparse
 import json
 import os
 
@@ -18,6 +17,9 @@ from openmm import unit
 import openmm_mpc
 from openmm_mpc import SlabGeometry, SRDCollision
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
+from openmm_mpc.run.progress import StepProgress
+
+from _common import parser_for, replacing, start
 
 
 def run_until(scene, simulated_time, threads):
@@ -26,6 +28,7 @@ def run_until(scene, simulated_time, threads):
     guard = StabilityGuard(model, interval=10)
     simulation.reporters.append(guard)
     steps = int(round(simulated_time / scene.run.time_step))
+    simulation.reporters.append(StepProgress(steps, f"timestep_scan {scene.run.time_step:g} ps"))
     try:
         simulation.step(steps)
     except (InstabilityError, Exception) as error:  # OpenMM's NaN exception included
@@ -40,11 +43,14 @@ def energy_fluctuation(scene, simulated_time, threads):
     lj_scene = scene.replace(geometry=SlabGeometry(scene.box.lengths[0], 0.0))
     model = openmm_mpc.build_model(lj_scene)
     simulation = model.create_simulation(properties={"Threads": str(threads)})
-    simulation.step(int(round(2.0 / scene.run.time_step)))
+    equilibration = int(round(2.0 / scene.run.time_step))
+    chunk = max(1, int(round(simulated_time / 40 / scene.run.time_step)))
+    simulation.reporters.append(StepProgress(equilibration + 40 * chunk, f"timestep_scan {scene.run.time_step:g} ps, LJ NVE"))
+    simulation.step(equilibration)
     energies = []
     try:
         for _ in range(40):
-            simulation.step(max(1, int(round(simulated_time / 40 / scene.run.time_step))))
+            simulation.step(chunk)
             state = simulation.context.getState(getEnergy=True)
             energies.append((state.getPotentialEnergy() + state.getKineticEnergy()).value_in_unit(unit.kilojoule_per_mole))
     except Exception:  # OpenMM raises on NaN coordinates
@@ -53,13 +59,14 @@ def energy_fluctuation(scene, simulated_time, threads):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--time", type=float, default=20.0, help="simulated ps per time step")
     parser.add_argument("--time-steps", type=float, nargs="+", default=[0.005, 0.01, 0.015, 0.02, 0.03, 0.05],
                         help="MD time steps, ps; each must divide the 0.30 ps collision time")
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "timestep_scan.json"))
     args = parser.parse_args()
+    start(args, args.out)
     results = []
     for dt in args.time_steps:
         base = openmm_mpc.Scene.default()
@@ -75,7 +82,7 @@ def main():
         print(json.dumps(record), flush=True)
         results.append(record)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
-    with open(args.out, "w") as stream:
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(results, stream, indent=2)
 
 

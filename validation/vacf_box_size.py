@@ -13,6 +13,8 @@ import os
 
 import numpy as np
 
+from _common import parser_for, replacing, start
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
 # (system, label, results stem, system name in it); the npz beside a vacf_tails JSON holds the curves.
@@ -41,6 +43,7 @@ def load(stem, system):
 
 
 def main():
+    start(parser_for(__doc__, progress=False, user_paths=False).parse_args())
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,7 +69,8 @@ def main():
     axes[0].set_ylabel("(C(t)/C(0) + 2/(3N)) / continuum prediction")
     figure.tight_layout()
     path = os.path.join(HERE, "..", "docs", "figures", "vacf_box_size.png")
-    figure.savefig(path, dpi=110)
+    with replacing(path):
+        figure.savefig(path, dpi=110)
     print(path)
 
 

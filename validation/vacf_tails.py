@@ -26,7 +26,6 @@ noisy tail has negative points), with the block errors; the block spread of the 
     python validation/vacf_tails.py --quick                                          (about 4 min)
 """
 
-import argparse
 import json
 import os
 import sys
@@ -41,6 +40,8 @@ from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
+
+from _common import parser_for, replacing, start
 
 SYSTEMS = {
     "mpc": ConstantIdentity(0.0),
@@ -162,11 +163,12 @@ def plot(results, path):
     for axis in list(axes.flat)[len(results):]:
         axis.set_visible(False)
     figure.tight_layout()
-    figure.savefig(path, dpi=110)
+    with replacing(path):
+        figure.savefig(path, dpi=110)
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = parser_for(__doc__)
     parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
     parser.add_argument("--box", type=float, default=7.0, help="cubic box edge, nm (a multiple of the 0.7 nm cell)")
     parser.add_argument("--sample-ps", type=float, default=600.0, help="sampled time per system, ps")
@@ -179,6 +181,8 @@ def main():
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "vacf_tails.png"))
     args = parser.parse_args()
+    curves = os.path.splitext(args.out)[0] + "_curves.npz"
+    start(args, args.out, args.figure, curves)
     sample_ps = 300.0 if args.quick else args.sample_ps
 
     def progress(message):
@@ -189,10 +193,11 @@ def main():
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     plot(results, args.figure)
     public = [{key: value for key, value in result.items() if not key.startswith("_")} for result in results]
-    np.savez(os.path.splitext(args.out)[0] + "_curves.npz",  # the curves, for a later re-analysis
-             **{f"{result['system']}_{key[1:]}": np.array(value) for result in results
-                for key, value in result.items() if key.startswith("_")})
-    with open(args.out, "w") as stream:
+    with replacing(curves):
+        np.savez(curves,  # the curves, for a later re-analysis
+                 **{f"{result['system']}_{key[1:]}": np.array(value) for result in results
+                    for key, value in result.items() if key.startswith("_")})
+    with replacing(args.out), open(args.out, "w") as stream:
         json.dump(public, stream, indent=2)
     for result in public:
         print(json.dumps(result, indent=1))
