@@ -36,7 +36,7 @@ def regenerated(path):
                for folder in REGENERATED)
 
 
-def start(args, *paths):
+def prepare_outputs(args, *paths):
     """Before any computing: silence the progress lines with ``--quiet`` and refuse to replace an
     existing file among ``paths`` (None skipped) outside the regenerated folders without ``--overwrite``."""
     set_quiet(getattr(args, "quiet", False))

@@ -24,7 +24,7 @@ from openmm_mpc.run.progress import StepProgress
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "benchmarks"))
 from pareto import FrameRecorder, structure_and_diffusion  # noqa: E402
 
-from _common import parser_for, replacing, start  # noqa: E402
+from _common import parser_for, replacing, prepare_outputs  # noqa: E402
 
 
 def run(atomistic_cells, steps, seed):
@@ -42,7 +42,7 @@ def run(atomistic_cells, steps, seed):
     simulation.step(steps)
     gr, diffusion = structure_and_diffusion(model, frames.frames, 0.5)
     profiles = profile.profiles()
-    weight = scene.geometry.switching_weight(profiles["x_nm"], scene.box.lengths[0])
+    weight = scene.geometry.switching_weight(scene.geometry.points_at(profiles["x_nm"]), scene.box.lengths)
     slab_temperature = float(np.mean(profiles["temperature_K"][weight == 1.0]))
     return gr, diffusion, slab_temperature
 
@@ -54,7 +54,7 @@ def main():
     parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
                                                       "atomistic_thermostat.json"))
     args = parser.parse_args()
-    start(args, args.out)
+    prepare_outputs(args, args.out)
     results = {}
     for atomistic_cells in (False, True):
         gr, diffusion, slab_temperature = run(atomistic_cells, args.steps, args.seed)

@@ -51,7 +51,7 @@ from openmm_mpc.analysis.structure import radial_distribution, slab_centers
 from openmm_mpc.buffer.iteration import read_table, run_iteration, write_table
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature, sample
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ACCEPTANCE, GOAL = 0.03, 0.02
@@ -213,7 +213,7 @@ def main():
     args = parser.parse_args()
     iterated_table = None if args.buffer_force_table or args.no_buffer_force or args.coupled_from else \
         os.path.splitext(args.out)[0] + "_buffer_force.csv"
-    start(args, args.out, args.figure, iterated_table)
+    prepare_outputs(args, args.out, args.figure, iterated_table)
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     started = time.perf_counter()
 

@@ -18,7 +18,7 @@ from openmm_mpc import PeriodicBox, SlabGeometry
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 from openmm_mpc.transport.campaigns.measure import measure_transport
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 
 def main():
@@ -28,7 +28,7 @@ def main():
     parser.add_argument("--max-lag", type=float, default=10.0, help="Green–Kubo integration limit, ps")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "lj_transport.json"))
     args = parser.parse_args()
-    start(args, args.out)
+    prepare_outputs(args, args.out)
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(5.6, 5.6, 5.6), geometry=SlabGeometry(5.6, 0.0))
     result = measure_transport(scene, "lj", frames=args.frames, frame_interval=args.frame_interval,
                                equilibration=5000, max_lag_ps=args.max_lag)

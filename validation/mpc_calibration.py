@@ -27,7 +27,7 @@ from openmm_mpc.transport import MatchingError, match_mpc_to_targets
 from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured, measure_pure_mpc
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 TARGET_ETA = SEED_VISCOSITY_PA_S * unit.pascal * unit.second
 

@@ -33,7 +33,7 @@ from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import periodic_box_tail
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -136,7 +136,7 @@ def main():
     stem = "mpc_sound" if args.system == "mpc" else f"mode_sum_{args.system}"
     args.out = args.out or os.path.join(HERE, "results", f"{stem}.json")
     args.figure = args.figure or os.path.join(HERE, "..", "docs", "figures", f"{stem}.png")
-    start(args, args.out, args.figure)
+    prepare_outputs(args, args.out, args.figure)
     harmonics = tuple(range(1, 11))
     currents, transverse_currents, dt, length, n_particles = current_samples(args.system, args.samples, harmonics)
     max_lag = int(round(60.0 / dt))

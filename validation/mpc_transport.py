@@ -28,7 +28,7 @@ from openmm_mpc.transport.campaigns.measure import sample
 from openmm_mpc.transport.estimators import (autocorrelation_complex, einstein_diffusion, green_kubo_diffusion,
                                              transverse_current, transverse_current_viscosity, velocity_autocorrelation)
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 SETS = {
     "matched": dict(density=0.8 / 0.34**3, interval=30, angle=126.5, collisions=20000),
@@ -119,7 +119,7 @@ def main():
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures", "mpc_transport.png"))
     args = parser.parse_args()
     out = os.path.join(args.out, "mpc_transport.json")
-    start(args, out, args.figure)
+    prepare_outputs(args, out, args.figure)
     os.makedirs(args.out, exist_ok=True)
     results = [measure(name, args.collisions or SETS[name]["collisions"]) for name in args.sets]
     plot(results, args.figure)

@@ -38,7 +38,7 @@ from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIT_WINDOW_PS = (30.0, 80.0)
@@ -87,7 +87,7 @@ def main():
     parser.add_argument("--out", default=os.path.join(HERE, "results", "mpc_vacf_large_box.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "mpc_vacf_large_box.png"))
     args = parser.parse_args()
-    start(args, args.out, args.figure)
+    prepare_outputs(args, args.out, args.figure)
 
     scene = pure_mpc_cube(openmm_mpc.Scene.default(), args.cells)
     dt = scene.run.time_step  # one collision per step

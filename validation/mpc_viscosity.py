@@ -31,7 +31,7 @@ from openmm_mpc.transport import srd_transport
 from openmm_mpc.transport.campaigns.calibration import measure_pure_mpc
 from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 TEMPERATURE = 150.0
 DENSITY = 0.8 / 0.34**3  # the default state point, nm^-3
@@ -122,7 +122,7 @@ def main():
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "mpc_viscosity.png"))
     args = parser.parse_args()
-    start(args, args.out, args.figure)
+    prepare_outputs(args, args.out, args.figure)
 
     def progress(message):
         print(message, flush=True)

@@ -32,7 +32,7 @@ from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.buffer.iteration import read_table, write_table
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 TOLERANCE = 0.02
 
@@ -78,7 +78,7 @@ def main():
     label += "_atomistic_thermostat" if args.atomistic_thermostat else ""
     out = args.out or os.path.join(here, "results", f"profiles_{label}.json")
     figure = args.figure or os.path.join(here, "..", "docs", "figures", f"profiles_{label}.png")
-    start(args, out, figure)
+    prepare_outputs(args, out, figure)
     scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"),
                       args.atomistic_thermostat)
     model = openmm_mpc.build_model(scene)
@@ -107,7 +107,7 @@ def main():
     n0, t0 = scene.state.number_density, scene.state.temperature
     density, density_error = densities.mean(0), densities.std(0, ddof=1) / np.sqrt(args.blocks)
     temperature, temperature_error = temperatures.mean(0), temperatures.std(0, ddof=1) / np.sqrt(args.blocks)
-    weight = scene.geometry.switching_weight(x, scene.box.lengths[0])
+    weight = scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths)
     result = {
         "box_factor": args.box_factor, "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
         "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
@@ -146,7 +146,7 @@ def plot(result, scene, path):
         axis.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.9", zorder=0)
         axis.set_ylabel(label)
         twin = axis.twinx()
-        twin.plot(x, scene.geometry.switching_weight(x, scene.box.lengths[0]), color="0.6", lw=0.8)
+        twin.plot(x, scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths), color="0.6", lw=0.8)
         twin.set_ylabel("w", color="0.6")
     axes[0].set_title(f"box ×{result['box_factor']} along x, table: {result['table']}, {result['sampled_ps']:.0f} ps; "
                       f"max |Δρ/ρ0| = {result['max_abs_density_deviation']:.3f}, "

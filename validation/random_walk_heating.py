@@ -27,7 +27,7 @@ from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity, SlabGe
 from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.run.progress import StepProgress
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 CASES = {"constant w = 0.5": ConstantIdentity(0.5),
          "random walk, step 0.1 every 10 steps": RandomWalkIdentity(0.1, update_interval=10),
@@ -65,7 +65,7 @@ def main():
     parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
                                                       "random_walk_heating.json"))
     args = parser.parse_args()
-    start(args, args.out)
+    prepare_outputs(args, args.out)
     results = {}
     for name, identity in CASES.items():
         results[name] = heating(name, identity, args.intervals, args.seed)

@@ -25,7 +25,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from _common import parser_for, replacing, start  # noqa: E402
+from _common import parser_for, replacing, prepare_outputs  # noqa: E402
 from mpc_sound import longitudinal_sum  # noqa: E402
 
 from openmm_mpc import Scene  # noqa: E402

@@ -47,7 +47,7 @@ from openmm_mpc._units import BOLTZMANN, kinetic_temperature
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 from openmm_mpc.run.progress import StepProgress
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 # Largest |Δρ|/(√2 s) over the ~66 σ/2 bins between the first and last window: for independent
 # Gaussian bins the chance that any exceeds 4 is 66 · 6e-5 ≈ 0.4% (s estimated from 20 windows
@@ -99,7 +99,7 @@ def long_run(steps, window, progress):
         profiles = profile.profiles()
         counts = profile_counts(profile)
         centres = 0.5 * (profile.edges[1:] + profile.edges[:-1])
-        weight = scene.geometry.switching_weight(centres, scene.box.lengths[0])
+        weight = scene.geometry.switching_weight(scene.geometry.points_at(centres), scene.box.lengths)
         box_t = float(np.sum(profiles["temperature_K"] * counts) / np.sum(counts))
         row = {"end_step": simulation.currentStep, "box_T_K": box_t,
                "lj_slab_density_nm3": float(np.mean(profiles["number_density_nm3"][weight == 1.0])),
@@ -221,7 +221,7 @@ def main():
     parser.add_argument("--flow-speeds", type=float, nargs="+", default=[0.1, 0.2, 0.3, 0.5], help="nm/ps")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "stress.json"))
     args = parser.parse_args()
-    start(args, args.out)
+    prepare_outputs(args, args.out)
 
     def progress(message):
         print(message, file=sys.stderr, flush=True)

@@ -19,7 +19,7 @@ from openmm_mpc import SlabGeometry, SRDCollision
 from openmm_mpc.run.guard import InstabilityError, StabilityGuard
 from openmm_mpc.run.progress import StepProgress
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 
 def run_until(scene, simulated_time, threads):
@@ -66,7 +66,7 @@ def main():
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "timestep_scan.json"))
     args = parser.parse_args()
-    start(args, args.out)
+    prepare_outputs(args, args.out)
     results = []
     for dt in args.time_steps:
         base = openmm_mpc.Scene.default()

@@ -13,7 +13,7 @@ import os
 
 import numpy as np
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")

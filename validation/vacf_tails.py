@@ -41,7 +41,7 @@ from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityA
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
 from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
 
-from _common import parser_for, replacing, start
+from _common import parser_for, replacing, prepare_outputs
 
 SYSTEMS = {
     "mpc": ConstantIdentity(0.0),
@@ -182,7 +182,7 @@ def main():
                                                          "vacf_tails.png"))
     args = parser.parse_args()
     curves = os.path.splitext(args.out)[0] + "_curves.npz"
-    start(args, args.out, args.figure, curves)
+    prepare_outputs(args, args.out, args.figure, curves)
     sample_ps = 300.0 if args.quick else args.sample_ps
 
     def progress(message):
