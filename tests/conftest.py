@@ -40,3 +40,18 @@ def pytest_make_collect_report(collector):
         report.outcome = "failed"
         report.longrepr = (f"OPENMM_MPC_REQUIRE_NATIVE is set but {collector.path.name} skipped: "
                            f"{report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr}")
+
+
+@pytest.fixture
+def recorded(monkeypatch):
+    """The CLI's run_scene replaced by a recorder of its arguments: [(scene, out, options), ...]."""
+    from openmm_mpc import cli
+
+    calls = []
+    monkeypatch.setattr(cli, "run_scene", lambda scene, out, **options: calls.append((scene, out, options)))
+    return calls
+
+
+def error_lines(capsys):
+    """The non-blank lines written to standard error so far."""
+    return [line for line in capsys.readouterr().err.splitlines() if line.strip()]

@@ -9,19 +9,7 @@ import pytest
 from openmm_mpc import Scene, cli
 from openmm_mpc.run.guard import InstabilityError
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
-from conftest import make_scene
-
-
-@pytest.fixture
-def recorded(monkeypatch):
-    """Replace run_scene by a recorder of its arguments."""
-    calls = []
-    monkeypatch.setattr(cli, "run_scene", lambda scene, out, **options: calls.append((scene, out, options)))
-    return calls
-
-
-def error_lines(capsys):
-    return [line for line in capsys.readouterr().err.splitlines() if line.strip()]
+from conftest import error_lines, make_scene
 
 
 def test_run_defaults_to_the_default_scene_with_its_shipped_table(recorded):

@@ -15,18 +15,7 @@ from openmm_mpc.run import preflight
 from openmm_mpc.run.record import RunDirectoryError
 from openmm_mpc.run.signals import RunInterrupted
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
-from conftest import make_scene
-
-
-def error_lines(capsys):
-    return [line for line in capsys.readouterr().err.splitlines() if line.strip()]
-
-
-@pytest.fixture
-def recorded(monkeypatch):
-    calls = []
-    monkeypatch.setattr(cli, "run_scene", lambda scene, out, **options: calls.append((scene, out, options)))
-    return calls
+from conftest import error_lines, make_scene
 
 
 def test_a_copy_of_the_shipped_table_under_another_name_is_refused_for_another_slab(tmp_path):
