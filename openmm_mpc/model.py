@@ -9,6 +9,7 @@ from openmm_mpc.backends import select_backend
 from openmm_mpc.backends.reference.driver import CouplingDriver
 from openmm_mpc.backends.reference.forces import plain_lj_force
 from openmm_mpc.buffer.iteration import read_table
+from openmm_mpc.run import region
 
 
 class CoupledModel:
@@ -50,7 +51,7 @@ class CoupledModel:
 
     def __init__(self, scene, backend=None):
         self.scene = scene
-        chosen = select_backend(scene.execution.backend if backend is None else backend)
+        chosen = self._backend = select_backend(scene.execution.backend if backend is None else backend)
         self.backend = chosen.name
         positions, velocities = builder.initial_state(scene)
         self.positions = positions * unit.nanometer
@@ -105,6 +106,11 @@ class CoupledModel:
         if self.scene.identity.per_particle:
             return self.weights()
         return self.scene.geometry.switching_weight(positions, self.scene.box.lengths)
+
+    def set_region(self, simulation, geometry):
+        """Use ``geometry`` (same kind, new size or centre) in the running ``simulation`` from the next step
+        on; returns the new scene. See :func:`openmm_mpc.run.region.set_region` (the buffer-force table)."""
+        return region.set_region(self, simulation, geometry)
 
     def integrator(self):
         """A new VerletIntegrator (leapfrog) at the scene's time step.

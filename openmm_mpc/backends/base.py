@@ -37,5 +37,9 @@ class Backend(Protocol):
         """``(force, sink)``: the collision as a force in the Context, or ``(None, None)`` when the
         driver collides."""
 
+    def set_region(self, force, geometry, context):
+        """Give ``force`` (one this backend made) the placed ``geometry`` in ``context``, where the
+        force evaluates w from it (:func:`openmm_mpc.run.region.set_region`)."""
+
     def buffer_force(self, scene):
         """The buffer force as a :class:`~openmm_mpc.buffer.table.BufferForceTable`."""

@@ -73,7 +73,24 @@ class BufferForceTable:
             self.table = np.interp(self.grid, x, values)
         self._apply(self.table, context)
 
+    def set_geometry(self, geometry, context=None):
+        """Act in the buffer of ``geometry`` (placed, of the same kind), with the same table.
+
+        The table is not changed: whether it still fits the new buffer is the caller's decision
+        (:func:`openmm_mpc.run.region.set_region` drops one that does not).
+        """
+        self.geometry = geometry
+        self._apply_geometry(geometry, context)
+
+    def clear(self, context=None):
+        """Set F ≡ 0 (and push it into ``context``)."""
+        self.table = np.zeros(self.n_bins + 1)
+        self._apply(self.table, context)
+
     def _apply(self, table, context):
+        raise NotImplementedError
+
+    def _apply_geometry(self, geometry, context):
         raise NotImplementedError
 
     def force_on(self, x):

@@ -94,6 +94,20 @@ void testUpdateParametersInContext() {
     ASSERT_EQUAL_TOL(-3.0, state.getPotentialEnergy(), 1e-15); // -integral_0^1.5 of 2
 }
 
+void testUpdateParametersInContextMovesTheLayers() {
+    // A region resized during a run: the layers follow the new geometry in the Context.
+    std::unique_ptr<System> system(periodicSystem(1, 40.0, Vec3(BOX_X, 3.0, 3.0)));
+    BufferForce* force = new BufferForce({2.0, 2.0, 2.0}, CENTER, ATOMISTIC, BUFFER);
+    system->addForce(force);
+    VerletIntegrator integrator(0.001);
+    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
+    context.setPositions({Vec3(0.75, 1, 1)}); // outside the layers (1, 2) and (4, 5)
+    ASSERT_EQUAL(0.0, context.getState(State::Forces).getForces()[0][0]);
+    force->setSlabGeometry(CENTER, 4.0, BUFFER); // layers (0, 1) and (5, 6)
+    force->updateParametersInContext(context);
+    ASSERT_EQUAL_TOL(2.0, context.getState(State::Forces).getForces()[0][0], 1e-15);
+}
+
 } // namespace
 
 int main() {
@@ -101,5 +115,6 @@ int main() {
         testForceIsTheInterpolantInsideTheLayersOnly();
         testEnergyIsMinusTheIntegralOfTheForce();
         testUpdateParametersInContext();
+        testUpdateParametersInContextMovesTheLayers();
     });
 }

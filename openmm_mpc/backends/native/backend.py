@@ -1,6 +1,6 @@
 """The native backend: the plugin's forces for the model, with the buffer table and weight sinks."""
 
-from openmm_mpc.backends.native import (buffer_force, collision_force, set_buffer_table, set_particle_weights,
+from openmm_mpc.backends.native import (_set_region, as_native, buffer_force, collision_force, set_buffer_table, set_particle_weights,
                                         weighted_lj_force)
 from openmm_mpc.buffer.table import BufferForceTable
 
@@ -14,6 +14,11 @@ class NativeBufferForce(BufferForceTable):
 
     def _apply(self, table, context):
         set_buffer_table(self.force, table, context)
+
+    def _apply_geometry(self, geometry, context):
+        _set_region(self.force, geometry)
+        if context is not None:
+            self.force.updateParametersInContext(context)
 
 
 class NativeWeightSink:
@@ -50,6 +55,15 @@ class NativeBackend:
     def collision_force(self, scene, weights):
         force = collision_force(scene.collision, scene.run.seed, **self._weight_source(scene, weights))
         return force, self._sink(scene, force)
+
+    @staticmethod
+    def set_region(force, geometry, context):
+        """Give a force that evaluates w from the geometry the placed ``geometry``, in ``context`` too
+        (per-particle w are the driver's to refresh)."""
+        force = as_native(force)
+        if force.usesGeometry():
+            _set_region(force, geometry)
+            force.updateParametersInContext(context)
 
     def buffer_force(self, scene):
         return NativeBufferForce(scene.geometry, scene.box.lengths)

@@ -30,5 +30,9 @@ class ReferenceBackend:
     def collision_force(self, scene, weights):
         return None, None
 
+    @staticmethod
+    def set_region(force, geometry, context):
+        """Nothing to do: the LJ force holds w per particle, which the driver refreshes from the geometry."""
+
     def buffer_force(self, scene):
         return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles)

@@ -50,6 +50,22 @@ class CouplingDriver:
                           (scene.collision.collision_interval if collide_here else None, self.weight_interval)
                           if interval]
 
+    def use_scene(self, scene, context):
+        """Use ``scene`` (a new geometry, :func:`openmm_mpc.run.region.set_region`) from now on.
+
+        Where w follows from position and a force holds it per particle, w is refreshed from the new
+        geometry at the current positions at once, so that the next step already uses it.
+        """
+        self.scene = scene
+        if self.weight_sinks and not scene.identity.per_particle:
+            positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+            new_weights = scene.geometry.switching_weight(positions, scene.box.lengths)
+            changed = np.nonzero(new_weights != self.weights)[0]
+            self.weights = new_weights
+            if changed.size:
+                for sink in self.weight_sinks:
+                    sink.update(new_weights, changed, context)
+
     @property
     def needed(self):
         """False when nothing is ever due (then the driver need not be attached)."""

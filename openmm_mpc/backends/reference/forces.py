@@ -131,6 +131,15 @@ class BufferForce(BufferForceTable):
         self.force.setUsesPeriodicBoundaryConditions(True)
         self.force.setName("BufferForce")
 
+    def _apply_geometry(self, geometry, context):
+        # The region enters only through global parameters: set their defaults and the Context's values.
+        _, parameters = COORDINATE_EXPRESSIONS[geometry.tag[1]](self)
+        names = [self.force.getGlobalParameterName(i) for i in range(self.force.getNumGlobalParameters())]
+        for name, value in parameters:
+            self.force.setGlobalParameterDefaultValue(names.index(name), value)
+            if context is not None:
+                context.setParameter(name, value)
+
     def _apply(self, table, context):
         slope = np.append(np.diff(table) / self.bin_width, 0.0)
         # φ_k = −∫₀^{x_k} F dx of the piecewise-linear F (trapezoids are exact for it).

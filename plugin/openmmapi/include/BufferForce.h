@@ -22,7 +22,7 @@ public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const { return table; }
-    /** Copy the table into a Context. */
+    /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
     bool usesPeriodicBoundaryConditions() const { return true; }
 protected:

@@ -14,6 +14,11 @@ void BufferForceImpl::initialize(ContextImpl& context) {
     copyTable();
 }
 
+void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
+    geometry = geometryOf(owner);
+    copyTable();
+}
+
 double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
     double box[3];
     orthorhombicBox(context, box, "BufferForce");

@@ -16,7 +16,8 @@ public:
     void initialize(OpenMM::ContextImpl& context);
     double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                         std::vector<OpenMM::Vec3>& forces);
-    void updateParametersInContext(OpenMM::ContextImpl& context) { copyTable(); }
+    /** The table and the geometry (a region resized or moved during a run). */
+    void updateParametersInContext(OpenMM::ContextImpl& context);
 private:
     void copyTable();
     /** U and F_r of the interpolant at coordinate q on nodes h apart. */

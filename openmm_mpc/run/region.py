@@ -1,0 +1,187 @@
+"""A region that changes size (or moves) during a run: :func:`set_region` and :class:`RegionSchedule`.
+
+``model.set_region(simulation, geometry)`` gives every force of a running model and its coupling
+driver a new geometry of the same kind, from the next step on:
+
+- native backend: the new geometry is set on the WeightedLJForce and the MPCCollisionForce (where
+  they evaluate w from positions) and on the BufferForce, and pushed into the Context with
+  ``updateParametersInContext``;
+- reference backend: the buffer force's global parameters are set in the Context, and the driver
+  refreshes the per-particle w of the LJ force from the new geometry at once (and at every
+  refresh after), and collides with it.
+
+Particles that become atomistic where the region grows are brought in through the LJ force's
+capped core (:attr:`~openmm_mpc.scene.parts.LennardJones.cap_distance`), so overlapping pairs are
+pushed apart with a bounded force. The momentum handling is unchanged (the CMMotionRemover).
+
+The buffer-force table F(q) was made for one buffer: it is kept where the new buffer covers the
+same range of the table's coordinate (a sphere of the same radius and shell moved elsewhere: F(r)
+is measured from the centre; a slab only when unchanged, its F_x(x) being in absolute x). Otherwise
+a non-zero table would push where the old buffer was, so it is dropped to zero with a
+:class:`RegionTableWarning`, and the scene's ``buffer_force_table`` file with it; iterate a new one
+for the new region (``openmm-mpc equilibrate``) if the buffer force is needed there.
+"""
+
+import dataclasses
+import warnings
+
+import numpy as np
+from openmm import unit
+
+from openmm_mpc._units import to_md
+
+
+class RegionTableWarning(UserWarning):
+    """set_region dropped a buffer-force table that was made for the old region."""
+
+
+def _table_fits(old, new):
+    """Whether a table along the coordinate of ``old`` still describes the buffer of ``new``."""
+    if old.periodic_coordinate:  # F_x(x) in absolute x: only the very same slab
+        return old == new
+    return old.inner_distance == new.inner_distance and old.buffer_width == new.buffer_width
+
+
+def resized_scene(scene, geometry):
+    """The scene with ``geometry`` (validated against its box like the scene's own), for a running model.
+
+    Raises
+    ------
+    TypeError
+        If ``geometry`` is not of the kind of the scene's geometry.
+    ValueError
+        If it does not fit the box (naming the parameter), or if the scene would need another set of
+        forces (e.g. a slab that fills the box leaves no MPC, a region of zero size no LJ).
+    """
+    old = scene.geometry
+    if type(geometry) is not type(old):
+        raise TypeError(f"geometry: a running model keeps its kind of geometry ({type(old).__name__}); "
+                        f"got {type(geometry).__name__}")
+    table = scene.buffer_force_table
+    if table is not None and not _table_fits(old, geometry.placed(scene.box.lengths)):
+        table = None
+    new = scene.replace(geometry=geometry, buffer_force_table=table)
+    for name in ("has_lj", "has_mpc", "has_buffer", "weights_fixed"):
+        if getattr(new, name) != getattr(scene, name):
+            raise ValueError(f"geometry: {name} would change from {getattr(scene, name)} to {getattr(new, name)}; "
+                             "a running model keeps its forces (build a new model for this region)")
+    return new
+
+
+def set_region(model, simulation, geometry):
+    """Make a running ``model`` (its Simulation ``simulation``) use ``geometry`` from the next step on.
+
+    Parameters
+    ----------
+    model : CoupledModel
+    simulation : openmm.app.Simulation
+        Built from ``model.system``.
+    geometry : SlabGeometry or SphereGeometry
+        Of the model's kind; its centre None means the middle of the box.
+
+    Returns
+    -------
+    Scene
+        The model's new scene (also ``model.scene``).
+
+    Warns
+    -----
+    RegionTableWarning
+        When a non-zero buffer-force table made for the old region is dropped.
+    """
+    scene = resized_scene(model.scene, geometry)
+    geometry = scene.geometry
+    context = simulation.context
+    for force in (model.lj_force, model.collision_force):
+        if force is not None and not scene.fully_atomistic:  # w ≡ 1: a plain NonbondedForce
+            model._backend.set_region(force, geometry, context)
+    table = model.buffer_force
+    if table is not None:
+        fits = _table_fits(table.geometry, geometry)
+        table.set_geometry(geometry, context)
+        if not fits and np.any(table.table != 0.0):
+            warnings.warn("buffer_force_table: the buffer-force table was made for the old region and does not fit "
+                          "the new one; it is dropped to zero (iterate one for the new region with `openmm-mpc "
+                          "equilibrate`)", RegionTableWarning, stacklevel=3)
+            table.clear(context)
+    model.scene = scene
+    if model.driver is not None:
+        model.driver.use_scene(scene, context)
+    return scene
+
+
+def interpolate_geometry(start, target, fraction):
+    """The geometry a ``fraction`` (0 to 1) of the way from ``start`` to ``target``, both placed.
+
+    Every length (a float, or a tuple of floats such as a sphere's centre) goes linearly; the
+    other fields (the switching function) must be equal.
+
+    >>> from openmm_mpc import SphereGeometry
+    >>> interpolate_geometry(SphereGeometry(0.7, 0.7, (1, 1, 1)), SphereGeometry(1.4, 0.7, (1, 1, 2)), 0.5).center
+    (1.0, 1.0, 1.5)
+    """
+    changes = {}
+    for field in dataclasses.fields(start):
+        a, b = getattr(start, field.name), getattr(target, field.name)
+        if isinstance(a, float):
+            changes[field.name] = a + fraction * (b - a)
+        elif isinstance(a, tuple):
+            changes[field.name] = tuple(x + fraction * (y - x) for x, y in zip(a, b))
+        elif a != b:
+            raise ValueError(f"{field.name}: a schedule changes lengths only; {a!r} and {b!r} differ")
+    return start.replace(**changes)
+
+
+class RegionSchedule:
+    """Reporter that takes the region of a running model linearly to ``target`` over ``duration``.
+
+    Every ``interval`` steps after :meth:`attach` it calls :func:`set_region` with the geometry
+    :func:`interpolate_geometry` gives at the elapsed fraction of ``duration``; from then on the
+    region stays at ``target``.
+
+    Parameters
+    ----------
+    model : CoupledModel
+    target : SlabGeometry or SphereGeometry
+        Of the model's kind; validated against the box at once.
+    duration : float or Quantity
+        ps.
+    interval : int
+        MD steps between updates (default 10: with 0.01 ps steps, R grows in steps of
+        ΔR · 0.1 ps / duration, 0.0014 nm for 0.7 nm over 50 ps, far below σ).
+
+    Example
+    -------
+    >>> schedule = RegionSchedule(model, SphereGeometry(1.4, 0.7), 50.0).attach(simulation)  # doctest: +SKIP
+    """
+
+    def __init__(self, model, target, duration, interval=10):
+        self.model = model
+        self.start = model.scene.geometry
+        self.target = resized_scene(model.scene, target).geometry
+        self.duration = float(to_md(duration, unit.picosecond, "duration"))
+        if not self.duration > 0.0:
+            raise ValueError(f"duration: must be > 0 ps, got {self.duration}")
+        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
+            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
+        self.interval = int(interval)
+        self.start_step = None
+        self.fraction = 0.0
+
+    def attach(self, simulation):
+        """Start the schedule at the simulation's current step (appended to its reporters)."""
+        self.start_step = simulation.currentStep
+        simulation.reporters.append(self)
+        return simulation
+
+    def describeNextReport(self, simulation):
+        steps = self.interval - (simulation.currentStep - self.start_step) % self.interval
+        return {"steps": steps, "periodic": False, "include": []}
+
+    def report(self, simulation, state):
+        if self.fraction >= 1.0:
+            return
+        elapsed = (simulation.currentStep - self.start_step) * self.model.scene.run.time_step
+        self.fraction = min(1.0, elapsed / self.duration)
+        set_region(self.model, simulation,
+                   self.target if self.fraction >= 1.0 else interpolate_geometry(self.start, self.target, self.fraction))
