@@ -85,10 +85,10 @@ def growth_report_temperatures(duration, seed, report=5.0):
 
 
 def test_a_sphere_grown_to_twice_its_radius_over_50_ps_keeps_t_within_2_percent_at_every_report():
-    # Measured (seeds 1-3, this scene): the mean T over a 5 ps report fluctuates by 0.4% (0.6 K) with
-    # or without the growth (a static 250 ps run: 0.38%), and the growth runs stay within 0.8% of
-    # 150 K; 2% is 5 standard deviations of a report, so 10 reports fail by chance with p ~ 1e-5,
-    # while a growth 100 times faster (over 0.5 ps) heats a report by 8% (its first 1 ps by 28%).
+    # Measured (validation/region_growth.py, docs/validation.md §8, seeds 1-3): the mean T over a
+    # 5 ps report fluctuates by 0.3-0.5% with or without the growth, and the growth runs stay within
+    # 0.93% of 150 K (seed 1: 0.80%); 2% is at least 4 standard deviations of a report (10 reports
+    # fail by chance with p < 1e-3), while a growth 100 times faster (0.5 ps) heats a report by 8%.
     temperatures, model = growth_report_temperatures(50.0, seed=1)
     assert temperatures.size == 10
     assert np.all(np.abs(temperatures / 150.0 - 1.0) < 0.02), temperatures
