@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from openmm import unit
 
-from openmm_mpc import PeriodicBox, Scene, SphereGeometry, build_model
+from openmm_mpc import PeriodicBox, Scene, SlabGeometry, SphereGeometry, build_model
 from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.run.region import RegionSchedule, RegionTableWarning
 
@@ -94,3 +94,33 @@ def test_a_sphere_grown_to_twice_its_radius_over_50_ps_keeps_t_within_2_percent_
     assert np.all(np.abs(temperatures / 150.0 - 1.0) < 0.02), temperatures
     assert model.scene.geometry.atomistic_radius == 1.4  # the schedule reached its target ...
     assert region_of(model.lj_force)[1] == 1.4  # ... in the forces too
+
+
+def test_a_slab_widened_during_a_run_is_in_every_force_and_acts_as_a_new_model():
+    scene = Scene.default().replace(backend="native", platform="CPU", seed=2)
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    simulation.step(20)
+    wider = SlabGeometry(3.5, 1.4, center=6.0)
+    model.set_region(simulation, wider)
+    for force in (model.lj_force, model.collision_force, model.buffer_force.force):
+        force = native.as_native(force)
+        assert (force.getSlabCenter(), force.getAtomisticWidth(), force.getBufferWidth()) == (6.0, 3.5, 1.4)
+    fresh = build_model(scene.replace(geometry=wider))
+    fresh_simulation = fresh.create_simulation()
+    fresh_simulation.context.setPositions(simulation.context.getState(getPositions=True).getPositions())
+    running = forces(simulation)  # same kernels and inputs: equal but for the summation order
+    np.testing.assert_allclose(running, forces(fresh_simulation), rtol=0, atol=1e-9 * np.abs(running).max())
+
+
+def test_the_shipped_slab_table_is_dropped_for_a_wider_slab_and_kept_for_the_same_one():
+    scene = Scene.default_with_buffer_force().replace(backend="native", platform="CPU")
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    model.set_region(simulation, scene.geometry)  # the same slab: F_x(x) still fits
+    assert model.scene.buffer_force_table == scene.buffer_force_table
+    assert np.any(model.buffer_force.table != 0.0)
+    with pytest.warns(RegionTableWarning, match="dropped to zero"):
+        model.set_region(simulation, SlabGeometry(2.8, 1.4))
+    assert model.scene.buffer_force_table is None
+    assert np.all(model.buffer_force.table == 0.0)
