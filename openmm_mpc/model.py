@@ -79,7 +79,8 @@ class CoupledModel:
         if scene.has_buffer:
             self.buffer_force = chosen.buffer_force(scene)
             if scene.buffer_force_table is not None:
-                self.buffer_force.set_table(*read_table(scene.buffer_force_table))
+                self.buffer_force.set_table(*read_table(scene.buffer_force_table,
+                                                           scene.geometry.coordinate_name))
             self.system.addForce(self.buffer_force.force)
             # The buffer force is an external field: it does not conserve momentum, and the momentum it
             # gives is conserved by everything else, so a net flow builds up (and heats the fluid).

@@ -5,6 +5,12 @@ with ρ the number density profile along x, smoothed and made mirror-symmetric a
 centre before it is differentiated, the force kept only inside the buffers, and
 c = relaxation / (n0² κ_T). A density excess ∇ρ pushes particles down the gradient with the
 force that balances the pressure gradient ∇p = ∇ρ / (n κ_T) of a fluid of compressibility κ_T.
+
+For a sphere the same rule acts on the radial force, F_r^(k+1)(r) = F_r^k(r) − c ∂_r ρ^k(r), with
+ρ(r) binned in the reporter's shells of equal volume (so each bin's density is its count over one
+and the same volume), smoothed with a Gaussian in r and differentiated in r on the non-uniform
+shell centres (:func:`smooth_nonuniform`, ``numpy.gradient``). The balance n F = ∇p is local, so
+the prefactor c is the slab's.
 """
 
 import dataclasses
@@ -14,29 +20,94 @@ from openmm import unit
 from scipy.ndimage import gaussian_filter1d
 
 from openmm_mpc._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
-from openmm_mpc.physics.geometry import SlabGeometry, points_along_x
+from openmm_mpc.physics.geometry import SlabGeometry, SphereGeometry
 
+#: Header of a table along a slab's x.
 TABLE_HEADER = "x_nm,force_kJ_per_mol_nm"
+#: Header of each table by its coordinate: x along a slab, the radial r of a sphere.
+TABLE_HEADERS = {"x": TABLE_HEADER, "r": "r_nm,force_kJ_per_mol_nm"}
 
 
-def write_table(path, x, force_x):
-    """Write a force table as CSV with its units in the header (atomically)."""
+def write_table(path, x, force_x, coordinate="x"):
+    """Write a force table as CSV with its coordinate and units in the header (atomically).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    x : Quantity or array-like
+        The coordinate of each row, nm.
+    force_x : Quantity or array-like
+        F at each row, kJ/(mol nm): F_x along a slab's x, the outward F_r of a sphere.
+    coordinate : {"x", "r"}
+        Which coordinate ``x`` is (the header's first column); default "x".
+    """
     from openmm_mpc.run.output import write_atomically
 
+    if coordinate not in TABLE_HEADERS:
+        raise ValueError(f"coordinate: must be one of {sorted(TABLE_HEADERS)}, got {coordinate!r}")
     x = to_md_array(x, unit.nanometer, "x")
     force_x = to_md_array(force_x, unit.kilojoule_per_mole / unit.nanometer, "force_x")
-    lines = [TABLE_HEADER] + [f"{a:.10g},{b:.10g}" for a, b in zip(x, force_x)]
+    lines = [TABLE_HEADERS[coordinate]] + [f"{a:.10g},{b:.10g}" for a, b in zip(x, force_x)]
     write_atomically(path, "\n".join(lines) + "\n")
 
 
-def read_table(path):
-    """Read a table written by :func:`write_table`: (x, F) as Quantities (nm, kJ/(mol nm))."""
+def table_coordinate(path):
+    """The coordinate ("x" or "r") a table file's header names, or None if it names neither."""
     with open(path) as stream:
         header = stream.readline().strip()
-    if header != TABLE_HEADER:
-        raise ValueError(f"buffer_force_table: {path} does not start with the header {TABLE_HEADER!r}")
+    return next((name for name, known in TABLE_HEADERS.items() if header == known), None)
+
+
+def read_table(path, coordinate=None):
+    """Read a table written by :func:`write_table`: (q, F) as Quantities (nm, kJ/(mol nm)).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+    coordinate : {"x", "r"} or None
+        The coordinate the header must name; None (default): either.
+    """
+    found = table_coordinate(path)
+    expected = [TABLE_HEADERS[coordinate]] if coordinate is not None else list(TABLE_HEADERS.values())
+    if found is None or TABLE_HEADERS[found] not in expected:
+        wanted = " or ".join(repr(header) for header in expected)
+        raise ValueError(f"buffer_force_table: {path} does not start with the header {wanted}")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return data[:, 0] * unit.nanometer, data[:, 1] * unit.kilojoule_per_mole / unit.nanometer
+
+
+def smooth_nonuniform(profile, centers, sigma, truncate=4.0):
+    """Gaussian smoothing of a profile sampled on sorted, non-uniform ``centers`` (nm).
+
+    Each value becomes the value at q_i of the straight line fitted to the samples by weighted
+    least squares, with weights K(q_j − q_i) Δq_j: K a Gaussian of standard deviation ``sigma``
+    cut at ``truncate`` σ (as ``gaussian_filter1d``) and Δq_j the width each sample stands for
+    (half-way to its neighbours), so that it is a convolution in q and not an average over
+    samples, which would lean towards where they are dense. On a uniform grid away from the ends
+    this is the plain Gaussian filter (the kernel's first moment vanishes); unlike a renormalised
+    filter it keeps a linear profile linear at the ends of the range and across changes of
+    spacing, so its slope is not biased there. Where only one sample is under the kernel the
+    sample is kept.
+    """
+    centers = np.asarray(centers, dtype=float)
+    profile = np.asarray(profile, dtype=float)
+    if centers.size < 2:
+        return profile.copy()
+    mid = 0.5 * (centers[1:] + centers[:-1])
+    edges = np.concatenate([[2.0 * centers[0] - mid[0]], mid, [2.0 * centers[-1] - mid[-1]]])
+    offset = centers[None, :] - centers[:, None]
+    weight = np.where(np.abs(offset) <= truncate * sigma, np.exp(-0.5 * (offset / sigma) ** 2), 0.0)
+    weight *= np.diff(edges)[None, :]
+    s0, s1, s2 = weight.sum(1), (weight * offset).sum(1), (weight * offset**2).sum(1)
+    t0, t1 = weight @ profile, (weight * offset) @ profile
+    determinant = s0 * s2 - s1 * s1
+    # det ≥ 0 (Cauchy–Schwarz), 0 only with a single sample under the kernel: then the sample itself.
+    fitted = determinant > 1e-12 * s0 * s2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        line = (s2 * t0 - s1 * t1) / determinant
+    return np.where(fitted, line, t0 / s0)
 
 
 def mirror_symmetric(profile, bin_centers, center, box_x):
@@ -60,6 +131,10 @@ class IterationResult:
 
 class ThermodynamicForceIteration:
     """Iterates the buffer force of a running coupled simulation until the density is flat.
+
+    Along a slab's x (profile mirror-symmetrised about the centre, periodic smoothing) or along a
+    sphere's r (the reporter's equal-volume shells, smoothed and differentiated in r on their
+    non-uniform centres); the update, taper, relaxation, backtracking and convergence rules are the same.
 
     Parameters
     ----------
@@ -89,9 +164,9 @@ class ThermodynamicForceIteration:
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
-        if not isinstance(scene.geometry, SlabGeometry):
-            raise ValueError(f"model: the iteration works along a slab's x; a {type(scene.geometry).__name__} "
-                             f"is not supported yet")
+        if not isinstance(scene.geometry, (SlabGeometry, SphereGeometry)):
+            raise ValueError(f"model: the iteration works along a slab's x or a sphere's r; a "
+                             f"{type(scene.geometry).__name__} is not supported")
         self.model = model
         self.n0 = scene.state.number_density
         kT = BOLTZMANN * scene.state.temperature
@@ -113,7 +188,12 @@ class ThermodynamicForceIteration:
         if self.edge_taper < 0:
             raise ValueError(f"edge_taper: must be >= 0 nm, got {self.edge_taper}")
         geometry = scene.geometry
-        depth = geometry.distance_from_center(self.grid, scene.box.lengths[0]) - 0.5 * geometry.atomistic_width
+        #: The table's coordinate, "x" (slab) or "r" (sphere): the profile key and the CSV header.
+        self.coordinate = geometry.coordinate_name
+        if isinstance(geometry, SphereGeometry):
+            depth = self.grid - geometry.atomistic_radius
+        else:
+            depth = geometry.distance_from_center(self.grid, scene.box.lengths[0]) - 0.5 * geometry.atomistic_width
         to_edge = np.minimum(depth, geometry.buffer_width - depth)
         self.taper = np.clip(to_edge / self.edge_taper, 0.0, 1.0) if self.edge_taper > 0 else (to_edge > 0).astype(float)
         self.force = model.buffer_force.table.copy()
@@ -122,14 +202,19 @@ class ThermodynamicForceIteration:
     def update(self, reporter, context):
         """Apply one iteration from the profile accumulated in ``reporter`` (a ProfileReporter)."""
         scene = self.model.scene
+        geometry = scene.geometry
         box_x = scene.box.lengths[0]
         profile = reporter.profiles()
-        x = profile["x_nm"]
-        bin_width = x[1] - x[0]
-        density = mirror_symmetric(profile["number_density_nm3"], x, scene.geometry.center, box_x)
-        smooth = gaussian_filter1d(density, self.smoothing / bin_width, mode="wrap")
+        x = profile[f"{self.coordinate}_nm"]
+        periodic = geometry.periodic_coordinate
+        if periodic:
+            bin_width = x[1] - x[0]
+            density = mirror_symmetric(profile["number_density_nm3"], x, geometry.center, box_x)
+            smooth = gaussian_filter1d(density, self.smoothing / bin_width, mode="wrap")
+        else:
+            smooth = smooth_nonuniform(profile["number_density_nm3"], x, self.smoothing)
         deviation = np.abs(smooth / self.n0 - 1)
-        buffer_bins = scene.geometry.in_buffer(points_along_x(x), scene.box.lengths)
+        buffer_bins = geometry.in_buffer(geometry.points_at(x), scene.box.lengths)
         result = IterationResult(len(self.history), float(deviation.max()),
                                  float(deviation[buffer_bins].max()) if buffer_bins.any() else 0.0,
                                  smooth, profile["number_density_error"], self.force.copy())
@@ -144,9 +229,13 @@ class ThermodynamicForceIteration:
             self.prefactor *= 0.5
             self.force = best.force.copy()
         else:
-            gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
-            in_buffer = scene.geometry.in_buffer(points_along_x(self.grid), scene.box.lengths)
-            step = np.interp(self.grid, x, gradient, period=box_x)
+            in_buffer = geometry.in_buffer(geometry.points_at(self.grid), scene.box.lengths)
+            if periodic:
+                gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
+                step = np.interp(self.grid, x, gradient, period=box_x)
+            else:
+                # Second-order differences on the non-uniform shell centres (one-sided at the ends).
+                step = np.interp(self.grid, x, np.gradient(smooth, x))
             # The taper scales the increment, not the accumulated force: tapering the sum at every
             # iteration would make F = −t s / (1 − t) the fixed point in the taper zones, i.e. leave
             # a density gradient s there for good.

@@ -73,7 +73,8 @@ def iteration_record(iteration, model, tolerance, relaxation):
         "converged": iteration.converged, "tolerance": tolerance, "relaxation": relaxation,
         "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
-        "profile_x_nm": ProfileReporter(model, 1).bin_centers, "force_x_nm": iteration.grid,
+        f"profile_{iteration.coordinate}_nm": ProfileReporter(model, 1).bin_centers,
+        f"force_{iteration.coordinate}_nm": iteration.grid,
         "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
                         "max_density_deviation_in_buffer": item.max_density_deviation_in_buffer,
                         "density_nm3": item.density, "density_error_nm3": item.density_error,
@@ -143,12 +144,12 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
     if not iteration.converged:
         kept = ""
         if np.any(np.asarray(best.force) != 0.0):
-            write_table(os.path.join(out, UNCONVERGED_TABLE_FILE), iteration.grid, best.force)
+            write_table(os.path.join(out, UNCONVERGED_TABLE_FILE), iteration.grid, best.force, iteration.coordinate)
             kept = f"; its table is in {os.path.join(out, UNCONVERGED_TABLE_FILE)}"
         raise NotConverged(f"equilibrate: did not converge {done}{kept}; no scene.toml written (more --iterations "
                            "or --sampling-steps, or a larger --tolerance)", iteration)
     table = os.path.join(out, TABLE_FILE)
-    write_table(table, iteration.grid, best.force)
+    write_table(table, iteration.grid, best.force, iteration.coordinate)
     scene.replace(buffer_force_table=table).to_toml(os.path.join(out, "scene.toml"))
     log(f"converged {done}; table in {table}")
     return iteration

@@ -140,16 +140,16 @@ def plot_iterations(path, iteration, model):
         axes[0].plot(x, item.density / scene.state.number_density, color=color, lw=1,
                      label=f"{item.iteration}: {item.max_density_deviation:.3f}")
     axes[0].axhline(1.0, color="k", ls="--", lw=1)
-    axes[0].set_ylabel(r"$\rho(x)/\rho_0$ (smoothed)")
+    axes[0].set_ylabel(rf"$\rho({iteration.coordinate})/\rho_0$ (smoothed)")
     axes[0].legend(fontsize=7, ncol=3, title="iteration: max deviation", title_fontsize=7)
     axes[1].plot(iteration.grid, iteration.best.force, "k-", lw=1)
     state = "converged" if iteration.converged else "NOT converged"
     axes[1].set_title(f"table of iteration {iteration.best.iteration} ({state})", fontsize=8)
     axes[1].set_ylabel("F$_{th}$ (kJ mol$^{-1}$ nm$^{-1}$)")
-    axes[1].set_xlabel("x (nm)")
+    axes[1].set_xlabel(f"{iteration.coordinate} (nm)")
     for axis in axes:
         shade_regions(axis, spans)
-        axis.set_xlim(0.0, scene.box.lengths[0])
+        axis.set_xlim(0.0, scene.geometry.extent(scene.box.lengths))
     axes[1].legend(loc="best", fontsize=7)
     figure.tight_layout()
     figure.savefig(path, dpi=110)

@@ -134,14 +134,19 @@ class Scene:
             if not self.has_buffer:
                 raise ValueError("buffer_force_table: the scene has no buffer (needs position identity and "
                                  "buffer_width > 0)")
-            if not self.geometry.periodic_coordinate:
-                raise ValueError(f"buffer_force_table: a table file holds F(x) along a slab's x; the "
-                                 f"{type(self.geometry).__name__} takes a radial table F(r), which the iteration "
-                                 f"does not make yet (set one with model.buffer_force.set_table(r, force_r))")
+            from openmm_mpc.buffer.iteration import TABLE_HEADERS, table_coordinate
+
             self.buffer_force_table = os.path.abspath(os.fspath(self.buffer_force_table))
             if not os.path.isfile(self.buffer_force_table):
                 raise ValueError(f"buffer_force_table: no such file {self.buffer_force_table}")
-            if is_shipped_table(self.buffer_force_table):
+            wanted = self.geometry.coordinate_name
+            found = table_coordinate(self.buffer_force_table)
+            if found is not None and found != wanted:
+                kind = "a radial table F(r)" if wanted == "r" else "a table F(x) along x"
+                raise ValueError(f"buffer_force_table: {self.buffer_force_table} holds F({found}) (header "
+                                 f"{TABLE_HEADERS[found]!r}); the {type(self.geometry).__name__} takes {kind} "
+                                 f"(header {TABLE_HEADERS[wanted]!r}), as `openmm-mpc equilibrate` writes for it")
+            if self.geometry.periodic_coordinate and is_shipped_table(self.buffer_force_table):
                 self._check_shipped_table_fits()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")

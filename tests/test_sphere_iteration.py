@@ -1,0 +1,102 @@
+"""The buffer-force iteration in a sphere's r: the update, r tables on disk, a short real iteration."""
+
+import json
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+from openmm_mpc import Scene, SphereGeometry, build_model
+from openmm_mpc.analysis.reporters import ProfileReporter
+from openmm_mpc.buffer.iteration import (TABLE_HEADERS, ThermodynamicForceIteration, read_table, run_iteration,
+                                         smooth_nonuniform, write_table)
+from conftest import make_scene
+
+BOX = (4.9, 4.9, 4.9)
+R, SHELL = 0.7, 0.9
+FORCE = unit.kilojoule_per_mole / unit.nanometer
+
+
+def sphere_scene(**settings):
+    return make_scene(box=BOX).replace(geometry=SphereGeometry(R, SHELL), **settings)
+
+
+class FakeProfiles:
+    """Stands in for a ProfileReporter of a sphere with a prescribed density profile n(r)."""
+
+    def __init__(self, r, density):
+        self.r, self.density = r, density
+
+    def profiles(self):
+        return {"r_nm": self.r, "number_density_nm3": self.density, "number_density_error": np.zeros_like(self.r)}
+
+
+def reference_context(model):
+    return openmm.Context(model.system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+
+
+def test_smoothing_keeps_a_line_on_the_non_uniform_shell_centres():
+    # The equal-volume shell centres: spacing from ~0.4 nm in the core to ~0.014 nm at L/2. A local
+    # linear fit reproduces a line exactly whatever the spacing and at both ends; what is left is
+    # rounding of sums of ~60 terms of size ~1 (1e-12 is 10⁴ ulp).
+    r = ProfileReporter(build_model(sphere_scene()), 1).bin_centers
+    line = 3.0 - 0.5 * r
+    for sigma in (0.05, 0.2, 1.0):
+        np.testing.assert_allclose(smooth_nonuniform(line, r, sigma), line, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.gradient(smooth_nonuniform(line, r, 0.2), r), -0.5, rtol=0, atol=1e-11)
+
+
+def test_radial_update_is_minus_c_dn_dr_tapered_in_the_shell_and_zero_outside():
+    scene = sphere_scene()
+    model = build_model(scene)
+    iteration = ThermodynamicForceIteration(model, relaxation=0.5, tolerance=1e-6)
+    assert iteration.coordinate == "r"
+    n0 = scene.state.number_density
+    r = ProfileReporter(model, 1).bin_centers
+    # An excess that falls linearly outward, g nm⁻⁴, over the whole range: ∂_r n = −g everywhere.
+    g = 1.5
+    density = n0 + g * (r[-1] - r)
+    result = iteration.update(FakeProfiles(r, density), reference_context(model))
+    # The line survives the smoothing (previous test), so the deviation is the largest excess, at the
+    # first shell centre, to rounding.
+    assert result.max_density_deviation == pytest.approx(g * (r[-1] - r[0]) / n0, rel=1e-12)
+    grid = iteration.grid
+    inside = scene.geometry.in_buffer(scene.geometry.points_at(grid), scene.box.lengths)
+    assert inside.any() and np.all(iteration.force[~inside] == 0.0)
+    # F = −c t ∂_r n = +c t g: outward, away from the excess, with the taper t ramping over 0.2 nm from
+    # both edges of the shell. The slope is exact on the shell centres (np.gradient is exact for a
+    # line) and so is its interpolation onto the table grid; 1e-9 covers the rounding.
+    depth = grid - R
+    taper = np.clip(np.minimum(depth, SHELL - depth) / 0.2, 0.0, 1.0)
+    expected = iteration.prefactor * g * taper
+    np.testing.assert_allclose(iteration.force[inside], expected[inside], rtol=1e-9, atol=0)
+    assert np.all(iteration.force[inside & (taper > 0)] > 0.0)
+    np.testing.assert_array_equal(model.buffer_force.table, iteration.force)  # pushed into the force
+
+
+def test_r_table_round_trip_and_the_header_names_the_coordinate(tmp_path):
+    path = tmp_path / "radial.csv"
+    r = np.linspace(0.0, 2.45, 30)
+    write_table(path, r * unit.nanometer, np.sin(r) * unit.kilocalorie_per_mole / unit.angstrom, "r")
+    assert path.read_text().splitlines()[0] == TABLE_HEADERS["r"] == "r_nm,force_kJ_per_mol_nm"
+    read_r, read_force = read_table(path, "r")
+    # 10 significant digits in the file: 1e-9 relative.
+    np.testing.assert_allclose(read_r.value_in_unit(unit.nanometer), r, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(read_force.value_in_unit(FORCE), 41.84 * np.sin(r), rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="header 'x_nm"):
+        read_table(path, "x")
+    with pytest.raises(ValueError, match="coordinate"):
+        write_table(tmp_path / "bad.csv", r, r, "z")
+
+    # A sphere's scene takes the r table and its model holds it; a slab's refuses it, naming the header.
+    scene = sphere_scene(buffer_force_table=str(path))
+    table = build_model(scene).buffer_force
+    # The file's 10 digits, interpolated linearly (a convex combination keeps the 1e-9 relative).
+    np.testing.assert_allclose(table.table, np.interp(table.grid, r, 41.84 * np.sin(r)), rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="^buffer_force_table: .*holds F\\(r\\).*table F\\(x\\)"):
+        make_scene().replace(buffer_force_table=str(path))
+    x_path = tmp_path / "slab.csv"
+    write_table(x_path, r, r)
+    with pytest.raises(ValueError, match="^buffer_force_table: .*holds F\\(x\\).*radial table F\\(r\\)"):
+        sphere_scene(buffer_force_table=str(x_path))
