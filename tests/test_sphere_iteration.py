@@ -100,3 +100,61 @@ def test_r_table_round_trip_and_the_header_names_the_coordinate(tmp_path):
     write_table(x_path, r, r)
     with pytest.raises(ValueError, match="^buffer_force_table: .*holds F\\(x\\).*radial table F\\(r\\)"):
         sphere_scene(buffer_force_table=str(x_path))
+
+
+def test_equilibrate_cli_with_a_sphere_writes_an_r_table_that_its_scene_reuses(tmp_path):
+    """``openmm-mpc equilibrate --config sphere.toml``: a tolerance the start meets converges at
+    iteration 0 and writes an r table (all zero, the start), a record keyed by r and a scene.toml
+    that loads it back into a sphere's model."""
+    from openmm_mpc.cli import main
+
+    sphere_scene().to_toml(tmp_path / "sphere.toml")
+    out = tmp_path / "eq"
+    assert main(["equilibrate", "--config", str(tmp_path / "sphere.toml"), "--out", str(out), "--iterations", "2",
+                 "--equilibration-steps", "20", "--sampling-steps", "100", "--backend", "reference",
+                 "--tolerance", "10"]) == 0
+    record = json.loads((out / "iterations.json").read_text())
+    assert record["converged"] is True and len(record["iterations"]) == 1
+    assert "profile_r_nm" in record and "force_r_nm" in record and "profile_x_nm" not in record
+    assert (out / "thermodynamic_force.csv").read_text().splitlines()[0] == TABLE_HEADERS["r"]
+    assert (out / "thermodynamic_force.png").stat().st_size > 0
+    reused = Scene.from_toml(out / "scene.toml")
+    assert isinstance(reused.geometry, SphereGeometry) and reused.buffer_force_table == str(out / "thermodynamic_force.csv")
+    assert np.all(build_model(reused).buffer_force.table == 0.0)
+
+
+def test_a_short_real_iteration_does_not_let_the_shell_deviation_grow():
+    """Four iterations of 100 + 400 steps on a 4.9 nm cube with R = 0.7 nm and a 0.9 nm shell
+    (reference backend), after 600 steps without a buffer force.
+
+    Physics: the LJ liquid at ρ* = 0.8, T* = 1.25 has a higher pressure than the ideal MPC gas at
+    the same n, so without a force the LJ side empties: n(r) has a deficit, deepest in the inner
+    part of the shell, and rises through its outer part to the MPC bulk. The update F −= c ∂_r n
+    must then build an inward force (F_r < 0) across that rise, and the shell's largest
+    deviation must not grow beyond its start by more than sampling noise: the smoothed profile at
+    any r is a weighted mean of nearby bins (local-linear weights, positive but for a small
+    negative tail where the kernel is one-sided), so its standard error is about at most the largest
+    per-bin error e of the shell bins (the reporter's, over samples taken as independent); the
+    difference of two such maxima has at most √2 e, and we allow 3 of those (3√2 e ≈ 4 e).
+    """
+    scene = sphere_scene()
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    simulation.step(600)
+    iteration = run_iteration(model, simulation, iterations=4, equilibration_steps=100, sampling_steps=400,
+                              sample_interval=20, tolerance=1e-6, relaxation=1.0)
+    n0 = scene.state.number_density
+    r = ProfileReporter(model, 1).bin_centers
+    shell_bins = scene.geometry.in_buffer(scene.geometry.points_at(r), scene.box.lengths)
+    first, last = iteration.history[0], iteration.history[-1]
+    noise = max(np.nanmax(item.density_error[shell_bins]) for item in (first, last)) / n0
+    assert 0.0 < noise < 0.2  # the errors exist and are small against the deviations compared
+    assert last.max_density_deviation_in_buffer <= first.max_density_deviation_in_buffer + 3 * np.sqrt(2) * noise
+    # Inward across the rise to the bulk, 1.2 to 1.5 nm (past the taper of the inner edge, short of the
+    # outer one), where the deficit closes within a few tenths of a nm: a slope far above its noise after
+    # a 0.2 nm smoothing, in every profile; zero outside the shell.
+    grid = iteration.grid
+    steep = (grid > R + 0.5) & (grid < R + 0.8)
+    assert np.all(last.force[steep] < 0.0)
+    inside = scene.geometry.in_buffer(scene.geometry.points_at(grid), scene.box.lengths)
+    assert np.all(last.force[~inside] == 0.0)
