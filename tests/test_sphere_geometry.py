@@ -69,7 +69,7 @@ def test_too_large_a_sphere_is_refused_naming_the_radius():
     make_scene(box=BOX).replace(geometry=SphereGeometry(1.55, 0.9))  # exactly half fits
 
 
-def test_a_buffer_force_table_file_is_refused_with_a_sphere():
+def test_an_x_table_file_is_refused_with_a_sphere():
     with pytest.raises(ValueError, match="^buffer_force_table: .*radial table"):
         sphere_scene(buffer_force_table=DEFAULT_BUFFER_FORCE_TABLE)
 
