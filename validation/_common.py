@@ -9,6 +9,9 @@ import argparse
 import contextlib
 import os
 
+from openmm import unit
+
+from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.run.output import log
 from openmm_mpc.run.progress import set_quiet
 
@@ -54,3 +57,11 @@ def replacing(path):
     yield path
     if existed:
         log(f"replaced {os.path.normpath(path)}")
+
+
+def temperature_now(simulation, masses):
+    """The kinetic temperature of ``simulation``'s current velocities about their mean (the
+    centre-of-mass motion removed), K; ``masses`` in amu."""
+    velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)
+    velocities = velocities.value_in_unit(unit.nanometer / unit.picosecond)
+    return kinetic_temperature(velocities - velocities.mean(0), masses)

@@ -80,7 +80,7 @@ def scan_particles_per_cell(values=(5.0, 7.0, 10.0), goals=(SEED_DIFFUSION, 0.00
 
 
 def main():
-    start(parser_for(__doc__, user_paths=False).parse_args())
+    prepare_outputs(parser_for(__doc__, user_paths=False).parse_args())
     result = {"calibration_from_default": calibration_from_default(), "scan": scan_particles_per_cell()}
     path = os.path.join(os.path.dirname(__file__), "results", "mpc_calibration.json")
     with replacing(path), open(path, "w") as stream:

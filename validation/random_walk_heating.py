@@ -20,14 +20,12 @@ import json
 import os
 
 import numpy as np
-from openmm import unit
 
 import openmm_mpc
 from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity, SlabGeometry
-from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.run.progress import StepProgress
 
-from _common import parser_for, replacing, prepare_outputs
+from _common import parser_for, prepare_outputs, replacing, temperature_now
 
 CASES = {"constant w = 0.5": ConstantIdentity(0.5),
          "random walk, step 0.1 every 10 steps": RandomWalkIdentity(0.1, update_interval=10),
@@ -46,9 +44,7 @@ def heating(name, identity, intervals, seed):
     temperatures = []
     for _ in range(intervals * interval):
         simulation.step(1)
-        velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)
-        velocities = velocities.value_in_unit(unit.nanometer / unit.picosecond)
-        temperatures.append(kinetic_temperature(velocities - velocities.mean(0), model.masses))
+        temperatures.append(temperature_now(simulation, model.masses))
     by_step = np.array(temperatures).reshape(intervals, interval)
     times = np.arange(interval) * scene.run.time_step
     slopes = [np.polyfit(times, row, 1)[0] for row in by_step]

@@ -16,14 +16,12 @@ import json
 import os
 
 import numpy as np
-from openmm import unit
 
 from openmm_mpc import PeriodicBox, Scene, SphereGeometry, build_model
-from openmm_mpc._units import kinetic_temperature
 from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.run.region import RegionSchedule
 
-from _common import parser_for, prepare_outputs, replacing
+from _common import parser_for, prepare_outputs, replacing, temperature_now
 
 TEMPERATURE = 150.0
 
@@ -44,9 +42,7 @@ def report_temperatures(duration, grow_over, seed, report):
     samples = []
     for _ in range(samples_per_report * n_reports):
         simulation.step(10)
-        velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)
-        velocities = velocities.value_in_unit(unit.nanometer / unit.picosecond)
-        samples.append(kinetic_temperature(velocities - velocities.mean(0), model.masses))
+        samples.append(temperature_now(simulation, model.masses))
     return np.reshape(samples, (n_reports, samples_per_report)).mean(1), model.scene.geometry.atomistic_radius
 
 

@@ -55,7 +55,7 @@ def exponent(times, values, window):
 
 
 def main():
-    start(parser_for(__doc__, progress=False, user_paths=False).parse_args())
+    prepare_outputs(parser_for(__doc__, progress=False, user_paths=False).parse_args())
     n = Scene.default().state.number_density
     times = np.linspace(0.5, 100.0, 2000)
     results = {}

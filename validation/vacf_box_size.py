@@ -43,7 +43,7 @@ def load(stem, system):
 
 
 def main():
-    start(parser_for(__doc__, progress=False, user_paths=False).parse_args())
+    prepare_outputs(parser_for(__doc__, progress=False, user_paths=False).parse_args())
     import matplotlib
 
     matplotlib.use("Agg")
