@@ -6,7 +6,8 @@ import pytest
 from openmm import unit
 
 from openmm_mpc import PeriodicBox, Scene, SlabGeometry, SphereGeometry, build_model
-from openmm_mpc.run.region import RegionSchedule, RegionTableWarning, interpolate_geometry
+from conftest import make_scene
+from openmm_mpc.run.region import RegionFollower, RegionSchedule, RegionTableWarning, interpolate_geometry
 
 BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm, 1,508 particles
 
@@ -112,3 +113,113 @@ def test_the_schedule_refuses_a_bad_duration_or_interval(keyword, value, match):
     arguments = {"duration": 1.0, "interval": 10, keyword: value}
     with pytest.raises(ValueError, match=match):
         RegionSchedule(model, SphereGeometry(0.9, 0.5), **arguments)
+
+
+# --- RegionFollower (issue 15, item 2): the region's centre on a group's centre of mass ---------
+
+def follower_run(geometry, atoms_of, interval=1, velocity=None):
+    """A reference model of the small scene with ``geometry`` and a follower of the atoms ``atoms_of(positions)``
+    picks; ``velocity`` (nm/ps, 3) is added to the group's velocities before the run."""
+    model = build_model(make_scene(geometry=geometry, platform="Reference"))
+    simulation = model.create_simulation()
+    atoms = atoms_of(positions(simulation))
+    if velocity is not None:
+        v = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(VELOCITY)
+        v[atoms] += velocity
+        simulation.context.setVelocities(v * VELOCITY)
+    RegionFollower(model, atoms, interval=interval).attach(simulation)
+    return model, simulation, atoms
+
+
+VELOCITY = unit.nanometer / unit.picosecond
+
+
+def straddling(points):
+    """Three particles nearest x = 0 and three nearest x = L_x: a group across the periodic boundary in x."""
+    order = np.argsort(points[:, 0])
+    return np.concatenate([order[:3], order[-3:]])
+
+
+def min_image_com(points, masses, box):
+    """The group's centre of mass unwrapped around its first member, folded into the box (the test's own)."""
+    box = np.asarray(box)
+    unwrapped = points[0] + (points - points[0]) - box * np.round((points - points[0]) / box)
+    return np.mod(np.sum(masses[:, None] * unwrapped, axis=0) / masses.sum(), box)
+
+
+@pytest.mark.parametrize("geometry", [SlabGeometry(0.7, 0.9), SphereGeometry(0.4, 0.5)])
+def test_the_follower_puts_the_centre_on_the_groups_minimum_image_centre_of_mass(geometry):
+    model, simulation, atoms = follower_run(geometry, straddling)
+    simulation.step(1)
+    box = model.scene.box.lengths
+    points = positions(simulation)[atoms]
+    expected = min_image_com(points, model.masses[atoms], box)
+    naive = np.mean(points, axis=0)
+    # across the boundary: the minimum-image centre is near x = 0 (or L_x), the naive mean near L_x / 2
+    assert min(expected[0], box[0] - expected[0]) < 0.5 and abs(naive[0] - 0.5 * box[0]) < 0.5
+    center = np.atleast_1d(model.scene.geometry.center)
+    # the same sums in another order: a few ulps of a few nm
+    np.testing.assert_allclose(center, expected[:center.size], rtol=0, atol=1e-12)
+    assert model.driver.scene.geometry == model.scene.geometry
+    np.testing.assert_array_equal(model.driver.weights,
+                                  model.scene.geometry.switching_weight(positions(simulation), box))
+
+
+def test_the_region_keeps_up_with_a_drifting_group():
+    interval, drift_velocity = 5, np.array([2.0, 1.0, -1.0])  # nm/ps, ≫ the thermal 0.18 nm/ps of argon at 150 K
+    sphere = SphereGeometry(0.4, 0.5)
+
+    def group(points):  # the ten particles nearest the sphere's centre
+        centre = 0.5 * np.asarray(model_box)
+        d = points - centre
+        d -= model_box * np.round(d / model_box)
+        return np.argsort(np.sum(d**2, axis=1))[:10]
+
+    model_box = np.asarray(make_scene().box.lengths)
+    model, simulation, atoms = follower_run(sphere, group, interval=interval, velocity=drift_velocity)
+    box = np.asarray(model.scene.box.lengths)
+    start = np.asarray(model.scene.geometry.placed(box).center if model.scene.geometry.center is None
+                       else model.scene.geometry.center)
+    com = lambda: min_image_com(positions(simulation)[atoms], model.masses[atoms], box)
+    last = com()
+    moved = 0.0
+    for step in range(1, 31):
+        simulation.step(1)
+        now = com()
+        lag = now - np.asarray(model.scene.geometry.center)
+        lag = np.linalg.norm(lag - box * np.round(lag / box))
+        if step % interval == 0:
+            assert lag < 1e-12  # just moved onto it
+            step_drift = now - last
+            moved += np.linalg.norm(step_drift - box * np.round(step_drift / box))
+            last = now
+        elif step > interval:  # (before the first update the region is where the scene put it)
+            # between updates it lags by the group's drift since the last one, at most its drift in `interval` steps
+            since = now - last
+            assert lag == pytest.approx(np.linalg.norm(since - box * np.round(since / box)), abs=1e-12)
+    travelled = np.asarray(model.scene.geometry.center) - start
+    travelled = np.linalg.norm(travelled - box * np.round(travelled / box))
+    # 0.3 ps at 2.45 nm/ps common speed: ~0.7 nm, the group being slowed by its neighbours
+    assert travelled > 0.2 and moved > 0.2
+
+
+def test_following_a_group_keeps_the_momentum():
+    model, simulation, atoms = follower_run(SphereGeometry(0.4, 0.5), straddling)
+    scene = model.scene
+    momentum = lambda: np.sum(model.masses[:, None] * simulation.context.getState(getVelocities=True)
+                              .getVelocities(asNumpy=True).value_in_unit(VELOCITY), axis=0)
+    initial = momentum()
+    simulation.step(60)
+    assert model.scene.geometry.center != SphereGeometry(0.4, 0.5).placed(scene.box.lengths).center  # it moved
+    thermal = np.sqrt(model.masses.sum() * scene.lennard_jones.mass * scene.kT)
+    # As in test_runs: pair forces (capped core included) are antisymmetric, collisions keep each cell's
+    # momentum and the CMMotionRemover takes out what rounding leaves, whatever the region: rounding only.
+    assert np.linalg.norm(momentum() - initial) / thermal < 1e-10
+
+
+@pytest.mark.parametrize("atoms, interval, match", [([], 1, "^atoms: "), ([10**6], 1, "^atoms: "),
+                                                    ([0], 0, "^interval: ")])
+def test_the_follower_refuses_bad_atoms_or_interval(atoms, interval, match):
+    model = build_model(make_scene())
+    with pytest.raises(ValueError, match=match):
+        RegionFollower(model, atoms, interval=interval)

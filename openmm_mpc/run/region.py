@@ -1,4 +1,5 @@
-"""A region that changes size (or moves) during a run: :func:`set_region` and :class:`RegionSchedule`.
+"""A region that changes size (or moves) during a run: :func:`set_region`, :class:`RegionSchedule` and
+:class:`RegionFollower`.
 
 ``model.set_region(simulation, geometry)`` gives every force of a running model and its coupling
 driver a new geometry of the same kind, from the next step on:
@@ -185,3 +186,97 @@ class RegionSchedule:
         self.fraction = min(1.0, elapsed / self.duration)
         set_region(self.model, simulation,
                    self.target if self.fraction >= 1.0 else interpolate_geometry(self.start, self.target, self.fraction))
+
+
+def group_center(positions, masses, box_lengths):
+    """Minimum-image centre of mass of a group of particles, wrapped into the box.
+
+    The group is unwrapped around its first member (each position taken at its minimum image from
+    it) before the mass-weighted average, so a group that straddles a periodic boundary gets the
+    centre between its members, not the middle of the box.
+
+    Parameters
+    ----------
+    positions : array_like, shape (n, 3)
+        nm, wrapped or not.
+    masses : array_like, shape (n,)
+        Any unit (only their ratios count).
+    box_lengths : array_like, shape (3,)
+        nm, an orthorhombic box.
+
+    Returns
+    -------
+    numpy.ndarray, shape (3,)
+        nm, each coordinate in [0, L).
+    """
+    positions = np.asarray(positions, dtype=float)
+    masses = np.asarray(masses, dtype=float)
+    box = np.asarray(box_lengths, dtype=float)
+    delta = positions - positions[0]
+    delta -= box * np.round(delta / box)
+    center = positions[0] + masses @ delta / masses.sum()
+    return np.mod(center, box)
+
+
+class RegionFollower:
+    """Reporter that keeps the region of a running model centred on a group of particles.
+
+    Every ``interval`` steps after :meth:`attach` it moves the region's centre, through
+    :func:`set_region` with ``geometry.replace(center=...)``, to the minimum-image centre of mass
+    of ``atoms`` (:func:`group_center`); the sizes stay. A sphere's centre follows in x, y and z; a
+    slab's centre is its x only (it spans y and z), so only the x of the centre of mass counts.
+    Between updates the region stays where it was put, so it lags the group by at most the group's
+    drift in ``interval`` steps.
+
+    A sphere's buffer-force table F(r) is kept as it moves; a slab's F_x(x), in absolute x, does
+    not fit a moved slab and is dropped to zero at the first move (:class:`RegionTableWarning`).
+
+    Parameters
+    ----------
+    model : CoupledModel
+    atoms : sequence of int
+        Indices of the particles to follow (at least one, each in range).
+    interval : int
+        MD steps between updates (default 1).
+
+    Example
+    -------
+    >>> follower = RegionFollower(model, atoms=range(10), interval=5).attach(simulation)  # doctest: +SKIP
+    """
+
+    def __init__(self, model, atoms, interval=1):
+        atoms = np.asarray(list(atoms))
+        n = model.scene.n_particles
+        if atoms.ndim != 1 or atoms.size == 0 or not np.issubdtype(atoms.dtype, np.integer):
+            raise ValueError(f"atoms: must be a non-empty sequence of particle indices, got {atoms.tolist()!r}")
+        if atoms.min() < 0 or atoms.max() >= n:
+            raise ValueError(f"atoms: indices must be in [0, {n}), got {atoms.min()} to {atoms.max()}")
+        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
+            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
+        self.model = model
+        self.atoms = atoms
+        self.interval = int(interval)
+        self.start_step = None
+
+    def attach(self, simulation):
+        """Start following at the simulation's current step (appended to its reporters)."""
+        self.start_step = simulation.currentStep
+        simulation.reporters.append(self)
+        return simulation
+
+    def center(self, positions):
+        """The centre the region takes for ``positions`` (N×3, nm): a tuple (sphere) or x (slab), nm."""
+        box = self.model.scene.box.lengths
+        center = group_center(np.asarray(positions)[self.atoms], self.model.masses[self.atoms], box)
+        if self.model.scene.geometry.periodic_coordinate:  # a slab: its centre is an x
+            return float(center[0])
+        return tuple(float(c) for c in center)
+
+    def describeNextReport(self, simulation):
+        steps = self.interval - (simulation.currentStep - self.start_step) % self.interval
+        return {"steps": steps, "periodic": False, "include": ["positions"]}
+
+    def report(self, simulation, state):
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        geometry = self.model.scene.geometry
+        set_region(self.model, simulation, geometry.replace(center=self.center(positions)))
