@@ -169,13 +169,12 @@ def test_the_region_keeps_up_with_a_drifting_group():
     interval, drift_velocity = 5, np.array([2.0, 1.0, -1.0])  # nm/ps, ≫ the thermal 0.18 nm/ps of argon at 150 K
     sphere = SphereGeometry(0.4, 0.5)
 
-    def group(points):  # the ten particles nearest the sphere's centre
-        centre = 0.5 * np.asarray(model_box)
-        d = points - centre
-        d -= model_box * np.round(d / model_box)
+    def group(points):  # the ten particles nearest the sphere's centre, the middle of the box
+        box = np.asarray(make_scene().box.lengths)
+        d = points - 0.5 * box
+        d -= box * np.round(d / box)
         return np.argsort(np.sum(d**2, axis=1))[:10]
 
-    model_box = np.asarray(make_scene().box.lengths)
     model, simulation, atoms = follower_run(sphere, group, interval=interval, velocity=drift_velocity)
     box = np.asarray(model.scene.box.lengths)
     start = np.asarray(model.scene.geometry.placed(box).center if model.scene.geometry.center is None
@@ -199,7 +198,8 @@ def test_the_region_keeps_up_with_a_drifting_group():
             assert lag == pytest.approx(np.linalg.norm(since - box * np.round(since / box)), abs=1e-12)
     travelled = np.asarray(model.scene.geometry.center) - start
     travelled = np.linalg.norm(travelled - box * np.round(travelled / box))
-    # 0.3 ps at 2.45 nm/ps common speed: ~0.7 nm, the group being slowed by its neighbours
+    # 0.3 ps at the 2.45 nm/ps common speed would be 0.73 nm; collisions with the neighbours slow the
+    # group, so only a clear fraction of that is asked (far above the thermal 0.18 nm/ps · 0.3 ps / √10)
     assert travelled > 0.2 and moved > 0.2
 
 
