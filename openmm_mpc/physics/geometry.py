@@ -25,7 +25,7 @@ def _switching_field():
                      type_text="object with weight(depth)", doc="The switching function")
 
 
-def _minimum_image(delta, box):
+def minimum_image(delta, box):
     """``delta`` (nm) folded into [−L/2, L/2] (np.round is round-half-even, as the C++ std::nearbyint)."""
     return delta - box * np.round(delta / box)
 
@@ -115,7 +115,7 @@ class SlabGeometry(SwitchedRegion, Part):
 
     def distance_from_center(self, x, box_x):
         """Minimum-image |x − center| along x, nm."""
-        return np.abs(_minimum_image(np.asarray(x, dtype=float) - self.center, box_x))
+        return np.abs(minimum_image(np.asarray(x, dtype=float) - self.center, box_x))
 
     def distance(self, positions, box_lengths):
         """Minimum-image |x − center| of each of ``positions`` (N×3, nm)."""
@@ -216,7 +216,7 @@ class SphereGeometry(SwitchedRegion, Part):
 
     def distance(self, positions, box_lengths):
         """Minimum-image distance r of each of ``positions`` (N×3, nm) from the centre, nm."""
-        delta = _minimum_image(np.asarray(positions, dtype=float) - np.asarray(self.center),
+        delta = minimum_image(np.asarray(positions, dtype=float) - np.asarray(self.center),
                                np.asarray(box_lengths, dtype=float))
         # Written out (not np.sum) so that the C++ weight rounds alike: (dx² + dy²) + dz².
         return np.sqrt(delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1] + delta[:, 2] * delta[:, 2])

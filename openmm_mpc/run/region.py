@@ -30,6 +30,7 @@ import numpy as np
 from openmm import unit
 
 from openmm_mpc._units import to_md
+from openmm_mpc.physics.geometry import minimum_image
 
 
 class RegionTableWarning(UserWarning):
@@ -212,8 +213,7 @@ def group_center(positions, masses, box_lengths):
     positions = np.asarray(positions, dtype=float)
     masses = np.asarray(masses, dtype=float)
     box = np.asarray(box_lengths, dtype=float)
-    delta = positions - positions[0]
-    delta -= box * np.round(delta / box)
+    delta = minimum_image(positions - positions[0], box)
     center = positions[0] + masses @ delta / masses.sum()
     return np.mod(center, box)
 
