@@ -8,6 +8,12 @@ from openmm import unit
 from openmm_mpc._units import BOLTZMANN
 
 
+def _center_vector(geometry):
+    """The centre of a geometry as a 3-vector (nm); a slab's is its x."""
+    center = geometry.center
+    return np.asarray(center, dtype=float) if isinstance(center, tuple) else np.array([center, 0.0, 0.0])
+
+
 class PeriodicReporter:
     """Base of the package's reporters: a report every ``report_interval`` steps from ``start_step`` on."""
 
@@ -27,6 +33,11 @@ class ProfileReporter(PeriodicReporter):
     scene geometry's own coordinate: x for a slab (bins of equal width over [0, L_x)), the distance
     r from the centre for a sphere (shells of equal volume over [0, L_min/2]; the box corners
     beyond are in no bin). The number density of a bin is its count over its volume.
+
+    The bins stay in the region's frame when the region moves or is resized during the run
+    (:mod:`openmm_mpc.run.region`): each sample is binned about the region's centre at that
+    moment, a slab's x shifted by how far its centre has moved since the reporter was made, so
+    that the coordinate keeps meaning "where in the region" and the mean w follows the region.
 
     Parameters
     ----------
@@ -80,13 +91,23 @@ class ProfileReporter(PeriodicReporter):
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
         # Index n_bins: outside every bin (a sphere's box corners); dropped below.
-        bins = self.geometry.profile_bins(positions, self.box_lengths, self.n_bins)
+        bins = self.geometry.profile_bins(self.in_region_frame(positions), self.box_lengths, self.n_bins)
         weights = self.model.current_weights(positions)
         n = self.n_bins
         self.counts.append(np.bincount(bins, minlength=n + 1)[:n])
         self.twice_kinetic.append(np.bincount(bins, weights=self.model.masses * np.sum(velocities**2, axis=1),
                                               minlength=n + 1)[:n])
         self.weight_sums.append(np.bincount(bins, weights=weights, minlength=n + 1)[:n])
+
+    def in_region_frame(self, positions):
+        """``positions`` (N×3, nm) moved by the offset of the region's centre now from where it was
+        when the reporter was made, so that binning them with that first geometry bins them about
+        the region's current centre."""
+        now = self.model.scene.geometry
+        if now.center == self.geometry.center:
+            return positions
+        offset = _center_vector(now) - _center_vector(self.geometry)
+        return positions - offset
 
     @property
     def n_samples(self):

@@ -2,8 +2,9 @@
 
 A checkpoint is one file, ``checkpoint.npz``, written atomically (a temporary file renamed): the
 OpenMM checkpoint of the Context (positions, velocities, step count, box) as bytes, the driver's
-per-particle w and collision count, the buffer-force table, the profile reporter's accumulators,
-the run identity and the checkpoint interval. One file, one rename: a run killed at any moment
+per-particle w and collision count, the region as it is at that step (it may have been moved or
+resized since the run started), the buffer-force table, the profile reporter's accumulators, the
+run identity and the checkpoint interval. One file, one rename: a run killed at any moment
 leaves the previous checkpoint or the new one, never a mix. Collisions and identity updates are
 keyed on the step count, so a restart continues the same trajectory (bit for bit on the
 Reference platform).
@@ -14,7 +15,9 @@ that step (the coupling driver's collision and identity update included) has run
 """
 
 import io
+import json
 import os
+import warnings
 
 import numpy as np
 
@@ -39,7 +42,8 @@ def save_checkpoint(directory, model, simulation, profiles=None, run_id=None, in
     """
     arrays = {"step": np.array(simulation.currentStep),
               "openmm_checkpoint": np.frombuffer(simulation.context.createCheckpoint(), dtype=np.uint8),
-              "run_id": np.array(run_id or ""), "checkpoint_every": np.array(interval or 0)}
+              "run_id": np.array(run_id or ""), "checkpoint_every": np.array(interval or 0),
+              "geometry": np.array(json.dumps(model.scene.geometry.to_dict()))}
     if model.driver is not None:
         arrays["weights"] = model.driver.weights
         arrays["collision_count"] = np.array(model.driver.collision_count)
@@ -91,6 +95,8 @@ def load_checkpoint(directory, model, simulation, profiles=None):
     """
     with np.load(_existing_checkpoint(directory)) as arrays:
         simulation.context.loadCheckpoint(arrays["openmm_checkpoint"].tobytes())
+        if "geometry" in arrays:
+            _restore_region(model, simulation, json.loads(str(arrays["geometry"])))
         if model.driver is not None:
             weights = arrays["weights"]
             changed = np.nonzero(weights != model.driver.weights)[0]
@@ -106,6 +112,18 @@ def load_checkpoint(directory, model, simulation, profiles=None):
             profiles.twice_kinetic = list(arrays["profile_twice_kinetic"])
             profiles.weight_sums = list(arrays["profile_weight_sums"])
     return simulation.currentStep
+
+
+def _restore_region(model, simulation, data):
+    """Give the model the region the checkpoint was written with, where it differs from the scene's."""
+    from openmm_mpc.physics.geometry import geometry_from_dict
+    from openmm_mpc.run.region import RegionTableWarning, set_region
+
+    geometry = geometry_from_dict(data)
+    if geometry != model.scene.geometry:
+        with warnings.catch_warnings():  # the checkpoint's own table is restored next
+            warnings.simplefilter("ignore", RegionTableWarning)
+            set_region(model, simulation, geometry)
 
 
 def check_checkpoint_interval(interval):
