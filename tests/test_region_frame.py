@@ -83,3 +83,53 @@ def test_a_checkpoint_restores_the_region_it_was_written_with(tmp_path, backend)
     # Same positions, same region: the same forces to the bit (a stale region would change every
     # force in the old and new shells by O(100) kJ/(mol nm)).
     np.testing.assert_array_equal(forces, expected)
+
+
+# --- RegionPath (issue 15, item 2): the centre on a user's function of time -----------------------
+
+def circle(time):
+    phase = time / (2.0 * unit.picosecond)  # a Quantity divided by one: a bare number
+    return (2.1 + 0.8 * np.cos(phase)) * unit.nanometer, (2.1 + 0.8 * np.sin(phase)) * unit.nanometer, 4.0
+
+
+@pytest.mark.parametrize("interval", [1, 5])
+def test_the_path_puts_the_centre_where_the_function_says_at_each_update(interval):
+    from openmm_mpc.run.region_path import RegionPath
+
+    model, simulation = model_and_simulation(SphereGeometry(0.5, 0.5))
+    path = RegionPath(model, circle, interval=interval)
+    path.attach(simulation)
+    simulation.step(12)
+    last_update = 12 // interval * interval
+    time = last_update * 0.01
+    expected = (2.1 + 0.8 * np.cos(time / 2.0), 2.1 + 0.8 * np.sin(time / 2.0), 4.0)
+    # The same arithmetic on the same numbers (the Quantity only carries the unit): equal to rounding.
+    np.testing.assert_allclose(model.scene.geometry.center, expected, rtol=0, atol=1e-12)
+    assert path.center(0.3 * unit.picosecond)[2] == 4.0
+    # And the forces use it: w of the driver is w of the moved sphere at the current positions.
+    points = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+    np.testing.assert_array_equal(model.driver.weights, model.scene.geometry.switching_weight(points, BOX.lengths))
+
+
+def test_a_slabs_path_moves_its_x_and_wraps_into_the_box():
+    from openmm_mpc.run.region_path import RegionPath
+
+    model, simulation = model_and_simulation(SlabGeometry(atomistic_width=1.0, buffer_width=0.7))
+    RegionPath(model, lambda time: 2.1 * unit.nanometer + time * (300.0 * unit.nanometer / unit.picosecond),
+               interval=2).attach(simulation)
+    simulation.step(2)
+    assert model.scene.geometry.center == pytest.approx((2.1 + 0.02 * 300.0) % 4.2, abs=1e-12)
+
+
+@pytest.mark.parametrize("center_at, interval, error, match", [
+    (None, 1, TypeError, "center_at"),
+    (lambda time: (1.0, 2.0), 1, ValueError, "center_at"),
+    (circle, 0, ValueError, "interval"),
+])
+def test_the_path_refuses_what_it_cannot_follow(center_at, interval, error, match):
+    from openmm_mpc.run.region_path import RegionPath
+
+    model, simulation = model_and_simulation(SphereGeometry(0.5, 0.5))
+    with pytest.raises(error, match=match):
+        RegionPath(model, center_at, interval=interval).attach(simulation)
+        simulation.step(1)

@@ -151,13 +151,17 @@ class RegionSchedule:
     interval : int
         MD steps between updates (default 10: with 0.01 ps steps, R grows in steps of
         ΔR · 0.1 ps / duration, 0.0014 nm for 0.7 nm over 50 ps, far below σ).
+    start_step : int or None
+        The step at which the change begins (updates fall on ``start_step`` + k ``interval``);
+        None (default): the step at :meth:`attach`. A scene's schedule gives its start, so that
+        a resumed run keeps the steps and geometries of the run it continues.
 
     Example
     -------
     >>> schedule = RegionSchedule(model, SphereGeometry(1.4, 0.7), 50.0).attach(simulation)  # doctest: +SKIP
     """
 
-    def __init__(self, model, target, duration, interval=10):
+    def __init__(self, model, target, duration, interval=10, start_step=None):
         self.model = model
         self.start = model.scene.geometry
         self.target = resized_scene(model.scene, target).geometry
@@ -167,26 +171,41 @@ class RegionSchedule:
         if isinstance(interval, bool) or int(interval) != interval or interval < 1:
             raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
         self.interval = int(interval)
-        self.start_step = None
+        self.start_step = _start_step(start_step)
         self.fraction = 0.0
 
     def attach(self, simulation):
-        """Start the schedule at the simulation's current step (appended to its reporters)."""
-        self.start_step = simulation.currentStep
+        """Start the schedule (at the simulation's current step unless a start_step was given),
+        appended to its reporters."""
+        if self.start_step is None:
+            self.start_step = simulation.currentStep
         simulation.reporters.append(self)
         return simulation
 
     def describeNextReport(self, simulation):
-        steps = self.interval - (simulation.currentStep - self.start_step) % self.interval
+        steps = _steps_to_update(simulation.currentStep, self.start_step, self.interval)
         return {"steps": steps, "periodic": False, "include": []}
 
     def report(self, simulation, state):
-        if self.fraction >= 1.0:
+        if self.fraction >= 1.0 or simulation.currentStep < self.start_step:
             return
         elapsed = (simulation.currentStep - self.start_step) * self.model.scene.run.time_step
         self.fraction = min(1.0, elapsed / self.duration)
         set_region(self.model, simulation,
                    self.target if self.fraction >= 1.0 else interpolate_geometry(self.start, self.target, self.fraction))
+
+
+def _start_step(start_step):
+    if start_step is not None and (isinstance(start_step, bool) or int(start_step) != start_step or start_step < 0):
+        raise ValueError(f"start_step: must be an integer >= 0 or None, got {start_step!r}")
+    return None if start_step is None else int(start_step)
+
+
+def _steps_to_update(step, start_step, interval):
+    """Steps from ``step`` to the next update at ``start_step`` + k ``interval`` (k >= 0)."""
+    if step < start_step:
+        return start_step - step
+    return interval - (step - start_step) % interval
 
 
 def group_center(positions, masses, box_lengths):
@@ -238,13 +257,16 @@ class RegionFollower:
         Indices of the particles to follow (at least one, each in range).
     interval : int
         MD steps between updates (default 1).
+    start_step : int or None
+        Updates fall on ``start_step`` + k ``interval``; None (default): from the step at
+        :meth:`attach`. A scene's follower counts from step 0, so a resume keeps the update steps.
 
     Example
     -------
     >>> follower = RegionFollower(model, atoms=range(10), interval=5).attach(simulation)  # doctest: +SKIP
     """
 
-    def __init__(self, model, atoms, interval=1):
+    def __init__(self, model, atoms, interval=1, start_step=None):
         atoms = np.asarray(list(atoms))
         n = model.scene.n_particles
         if atoms.ndim != 1 or atoms.size == 0 or not np.issubdtype(atoms.dtype, np.integer):
@@ -256,11 +278,13 @@ class RegionFollower:
         self.model = model
         self.atoms = atoms
         self.interval = int(interval)
-        self.start_step = None
+        self.start_step = _start_step(start_step)
 
     def attach(self, simulation):
-        """Start following at the simulation's current step (appended to its reporters)."""
-        self.start_step = simulation.currentStep
+        """Start following (at the simulation's current step unless a start_step was given),
+        appended to its reporters."""
+        if self.start_step is None:
+            self.start_step = simulation.currentStep
         simulation.reporters.append(self)
         return simulation
 
@@ -273,7 +297,7 @@ class RegionFollower:
         return tuple(float(c) for c in center)
 
     def describeNextReport(self, simulation):
-        steps = self.interval - (simulation.currentStep - self.start_step) % self.interval
+        steps = _steps_to_update(simulation.currentStep, self.start_step, self.interval)
         return {"steps": steps, "periodic": False, "include": ["positions"]}
 
     def report(self, simulation, state):

@@ -130,6 +130,8 @@ def run_scene(scene, out, checkpoint_every=None, resume=False, overwrite=False):
     with SignalStop() as stop:
         model = build_model(scene)
         simulation = model.create_simulation()  # the CPU threads come from scene.execution
+        if scene.region_change is not None:  # made before a resume restores the region: it starts from the scene's
+            scene.region_change.reporter(model).attach(simulation)
         if not resume:
             prepare_run_directory(out, overwrite, keep=[scene.buffer_force_table])
         write_scene_record(scene.replace(backend=model.backend), out)  # what ran, not "auto"

@@ -25,6 +25,7 @@ from openmm import unit
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cells
 from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
+from openmm_mpc.scene.region_change import REGION_CHANGES
 from openmm_mpc.physics.identity import IDENTITIES, PositionIdentity
 from openmm_mpc.scene import toml
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
@@ -95,6 +96,9 @@ class Scene:
         CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
         applied in the buffers from the start; None (default) for no force. Tables are iterated
         along x, so a sphere refuses one.
+    region_change : GeometrySchedule, FollowAtoms or None
+        How the region changes during the run (:mod:`openmm_mpc.scene.region_change`): a schedule
+        to a target geometry, or following a group of particles; None (default): it stays.
 
     Examples
     --------
@@ -112,6 +116,7 @@ class Scene:
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
     execution: ExecutionSettings = dataclasses.field(default_factory=ExecutionSettings)
     buffer_force_table: object = None
+    region_change: object = None
 
     def __post_init__(self):
         for name, kind in (("lennard_jones", LennardJones), ("state", StatePoint), ("box", PeriodicBox),
@@ -150,6 +155,11 @@ class Scene:
                 self._check_shipped_table_fits()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
+        if self.region_change is not None:
+            if not isinstance(self.region_change, REGION_CHANGES):
+                raise TypeError(f"region_change: expected one of {[cls.__name__ for cls in REGION_CHANGES]} or None, "
+                                f"got {type(self.region_change).__name__}")
+            self.region_change.check_scene(self)
 
     # Derived quantities -------------------------------------------------------------------
 

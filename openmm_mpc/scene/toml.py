@@ -15,6 +15,7 @@ from openmm_mpc.physics.collision import SRDCollision
 from openmm_mpc.physics.geometry import geometry_from_dict
 from openmm_mpc.physics.identity import identity_from_dict
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
+from openmm_mpc.scene.region_change import region_change_from_dict
 from openmm_mpc.scene.settings import ExecutionSettings, RunSettings
 
 #: Table name -> reader, for the Scene fields that are parts; a table is named like its field.
@@ -22,7 +23,8 @@ PART_READERS = {"lennard_jones": LennardJones.from_dict, "state": StatePoint.fro
                 "geometry": lambda data, section: geometry_from_dict(data),
                 "collision": SRDCollision.from_dict,
                 "identity": lambda data, section: identity_from_dict(data),
-                "run": RunSettings.from_dict, "execution": ExecutionSettings.from_dict}
+                "run": RunSettings.from_dict, "execution": ExecutionSettings.from_dict,
+                "region_change": lambda data, section: region_change_from_dict(data)}
 REQUIRED = ("lennard_jones", "state", "box", "geometry", "collision")
 #: The buffer-force table file, ``[buffer] table = "path"`` (relative to the scene file).
 BUFFER_SECTION = "buffer"
@@ -50,7 +52,7 @@ def _refuse_renamed(data):
 
 def scene_to_dict(scene):
     """The scene as a dict of TOML tables (MD units, named in each key)."""
-    data = {name: getattr(scene, name).to_dict() for name in PART_READERS}
+    data = {name: getattr(scene, name).to_dict() for name in PART_READERS if getattr(scene, name) is not None}
     if scene.buffer_force_table is not None:
         data[BUFFER_SECTION] = {"table": scene.buffer_force_table}
     return data
