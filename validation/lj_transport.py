@@ -1,44 +1,71 @@
-"""Validation: D and η of the LJ fluid at the default state point (ρ* = 0.8, T = 150 K), by simulation.
+"""Validation: D and η of a scene's LJ fluid (default: the built-in scene's state point), by simulation.
 
-A cubic 5.6 nm box (3,574 particles, fully atomistic: stock NonbondedForce), NVE sampling after
-5,000 steps of equilibration with the velocities rescaled to T every 100 steps.
-D by Green–Kubo (VACF) and MSD, with the Yeh–Hummer correction for the cubic box; η by
-Green–Kubo from the off-diagonal stress (kinetic + pair virial, NumPy with a periodic k-d tree).
-Errors: standard error over 5 blocks. Results beside the seed's targets D = 0.0056 nm²/ps and
-η = 1.74e-4 Pa s.
+The scene's LJ model and state point (``--config``, a scene TOML; default the built-in scene: ρ* =
+0.8, T = 150 K) in a fully atomistic cube of edge ``--box`` (default 5.6 nm, 3,574 particles at
+the default density), NVE sampling after 5,000 steps of equilibration with the velocities rescaled
+to T every 100 steps; one independent run per ``--seeds`` entry (its own initial velocities).
+D by Green–Kubo (VACF) and MSD with the Yeh–Hummer correction for the cube; η by Green–Kubo from
+the five shear components of the pressure tensor, its pair virial from the native force where the
+plugin is built (``stress_method`` in each run says which). Both use the kinetic temperature sampled
+in the run. Errors: standard error over 5 blocks within a run, and over the runs for the combined
+value. Results beside the seed's targets D = 0.0056 nm²/ps and η = 1.74e-4 Pa s.
 
-    python validation/lj_transport.py [--frames 20000] [--frame-interval 5]   (about 10 minutes)
+    python validation/lj_transport.py [--frames 20000] [--frame-interval 5] [--seeds 1 2 3]   (about 10 minutes a run)
 """
 
 import json
 import os
 
-import openmm_mpc
+import numpy as np
+
 from openmm_mpc import PeriodicBox, SlabGeometry
+from openmm_mpc.run.workflow import load_scene
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 from openmm_mpc.transport.campaigns.measure import measure_transport
 
 from _common import parser_for, replacing, prepare_outputs
 
 
+def combined(runs, key):
+    """Mean over the runs of ``key`` and its standard error (the runs are independent); None for one run."""
+    values = np.array([run[key] for run in runs])
+    error = float(values.std(ddof=1) / np.sqrt(len(values))) if len(values) > 1 else None
+    return float(values.mean()), error
+
+
 def main():
     parser = parser_for(__doc__)
+    parser.add_argument("--config", help="scene TOML whose LJ model and state point are measured (default: built-in)")
+    parser.add_argument("--box", type=float, default=5.6, help="edge of the cubic box, nm (default 5.6)")
     parser.add_argument("--frames", type=int, default=20000)
     parser.add_argument("--frame-interval", type=int, default=5)
     parser.add_argument("--max-lag", type=float, default=10.0, help="Green–Kubo integration limit, ps")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[2024], help="one independent run per seed")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "lj_transport.json"))
     args = parser.parse_args()
     prepare_outputs(args, args.out)
-    scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(5.6, 5.6, 5.6), geometry=SlabGeometry(5.6, 0.0))
-    result = measure_transport(scene, "lj", frames=args.frames, frame_interval=args.frame_interval,
-                               equilibration=5000, max_lag_ps=args.max_lag)
-    result.update({"target_D_nm2_per_ps": SEED_DIFFUSION, "target_eta_Pa_s": SEED_VISCOSITY_PA_S,
-                   "D_corrected_over_target": result["D_corrected_nm2_per_ps"] / SEED_DIFFUSION,
-                   "eta_over_target": result["eta_Pa_s"] / SEED_VISCOSITY_PA_S})
+    base = load_scene(args.config)
+    runs = []
+    for seed in args.seeds:
+        scene = base.replace(box=PeriodicBox(args.box, args.box, args.box), geometry=SlabGeometry(args.box, 0.0),
+                             buffer_force_table=None, region_change=None, seed=seed)
+        run = measure_transport(scene, "lj", frames=args.frames, frame_interval=args.frame_interval,
+                                equilibration=5000, max_lag_ps=args.max_lag)
+        runs.append({"seed": seed, **run})
+        print(f"seed {seed}: T {run['temperature_K']:.2f} K, D {run['D_corrected_nm2_per_ps']:.5f} nm2/ps, "
+              f"eta {run['eta_Pa_s']:.4g} +- {run['eta_error_Pa_s']:.2g} Pa s ({run['stress_method']})", flush=True)
+    diffusion, diffusion_error = combined(runs, "D_corrected_nm2_per_ps")
+    eta, eta_error = combined(runs, "eta_Pa_s")
+    result = {"state": base.state.to_dict(), "lennard_jones": base.lennard_jones.to_dict(), "box_nm": args.box,
+              "D_corrected_nm2_per_ps": diffusion, "D_corrected_error": diffusion_error,
+              "eta_Pa_s": eta, "eta_error_Pa_s": eta_error,
+              "target_D_nm2_per_ps": SEED_DIFFUSION, "target_eta_Pa_s": SEED_VISCOSITY_PA_S,
+              "D_corrected_over_target": diffusion / SEED_DIFFUSION, "eta_over_target": eta / SEED_VISCOSITY_PA_S,
+              "runs": runs}
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with replacing(args.out), open(args.out, "w") as stream:
         json.dump(result, stream, indent=2)
-    print(json.dumps(result, indent=2))
+    print(json.dumps({key: value for key, value in result.items() if key != "runs"}, indent=2))
 
 
 if __name__ == "__main__":

@@ -5,10 +5,9 @@
 
 import json
 
-from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, require_int
+from openmm_mpc._units import require_int
 from openmm_mpc.run.output import write_json
 from openmm_mpc.transport.campaigns.measure import measure_transport
-from openmm_mpc.transport.campaigns.shear import measure_viscosity_periodic_forcing
 
 
 #: Fewest frames per block of the error estimate (the Green-Kubo integrals need a few lags).
@@ -25,23 +24,6 @@ def check_transport_options(frames, frame_interval, equilibration, max_lag_ps, n
     require_int(forcing_collisions, "forcing_collisions", minimum=0)
     if max_lag_ps is not None and not max_lag_ps > 0:
         raise ValueError(f"max_lag: must be > 0 ps, got {max_lag_ps}")
-
-
-def periodic_forcing_viscosity(scene, collisions, n_blocks):
-    """η of the scene's MPC fluid by periodic forcing, as a JSON-ready dict with η also in Pa s.
-
-    Parameters
-    ----------
-    scene : Scene
-    collisions : int
-        Collisions of the measurement (in a cubic box of 10 cells).
-    n_blocks : int
-        Blocks of the error estimate.
-    """
-    forced = measure_viscosity_periodic_forcing(scene, collisions=collisions, n_blocks=n_blocks).to_json()
-    forced["eta_Pa_s"] = forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY
-    forced["eta_error_Pa_s"] = forced["eta_error"] * PASCAL_SECOND_PER_MD_VISCOSITY
-    return forced
 
 
 def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, equilibration=1000, max_lag_ps=None,
@@ -65,7 +47,7 @@ def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, 
         Blocks of the error estimates (default 5).
     forcing_collisions : int
         MPC only: collisions of the periodic-forcing measurement of η, added as
-        ``periodic_forcing`` (default 2000; 0 skips it).
+        ``periodic_forcing`` and used in the Yeh–Hummer correction (default 2000; 0 skips it).
     out : str or None
         JSON file to write the result to (default None: print only).
 
@@ -76,12 +58,11 @@ def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, 
         ``periodic_forcing`` when measured.
     """
     check_transport_options(frames, frame_interval, equilibration, max_lag_ps, n_blocks, forcing_collisions)
+    # MPC: the periodic-forcing η is the precise one (the transverse-current estimate scatters far
+    # more, docs/validation.md §1c) and is the one in the Yeh–Hummer correction.
     result = measure_transport(scene, fluid, frames=frames, frame_interval=frame_interval,
-                               equilibration=equilibration, max_lag_ps=max_lag_ps, n_blocks=n_blocks)
-    if fluid == "mpc" and forcing_collisions:
-        # The precise η of the MPC fluid: the transverse-current estimate scatters far more
-        # (docs/validation.md §1c).
-        result["periodic_forcing"] = periodic_forcing_viscosity(scene, forcing_collisions, n_blocks)
+                               equilibration=equilibration, max_lag_ps=max_lag_ps, n_blocks=n_blocks,
+                               forcing_collisions=forcing_collisions)
     print(json.dumps(result, indent=2))
     if out:
         write_json(out, result)

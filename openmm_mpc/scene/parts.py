@@ -20,11 +20,16 @@ def tidy(value, digits=12):
 
 
 class LennardJones(Part):
-    """Lennard-Jones fluid: U(r) = 4ε[(σ/r)¹² − (σ/r)⁶], truncated and shifted at ``cutoff``.
+    """Lennard-Jones fluid: U(r) = 4ε[(σ/r)¹² − (σ/r)⁶], truncated at ``cutoff``.
 
-    Below ``cap_distance`` the pair force is held at its value there (the potential continues
-    linearly), so point-like MPC particles that overlap when they enter the buffer are pushed
-    apart by a bounded force. The defaults are resolved at construction (2.5 σ and 0.8 σ) and
+    One model for every force of the package and for its transport targets: the pair force is
+    the LJ force for r < r_c and zero beyond, with no long-range correction. The energies differ
+    by a constant per pair within r_c, which moves nothing: the weighted force reports
+    w_i w_j [U(r) − U(r_c)] (shifted), a fully atomistic scene's NonbondedForce the unshifted U(r).
+    Below ``cap_distance`` the weighted force holds the pair force at its value there (the
+    potential continues linearly), so point-like MPC particles that overlap when they enter the
+    buffer are pushed apart by a bounded force; the fully atomistic NonbondedForce is not capped,
+    which changes nothing in a liquid (pairs never come within 0.8 σ, where U = 43 ε). The defaults are resolved at construction (2.5 σ and 0.8 σ) and
     stored, so :meth:`replace` of ``sigma`` keeps the cutoff and cap of the original.
 
     Examples

@@ -131,7 +131,7 @@ class Scene:
         self.geometry.check_fits(lengths)
         self.geometry = self.geometry.placed(lengths)
         a = self.collision.cell_size
-        for axis, length in zip("xyz", lengths):
+        for axis, length in zip("xyz", lengths if self.has_mpc else ()):  # no MPC particle: no grid to fit
             if whole_cells(length, a) is None:
                 raise ValueError(f"cell_size: box {axis} = {length} nm is not a whole number of MPC cells of "
                                  f"{a} nm ({length / a:.6g} cells); choose a cell size that divides every box edge")

@@ -15,6 +15,7 @@ collision times plus the Yeh–Hummer correction with the analytic η.
 
 import dataclasses
 
+import numpy as np
 from openmm import unit
 
 from openmm_mpc._units import require_int
@@ -53,7 +54,26 @@ def pure_mpc_cube(scene, cells_per_edge, **run_changes):
     return collision_step_scene(pure)
 
 
-def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=12.0, n_blocks=5):
+def fluid_times(scene, cells_per_edge):
+    """The times of ``scene``'s MPC fluid in a cube of ``cells_per_edge`` cells, from the SRD formulas, ps.
+
+    Returns
+    -------
+    (mixing, slowest_shear)
+        ``mixing``: a particle's time to diffuse one cell size, a²/(6 D), over which the lattice
+        start is forgotten. ``slowest_shear``: the decay time L²/(4π² ν) of the box's slowest
+        transverse mode, the longest time in the VACF of a periodic box.
+    """
+    collision = scene.collision
+    analytic = srd_transport(collision.cell_size, collision.collision_interval * scene.run.time_step,
+                             collision.rotation_angle, scene.state.number_density * collision.cell_size**3,
+                             scene.lennard_jones.mass, scene.state.temperature)
+    length = collision.cell_size * cells_per_edge
+    return (collision.cell_size**2 / (6.0 * analytic.diffusion),
+            length**2 / (4.0 * np.pi**2 * analytic.kinematic_viscosity))
+
+
+def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=None, n_blocks=5, equilibration_ps=None):
     """Run ``scene``'s MPC fluid alone in a cubic box and measure D and ν.
 
     Parameters
@@ -61,13 +81,17 @@ def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=12.0,
     scene : Scene
         Gives the state point, the mass and the collision rule (``scene.collision``).
     collisions : int
-        Sampled collisions (after 20 for equilibration). Default 3000.
+        Sampled collisions (after the equilibration). Default 3000.
     cells_per_edge : int
         Edge of the cubic box in cells. Default 10.
-    max_lag_ps : float
-        Upper limit of the Green–Kubo sum, ps. Default 12.
+    max_lag_ps : float or None
+        Upper limit of the Green–Kubo sum, ps; None (default): 3 decay times of the box's slowest
+        transverse mode (:func:`fluid_times`), where its part of the VACF is down to e⁻³.
     n_blocks : int
         Blocks for the error bars. Default 5.
+    equilibration_ps : float or None
+        Run before sampling, ps; None (default): 5 times a particle's time to diffuse one cell
+        size (:func:`fluid_times`), at least 20 collisions.
     """
     collisions = require_int(collisions, "collisions")
     cells_per_edge = require_int(cells_per_edge, "cells_per_edge", minimum=3)
@@ -75,8 +99,11 @@ def measure_pure_mpc(scene, collisions=3000, cells_per_edge=10, max_lag_ps=12.0,
     fast = pure_mpc_cube(scene, cells_per_edge)
     model = build_model(fast)
     simulation = model.create_simulation()
-    simulation.step(20)
     collision_time = fast.run.time_step
+    mixing, slowest_shear = fluid_times(scene, cells_per_edge)
+    equilibration_ps = 5.0 * mixing if equilibration_ps is None else equilibration_ps
+    simulation.step(max(20, int(np.ceil(equilibration_ps / collision_time))))
+    max_lag_ps = 3.0 * slowest_shear if max_lag_ps is None else max_lag_ps
     max_lag = max(2, int(round(max_lag_ps / collision_time)))
     block = collisions // n_blocks
     vacf = VelocityAutocorrelationReporter(1, max_lag, block, n_blocks, start_step=simulation.currentStep)
