@@ -4,6 +4,8 @@ The scene's LJ model and state point (``--config``, a scene TOML; default the bu
 0.8, T = 150 K) in a fully atomistic cube of edge ``--box`` (default 5.6 nm, 3,574 particles at
 the default density), NVE sampling after 5,000 steps of equilibration with the velocities rescaled
 to T every 100 steps; one independent run per ``--seeds`` entry (its own initial velocities).
+Reduced units (η* = η σ²/√(mε), D* = D √(m/ε)/σ, T* = k_B T/ε, ρ* = ρσ³) are reported too, for
+comparison with published LJ results (validation/scenes/lj_triple_point.toml is the triple point).
 D by Green–Kubo (VACF) and MSD with the Yeh–Hummer correction for the cube; η by Green–Kubo from
 the five shear components of the pressure tensor, its pair virial from the native force where the
 plugin is built (``stress_method`` in each run says which). Both use the kinetic temperature sampled
@@ -19,6 +21,7 @@ import os
 import numpy as np
 
 from openmm_mpc import PeriodicBox, SlabGeometry
+from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY
 from openmm_mpc.run.workflow import load_scene
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 from openmm_mpc.transport.campaigns.measure import measure_transport
@@ -36,7 +39,8 @@ def combined(runs, key):
 def main():
     parser = parser_for(__doc__)
     parser.add_argument("--config", help="scene TOML whose LJ model and state point are measured (default: built-in)")
-    parser.add_argument("--box", type=float, default=5.6, help="edge of the cubic box, nm (default 5.6)")
+    parser.add_argument("--box", type=float, help="edge of the cubic box, nm (default: the --config scene's box "
+                                                  "where it is a cube, else 5.6)")
     parser.add_argument("--frames", type=int, default=20000)
     parser.add_argument("--frame-interval", type=int, default=5)
     parser.add_argument("--max-lag", type=float, default=10.0, help="Green–Kubo integration limit, ps")
@@ -45,9 +49,11 @@ def main():
     args = parser.parse_args()
     prepare_outputs(args, args.out)
     base = load_scene(args.config)
+    lengths = base.box.lengths
+    box = args.box or (lengths[0] if args.config and lengths[0] == lengths[1] == lengths[2] else 5.6)
     runs = []
     for seed in args.seeds:
-        scene = base.replace(box=PeriodicBox(args.box, args.box, args.box), geometry=SlabGeometry(args.box, 0.0),
+        scene = base.replace(box=PeriodicBox(box, box, box), geometry=SlabGeometry(box, 0.0),
                              buffer_force_table=None, region_change=None, seed=seed)
         run = measure_transport(scene, "lj", frames=args.frames, frame_interval=args.frame_interval,
                                 equilibration=5000, max_lag_ps=args.max_lag)
@@ -56,7 +62,15 @@ def main():
               f"eta {run['eta_Pa_s']:.4g} +- {run['eta_error_Pa_s']:.2g} Pa s ({run['stress_method']})", flush=True)
     diffusion, diffusion_error = combined(runs, "D_corrected_nm2_per_ps")
     eta, eta_error = combined(runs, "eta_Pa_s")
-    result = {"state": base.state.to_dict(), "lennard_jones": base.lennard_jones.to_dict(), "box_nm": args.box,
+    lj = base.lennard_jones
+    result = {"state": base.state.to_dict(), "lennard_jones": lj.to_dict(), "box_nm": box,
+              "n_particles": runs[0]["n_particles"],
+              "reduced": {"T": BOLTZMANN * base.state.temperature / lj.epsilon,
+                          "rho": base.state.number_density * lj.sigma**3,
+                          "eta": eta / PASCAL_SECOND_PER_MD_VISCOSITY * lj.sigma**2 / np.sqrt(lj.mass * lj.epsilon),
+                          "eta_error": (None if eta_error is None else
+                                        eta_error / PASCAL_SECOND_PER_MD_VISCOSITY * lj.sigma**2 / np.sqrt(lj.mass * lj.epsilon)),
+                          "D": diffusion * np.sqrt(lj.mass / lj.epsilon) / lj.sigma},
               "D_corrected_nm2_per_ps": diffusion, "D_corrected_error": diffusion_error,
               "eta_Pa_s": eta, "eta_error_Pa_s": eta_error,
               "target_D_nm2_per_ps": SEED_DIFFUSION, "target_eta_Pa_s": SEED_VISCOSITY_PA_S,

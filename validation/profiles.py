@@ -1,21 +1,24 @@
-"""Validation (issue 5): density and temperature profiles across the buffer, with block errors.
+"""Validation (issues 5, 15): density and temperature profiles across the buffer, with block errors.
 
 Runs the default scene, or one whose box is ``--box-factor`` times longer along x (the same LJ slab
-and buffers in the middle, more MPC fluid around them), with a buffer-force table, and measures the
-density and kinetic-temperature profiles in bins of about σ/2 (the scene's profile bins). The
-table is, by ``--table``:
+and buffers in the middle, more MPC fluid around them), or the scene of a TOML file (``--config``,
+e.g. validation/scenes/sphere.toml: an atomistic sphere), with a buffer-force table, and measures
+the density and kinetic-temperature profiles in the geometry's own bins (about σ/2 wide along a
+slab's x; shells of equal volume in a sphere's r). The table is, by ``--table``:
 
 - ``shipped`` (default): the table iterated for the default scene (openmm_mpc/data/), moved with the
   slab's centre when the box is longer: the force depends only on the distance from the slab, and
   the fluid outside the buffers is the same;
 - ``none``: no buffer force, to show what it fixes;
-- a CSV path: any table written by ``openmm-mpc equilibrate``.
+- a CSV path: any table written by ``openmm-mpc equilibrate`` (for ``--config``: one iterated
+  for that scene, e.g. ``openmm-mpc equilibrate --config validation/scenes/sphere.toml``).
 
 The run is cut into ``--blocks`` blocks (each a new ProfileReporter); the profile is the mean over
 blocks and the error of each bin is the standard error over blocks (blocks of 100 ps or more are
 much longer than the density's correlation time). Pass: max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
 
     python validation/profiles.py --box-factor 4 --ps 2000   (about 12 minutes on 2 cores)
+    python validation/profiles.py --config validation/scenes/sphere.toml --table TABLE.csv --ps 5000
 """
 
 import json
@@ -37,7 +40,12 @@ from _common import parser_for, replacing, prepare_outputs
 TOLERANCE = 0.02
 
 
-def scene_for(box_factor, table, table_out, atomistic_thermostat=False):
+def scene_for(box_factor, table, table_out, atomistic_thermostat=False, config=None):
+    if config is not None:
+        if box_factor != 1 or table == "shipped":
+            raise SystemExit("--config: takes --table none or a table CSV of its own, and no --box-factor")
+        scene = openmm_mpc.Scene.from_toml(config).replace(buffer_force_table=None, region_change=None)
+        return scene if table == "none" else scene.replace(buffer_force_table=table)
     base = openmm_mpc.Scene.default()
     if atomistic_thermostat:
         base = base.replace(collision=base.collision.replace(
@@ -65,6 +73,7 @@ def main():
     parser = parser_for(__doc__)
     parser.add_argument("--box-factor", type=int, default=1, help="box length along x over the default's (default 1)")
     parser.add_argument("--table", default="shipped", help="shipped, none, or a table CSV (default shipped)")
+    parser.add_argument("--config", help="a scene TOML to run instead of the default (its own table by --table)")
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=200.0, help="time before sampling (default 200)")
     parser.add_argument("--blocks", type=int, default=10)
@@ -74,13 +83,14 @@ def main():
     parser.add_argument("--figure", help="figure path (default docs/figures/profiles_x{factor}_{table}.png)")
     args = parser.parse_args()
     here = os.path.dirname(os.path.abspath(__file__))
-    label = f"x{args.box_factor}_{args.table if args.table in ('shipped', 'none') else 'table'}"
+    label = (os.path.splitext(os.path.basename(args.config))[0] if args.config else f"x{args.box_factor}")
+    label += f"_{args.table if args.table in ('shipped', 'none') else 'table'}"
     label += "_atomistic_thermostat" if args.atomistic_thermostat else ""
     out = args.out or os.path.join(here, "results", f"profiles_{label}.json")
     figure = args.figure or os.path.join(here, "..", "docs", "figures", f"profiles_{label}.png")
     prepare_outputs(args, out, figure)
     scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"),
-                      args.atomistic_thermostat)
+                      args.atomistic_thermostat, args.config)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
@@ -109,17 +119,19 @@ def main():
     temperature, temperature_error = temperatures.mean(0), temperatures.std(0, ddof=1) / np.sqrt(args.blocks)
     weight = scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths)
     result = {
-        "box_factor": args.box_factor, "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
+        "box_factor": args.box_factor, "config": args.config, "geometry": scene.geometry.to_dict(),
+        "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
         "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
-        "bin_width_nm": float(x[1] - x[0]), "wall_seconds": time.perf_counter() - start,
+        "bin_volume_nm3": float(profile.bin_volume), "wall_seconds": time.perf_counter() - start,
         "max_abs_density_deviation": float(np.max(np.abs(density / n0 - 1))),
         "max_abs_temperature_deviation": float(np.max(np.abs(temperature / t0 - 1))),
         "median_density_error_relative": float(np.median(density_error / n0)),
         "median_temperature_error_relative": float(np.median(temperature_error / t0)),
-        "lj_slab_density_deviation": float(np.mean(density[weight == 1.0]) / n0 - 1),
-        "lj_slab_temperature_K": float(np.mean(temperature[weight == 1.0])),
+        "atomistic_region_density_deviation": float(np.mean(density[weight == 1.0]) / n0 - 1),
+        "atomistic_region_temperature_K": float(np.mean(temperature[weight == 1.0])),
         "mpc_region_temperature_K": float(np.mean(temperature[weight == 0.0])),
-        "x_nm": x.tolist(), "density_nm3": density.tolist(), "density_error_nm3": density_error.tolist(),
+        "coordinate": scene.geometry.coordinate_name, f"{scene.geometry.coordinate_name}_nm": x.tolist(),
+        "density_nm3": density.tolist(), "density_error_nm3": density_error.tolist(),
         "temperature_K": temperature.tolist(), "temperature_error_K": temperature_error.tolist(),
     }
     result["passed"] = bool(result["max_abs_density_deviation"] <= TOLERANCE
@@ -136,7 +148,7 @@ def plot(result, scene, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    x = np.array(result["x_nm"])
+    x = np.array(result[f"{result.get('coordinate', 'x')}_nm"])
     figure, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     for axis, key, target, label in ((axes[0], "density", scene.state.number_density, "ρ / ρ0"),
                                      (axes[1], "temperature", scene.state.temperature, "T / T0")):
@@ -148,10 +160,11 @@ def plot(result, scene, path):
         twin = axis.twinx()
         twin.plot(x, scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths), color="0.6", lw=0.8)
         twin.set_ylabel("w", color="0.6")
-    axes[0].set_title(f"box ×{result['box_factor']} along x, table: {result['table']}, {result['sampled_ps']:.0f} ps; "
+    where = (f"{os.path.basename(result['config'])}" if result.get("config") else f"box ×{result['box_factor']} along x")
+    axes[0].set_title(f"{where}, table: {result['table']}, {result['sampled_ps']:.0f} ps; "
                       f"max |Δρ/ρ0| = {result['max_abs_density_deviation']:.3f}, "
                       f"max |ΔT/T0| = {result['max_abs_temperature_deviation']:.3f}", fontsize=9)
-    axes[1].set_xlabel("x (nm)")
+    axes[1].set_xlabel(f"{result.get('coordinate', 'x')} (nm)" + (", shells of equal volume" if result.get("coordinate") == "r" else ""))
     figure.tight_layout()
     with replacing(path):
         figure.savefig(path, dpi=110)
