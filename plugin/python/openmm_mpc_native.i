@@ -104,6 +104,7 @@ public:
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
     std::vector<long long> getLastCollisionStats(OpenMM::Context& context) const;
+    std::string getKernelName(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const;
     %extend {
         /** One collision on NumPy float64 arrays, in place (plugin/python/include/OpenMMMPCPython.h). */

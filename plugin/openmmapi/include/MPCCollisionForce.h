@@ -1,8 +1,8 @@
 #ifndef OPENMM_MPC_COLLISION_FORCE_H_
 #define OPENMM_MPC_COLLISION_FORCE_H_
 
-// The MPC collision as an OpenMM::Force. Its implementation is a CustomCPPForceImpl, so one C++
-// implementation serves every platform.
+// The MPC collision as an OpenMM::Force. Its Impl asks the platform for an ApplyMPCCollisionKernel
+// (MPCKernels.h): the host collider on Reference and CPU, the common-compute kernel on OpenCL.
 
 #include "WeightSource.h"
 #include "openmm/Context.h"
@@ -59,6 +59,8 @@ public:
     void updateParametersInContext(OpenMM::Context& context);
     /** [collisionIndex, occupied, candidate, collided cells, collided particles] of the last collision in the Context (collisionIndex -1: none yet). */
     std::vector<long long> getLastCollisionStats(OpenMM::Context& context) const;
+    /** Which kernel collides in the Context, e.g. "OpenCL common kernel (double)" (for the run's log). */
+    std::string getKernelName(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const { return true; }
     /** The collision parameters as the kernel sees them (thermostatOnly false). */
     CollisionParams collisionParams() const;

@@ -98,3 +98,7 @@ void MPCCollisionForce::updateParametersInContext(Context& context) {
 vector<long long> MPCCollisionForce::getLastCollisionStats(Context& context) const {
     return dynamic_cast<const MPCCollisionForceImpl&>(getImplInContext(context)).getLastStats();
 }
+
+std::string MPCCollisionForce::getKernelName(Context& context) const {
+    return dynamic_cast<const MPCCollisionForceImpl&>(getImplInContext(context)).describeKernel();
+}

@@ -1,7 +1,8 @@
 #include "internal/MPCCollisionForceImpl.h"
 #include "internal/ImplUtilities.h"
-#include "Parallel.h"
+#include "CpuMPCKernels.h"
 #include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
 #include "openmm/System.h"
 
 using namespace OpenMM;
@@ -9,14 +10,15 @@ using namespace OpenMMMPC;
 using std::vector;
 
 void MPCCollisionForceImpl::initialize(ContextImpl& context) {
-    CustomCPPForceImpl::initialize(context);
-    const System& system = context.getSystem();
-    masses.resize(system.getNumParticles());
-    for (int i = 0; i < system.getNumParticles(); i++)
-        masses[i] = system.getParticleMass(i);
+    registerHostKernelFactories();
+    Platform& platform = context.getPlatform();
+    const std::string name = ApplyMPCCollisionKernel::Name();
+    hostFallback = !platform.supportsKernels({name});
+    platformName = platform.getName();
+    kernel = hostFallback ? Kernel(new CpuApplyMPCCollisionKernel(name, platform)) : platform.createKernel(name, context);
+    numParticles = context.getSystem().getNumParticles();
+    kernel.getAs<ApplyMPCCollisionKernel>().initialize(context.getSystem(), resolveThreads(context, owner.getNumThreads()));
     copyParameters();
-    int threads = resolveThreads(context, owner.getNumThreads());
-    pool = makeWorkers(threads);
 }
 
 void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& forcesInvalid) {
@@ -26,21 +28,20 @@ void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& force
     const bool passStep = !collisionStep && passParams.thermostatOnly && owner.isThermostatPassStep(step);
     if (!collisionStep && !passStep)
         return;
-    context.getPositions(positions);
-    context.getVelocities(velocities);
     double box[3];
     orthorhombicBox(context, box, "MPCCollisionForce");
-    const double* w = params.useGeometry ? nullptr : weights.data();
+    ApplyMPCCollisionKernel& collision = kernel.getAs<ApplyMPCCollisionKernel>();
     if (collisionStep) {
         long long collisionIndex = step / interval;
-        lastStats = collider.collide(params, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w,
-                                     box, collisionIndex, pool.get());
+        lastStats = collision.collide(context, params, box, collisionIndex);
         lastCollisionIndex = collisionIndex;
     }
     else // a thermostat pass, keyed on the step itself
-        collider.collide(passParams, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w, box,
-                         step, pool.get());
-    context.setVelocities(velocities);
+        collision.collide(context, passParams, box, step);
+}
+
+void MPCCollisionForceImpl::updateParametersInContext(ContextImpl& context) {
+    copyParameters();
 }
 
 vector<long long> MPCCollisionForceImpl::getLastStats() const {
@@ -48,12 +49,20 @@ vector<long long> MPCCollisionForceImpl::getLastStats() const {
             lastStats.collidedParticles};
 }
 
+std::string MPCCollisionForceImpl::describeKernel() const {
+    const std::string description = kernel.getAs<ApplyMPCCollisionKernel>().describe();
+    if (!hostFallback)
+        return description;
+    return description + " on the host (no device kernel loaded for the " + platformName +
+           " platform)";
+}
+
 void MPCCollisionForceImpl::copyParameters() {
     params = owner.collisionParams();
     passParams = params;
     passParams.thermostatOnly = owner.getThermostatPasses() > 0;
     if (!params.useGeometry) {
-        checkWeights(owner.getParticleWeights(), (int) masses.size(), "MPCCollisionForce");
-        weights = owner.getParticleWeights();
+        checkWeights(owner.getParticleWeights(), numParticles, "MPCCollisionForce");
+        kernel.getAs<ApplyMPCCollisionKernel>().setParticleWeights(owner.getParticleWeights());
     }
 }

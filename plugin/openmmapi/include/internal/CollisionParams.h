@@ -25,6 +25,14 @@ struct CollisionParams {
     bool thermostatOnly = false;
 };
 
+/** What one collision did (a kernel's answer, whichever platform ran it). */
+struct CollisionStats {
+    long long occupiedCells = 0;
+    long long candidateCells = 0;
+    long long collidedCells = 0;
+    long long collidedParticles = 0;
+};
+
 /**
  * An on/off option of the collision rule: its name, which is the key of the Python part's flag
  * under [collision] in a scene's TOML (e.g. "thermostat.buffer_cells"), and the parameter it sets.

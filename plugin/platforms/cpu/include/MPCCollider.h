@@ -13,13 +13,6 @@ namespace OpenMMMPC {
 
 class Workers;
 
-struct CollisionStats {
-    long long occupiedCells = 0;
-    long long candidateCells = 0;
-    long long collidedCells = 0;
-    long long collidedParticles = 0;
-};
-
 /**
  * Performs collisions on flat arrays: positions and velocities are 3n doubles (x0 y0 z0 x1 ...),
  * masses and (in per-particle mode) weights n doubles. Velocities are overwritten. The result

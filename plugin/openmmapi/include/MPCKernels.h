@@ -1,0 +1,40 @@
+#ifndef OPENMM_MPC_KERNELS_H_
+#define OPENMM_MPC_KERNELS_H_
+
+// The kernels the plugin's ForceImpls ask their platform for, as OpenMM's own kernels.h does.
+// Header-only on purpose: a platform's kernel library (platforms/opencl, platforms/cuda) is loaded
+// beside the main extension without seeing its symbols, so everything a kernel needs from the API
+// side (CollisionParams, CollisionStats, RegionGeometry) is inline.
+
+#include "internal/CollisionParams.h"
+#include "openmm/KernelImpl.h"
+#include "openmm/System.h"
+#include "openmm/internal/ContextImpl.h"
+#include <string>
+#include <vector>
+
+namespace OpenMMMPC {
+
+/**
+ * One MPC collision (or thermostat pass) on the Context's current positions and velocities.
+ * Reference and CPU: the host collider (platforms/cpu); OpenCL (and CUDA where built): the
+ * common-compute kernel (platforms/common), which works on the device arrays in place.
+ */
+class ApplyMPCCollisionKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "ApplyMPCCollision"; }
+    ApplyMPCCollisionKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    /** Masses come from the System; numThreads matters to the host collider only. */
+    virtual void initialize(const OpenMM::System& system, int numThreads) = 0;
+    /** Per-particle mode: w of each particle, by System index (called again after updateParametersInContext). */
+    virtual void setParticleWeights(const std::vector<double>& weights) = 0;
+    /** Collide; ``index`` is the collision index (a pass: the MD step), ``box`` the orthorhombic box lengths. */
+    virtual CollisionStats collide(OpenMM::ContextImpl& context, const CollisionParams& params, const double box[3],
+                                   long long index) = 0;
+    /** Which kernel this is, for the run's log: e.g. "CPU collider (2 threads)", "OpenCL common kernel (double)". */
+    virtual std::string describe() const = 0;
+};
+
+} // namespace OpenMMMPC
+
+#endif
