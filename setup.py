@@ -20,6 +20,20 @@ PLUGIN_PARTS = [os.path.join("plugin", *part) for part in
                 (("openmmapi",), ("platforms", "cpu"), ("serialization",), ("python",))]
 # OPENMM_MPC_REQUIRE_NATIVE=1 (CI): the plugin is not optional, and any error building it fails the install.
 REQUIRE_NATIVE = os.environ.get("OPENMM_MPC_REQUIRE_NATIVE", "") not in ("", "0")
+# The device kernel libraries (plugin/platforms/device_build.py), beside the extension; loaded with ctypes by
+# openmm_mpc/backends/native/device.py, never imported. OPENMM_MPC_REQUIRE_OPENCL=1 (CI): OpenCL's must build.
+DEVICE_LIBRARIES = {"OpenCL": NATIVE_PACKAGE + "._openmm_mpc_opencl", "CUDA": NATIVE_PACKAGE + "._openmm_mpc_cuda"}
+REQUIRE_OPENCL = os.environ.get("OPENMM_MPC_REQUIRE_OPENCL", "") not in ("", "0")
+
+
+def _device_build():
+    """plugin/platforms/device_build.py (a file of the source tree, not a package)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("device_build", os.path.join(HERE, "plugin", "platforms", "device_build.py"))
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def _openmm_paths():
@@ -66,12 +80,15 @@ class OptionalNativeBuildExt(build_ext):
             self.parallel = max(1, min(4, os.cpu_count() or 1))
 
     def run(self):
+        self._select_device_libraries()
         try:
             super().run()
         except Exception as error:  # noqa: BLE001 - any failure leaves the package usable without the plugin
             self._failed(error)
 
     def build_extension(self, ext):
+        if ext.name in self.device_plans:
+            return self._build_device(ext)
         if ext.name != NATIVE_EXTENSION:
             return super().build_extension(ext)
         try:
@@ -90,6 +107,42 @@ class OptionalNativeBuildExt(build_ext):
             package_dir = build_py.get_package_dir(NATIVE_PACKAGE)
             if os.path.isfile(generated):
                 self.copy_file(generated, os.path.join(package_dir, "openmm_mpc_native.py"), level=self.verbose)
+
+    def _select_device_libraries(self):
+        """Keep the device libraries that can be built here; say why each other one is not."""
+        self.device_plans = {}
+        try:
+            include, lib = _openmm_paths()
+            found, skipped = _device_build().device_libraries(include, lib)
+        except Exception as error:  # noqa: BLE001 - no OpenMM: the native build reports it
+            found, skipped = [], [f"device kernels not built ({error})"]
+        for platform, *plan in found:
+            self.device_plans[DEVICE_LIBRARIES[platform]] = (platform, *plan)
+        for message in skipped:
+            if REQUIRE_OPENCL and message.startswith("OpenCL"):
+                raise RuntimeError(message + " (OPENMM_MPC_REQUIRE_OPENCL is set)")
+            sys.stderr.write(f"openmm-mpc: {message}\n")
+        self.extensions = [ext for ext in self.extensions
+                           if ext.name not in DEVICE_LIBRARIES.values() or ext.name in self.device_plans]
+
+    def _build_device(self, ext):
+        platform, sources, include_dirs, library_dirs, libraries = self.device_plans[ext.name]
+        try:
+            generated = _device_build().embed_kernels(os.path.join(self.build_temp, "device_kernels"))
+            ext.sources = [os.path.relpath(source, HERE) for source in sources] + [generated]
+            ext.include_dirs = include_dirs
+            ext.library_dirs = library_dirs
+            ext.libraries = libraries
+            ext.extra_compile_args = ["-std=c++17", "-O3", "-ffp-contract=off", "-Wno-unused-parameter",
+                                      "-Wno-ignored-attributes", "-Wno-deprecated-declarations"]
+            origin = "-Wl,-rpath,$ORIGIN/" + "../" * NATIVE_EXTENSION.count(".") + "OpenMM.libs/lib"
+            ext.extra_link_args = [origin, origin + "/plugins"] + ["-Wl,-rpath," + d for d in library_dirs]
+            super().build_extension(ext)
+        except Exception as error:  # noqa: BLE001
+            if REQUIRE_OPENCL and platform == "OpenCL":
+                raise
+            sys.stderr.write(f"\nWARNING: openmm-mpc {platform} kernels not built ({error}); that platform "
+                             "will collide on the host\n\n")
 
     def _failed(self, error):
         if REQUIRE_NATIVE:
@@ -141,7 +194,9 @@ setup(
     ],
     extras_require={"test": ["pytest>=7"]},
     entry_points={"console_scripts": ["openmm-mpc=openmm_mpc.cli:main"]},
-    ext_modules=[Extension(NATIVE_EXTENSION, sources=[SWIG_INTERFACE], language="c++", optional=not REQUIRE_NATIVE)],
+    ext_modules=[Extension(NATIVE_EXTENSION, sources=[SWIG_INTERFACE], language="c++", optional=not REQUIRE_NATIVE)]
+    + [Extension(name, sources=[], language="c++", optional=not (REQUIRE_OPENCL and platform == "OpenCL"))
+       for platform, name in DEVICE_LIBRARIES.items()],
     cmdclass={"build_ext": OptionalNativeBuildExt},
     zip_safe=False,
 )

@@ -57,6 +57,9 @@ __all__ = ["is_available", "import_error", "fallback_reason", "take_fallback_war
            "WeightedLJForce"]
 
 if _native is not None:
+    from openmm_mpc.backends.native import device as _device
+
+    _device.load()  # registers the device kernels (OpenCL, CUDA) with their platforms, where built
     MPCCollisionForce = _native.MPCCollisionForce
     BufferForce = _native.BufferForce
     WeightedLJForce = _native.WeightedLJForce
