@@ -15,6 +15,7 @@ import time
 import openmm
 
 from openmm_mpc.analysis.reporters import ProfileReporter
+from openmm_mpc.backends.native import kernels_in as native_kernels_in
 from openmm_mpc.model import build_model
 from openmm_mpc.run.figures import plot_profiles
 from openmm_mpc.run.checkpoint import (check_checkpoint_interval, checkpoint_header, load_checkpoint, save_checkpoint,
@@ -152,8 +153,10 @@ def _run(scene, model, simulation, out, identity, checkpoint_every, resume, stop
     csv_log = CSVLogReporter(os.path.join(out, LOG_FILE), progress_interval, start_step)
     guard = StabilityGuard(model, interval=min(interval, GUARD_INTERVAL))
     simulation.reporters += [guard, trajectory, profiles, progress, csv_log, stop.reporter]  # stop.reporter last
+    kernels = "; ".join(f"{name}: {kernel}" for name, kernel in native_kernels_in(simulation.context).items())
     log(f"{scene.n_particles} particles, backend {model.backend}, platform "
-        f"{simulation.context.getPlatform().getName()}, steps {start_step} to {steps} -> {out}")
+        f"{simulation.context.getPlatform().getName()}, steps {start_step} to {steps} -> {out}"
+        + (f" (kernels: {kernels})" if kernels else ""))
 
     def save():
         save_checkpoint(out, model, simulation, profiles, run_id=identity, interval=checkpoint_every)

@@ -6,11 +6,12 @@ built; failed instead where OPENMM_MPC_REQUIRE_OPENCL=1 (CI, which installs pocl
 Tolerances. Both sides start from the same float32-representable positions and velocities, so both
 bin every particle alike. The device computes in double (also in single precision, where only the
 stored velocities are rounded to float) but OpenMM compiles OpenCL programs with
--cl-fast-relaxed-math, so its cos, sin, log and pow are not the C library's; measured on pocl:
-≤ 3e-13 nm/ps (5e-14 of max|v|). The integrators add their own velocity rounding: the CPU platform's
-Verlet returns v = Δx/Δt (≈ ε max|x|/Δt ≈ 1e-12 nm/ps), OpenCL's v = (v Δt)/Δt (an ulp). Allowed:
-double: 8 ε max|x|/Δt + 1e-11 max|v|; single: 2 float ulps of max|v| (2 · 2⁻²³ max|v| ≈ 2.4e-7 max|v|)
-on top of the CPU's Verlet term.
+-cl-fast-relaxed-math, so its cos, sin, log and pow are not the C library's. The integrators add
+their own velocity rounding: the CPU platform's Verlet returns v = Δx/Δt (≈ ε max|x|/Δt ≈ 1e-12
+nm/ps), OpenCL's v = (v Δt)/Δt (an ulp). Measured on pocl: ≤ 4.8e-13 of max|v| in double and mixed
+(the CPU's Verlet rounding dominates), ≤ 5.7e-8 of max|v| in single (half a float ulp). Allowed:
+double and mixed (velocities in double): 8 ε max|x|/Δt + 1e-11 max|v|; single: that plus 2 float ulps
+of max|v| (2 · 2⁻²³ ≈ 2.4e-7).
 """
 
 import os
@@ -84,7 +85,7 @@ def context_on(platform, force, masses, positions, velocities, precision=None, s
 
 def tolerance(precision, positions, velocities):
     cpu_verlet = 8 * EPS * np.max(np.abs(positions)) / DT
-    device = 1e-11 if precision == "double" else 2 * FLOAT_ULP
+    device = 2 * FLOAT_ULP if precision == "single" else 1e-11
     return cpu_verlet + device * np.max(np.abs(velocities))
 
 
@@ -246,3 +247,14 @@ def test_weights_update_in_context():
     native.set_particle_weights(force, np.zeros(len(masses)), context)
     integrator.step(1)
     assert force.getLastCollisionStats(context)[3] > 400
+
+
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_non_finite_position_raises(precision):
+    """A NaN position raises as on the CPU (the kernel flags it; the host reads the flag back)."""
+    positions, velocities, masses = float32_state(37)
+    positions[10, 1] = np.nan
+    force = native.collision_force(rule(False), SEED)
+    context, integrator = context_on("OpenCL", force, masses, positions, velocities, precision, step_count=1)
+    with pytest.raises(Exception, match="a particle position is not finite"):
+        integrator.step(1)

@@ -54,7 +54,7 @@ else:
 
 __all__ = ["is_available", "import_error", "fallback_reason", "take_fallback_warning", "NativeFallbackWarning", "collision_force", "buffer_force", "weighted_lj_force", "collide",
            "set_particle_weights", "set_buffer_table", "as_native", "MPCCollisionForce", "BufferForce",
-           "WeightedLJForce"]
+           "WeightedLJForce", "kernels_in"]
 
 if _native is not None:
     from openmm_mpc.backends.native import device as _device
@@ -230,6 +230,23 @@ def as_native(force):
             casted._openmm_mpc_source = force  # a second view of the same object: keep its owner alive
             return casted
     raise TypeError(f"force: not an openmm-mpc native force ({type(force).__name__})")
+
+
+def kernels_in(context):
+    """{force name: the kernel that runs it} for the native forces of ``context``'s System, e.g.
+    {"MPCCollision": "common-compute collision kernel (single precision, double arithmetic)",
+    "WeightedLennardJones": "host code (CustomCPPForceImpl)"}; empty without the plugin."""
+    if _native is None:
+        return {}
+    kernels = {}
+    for force in context.getSystem().getForces():
+        try:
+            native_force = as_native(force)
+        except TypeError:
+            continue
+        getter = getattr(native_force, "getKernelName", None)
+        kernels[force.getName()] = getter(context) if getter else "host code (CustomCPPForceImpl)"
+    return kernels
 
 
 def set_particle_weights(force, weights, context=None):
