@@ -9,7 +9,7 @@ OUT ?= runs/default
 
 # What an install depends on: a change to any of these reinstalls, nothing else does.
 SOURCES := setup.py pyproject.toml $(shell find openmm_mpc plugin -type f \( -name '*.py' -o -name '*.cpp' \
-             -o -name '*.h' -o -name '*.i' -o -name '*.csv' \) -not -path '*/tests/*' 2>/dev/null)
+             -o -name '*.h' -o -name '*.i' -o -name '*.cc' -o -name '*.csv' \) -not -path '*/tests/*' 2>/dev/null)
 STAMP := $(VENV)/.installed
 
 .PHONY: install run test
