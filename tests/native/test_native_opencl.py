@@ -258,3 +258,31 @@ def test_non_finite_position_raises(precision):
     context, integrator = context_on("OpenCL", force, masses, positions, velocities, precision, step_count=1)
     with pytest.raises(Exception, match="a particle position is not finite"):
         integrator.step(1)
+
+
+def test_matches_cpu_when_opencl_reorders_atoms():
+    """A cutoff NonbondedForce (all parameters zero: no force) makes OpenCL sort its atoms spatially,
+    so the device arrays are no longer in System order; the kernel maps them back (atom index array)
+    and still equals the CPU collider to rounding, with identical stats."""
+    positions, velocities, masses = float32_state(41, mixed_masses=False)  # identical particles: OpenCL may swap them
+    kw = source("weights", len(masses))
+    results = {}
+    for platform, precision in (("CPU", None), ("OpenCL", "double")):
+        nonbonded = openmm.NonbondedForce()
+        nonbonded.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
+        nonbonded.setCutoffDistance(1.0)
+        for _ in masses:
+            nonbonded.addParticle(0.0, 0.3, 0.0)
+        force = native.collision_force(rule(True, interval=7), SEED, **kw)
+        system = make_system(masses, BOX, [nonbonded, force])
+        integrator = openmm.VerletIntegrator(DT)
+        properties = {"Precision": precision} if precision else {}
+        context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform), properties)
+        context.setPositions(positions)
+        context.setVelocities(velocities)
+        context.setStepCount(7 * 11 - 1)  # one step without a collision (OpenCL sorts at its first forces), then collision 11
+        integrator.step(2)
+        results[platform] = (state_arrays(context)[1], force.getLastCollisionStats(context))
+    assert results["OpenCL"][1] == results["CPU"][1]
+    assert results["CPU"][1][0] == 11
+    assert np.max(np.abs(results["OpenCL"][0] - results["CPU"][0])) <= 2 * tolerance("double", positions, velocities)
