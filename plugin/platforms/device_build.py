@@ -11,7 +11,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 COMMON = os.path.join(HERE, "common")
 KERNELS = os.path.join(COMMON, "src", "kernels")
 # The names in CommonMPCKernelSources.h: one string per kernels/<name>.cc.
-KERNEL_FILES = ("philox", "mpcCollision")
+KERNEL_FILES = ("region", "philox", "mpcCollision", "bufferForce")
 
 
 def embed_kernels(output_dir):
@@ -36,8 +36,8 @@ def device_libraries(openmm_include, openmm_lib):
     """(platform, sources, include dirs, library dirs, libraries) of each device library that can be
     built here, and the messages for those that cannot."""
     plugins = os.path.join(openmm_lib, "plugins")
-    common_sources = [os.path.join(COMMON, "src", "CommonMPCKernels.cpp")]
-    includes = [os.path.join(HERE, "..", "openmmapi", "include"), os.path.join(COMMON, "include"),
+    common_sources = sorted(os.path.join(COMMON, "src", f) for f in os.listdir(os.path.join(COMMON, "src")) if f.endswith(".cpp"))
+    includes = [os.path.join(HERE, "..", "openmmapi", "include"), os.path.join(COMMON, "include"), os.path.join(COMMON, "src"),
                 os.path.join(HERE, "cpu", "src"), openmm_include]  # cpu/src: the header-only Philox.h
     found, skipped = [], []
     candidates = [
@@ -64,3 +64,9 @@ def device_libraries(openmm_include, openmm_lib):
         found.append((platform, sources, folder_includes + includes, [openmm_lib, plugins],
                       ["OpenMM", library, system_library]))
     return found, skipped
+
+
+if __name__ == "__main__":  # the C++ tests' Makefile: python device_build.py <output dir>
+    import sys
+
+    print(embed_kernels(sys.argv[1]))

@@ -30,9 +30,11 @@ $(BUILD)/Test%: Test%.cpp TestUtilities.h $(OBJECTS)
 test: all
 	@for t in $(TESTS); do ./$(BUILD)/$$t || exit 1; done
 	$(MAKE) -C lj test OPENMM=$(OPENMM) PYTHON=$(PYTHON)
+	$(MAKE) -C opencl test OPENMM=$(OPENMM) PYTHON=$(PYTHON)
 
 clean:
 	rm -rf $(BUILD)
 	$(MAKE) -C lj clean
+	$(MAKE) -C opencl clean
 
 .PHONY: all test clean

@@ -35,6 +35,22 @@ public:
     virtual std::string describe() const = 0;
 };
 
+/**
+ * The buffer force (BufferForce.h) as a platform kernel. Written for the device (platforms/common);
+ * BufferForceImpl does not ask for it yet (it is still a CustomCPPForceImpl: see plugin/README.md,
+ * "The buffer force on the device", for how it is to be wired with the active set).
+ */
+class CalcBufferForceKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "CalcBufferForce"; }
+    CalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    /** The table (at least two values) and the region; called again when either changes. */
+    virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) = 0;
+    /** Adds the forces to the platform's force buffer; returns the energy where the platform sums it
+     *  itself (a device kernel adds it to the energy buffer and returns 0). */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+};
+
 } // namespace OpenMMMPC
 
 #endif

@@ -9,8 +9,10 @@
 namespace OpenMMMPC {
 
 struct CommonMPCKernelSources {
+    static const std::string region;
     static const std::string philox;
     static const std::string mpcCollision;
+    static const std::string bufferForce;
 };
 
 } // namespace OpenMMMPC

@@ -1,5 +1,6 @@
 #include "CommonMPCKernels.h"
 #include "CommonMPCKernelSources.h"
+#include "KernelArgs.h"
 #include "Philox.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/common/ContextSelector.h"
@@ -7,7 +8,6 @@
 #include <cmath>
 #include <cstdlib>
 #include <map>
-#include <type_traits>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -28,33 +28,6 @@ int chooseBlockSize(ComputeContext& cc) {
         size = std::max(1, std::atoi(requested));
     return std::min(size, cc.getMaxThreadBlockSize());
 }
-
-/** addArg the first time a kernel is launched, setArg after: arguments are set by position each call. */
-class Args {
-public:
-    Args(ComputeKernel& kernel, bool add) : kernel(kernel), add(add) {}
-    template <class T, class = typename std::enable_if<std::is_arithmetic<T>::value>::type>
-    Args& operator()(T value) { // numbers only: an array must bind to the ArrayInterface& overload, not be copied
-        if (add)
-            kernel->addArg(value);
-        else
-            kernel->setArg(index, value);
-        index++;
-        return *this;
-    }
-    Args& operator()(ArrayInterface& array) {
-        if (add)
-            kernel->addArg(array);
-        else
-            kernel->setArg(index, array);
-        index++;
-        return *this;
-    }
-private:
-    ComputeKernel& kernel;
-    bool add;
-    int index = 0;
-};
 
 } // namespace
 
@@ -92,7 +65,8 @@ void CommonApplyMPCCollisionKernel::initialize(const System& system, int numThre
     defines["COLL_BLOCK"] = std::to_string(blockSize);
     if (cc.getUseMixedPrecision())
         defines["MPC_MIXED_POSITIONS"] = "1";
-    ComputeProgram program = cc.compileProgram(CommonMPCKernelSources::philox + CommonMPCKernelSources::mpcCollision, defines);
+    ComputeProgram program = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::philox +
+                                               CommonMPCKernelSources::mpcCollision, defines);
     binKernel = program->createKernel("mpcBinParticles");
     startsKernel = program->createKernel("mpcCellStarts");
     scatterKernel = program->createKernel("mpcScatter");

@@ -2,6 +2,7 @@
 // CUDA platform's headers and library are found (setup.py says so when they are not); it is the
 // OpenCL factory with CudaPlatform's PlatformData.
 
+#include "CommonBufferForceKernel.h"
 #include "CommonMPCKernels.h"
 #include "openmm/KernelFactory.h"
 #include "openmm/OpenMMException.h"
@@ -22,6 +23,8 @@ public:
         ComputeContext& cc = *data.contexts[0];
         if (name == ApplyMPCCollisionKernel::Name())
             return new CommonApplyMPCCollisionKernel(name, platform, cc);
+        if (name == CalcBufferForceKernel::Name())
+            return new CommonCalcBufferForceKernel(name, platform, cc);
         throw OpenMMException("CudaMPCKernelFactory: no kernel named " + name);
     }
 };
@@ -31,7 +34,9 @@ public:
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "CUDA")
+        if (platform.getName() == "CUDA") {
             platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new CudaMPCKernelFactory());
+            platform.registerKernelFactory(CalcBufferForceKernel::Name(), new CudaMPCKernelFactory());
+        }
     }
 }

@@ -3,6 +3,7 @@
 // OpenMM's own Platform::loadPluginLibrary calls too, so it could also live in OpenMM's plugin folder.
 
 #include "OpenCLMPCKernelFactory.h"
+#include "CommonBufferForceKernel.h"
 #include "CommonMPCKernels.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -16,8 +17,10 @@ using namespace OpenMMMPC;
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "OpenCL")
+        if (platform.getName() == "OpenCL") {
             platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new OpenCLMPCKernelFactory());
+            platform.registerKernelFactory(CalcBufferForceKernel::Name(), new OpenCLMPCKernelFactory());
+        }
     }
 }
 
@@ -27,5 +30,7 @@ KernelImpl* OpenCLMPCKernelFactory::createKernelImpl(std::string name, const Pla
     ComputeContext& cc = *data.contexts[0];
     if (name == ApplyMPCCollisionKernel::Name())
         return new CommonApplyMPCCollisionKernel(name, platform, cc);
+    if (name == CalcBufferForceKernel::Name())
+        return new CommonCalcBufferForceKernel(name, platform, cc);
     throw OpenMMException("OpenCLMPCKernelFactory: no kernel named " + name);
 }

@@ -11,13 +11,9 @@
  * that, and makes every per-cell sum add its particles in the CPU's (and numpy.bincount's) order.
  * So no float atomics: the result does not depend on the launch configuration, and in double
  * precision it equals the CPU collider's up to the device's cos, sin, log and pow.
- * Needs philox.cc before it. Defines: COLL_REAL (the arithmetic type), SCAN_SIZE, COLL_BLOCK,
+ * Needs region.cc and philox.cc before it. Defines: COLL_REAL (the arithmetic type), SCAN_SIZE, COLL_BLOCK,
  * MPC_MIXED_POSITIONS (posq + posqCorrection).
  */
-
-#ifdef __OPENCL_VERSION__
-#pragma OPENCL FP_CONTRACT OFF
-#endif
 
 #define MPC_DOMAIN_COLLISION 1u
 #define MPC_DOMAIN_THERMOSTAT_PASS 4u
@@ -30,53 +26,6 @@
 #define STAT_COLLIDED_PARTICLES 3
 #define STAT_NON_FINITE 4
 #define STAT_GAMMA_FAILED 5
-
-/** np.mod for b > 0, branch for branch as the CPU's numpyMod. */
-DEVICE creal numpyMod(creal a, creal b) {
-    if (b > (creal) 0) {
-        if (a >= (creal) 0 && a < b)
-            return a == (creal) 0 ? (creal) 0 : a;
-        if (a < (creal) 0 && a > -b)
-            return a + b;
-        if (a >= b && a < (creal) 2 * b)
-            return a - b;
-    }
-    creal mod = fmod(a, b);
-    if (mod != (creal) 0) {
-        if ((b < (creal) 0) != (mod < (creal) 0))
-            mod += b;
-    }
-    else
-        mod = copysign((creal) 0, b);
-    return mod;
-}
-
-DEVICE creal minimumImage(creal delta, creal box) {
-    return delta - box * rint(delta / box); // rint: round half to even, as std::nearbyint and np.round
-}
-
-/** RegionGeometry::weight (internal/RegionWeight.h): w of a slab (x only) or a sphere at (x, y, z). */
-DEVICE creal regionWeight(creal x, creal y, creal z, int sphere, creal cx, creal cy, creal cz, creal inner,
-                          creal bufferWidth, creal boxX, creal boxY, creal boxZ) {
-    creal s;
-    if (!sphere)
-        s = fabs(minimumImage(x - cx, boxX));
-    else {
-        const creal dx = minimumImage(x - cx, boxX), dy = minimumImage(y - cy, boxY), dz = minimumImage(z - cz, boxZ);
-        s = sqrt(dx * dx + dy * dy + dz * dz);
-    }
-    if (bufferWidth == (creal) 0)
-        return s < inner ? (creal) 1 : (creal) 0;
-    if (s < inner)
-        return (creal) 1;
-    creal depth = (s - inner) / bufferWidth;
-    if (depth < (creal) 0)
-        depth = (creal) 0;
-    if (depth >= (creal) 1)
-        return (creal) 0;
-    const creal c = cos((creal) 1.5707963267948966 * depth);
-    return c * c;
-}
 
 /** Gamma(shape, 1) by Marsaglia-Tsang in rounds, as the CPU's gammaVariate (purposes 1, 2, ...); < 0: no round accepted. */
 DEVICE creal gammaVariate(unsigned int k0, unsigned int k1, unsigned int index, unsigned int step, unsigned int domain,

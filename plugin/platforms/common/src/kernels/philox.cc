@@ -2,10 +2,8 @@
  * Philox4x32-10 on the device: the bijection, counter layout and uniforms of
  * platforms/cpu/src/Philox.h (and openmm_mpc/physics/philox.py), so that a device collision draws
  * exactly the numbers the CPU collider draws. Counter (index, step, purpose, domain), key (k0, k1)
- * = (seed & 0xffffffff, seed >> 32). creal is the collision's arithmetic type (COLL_REAL).
+ * = (seed & 0xffffffff, seed >> 32). Needs region.cc before it (creal).
  */
-
-typedef COLL_REAL creal;
 
 typedef struct {
     creal u[4];

@@ -1,0 +1,32 @@
+#ifndef OPENMM_MPC_COMMON_BUFFER_FORCE_KERNEL_H_
+#define OPENMM_MPC_COMMON_BUFFER_FORCE_KERNEL_H_
+
+// The buffer force on the device (kernels/bufferForce.cc), one work item per particle.
+
+#include "MPCKernels.h"
+#include "openmm/common/ComputeArray.h"
+#include "openmm/common/ComputeContext.h"
+#include <vector>
+
+namespace OpenMMMPC {
+
+class CommonCalcBufferForceKernel : public CalcBufferForceKernel {
+public:
+    CommonCalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform, OpenMM::ComputeContext& cc)
+        : CalcBufferForceKernel(name, platform), cc(cc) {}
+    void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) override;
+    double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override;
+private:
+    template <class T> void launch(bool includeForces, bool includeEnergy);
+    OpenMM::ComputeContext& cc;
+    bool doubleArithmetic = false;
+    int intervals = 0;
+    RegionGeometry geometry;
+    OpenMM::ComputeArray table, cumulative;
+    OpenMM::ComputeKernel kernel;
+    bool argsAdded = false;
+};
+
+} // namespace OpenMMMPC
+
+#endif

@@ -1,0 +1,78 @@
+#include "CommonBufferForceKernel.h"
+#include "CommonMPCKernelSources.h"
+#include "KernelArgs.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/common/ComputeForceInfo.h"
+#include "openmm/common/ContextSelector.h"
+#include <algorithm>
+#include <map>
+#include <string>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, const RegionGeometry& region) {
+    if (values.size() < 2)
+        throw OpenMMException("BufferForce: the table needs at least 2 values");
+    ContextSelector selector(cc);
+    if (!kernel) { // first call: arrays and program (the table's length is fixed from here on)
+        doubleArithmetic = cc.getSupportsDoublePrecision();
+        const int realSize = doubleArithmetic ? sizeof(double) : sizeof(float);
+        table.initialize(cc, values.size(), realSize, "mpcBufferTable");
+        cumulative.initialize(cc, values.size(), realSize, "mpcBufferCumulative");
+        std::map<std::string, std::string> defines;
+        defines["COLL_REAL"] = doubleArithmetic ? "double" : "float";
+        defines["PADDED_NUM_ATOMS"] = std::to_string(cc.getPaddedNumAtoms());
+        if (cc.getUseMixedPrecision())
+            defines["MPC_MIXED_POSITIONS"] = "1";
+        kernel = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::bufferForce, defines)
+                     ->createKernel("mpcBufferForce");
+        cc.addForce(new ComputeForceInfo()); // no per-particle parameters: OpenMM may reorder atoms freely
+    }
+    if (values.size() != table.getSize())
+        throw OpenMMException("BufferForce: the table's length cannot change in a Context");
+    // cumulative[k]: integral of the interpolant from node 0 to node k in units of h, as BufferForceImpl::copyTable
+    vector<double> integral(values.size(), 0.0);
+    for (size_t k = 1; k < values.size(); k++)
+        integral[k] = integral[k - 1] + 0.5 * (values[k - 1] + values[k]);
+    if (doubleArithmetic) {
+        table.upload(values);
+        cumulative.upload(integral);
+    }
+    else {
+        table.upload(vector<float>(values.begin(), values.end()));
+        cumulative.upload(vector<float>(integral.begin(), integral.end()));
+    }
+    intervals = (int) values.size() - 1;
+    geometry = region;
+}
+
+double CommonCalcBufferForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
+    if (!kernel)
+        throw OpenMMException("BufferForce: the device kernel has no parameters");
+    ContextSelector selector(cc);
+    if (doubleArithmetic)
+        launch<double>(includeForces, includeEnergy);
+    else
+        launch<float>(includeForces, includeEnergy);
+    return 0.0; // the energy is in the energy buffer, which the platform sums
+}
+
+template <class T>
+void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy) {
+    Vec3 a, b, c;
+    cc.getPeriodicBoxVectors(a, b, c);
+    if (cc.getBoxIsTriclinic())
+        throw OpenMMException("BufferForce: only rectangular periodic boxes are supported");
+    const double box[3] = {a[0], b[1], c[2]};
+    // the node spacing follows the current box, as on the CPU
+    const double h = geometry.sphere ? 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals : box[0] / intervals;
+    ArrayInterface& posqCorrection = cc.getUseMixedPrecision() ? cc.getPosqCorrection() : cc.getPosq();
+    Args(kernel, !argsAdded)(cc.getNumAtoms())(cc.getPosq())(posqCorrection)(cc.getLongForceBuffer())(cc.getEnergyBuffer())
+        (table)(cumulative)(intervals)((T) h)((int) geometry.sphere)((T) geometry.center[0])((T) geometry.center[1])
+        ((T) geometry.center[2])((T) geometry.inner)((T) geometry.bufferWidth)((T) box[0])((T) box[1])((T) box[2])
+        ((int) includeForces)((int) includeEnergy);
+    argsAdded = true;
+    kernel->execute(cc.getNumAtoms());
+}

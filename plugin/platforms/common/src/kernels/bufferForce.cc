@@ -1,0 +1,65 @@
+/**
+ * The buffer force on the device: BufferForceImpl::computeForce, particle by particle. Slab: F_x(x)
+ * on particles strictly inside a hybrid layer, U = -integral_0^x F; sphere: F(r) r-hat in the shell,
+ * U from r clamped to the shell. The table's linear interpolant on nodes h apart; cumulative[k] is
+ * its integral from node 0 to node k in units of h (host-computed, as the CPU does). Each particle is
+ * one work item's, so its forces go into OpenMM's fixed-point force buffer without atomics (the
+ * queue runs the force kernels one after another). Needs region.cc before it. Defines: COLL_REAL,
+ * PADDED_NUM_ATOMS, MPC_MIXED_POSITIONS.
+ */
+
+DEVICE creal bufferInterpolate(creal q, creal h, int intervals, GLOBAL const creal* RESTRICT table,
+                               GLOBAL const creal* RESTRICT cumulative, creal* force) {
+    const creal scaled = q / h;
+    int node = (int) floor(scaled);
+    node = node < 0 ? 0 : (node > intervals - 1 ? intervals - 1 : node);
+    const creal t = scaled - (creal) node;
+    const creal f0 = table[node], f1 = table[node + 1];
+    *force = f0 + t * (f1 - f0);
+    return -h * (cumulative[node] + t * f0 + (creal) 0.5 * t * t * (f1 - f0));
+}
+
+KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection,
+                           GLOBAL mm_long* RESTRICT forceBuffers, GLOBAL mixed* RESTRICT energyBuffer,
+                           GLOBAL const creal* RESTRICT table, GLOBAL const creal* RESTRICT cumulative, int intervals,
+                           creal h, int sphere, creal cx, creal cy, creal cz, creal inner, creal bufferWidth,
+                           creal boxX, creal boxY, creal boxZ, int includeForces, int includeEnergy) {
+    const creal toFixed = (creal) 4294967296.0; // OpenMM's fixed-point force scale, 2^32
+    mixed energy = 0;
+    for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
+        const real4 p = posq[i];
+        creal r[3] = {(creal) p.x, (creal) p.y, (creal) p.z};
+#ifdef MPC_MIXED_POSITIONS
+        const real4 q = posqCorrection[i];
+        r[0] += (creal) q.x;
+        r[1] += (creal) q.y;
+        r[2] += (creal) q.z;
+#endif
+        creal f[3] = {0, 0, 0};
+        creal radial;
+        if (sphere) {
+            const creal d[3] = {minimumImage(r[0] - cx, boxX), minimumImage(r[1] - cy, boxY), minimumImage(r[2] - cz, boxZ)};
+            const creal distance = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            const creal outer = inner + bufferWidth;
+            const creal clamped = fmin(fmax(distance, inner), outer);
+            energy += (mixed) bufferInterpolate(clamped, h, intervals, table, cumulative, &radial);
+            if (distance > inner && distance < outer)
+                for (int k = 0; k < 3; k++)
+                    f[k] = radial * d[k] / distance;
+        }
+        else {
+            const creal depth = fabs(minimumImage(r[0] - cx, boxX)) - inner;
+            if (!(depth > (creal) 0 && depth < bufferWidth))
+                continue;
+            const creal x = r[0] - boxX * floor(r[0] / boxX);
+            energy += (mixed) bufferInterpolate(x, h, intervals, table, cumulative, &radial);
+            f[0] = radial;
+        }
+        if (includeForces)
+            for (int k = 0; k < 3; k++)
+                if (f[k] != (creal) 0)
+                    forceBuffers[i + k * PADDED_NUM_ATOMS] += (mm_long) (f[k] * toFixed);
+    }
+    if (includeEnergy)
+        energyBuffer[GLOBAL_ID] += energy;
+}

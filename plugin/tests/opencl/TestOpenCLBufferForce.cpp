@@ -1,0 +1,158 @@
+// The buffer force's device kernel (CommonCalcBufferForceKernel) on OpenCL against BufferForce on
+// the Reference platform. No ForceImpl asks for that kernel yet, so the test drives it through a
+// force of its own (DeviceBufferForce below, a test harness only) until BufferForceImpl is wired.
+//
+// Tolerances: the kernel computes in double (where the device has it) and OpenMM accumulates forces
+// in 64-bit fixed point with 2^-32 kJ/mol/nm resolution: double precision, forces within 1e-9 of
+// max|F| (the fixed point's 2.3e-10 absolute on |F| ~ 10..100) and the energy within 1e-9 relative;
+// single precision (forces and energy summed in float) 1e-5 relative; mixed: the energy as double,
+// the forces 1e-6 of max|F| (getState returns mixed precision's forces converted to float: 6e-8).
+
+#include "BufferForce.h"
+#include "CommonBufferForceKernel.h"
+#include "internal/ImplUtilities.h"
+#include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
+#include "openmm/State.h"
+#include "openmm/System.h"
+#include "openmm/VerletIntegrator.h"
+#include "openmm/internal/ContextImpl.h"
+#include "openmm/internal/ForceImpl.h"
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+#include <string>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+
+extern "C" void registerKernelFactories(); // OpenCLMPCKernelFactory.cpp
+
+namespace {
+
+class DeviceBufferForce : public Force {
+public:
+    explicit DeviceBufferForce(const BufferForce& source) : source(source) {}
+    bool usesPeriodicBoundaryConditions() const override { return true; }
+    const BufferForce& source;
+protected:
+    ForceImpl* createImpl() const override;
+};
+
+class DeviceBufferForceImpl : public ForceImpl {
+public:
+    explicit DeviceBufferForceImpl(const DeviceBufferForce& owner) : owner(owner) {}
+    const Force& getOwner() const override { return owner; }
+    void initialize(ContextImpl& context) override {
+        kernel = context.getPlatform().createKernel(CalcBufferForceKernel::Name(), context);
+        kernel.getAs<CalcBufferForceKernel>().setParameters(owner.source.getTable(), geometryOf(owner.source));
+    }
+    void updateContextState(ContextImpl& context, bool& forcesInvalid) override {}
+    double calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) override {
+        if ((groups & (1 << owner.getForceGroup())) == 0)
+            return 0.0;
+        return kernel.getAs<CalcBufferForceKernel>().execute(context, includeForces, includeEnergy);
+    }
+    std::map<std::string, double> getDefaultParameters() override { return {}; }
+    std::vector<std::string> getKernelNames() override { return {CalcBufferForceKernel::Name()}; }
+private:
+    const DeviceBufferForce& owner;
+    Kernel kernel;
+};
+
+ForceImpl* DeviceBufferForce::createImpl() const {
+    return new DeviceBufferForceImpl(*this);
+}
+
+int failures = 0;
+
+void check(bool ok, const std::string& what) {
+    std::printf("%-62s %s\n", what.c_str(), ok ? "ok" : "FAILED");
+    failures += ok ? 0 : 1;
+}
+
+const double BOX[3] = {6.0, 4.0, 4.5};
+
+System makeSystem(int n) {
+    System system;
+    system.setDefaultPeriodicBoxVectors(Vec3(BOX[0], 0, 0), Vec3(0, BOX[1], 0), Vec3(0, 0, BOX[2]));
+    for (int i = 0; i < n; i++)
+        system.addParticle(39.948);
+    return system;
+}
+
+/** Forces and energy of ``force`` (taken over: the System deletes it) alone on ``platform``. */
+State evaluate(Force* force, const std::vector<Vec3>& positions, const std::string& platform,
+               const std::map<std::string, std::string>& properties) {
+    System system = makeSystem((int) positions.size());
+    system.addForce(force);
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName(platform), properties);
+    context.setPositions(positions);
+    return context.getState(State::Forces | State::Energy);
+}
+
+void compare(const std::string& name, BufferForce& reference, const std::vector<Vec3>& positions) {
+    State expected = evaluate(new BufferForce(reference), positions, "Reference", {});
+    double maxForce = 0.0;
+    int nonzero = 0;
+    for (const Vec3& f : expected.getForces()) {
+        maxForce = std::max(maxForce, std::sqrt(f.dot(f)));
+        nonzero += f.dot(f) > 0.0 ? 1 : 0;
+    }
+    check(nonzero > 50 && nonzero < (int) positions.size(), name + ": some particles in the layer, not all");
+    for (const char* precision : {"double", "single", "mixed"}) {
+        State got = evaluate(new DeviceBufferForce(reference), positions, "OpenCL", {{"Precision", precision}});
+        const std::string mode = precision;
+        const double tolerance = mode == "single" ? 1e-5 : 1e-9, forceTolerance = mode == "mixed" ? 1e-6 : tolerance;
+        double worst = 0.0;
+        bool zeroWhereZero = true;
+        for (size_t i = 0; i < positions.size(); i++) {
+            const Vec3 d = got.getForces()[i] - expected.getForces()[i];
+            worst = std::max(worst, std::sqrt(d.dot(d)));
+            if (expected.getForces()[i].dot(expected.getForces()[i]) == 0.0 && got.getForces()[i].dot(got.getForces()[i]) != 0.0)
+                zeroWhereZero = false;
+        }
+        const double u0 = expected.getPotentialEnergy(), u1 = got.getPotentialEnergy();
+        char line[200];
+        std::snprintf(line, sizeof(line), "%s, %s: max|dF| = %.2e of max|F|, dU = %.2e of |U|", name.c_str(), precision,
+                      worst / maxForce, std::fabs(u1 - u0) / std::fabs(u0));
+        check(worst <= forceTolerance * maxForce && std::fabs(u1 - u0) <= tolerance * std::fabs(u0) && zeroWhereZero, line);
+    }
+}
+
+} // namespace
+
+int main() {
+    const char* require = std::getenv("OPENMM_MPC_REQUIRE_OPENCL");
+    const bool required = require != nullptr && std::string(require) != "" && std::string(require) != "0";
+    try {
+        Platform::loadPluginsFromDirectory(Platform::getDefaultPluginsDirectory());
+        registerKernelFactories();
+        System probe = makeSystem(1);
+        VerletIntegrator integrator(0.001);
+        Context context(probe, integrator, Platform::getPlatformByName("OpenCL"));
+    }
+    catch (const std::exception& error) {
+        std::printf("OpenCL kernel tests %s: no OpenCL device (%s)\n", required ? "FAILED" : "skipped", error.what());
+        return required ? 1 : 0;
+    }
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    std::vector<Vec3> positions(3000);
+    for (Vec3& r : positions) // some outside the box (unwrapped), all exactly representable in float
+        r = Vec3((float) ((1.4 * uniform(rng) - 0.2) * BOX[0]), (float) (uniform(rng) * BOX[1]), (float) (uniform(rng) * BOX[2]));
+    std::vector<double> table(61);
+    for (size_t k = 0; k < table.size(); k++)
+        table[k] = 40.0 * std::sin(0.3 * k) + 5.0;
+    BufferForce slab(table, 2.5, 1.2, 0.8);
+    compare("slab", slab, positions);
+    BufferForce sphere(table, 0.0, 0.0, 0.0);
+    sphere.setSphereGeometry(3.0, 2.0, 2.2, 0.9, 0.6);
+    compare("sphere", sphere, positions);
+    std::printf("\n%s\n", failures == 0 ? "ALL OPENCL KERNEL TESTS PASSED" : "OPENCL KERNEL TESTS FAILED");
+    return failures == 0 ? 0 : 1;
+}
