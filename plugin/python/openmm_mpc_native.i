@@ -60,6 +60,30 @@ static bool isNumpyAvailable() {
     for (size_t i = 0; i < $1.size(); i++)
         PyList_SET_ITEM($result, i, PyLong_FromLongLong($1[i]));
 }
+// Solute indices (WeightedLJForce::setSoluteParticles): any sequence of Python ints.
+%typemap(in) const std::vector<int>& (std::vector<int> v) {
+    PyObject* seq = PySequence_Fast($input, "expected a sequence of particle indices");
+    if (seq == NULL) SWIG_fail;
+    const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    v.resize(n);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        v[i] = (int) PyLong_AsLong(PySequence_Fast_GET_ITEM(seq, i));
+        if (PyErr_Occurred()) {
+            Py_DECREF(seq);
+            SWIG_fail;
+        }
+    }
+    Py_DECREF(seq);
+    $1 = &v;
+}
+%typemap(typecheck, precedence=SWIG_TYPECHECK_INT32_ARRAY) const std::vector<int>& {
+    $1 = PySequence_Check($input) ? 1 : 0;
+}
+%typemap(out) const std::vector<int>& {
+    $result = PyList_New($1->size());
+    for (size_t i = 0; i < $1->size(); i++)
+        PyList_SET_ITEM($result, i, PyLong_FromLong((*$1)[i]));
+}
 %typemap(in) unsigned long long {
     $1 = PyLong_AsUnsignedLongLong($input);
     if (PyErr_Occurred()) SWIG_fail;
@@ -162,6 +186,11 @@ public:
     void updateParametersInContext(OpenMM::Context& context);
     std::vector<double> getLastVirial(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const;
+    void setSoluteParticles(const std::vector<int>& indices, const std::vector<double>& sigmas,
+                            const std::vector<double>& epsilons);
+    const std::vector<int>& getSoluteIndices() const;
+    const std::vector<double>& getSoluteSigmas() const;
+    const std::vector<double>& getSoluteEpsilons() const;
     %extend {
         static OpenMMMPC::WeightedLJForce& cast(OpenMM::Force& force);
         static bool isinstance(OpenMM::Force& force);

@@ -29,12 +29,26 @@ public:
     /** The pair virial sum_{i<j} r_ij (x) F_ij of the last evaluation in the Context, 9 values row-major (kJ/mol). */
     std::vector<double> getLastVirial(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const { return true; }
+    /**
+     * Solute particles: always atomistic (w = 1), each with its own sigma (nm) and epsilon (kJ/mol).
+     * A solute particle interacts with every other (solvent) particle j by Lorentz-Berthelot mixing,
+     * weighted by w_j, with the capped core scaled to the pair (capDistance sigma_ij / sigma); not with
+     * other solute particles (the solute's own forces hold those). Its w from the region or the
+     * per-particle weights is ignored. Replaces any earlier set; empty vectors remove the solute.
+     */
+    void setSoluteParticles(const std::vector<int>& indices, const std::vector<double>& sigmas,
+                            const std::vector<double>& epsilons);
+    const std::vector<int>& getSoluteIndices() const { return soluteIndices; }
+    const std::vector<double>& getSoluteSigmas() const { return soluteSigmas; }
+    const std::vector<double>& getSoluteEpsilons() const { return soluteEpsilons; }
 protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
     double sigma, epsilon, cutoff, skin;
     double capDistance = 0.0;
     int numThreads = 0;
+    std::vector<int> soluteIndices;
+    std::vector<double> soluteSigmas, soluteEpsilons;
 };
 
 } // namespace OpenMMMPC

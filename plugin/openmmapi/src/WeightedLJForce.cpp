@@ -2,6 +2,7 @@
 #include "internal/WeightedLJForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include <algorithm>
+#include <cmath>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -21,6 +22,22 @@ void WeightedLJForce::setCapDistance(double capDistance) {
 
 void WeightedLJForce::setNumThreads(int numThreads) {
     this->numThreads = std::max(0, numThreads);
+}
+
+void WeightedLJForce::setSoluteParticles(const vector<int>& indices, const vector<double>& sigmas,
+                                         const vector<double>& epsilons) {
+    if (sigmas.size() != indices.size() || epsilons.size() != indices.size())
+        throw OpenMMException("WeightedLJForce: setSoluteParticles needs one sigma and one epsilon per index");
+    vector<int> sorted(indices);
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || (!sorted.empty() && sorted[0] < 0))
+        throw OpenMMException("WeightedLJForce: solute indices must be distinct and >= 0");
+    for (size_t k = 0; k < indices.size(); k++)
+        if (!(sigmas[k] > 0.0) || !(epsilons[k] >= 0.0) || !std::isfinite(sigmas[k]) || !std::isfinite(epsilons[k]))
+            throw OpenMMException("WeightedLJForce: solute sigma must be > 0 and epsilon >= 0");
+    soluteIndices = indices;
+    soluteSigmas = sigmas;
+    soluteEpsilons = epsilons;
 }
 
 ForceImpl* WeightedLJForce::createImpl() const {

@@ -17,6 +17,8 @@ void WeightedLJForceImpl::initialize(ContextImpl& context) {
     const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
     kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
     kernel->setCapDistance(owner.getCapDistance());
+    soluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), owner.getCapDistance()));
+    copySolute();
     virial.assign(9, 0.0);
 }
 
@@ -34,7 +36,26 @@ double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3
     }
     std::fill(forces.begin(), forces.end(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
-    return kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+    if (soluteKernel->getNumSolute() == 0)
+        return kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+    // The solute takes no part in the solvent's pairs (w = 0 there: not listed, no cost); its own
+    // pairs with the solvent, by LB mixing weighted by the solvent's w, come from the solute kernel.
+    for (size_t i = 0; i < weights.size(); i++)
+        if (isSolute[i])
+            weights[i] = 0.0;
+    double energy = kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+    return energy + soluteKernel->compute(positions, weights, isSolute, box, forces, virial.data());
+}
+
+void WeightedLJForceImpl::copySolute() {
+    const vector<int>& indices = owner.getSoluteIndices();
+    for (int i : indices)
+        if (i >= numParticles)
+            throw OpenMMException("WeightedLJForce: a solute index is not a particle of the System");
+    isSolute.assign(numParticles, 0);
+    for (int i : indices)
+        isSolute[i] = 1;
+    soluteKernel->setSolute(indices, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
 }
 
 void WeightedLJForceImpl::copyParameters() {

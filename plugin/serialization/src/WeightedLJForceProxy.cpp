@@ -19,6 +19,13 @@ void WeightedLJForceProxy::serialize(const void* object, SerializationNode& node
     node.setDoubleProperty("capDistance", force.getCapDistance());
     node.setIntProperty("numThreads", force.getNumThreads());
     writeWeightSource(force, node);
+    // The solute (absent in files written before it): one child per particle, its index, sigma, epsilon.
+    SerializationNode& solute = node.createChildNode("SoluteParticles");
+    for (size_t k = 0; k < force.getSoluteIndices().size(); k++)
+        solute.createChildNode("Particle")
+            .setIntProperty("index", force.getSoluteIndices()[k])
+            .setDoubleProperty("sigma", force.getSoluteSigmas()[k])
+            .setDoubleProperty("epsilon", force.getSoluteEpsilons()[k]);
 }
 
 void* WeightedLJForceProxy::deserialize(const SerializationNode& node) const {
@@ -29,5 +36,16 @@ void* WeightedLJForceProxy::deserialize(const SerializationNode& node) const {
     force->setNumThreads(node.getIntProperty("numThreads", 0));
     force->setCapDistance(node.getDoubleProperty("capDistance", 0.0));
     readWeightSource(*force, node);
+    for (const SerializationNode& child : node.getChildren())
+        if (child.getName() == "SoluteParticles") {
+            std::vector<int> indices;
+            std::vector<double> sigmas, epsilons;
+            for (const SerializationNode& particle : child.getChildren()) {
+                indices.push_back(particle.getIntProperty("index"));
+                sigmas.push_back(particle.getDoubleProperty("sigma"));
+                epsilons.push_back(particle.getDoubleProperty("epsilon"));
+            }
+            force->setSoluteParticles(indices, sigmas, epsilons);
+        }
     return force.release();
 }

@@ -2,6 +2,7 @@
 #define OPENMM_MPC_WEIGHTED_LJ_FORCE_IMPL_H_
 
 #include "WeightedLJForce.h"
+#include "SoluteLJKernel.h"
 #include "WeightedLJKernel.h"
 #include "internal/RegionWeight.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
@@ -18,16 +19,23 @@ public:
     void initialize(OpenMM::ContextImpl& context);
     double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                         std::vector<OpenMM::Vec3>& forces);
-    void updateParametersInContext(OpenMM::ContextImpl& context) { copyParameters(); }
+    void updateParametersInContext(OpenMM::ContextImpl& context) {
+        copyParameters();
+        copySolute();
+    }
     const std::vector<double>& getVirial() const { return virial; }
 private:
     void copyParameters();
+    void copySolute();
     const WeightedLJForce& owner;
     int numParticles = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;
     std::vector<double> weights, virial;
     std::unique_ptr<WeightedLJKernel> kernel;
+    // The solute (WeightedLJForce::setSoluteParticles): its pairs with the solvent, its flag per particle.
+    std::unique_ptr<SoluteLJKernel> soluteKernel;
+    std::vector<char> isSolute;
 };
 
 } // namespace OpenMMMPC

@@ -1,0 +1,151 @@
+// Solute-solvent pairs of WeightedLJForce: see SoluteLJKernel.h.
+
+#include "SoluteLJKernel.h"
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace OpenMMMPC {
+
+SoluteLJKernel::SoluteLJKernel(double sigma, double epsilon, double cutoff, double capDistance)
+    : sigma(sigma), epsilon(epsilon), cutoff(cutoff), capRatio(capDistance / sigma) {}
+
+void SoluteLJKernel::setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
+                               const std::vector<double>& epsilons) {
+    if (sigmas.size() != indices.size() || epsilons.size() != indices.size())
+        throw std::invalid_argument("SoluteLJKernel: one sigma and one epsilon per solute particle");
+    index = indices;
+    pair.resize(indices.size());
+    const double rc2 = cutoff * cutoff;
+    for (size_t k = 0; k < indices.size(); k++) {
+        Pair& p = pair[k];
+        const double s = 0.5 * (sigmas[k] + sigma), e = std::sqrt(epsilons[k] * epsilon);
+        p.sig2 = s * s;
+        p.c48 = 48.0 * e;
+        p.c24 = 24.0 * e;
+        p.c4 = 4.0 * e;
+        const double s6c = std::pow(p.sig2 / rc2, 3);
+        p.shift = p.c4 * (s6c * (s6c - 1.0));
+        p.rcap = capRatio * s;
+        p.rcap2 = p.rcap * p.rcap;
+        if (p.rcap > 0.0) {
+            const double s6 = std::pow(p.sig2 / p.rcap2, 3);
+            p.fcap = p.c24 * (2.0 * s6 * s6 - s6) / p.rcap;  // |F_ij(rcap_ij)|
+        } else {
+            p.fcap = 0.0;
+        }
+    }
+}
+
+double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const std::vector<double>& weights,
+                               const std::vector<char>& isSolute, const double box[3],
+                               std::vector<OpenMM::Vec3>& forces, double* virial) {
+    if (index.empty())
+        return 0.0;
+    const int n = (int) positions.size();
+    // Cells of edge >= rc; with fewer than 3 along an edge every cell along it is visited once.
+    int ncell[3];
+    for (int d = 0; d < 3; d++)
+        ncell[d] = std::max(1, (int) std::floor(box[d] / cutoff));
+    const int numCells = ncell[0] * ncell[1] * ncell[2];
+    auto cellOf = [&](const OpenMM::Vec3& r, int c[3]) {
+        for (int d = 0; d < 3; d++) {
+            const double x = r[d] - box[d] * std::floor(r[d] / box[d]);
+            c[d] = std::min(ncell[d] - 1, std::max(0, (int) (x * ncell[d] / box[d])));
+        }
+    };
+    cellStart.assign(numCells + 1, 0);
+    std::vector<int>& members = cellParticles;
+    members.clear();
+    std::vector<int> cellIndex;  // of each active solvent particle, in input order
+    cellIndex.reserve(n / 4);
+    std::vector<int> active;
+    active.reserve(n / 4);
+    for (int j = 0; j < n; j++) {
+        if (isSolute[j] || !(weights[j] > 0.0))
+            continue;
+        int c[3];
+        cellOf(positions[j], c);
+        const int cell = (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
+        active.push_back(j);
+        cellIndex.push_back(cell);
+        cellStart[cell + 1]++;
+    }
+    for (int c = 0; c < numCells; c++)
+        cellStart[c + 1] += cellStart[c];
+    members.resize(active.size());
+    std::vector<int> fill(cellStart.begin(), cellStart.end() - 1);
+    for (size_t a = 0; a < active.size(); a++)
+        members[fill[cellIndex[a]]++] = active[a];
+
+    const double rc2 = cutoff * cutoff;
+    double energy = 0.0, v[6] = {0, 0, 0, 0, 0, 0};
+    for (size_t k = 0; k < index.size(); k++) {
+        const int i = index[k];
+        const Pair& p = pair[k];
+        const OpenMM::Vec3& ri = positions[i];
+        int c[3];
+        cellOf(ri, c);
+        int offsets[3][3], noff[3];
+        for (int d = 0; d < 3; d++) {
+            noff[d] = 0;
+            if (ncell[d] >= 3)
+                for (int o = -1; o <= 1; o++)
+                    offsets[d][noff[d]++] = (c[d] + o + ncell[d]) % ncell[d];
+            else
+                for (int o = 0; o < ncell[d]; o++)
+                    offsets[d][noff[d]++] = o;
+        }
+        double fi[3] = {0, 0, 0};
+        for (int a = 0; a < noff[2]; a++)
+            for (int b = 0; b < noff[1]; b++)
+                for (int e = 0; e < noff[0]; e++) {
+                    const int cell = (offsets[2][a] * ncell[1] + offsets[1][b]) * ncell[0] + offsets[0][e];
+                    for (int m = cellStart[cell]; m < cellStart[cell + 1]; m++) {
+                        const int j = members[m];
+                        double d[3];
+                        for (int q = 0; q < 3; q++) {
+                            const double delta = ri[q] - positions[j][q];
+                            d[q] = delta - box[q] * std::nearbyint(delta / box[q]);
+                        }
+                        double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+                        if (!(r2 < rc2))
+                            continue;
+                        const double w = weights[j];
+                        const bool capped = r2 < p.rcap2;
+                        r2 = std::max(r2, 1e-40 * p.sig2);
+                        const double inv = 1.0 / (capped ? p.rcap2 : r2);
+                        const double s2 = p.sig2 * inv, s6 = s2 * s2 * s2;
+                        double fs = w * (s6 * (p.c48 * s6 - p.c24)) * inv;
+                        double u = w * (p.c4 * (s6 * (s6 - 1.0)) - p.shift);
+                        if (capped) {  // the linear continuation below the cap: |F| held at fcap
+                            const double r = std::sqrt(r2);
+                            fs *= p.rcap / r;
+                            u += w * (p.fcap * (p.rcap - r));
+                        }
+                        energy += u;
+                        const double f[3] = {fs * d[0], fs * d[1], fs * d[2]};
+                        for (int q = 0; q < 3; q++) {
+                            fi[q] += f[q];
+                            forces[j][q] -= f[q];
+                        }
+                        v[0] += f[0] * d[0];
+                        v[1] += f[0] * d[1];
+                        v[2] += f[0] * d[2];
+                        v[3] += f[1] * d[1];
+                        v[4] += f[1] * d[2];
+                        v[5] += f[2] * d[2];
+                    }
+                }
+        for (int q = 0; q < 3; q++)
+            forces[i][q] += fi[q];
+    }
+    if (virial != nullptr) {
+        const double full[9] = {v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5]};
+        for (int q = 0; q < 9; q++)
+            virial[q] += full[q];
+    }
+    return energy;
+}
+
+} // namespace OpenMMMPC
