@@ -16,10 +16,11 @@ from openmm_mpc.physics.collision import MBSThermostat, SRDCollision
 from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.scene.scene import ExecutionSettings, LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
 from openmm_mpc.physics.switching import CosSquaredSwitching
+from openmm_mpc.solute import Solute, solvate
 
 __version__ = "0.1.0"
 
 __all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", "ExecutionSettings",
            "SlabGeometry", "SphereGeometry", "CosSquaredSwitching",
            "SRDCollision", "MBSThermostat", "PositionIdentity", "ConstantIdentity", "RandomWalkIdentity",
-           "CoupledModel", "build_model", "ProfileReporter"]
+           "CoupledModel", "build_model", "ProfileReporter", "Solute", "solvate"]

@@ -10,6 +10,7 @@ from openmm_mpc.backends.reference.driver import CouplingDriver
 from openmm_mpc.backends.reference.forces import plain_lj_force
 from openmm_mpc.buffer.iteration import read_table
 from openmm_mpc.run import region
+from openmm_mpc.solute import merge
 
 
 class CoupledModel:
@@ -53,32 +54,46 @@ class CoupledModel:
         self.scene = scene
         chosen = self._backend = select_backend(scene.execution.backend if backend is None else backend)
         self.backend = chosen.name
-        positions, velocities = builder.initial_state(scene)
+        if scene.solute is None:
+            positions, velocities = builder.initial_state(scene)
+            self.masses = np.full(scene.n_particles, scene.lennard_jones.mass)
+            self.topology = builder.build_topology(scene)
+            self.system = builder.build_base_system(scene)
+            self.solute_indices = np.arange(0)
+        else:  # particles 0 … n−1 are the solute with its own forces, then the solvent (openmm_mpc.solute)
+            composed = merge.compose(scene)
+            positions, velocities, self.masses = composed.positions, composed.velocities, composed.masses
+            self.topology, self.system, self.solute_indices = composed.topology, composed.system, composed.solute_indices
         self.positions = positions * unit.nanometer
         self.velocities = velocities * unit.nanometer / unit.picosecond
-        self.masses = np.full(scene.n_particles, scene.lennard_jones.mass)
-        self.topology = builder.build_topology(scene)
-        self.system = builder.build_base_system(scene)
         self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths,
                                                               scene.run.seed)
+        self.initial_weights[self.solute_indices] = 1.0  # a solute is atomistic wherever it is
         sinks = []
         self.lj_force = self.collision_force = None
-        if scene.fully_atomistic:
+        self.solute_lj_force = None
+        if scene.fully_atomistic and scene.solute is None:
             # w ≡ 1 for ever: plain OpenMM LJ (forces identical; the energy is not shifted at r_c).
             self.lj_force = plain_lj_force(scene.lennard_jones, scene.n_particles)
         elif scene.has_lj:
-            self.lj_force, sink = chosen.lj_force(scene, self.initial_weights)
+            solvent_weights = self.initial_weights.copy()
+            solvent_weights[self.solute_indices] = 0.0  # the solvent's own pairs leave the solute out
+            self.lj_force, sink = chosen.lj_force(scene, solvent_weights)
             sinks.append(sink)
+            if scene.solute is not None:
+                self.solute_lj_force, sink = chosen.solute_lj_force(scene, self.initial_weights, self.solute_indices,
+                                                                    self.lj_force)
+                sinks.append(sink)
         if scene.has_mpc:
             self.collision_force, sink = chosen.collision_force(scene, self.initial_weights)
             sinks.append(sink)
-        for force in (self.lj_force, self.collision_force):
+        for force in (self.lj_force, self.solute_lj_force, self.collision_force):
             if force is not None:
                 self.system.addForce(force)
 
         self.buffer_force = self.momentum_remover = None
         if scene.has_buffer:
-            self.buffer_force = chosen.buffer_force(scene)
+            self.buffer_force = chosen.buffer_force(scene, len(self.masses))
             if scene.buffer_force_table is not None:
                 self.buffer_force.set_table(*read_table(scene.buffer_force_table,
                                                            scene.geometry.coordinate_name))
@@ -90,8 +105,16 @@ class CoupledModel:
             self.system.addForce(self.momentum_remover)
         driver = CouplingDriver(scene, self.masses, self.initial_weights,
                                 collide_here=scene.has_mpc and chosen.collides_in_driver,
-                                weight_sinks=[sink for sink in sinks if sink is not None])
+                                weight_sinks=[sink for sink in sinks if sink is not None], atomistic=self.solute_indices)
         self.driver = driver if driver.needed else None
+        self.follower = None
+        if scene.solute is not None and scene.solute.follow_interval:
+            self.follower = region.RegionFollower(self, self.solute_indices, scene.solute.follow_interval)
+
+    @property
+    def n_particles(self):
+        """Number of particles in the System (the solute's, then the solvent's)."""
+        return len(self.masses)
 
     @property
     def fully_atomistic(self):
@@ -106,7 +129,9 @@ class CoupledModel:
         """w of each particle: per-particle values, or w from its position (N×3, nm) where w follows position."""
         if self.scene.identity.per_particle:
             return self.weights()
-        return self.scene.geometry.switching_weight(positions, self.scene.box.lengths)
+        weights = self.scene.geometry.switching_weight(positions, self.scene.box.lengths)
+        weights[self.solute_indices] = 1.0
+        return weights
 
     def set_region(self, simulation, geometry):
         """Use ``geometry`` (same kind, new size or centre) in the running ``simulation`` from the next step
@@ -125,9 +150,12 @@ class CoupledModel:
         return openmm.Platform.getPlatformByName(name or self.scene.execution.platform)
 
     def attach(self, simulation):
-        """Make a Simulation built from this model's System run the coupling (idempotent)."""
+        """Make a Simulation built from this model's System run the coupling (idempotent): the driver, and
+        the region following the solute where the scene's solute says so."""
         if self.driver is not None and self.driver not in simulation.reporters:
             simulation.reporters.insert(0, self.driver)
+        if self.follower is not None and self.follower not in simulation.reporters:
+            self.follower.attach(simulation)
         return simulation
 
     def properties(self, platform):

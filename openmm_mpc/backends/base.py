@@ -33,6 +33,10 @@ class Backend(Protocol):
         """``(force, sink)``: the weighted LJ force for the initial per-particle ``weights`` and the
         :class:`WeightSink` that must receive later w (None when the force needs none)."""
 
+    def solute_lj_force(self, scene, weights, solute_indices, lj_force):
+        """``(force, sink)``: the solute–solvent LJ pairs of ``scene.solute`` (particles ``solute_indices``)
+        as a new force, or ``(None, None)`` where ``lj_force`` (this backend's) takes them on itself."""
+
     def collision_force(self, scene, weights):
         """``(force, sink)``: the collision as a force in the Context, or ``(None, None)`` when the
         driver collides."""
@@ -41,5 +45,5 @@ class Backend(Protocol):
         """Give ``force`` (one this backend made) the placed ``geometry`` in ``context``, where the
         force evaluates w from it (:func:`openmm_mpc.run.region.set_region`)."""
 
-    def buffer_force(self, scene):
-        """The buffer force as a :class:`~openmm_mpc.buffer.table.BufferForceTable`."""
+    def buffer_force(self, scene, n_particles=None):
+        """The buffer force (on ``n_particles``, default the scene's) as a :class:`~openmm_mpc.buffer.table.BufferForceTable`."""

@@ -246,7 +246,7 @@ class RegionFollower:
 
     def __init__(self, model, atoms, interval=1):
         atoms = np.asarray(list(atoms))
-        n = model.scene.n_particles
+        n = model.n_particles
         if atoms.ndim != 1 or atoms.size == 0 or not np.issubdtype(atoms.dtype, np.integer):
             raise ValueError(f"atoms: must be a non-empty sequence of particle indices, got {atoms.tolist()!r}")
         if atoms.min() < 0 or atoms.max() >= n:

@@ -95,6 +95,9 @@ class Scene:
         CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
         applied in the buffers from the start; None (default) for no force. Tables are iterated
         along x, so a sphere refuses one.
+    solute : Solute or None
+        A molecule the user brings (:class:`~openmm_mpc.solute.part.Solute`), always atomistic, placed
+        at the region's centre, which it must fit inside; it needs position identity. Default None.
 
     Examples
     --------
@@ -112,6 +115,7 @@ class Scene:
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
     execution: ExecutionSettings = dataclasses.field(default_factory=ExecutionSettings)
     buffer_force_table: object = None
+    solute: object = None
 
     def __post_init__(self):
         for name, kind in (("lennard_jones", LennardJones), ("state", StatePoint), ("box", PeriodicBox),
@@ -148,6 +152,8 @@ class Scene:
                                  f"(header {TABLE_HEADERS[wanted]!r}), as `openmm-mpc equilibrate` writes for it")
             if self.geometry.periodic_coordinate and is_shipped_table(self.buffer_force_table):
                 self._check_shipped_table_fits()
+        if self.solute is not None:
+            self._check_solute()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
 
@@ -200,6 +206,15 @@ class Scene:
         about σ/2 wide (across a sphere's buffer) unless the run settings say otherwise."""
         width = self.run.profile_bin_width or 0.5 * self.lennard_jones.sigma
         return self.geometry.profile_bin_count(self.box.lengths, width)
+
+    def _check_solute(self):
+        from openmm_mpc.solute.part import Solute
+
+        if not isinstance(self.solute, Solute):
+            raise TypeError(f"solute: expected a Solute or None, got {type(self.solute).__name__}")
+        if self.identity.per_particle:
+            raise ValueError(f"solute: needs position identity (w from the region), got {self.identity!r}")
+        self.solute.check_fits(self.geometry, self.box.lengths)
 
     def _check_shipped_table_fits(self):
         """The shipped table was iterated for the default scene; elsewhere it would act silently wrong.

@@ -26,6 +26,8 @@ PART_READERS = {"lennard_jones": LennardJones.from_dict, "state": StatePoint.fro
 REQUIRED = ("lennard_jones", "state", "box", "geometry", "collision")
 #: The buffer-force table file, ``[buffer] table = "path"`` (relative to the scene file).
 BUFFER_SECTION = "buffer"
+#: A solute, ``[solute] system = "molecule.xml"``, ``positions = "molecule.pdb"`` (relative to the scene file).
+SOLUTE_SECTION = "solute"
 
 #: Names of the format before [collision] and [execution] (openmm-mpc 0.1), with what replaced them.
 RENAMED = {
@@ -53,6 +55,8 @@ def scene_to_dict(scene):
     data = {name: getattr(scene, name).to_dict() for name in PART_READERS}
     if scene.buffer_force_table is not None:
         data[BUFFER_SECTION] = {"table": scene.buffer_force_table}
+    if scene.solute is not None:
+        data[SOLUTE_SECTION] = scene.solute.to_dict()
     return data
 
 
@@ -60,7 +64,7 @@ def scene_arguments(data, base_directory=None):
     """Scene constructor arguments from a dict of TOML tables; a relative table path is taken from
     ``base_directory``."""
     _refuse_renamed(data)
-    sections = set(PART_READERS) | {BUFFER_SECTION}
+    sections = set(PART_READERS) | {BUFFER_SECTION, SOLUTE_SECTION}
     unknown = set(data) - sections
     if unknown:
         raise ValueError(f"scene: unknown sections {sorted(unknown)}; allowed: {sorted(sections)}")
@@ -69,6 +73,10 @@ def scene_arguments(data, base_directory=None):
         raise ValueError(f"scene: missing sections {missing}")
     arguments = {name: reader(data[name], name) for name, reader in PART_READERS.items() if name in data}
     arguments["buffer_force_table"] = _table_path(data.get(BUFFER_SECTION, {}), base_directory)
+    if SOLUTE_SECTION in data:
+        from openmm_mpc.solute.part import Solute
+
+        arguments["solute"] = Solute.from_dict(data[SOLUTE_SECTION], base_directory)
     return arguments
 
 

@@ -52,6 +52,13 @@ class NativeBackend:
                                   **self._weight_source(scene, weights))
         return force, self._sink(scene, force)
 
+    def solute_lj_force(self, scene, weights, solute_indices, lj_force):
+        """The solute's pairs with the solvent are the WeightedLJForce's own (``setSoluteParticles``):
+        nothing to add, no sink (the solute's w is fixed at 1 in the force)."""
+        solute = scene.solute
+        lj_force.setSoluteParticles([int(i) for i in solute_indices], solute.sigma.tolist(), solute.epsilon.tolist())
+        return None, None
+
     def collision_force(self, scene, weights):
         force = collision_force(scene.collision, scene.run.seed, **self._weight_source(scene, weights))
         return force, self._sink(scene, force)
@@ -65,5 +72,5 @@ class NativeBackend:
             _set_region(force, geometry)
             force.updateParametersInContext(context)
 
-    def buffer_force(self, scene):
+    def buffer_force(self, scene, n_particles=None):
         return NativeBufferForce(scene.geometry, scene.box.lengths)

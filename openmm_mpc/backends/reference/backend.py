@@ -1,6 +1,6 @@
 """The reference backend: stock OpenMM forces (CustomNonbondedForce, CustomCompoundBondForce) and NumPy collisions."""
 
-from openmm_mpc.backends.reference.forces import BufferForce, weighted_lj_force
+from openmm_mpc.backends.reference.forces import BufferForce, solute_lj_force, weighted_lj_force
 
 
 class LJWeightSink:
@@ -16,6 +16,19 @@ class LJWeightSink:
         self.force.updateParametersInContext(context)
 
 
+class SoluteLJWeightSink:
+    """Pushes the solvent's w into the solute–solvent CustomNonbondedForce (w, σ, ε per particle); the
+    driver holds the solute's w at 1, so its entries never change."""
+
+    def __init__(self, force, lj):
+        self.force, self.sigma, self.epsilon = force, lj.sigma, lj.epsilon
+
+    def update(self, weights, changed, context):
+        for index in changed.tolist():
+            self.force.setParticleParameters(index, [weights[index], self.sigma, self.epsilon])
+        self.force.updateParametersInContext(context)
+
+
 class ReferenceBackend:
     """Stock OpenMM forces; w is a per-particle parameter refreshed by the coupling driver, which
     also performs the collision in NumPy (:mod:`openmm_mpc.backends.reference.collision`)."""
@@ -27,6 +40,13 @@ class ReferenceBackend:
         force = weighted_lj_force(scene.lennard_jones, weights)
         return force, None if scene.weights_fixed else LJWeightSink(force)
 
+    def solute_lj_force(self, scene, weights, solute_indices, lj_force):
+        """A second CustomNonbondedForce for the solute–solvent pairs (``lj_force``, the solvent's, holds
+        the solute at w = 0, so its pairs there are zero)."""
+        force = solute_lj_force(scene.lennard_jones, weights, solute_indices, scene.solute.sigma,
+                                scene.solute.epsilon)
+        return force, None if scene.weights_fixed else SoluteLJWeightSink(force, scene.lennard_jones)
+
     def collision_force(self, scene, weights):
         return None, None
 
@@ -34,5 +54,6 @@ class ReferenceBackend:
     def set_region(force, geometry, context):
         """Nothing to do: the LJ force holds w per particle, which the driver refreshes from the geometry."""
 
-    def buffer_force(self, scene):
-        return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles)
+    def buffer_force(self, scene, n_particles=None):
+        """The buffer force on ``n_particles`` (default: the scene's; more with a solute)."""
+        return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles if n_particles is None else n_particles)

@@ -27,9 +27,12 @@ class CouplingDriver:
         True for the reference backend (NumPy collision); False when a native force collides.
     weight_sinks : list
         :class:`~openmm_mpc.backends.base.WeightSink` objects that receive new w.
+    atomistic : array_like of int
+        Particles whose w is held at 1 whatever the identity says (a solute's); default none.
     """
 
-    def __init__(self, scene, masses, weights, collide_here, weight_sinks):
+    def __init__(self, scene, masses, weights, collide_here, weight_sinks, atomistic=()):
+        self.atomistic = np.asarray(atomistic, dtype=np.int64)
         self.scene = scene
         self.masses = masses
         self.weights = np.array(weights, dtype=float)
@@ -60,6 +63,7 @@ class CouplingDriver:
         if self.weight_sinks and not scene.identity.per_particle:
             positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
             new_weights = scene.geometry.switching_weight(positions, scene.box.lengths)
+            new_weights[self.atomistic] = 1.0
             changed = np.nonzero(new_weights != self.weights)[0]
             self.weights = new_weights
             if changed.size:
@@ -92,6 +96,7 @@ class CouplingDriver:
             new_weights = scene.identity.next_weights(self.weights, positions, scene.geometry, scene.box.lengths,
                                                       scene.run.seed, step // self.weight_interval)
         if new_weights is not None:
+            new_weights[self.atomistic] = 1.0
             changed = np.nonzero(new_weights != self.weights)[0]
             self.weights = new_weights
             if changed.size:

@@ -40,6 +40,51 @@ def weighted_lj_force(lj, weights):
     return force
 
 
+def solute_lj_force(lj, weights, solute_indices, sigma, epsilon):
+    """CustomNonbondedForce of the solute–solvent LJ pairs, in one interaction group solute × solvent.
+
+    Energy w_i w_j [U_ij(r) − U_ij(r_c)] with Lorentz–Berthelot σ_ij = (σ_i + σ_j)/2,
+    ε_ij = √(ε_i ε_j) from the per-particle parameters ``sigma``, ``epsilon`` (the solute's own, the
+    solvent's ``lj.sigma``, ``lj.epsilon``), w = 1 on the solute and the solvent's w refreshed by the
+    driver (:class:`~openmm_mpc.backends.reference.backend.SoluteLJWeightSink`); the capped core of
+    the solvent scaled to the pair, r_cap,ij = (cap_distance/σ) σ_ij. As the native
+    ``WeightedLJForce.setSoluteParticles``.
+
+    Parameters
+    ----------
+    lj : LennardJones
+        The solvent (its σ, ε, cutoff, cap distance).
+    weights : array_like
+        Per-particle w (the solute's entries are set to 1).
+    solute_indices : array_like of int
+    sigma, epsilon : array_like
+        The solute's σ (nm) and ε (kJ/mol), one per solute particle.
+    """
+    core = ("select(step(r - cap), 4*eps*(s6*s6 - s6), cap_energy + cap_force*(cap - r));"
+            "cap_energy = 4*eps*(c6*c6 - c6); cap_force = 24*eps*(2*c6*c6 - c6)/cap; c6 = (sig/cap)^6;"
+            "cap = cap_ratio*sig;") if lj.cap_distance > 0 else "4*eps*(s6*s6 - s6);"
+    force = openmm.CustomNonbondedForce(
+        "w1*w2*(u - shift); u = " + core + "shift = 4*eps*(k6*k6 - k6); k6 = (sig/lj_cutoff)^6; s6 = (sig/r)^6;"
+        "sig = 0.5*(sigma1 + sigma2); eps = sqrt(epsilon1*epsilon2)")
+    force.addGlobalParameter("lj_cutoff", lj.cutoff)
+    force.addGlobalParameter("cap_ratio", lj.cap_distance / lj.sigma)
+    for name in ("w", "sigma", "epsilon"):
+        force.addPerParticleParameter(name)
+    weights = np.asarray(weights, dtype=float)
+    parameters = np.column_stack([weights, np.full(weights.size, lj.sigma), np.full(weights.size, lj.epsilon)])
+    solute_indices = np.asarray(solute_indices)
+    parameters[solute_indices] = np.stack([np.ones(solute_indices.size), sigma, epsilon], axis=1)
+    for row in parameters.tolist():
+        force.addParticle(row)
+    force.setNonbondedMethod(openmm.CustomNonbondedForce.CutoffPeriodic)
+    force.setCutoffDistance(lj.cutoff)
+    force.setUseLongRangeCorrection(False)
+    solvent = np.setdiff1d(np.arange(len(weights)), solute_indices)
+    force.addInteractionGroup(solute_indices.tolist(), solvent.tolist())
+    force.setName("SoluteSolventLennardJones")
+    return force
+
+
 def plain_lj_force(lj, n_particles):
     """Stock NonbondedForce LJ for scenes with w ≡ 1: cut (not shifted) at r_c, no dispersion correction."""
     force = openmm.NonbondedForce()

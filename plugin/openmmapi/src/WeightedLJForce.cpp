@@ -33,8 +33,8 @@ void WeightedLJForce::setSoluteParticles(const vector<int>& indices, const vecto
     if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || (!sorted.empty() && sorted[0] < 0))
         throw OpenMMException("WeightedLJForce: solute indices must be distinct and >= 0");
     for (size_t k = 0; k < indices.size(); k++)
-        if (!(sigmas[k] > 0.0) || !(epsilons[k] >= 0.0) || !std::isfinite(sigmas[k]) || !std::isfinite(epsilons[k]))
-            throw OpenMMException("WeightedLJForce: solute sigma must be > 0 and epsilon >= 0");
+        if (!(sigmas[k] >= 0.0) || !(epsilons[k] >= 0.0) || !std::isfinite(sigmas[k]) || !std::isfinite(epsilons[k]))
+            throw OpenMMException("WeightedLJForce: solute sigma and epsilon must be >= 0");
     soluteIndices = indices;
     soluteSigmas = sigmas;
     soluteEpsilons = epsilons;

@@ -1,0 +1,109 @@
+"""Merging a :class:`~openmm_mpc.solute.part.Solute` with a scene's solvent: particles, topology,
+initial state and the solute's own forces.
+
+The solute comes first (particles 0 … n_solute − 1), so every force of its System keeps its particle
+indices; the solvent follows. Forces over every particle are restricted to the solute so that the
+solvent neither changes them nor costs anything in them where OpenMM allows it:
+
+- CustomNonbondedForce: the solvent is added with all-zero parameters and left out of the force's
+  interaction groups (a group solute × solute is added where it had none), so no solvent pair is
+  ever evaluated;
+- NonbondedForce: the solvent is added with charge 0 and ε = 0, which is exact (every solvent pair
+  and every reciprocal-space term is zero); OpenMM still lists solvent pairs within its cutoff, so
+  this costs time in proportion to the whole box (docs/theory.md §10).
+
+The overlap rule: a solvent particle is removed where it lies closer than σ_ij = (σ_i + σ_solvent)/2
+(minimum image) to any solute particle i, the distance at which their mixed LJ potential is zero.
+"""
+
+import types
+
+import numpy as np
+import openmm
+from openmm import app, unit
+
+from openmm_mpc import builder
+from openmm_mpc.physics.geometry import minimum_image
+from openmm_mpc.solute.part import DROPPED_FORCES
+
+
+def overlapping(solvent, solute, reach, box):
+    """Whether each ``solvent`` position (m × 3, nm) lies within ``reach`` (n values, nm) of a ``solute``
+    position (n × 3, nm), minimum image in the box of edges ``box``: a boolean array of m."""
+    hit = np.zeros(len(solvent), dtype=bool)
+    block = max(1, 2_000_000 // max(1, len(solute)))  # about 50 MB of separations per block
+    for start in range(0, len(solvent), block):
+        delta = minimum_image(solvent[start:start + block, None, :] - solute[None, :, :], box)
+        hit[start:start + block] = np.any(np.einsum("mnk,mnk->mn", delta, delta) < reach**2, axis=1)
+    return hit
+
+
+def _restricted(force, n_solute, n_solvent):
+    """A copy of the solute's ``force`` over n_solute + n_solvent particles that the solvent takes no part in."""
+    force = openmm.XmlSerializer.clone(force)
+    if isinstance(force, openmm.NonbondedForce):
+        for _ in range(n_solvent):
+            force.addParticle(0.0, 1.0, 0.0)
+    elif isinstance(force, openmm.CustomNonbondedForce):
+        zeros = [0.0] * force.getNumPerParticleParameters()
+        for _ in range(n_solvent):
+            force.addParticle(zeros)
+        if force.getNumInteractionGroups() == 0:
+            solute = range(n_solute)
+            force.addInteractionGroup(solute, solute)
+    return force
+
+
+def solute_topology(solute, n_solvent, box_vectors):
+    """The solute's chains, residues, atoms and bonds, then one argon-like residue per solvent particle."""
+    topology = app.Topology()
+    atoms = {}
+    for chain in solute.topology.chains():
+        new_chain = topology.addChain(chain.id)
+        for residue in chain.residues():
+            new_residue = topology.addResidue(residue.name, new_chain, residue.id, residue.insertionCode)
+            for atom in residue.atoms():
+                atoms[atom] = topology.addAtom(atom.name, atom.element, new_residue, atom.id)
+    for bond in solute.topology.bonds():
+        topology.addBond(atoms[bond[0]], atoms[bond[1]], bond.type, bond.order)
+    chain = topology.addChain()
+    argon = app.Element.getBySymbol("Ar")
+    for _ in range(n_solvent):
+        topology.addAtom("Ar", argon, topology.addResidue("AR", chain))
+    topology.setPeriodicBoxVectors(box_vectors)
+    return topology
+
+
+def compose(scene):
+    """The solvated solute of ``scene`` (which has one): a namespace with ``positions`` (nm),
+    ``velocities`` (nm/ps), ``masses`` (amu), ``topology``, ``system`` (particles and the solute's own
+    forces), ``solute_indices`` and ``n_removed`` (solvent particles removed for overlap)."""
+    solute = scene.solute
+    box = np.asarray(scene.box.lengths, dtype=float)
+    solvent_positions, solvent_velocities = builder.initial_state(scene)
+    solute_positions = solute.placed_positions(scene.geometry, box)
+    reach = 0.5 * (solute.sigma + scene.lennard_jones.sigma)
+    keep = ~overlapping(solvent_positions, solute_positions, reach, box)
+    solvent_positions, solvent_velocities = solvent_positions[keep], solvent_velocities[keep]
+    n_solute, n_solvent = solute.n_particles, int(keep.sum())
+    masses = np.concatenate([solute.masses, np.full(n_solvent, scene.lennard_jones.mass)])
+    # The solute's velocities at the scene's temperature, then the total momentum removed over all.
+    rng = np.random.default_rng([scene.run.seed, 1])
+    solute_velocities = rng.normal(size=(n_solute, 3)) * np.sqrt(scene.kT / solute.masses)[:, None]
+    velocities = np.concatenate([solute_velocities, solvent_velocities])
+    velocities -= masses @ velocities / masses.sum()
+
+    box_vectors = builder.box_vectors(scene)
+    system = openmm.System()
+    system.setDefaultPeriodicBoxVectors(*box_vectors)
+    for mass in masses:
+        system.addParticle(mass)
+    for index in range(solute.system.getNumConstraints()):
+        system.addConstraint(*solute.system.getConstraintParameters(index))
+    for force in solute.system.getForces():
+        if not isinstance(force, DROPPED_FORCES):
+            system.addForce(_restricted(force, n_solute, n_solvent))
+    return types.SimpleNamespace(
+        positions=np.concatenate([solute_positions, solvent_positions]), velocities=velocities, masses=masses,
+        topology=solute_topology(solute, n_solvent, box_vectors), system=system,
+        solute_indices=np.arange(n_solute), n_removed=int((~keep).sum()))
