@@ -10,8 +10,10 @@ from openmm_mpc import SphereGeometry
 SIGMA, EPSILON, MASS = 0.34, 0.99774, 39.948
 
 
-def helix(n_beads, bond_length, radius=0.3, turn=np.pi / 3):
-    """Beads on a helix with consecutive beads ``bond_length`` apart (nm): no two beads closer than that."""
+def helix(n_beads, bond_length, turn=np.pi / 3):
+    """Beads on a helix with consecutive beads ``bond_length`` apart (nm), radius 0.9 of it: no two
+    beads closer than that (beads k, k + 2 are 1.56 bond lengths apart)."""
+    radius = 0.9 * bond_length
     chord = 2 * radius * np.sin(turn / 2)
     rise = np.sqrt(bond_length**2 - chord**2)
     k = np.arange(n_beads)

@@ -1,0 +1,182 @@
+"""A solute the user brings (openmm_mpc.solute), reference backend: its own forces unchanged, w ≡ 1,
+the solute–solvent pairs against a brute-force sum, the overlap rule, momentum, the guard, TOML, errors."""
+
+import numpy as np
+import openmm
+import pytest
+from openmm import unit
+
+import openmm_mpc
+from lj_reference import solute_solvent_pair_sum
+from openmm_mpc import Scene, Solute, SphereGeometry, solvate
+from openmm_mpc.physics.geometry import minimum_image
+from openmm_mpc.run.guard import StabilityGuard
+from solute_helpers import EPSILON, SIGMA, polymer, sphere_scene
+
+KJ, NM = unit.kilojoule_per_mole, unit.nanometer
+SOLUTE_GROUP = 5  # the solute's own forces, so that their energy can be read apart from the model's
+
+
+def grouped_polymer(**options):
+    system, topology, positions = polymer(**options)
+    for force in system.getForces():
+        force.setForceGroup(SOLUTE_GROUP)
+    return system, topology, positions
+
+
+def energy_forces(context, groups=-1):
+    state = context.getState(getEnergy=True, getForces=True, groups=groups)
+    return state.getPotentialEnergy().value_in_unit(KJ), state.getForces(asNumpy=True).value_in_unit(KJ / NM)
+
+
+def own_context(system, positions):
+    return openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
+
+
+@pytest.mark.parametrize("nonbonded", ["wca", "nonbonded"])
+def test_the_solutes_own_energy_and_forces_are_those_of_its_own_system(nonbonded):
+    charges = [0.3, -0.3, 0.2, -0.2, 0.1, -0.1]
+    system, topology, positions = grouped_polymer(nonbonded=nonbonded, charges=charges)
+    model = solvate(system, topology, positions, scene=sphere_scene(), sigma=SIGMA, epsilon=EPSILON)
+    simulation = model.create_simulation(platform="Reference")
+    merged_energy, merged_forces = energy_forces(simulation.context, {SOLUTE_GROUP})
+    placed = model.positions.value_in_unit(NM)[model.solute_indices]
+    context = own_context(system, placed)
+    context.setPositions(placed)
+    own_energy, own_forces = energy_forces(context)
+    # Same terms at the same (translated) positions: equal to rounding of a sum of a few tens of terms.
+    assert abs(merged_energy - own_energy) <= 1e-10 * max(1.0, abs(own_energy))
+    assert np.max(np.abs(merged_forces[model.solute_indices] - own_forces)) <= 1e-9 * np.max(np.abs(own_forces))
+    # ... and the solvent takes no part in them.
+    assert np.max(np.abs(np.delete(merged_forces, model.solute_indices, axis=0))) == 0.0
+
+
+def test_lj_parameters_are_taken_from_the_nonbonded_force_when_not_declared():
+    system, topology, positions = polymer(nonbonded="nonbonded", sigma=0.3, epsilon=0.8)
+    solute = Solute(system, topology, positions)
+    assert np.allclose(solute.sigma, 0.3, rtol=1e-15) and np.allclose(solute.epsilon, 0.8, rtol=1e-15)
+
+
+def test_solute_solvent_pairs_are_the_solvents_w_times_the_mixed_lj_of_a_brute_force_sum():
+    sigma = np.array([0.30, 0.34, 0.38, 0.34, 0.42, 0.34])
+    epsilon = np.array([0.5, 0.99774, 1.5, 0.99774, 0.7, 2.0])
+    system, topology, positions = polymer()
+    model = solvate(system, topology, positions, scene=sphere_scene(), sigma=sigma, epsilon=epsilon, follow_interval=0)
+    scene = model.scene
+    positions = model.positions.value_in_unit(NM).copy()
+    # One solvent particle inside the capped core of bead 0 (0.25 nm < 0.8 σ_ij = 0.256 nm).
+    positions[-1] = positions[0] + [0.25, 0.0, 0.0]
+    simulation = model.create_simulation(platform="Reference")
+    simulation.context.setPositions(positions)
+    model.driver.use_scene(model.scene, simulation.context)  # w of these positions
+    weights = model.weights()
+    force = model.solute_lj_force
+    force.setForceGroup(7)
+    simulation.context.reinitialize(preserveState=True)
+    energy, forces = energy_forces(simulation.context, {7})
+    expected_forces, expected_energy, scale = solute_solvent_pair_sum(
+        positions, weights, model.solute_indices, sigma, epsilon, np.array(scene.box.lengths), scene.lennard_jones)
+    solvent = np.setdiff1d(np.arange(model.n_particles), model.solute_indices)
+    near = np.min(np.linalg.norm(minimum_image(positions[solvent][:, None] - positions[:6][None], 4.2), axis=2), axis=1)
+    # The test covers what it claims: buffer solvent within the cutoff, and a capped pair.
+    assert np.any((weights[solvent] > 0) & (weights[solvent] < 1) & (near < scene.lennard_jones.cutoff))
+    assert near.min() < 0.8 * 0.5 * (sigma.min() + SIGMA)
+    assert abs(energy - expected_energy) <= 1e-9 * np.sum(np.abs(scale)) / 2
+    assert np.all(np.abs(forces - expected_forces) <= 1e-9 * (scale[:, None] + 1e-12))
+    assert np.all(weights[model.solute_indices] == 1.0)
+
+
+def test_no_solvent_overlaps_the_solute_and_the_removed_are_counted():
+    system, topology, positions = polymer()
+    scene = sphere_scene()
+    model = solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON)
+    placed = model.positions.value_in_unit(NM)
+    solvent = placed[len(model.solute_indices):]
+    distance = np.linalg.norm(minimum_image(solvent[:, None] - placed[None, :6], np.array(scene.box.lengths)), axis=2)
+    assert distance.min() >= SIGMA  # σ_ij = σ for beads of the solvent's σ
+    removed = scene.n_particles - len(solvent)
+    # About n × the excluded volume, 6 spheres of radius σ (overlapping): between 1 and 6 × 4/3 π σ³ n = 20.
+    assert 1 <= removed <= 6 * 4 / 3 * np.pi * SIGMA**3 * scene.state.number_density
+    # The centre of mass sits at the region's centre.
+    com = model.masses[:6] @ placed[:6] / model.masses[:6].sum()
+    assert np.allclose(com, scene.geometry.placed(scene.box.lengths).center, atol=1e-12)
+
+
+def test_momentum_is_conserved_without_the_momentum_remover():
+    system, topology, positions = polymer()
+    # No thermostat: the collision itself conserves momentum; the buffer table is zero (no external force).
+    model = solvate(system, topology, positions, scene=sphere_scene(thermostat=False), sigma=SIGMA, epsilon=EPSILON)
+    index = [i for i, f in enumerate(model.system.getForces()) if isinstance(f, openmm.CMMotionRemover)]
+    model.system.removeForce(index[0])
+    simulation = model.create_simulation(platform="Reference")
+    p0 = model.masses @ model.velocities.value_in_unit(NM / unit.picosecond)
+    simulation.step(120)  # four collisions, the region following the solute
+    velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(
+        NM / unit.picosecond)
+    scale = np.sum(model.masses * np.linalg.norm(velocities, axis=1))  # Σ |p_i|, amu nm/ps
+    # Pair forces are equal and opposite and SRD conserves momentum: only rounding of the sums remains
+    # (measured 9e-15 of the scale). One pair force of 1 kJ/(mol nm) without its reaction would give
+    # 1.2 amu nm/ps over these 1.2 ps, 1e-4 of the scale.
+    assert np.max(np.abs(model.masses @ velocities - p0)) <= 1e-12 * scale
+
+
+def test_the_bonds_stay_outside_the_capped_core_and_within_fene_and_the_solute_in_the_core():
+    system, topology, positions = polymer()
+    model = solvate(system, topology, positions, scene=sphere_scene(), sigma=SIGMA, epsilon=EPSILON)
+    simulation = model.create_simulation(platform="CPU")
+    guard = StabilityGuard(model, interval=25)
+    simulation.reporters.append(guard)
+    lengths, reach = [], []
+    for _ in range(12):
+        simulation.step(25)
+        x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(NM)[:6]
+        lengths.append(np.linalg.norm(np.diff(x, axis=0), axis=1))
+        geometry = model.scene.geometry
+        reach.append(geometry.distance(x, model.scene.box.lengths).max())
+    lengths = np.array(lengths)
+    assert guard.last_good_step == 300  # the guard passed every check
+    # Bonds neither compressed into the solvent's capped-core distance (0.8 σ) nor beyond FENE's R0 = 1.5 σ.
+    assert lengths.min() > 0.8 * SIGMA and lengths.max() < 1.5 * SIGMA
+    assert max(reach) < model.scene.geometry.inner_distance
+
+
+def test_the_scene_with_a_solute_round_trips_through_toml(tmp_path):
+    system, topology, positions = polymer()
+    solute = Solute(system, topology, positions, sigma=SIGMA, epsilon=EPSILON, follow_interval=5).write(
+        tmp_path / "polymer.xml", tmp_path / "polymer.pdb")
+    scene = sphere_scene().replace(solute=solute)
+    path = tmp_path / "scene.toml"
+    scene.to_toml(path)
+    again = Scene.from_toml(path)
+    assert again == scene and again.solute.follow_interval == 5
+    # The PDB holds positions to 1e-4 nm; the models place them alike.
+    a, b = openmm_mpc.build_model(scene), openmm_mpc.build_model(again)
+    assert np.max(np.abs(a.positions.value_in_unit(NM) - b.positions.value_in_unit(NM))) == 0.0
+    assert "[solute]" in path.read_text()
+
+
+def test_bad_input_gives_one_line_naming_the_parameter(tmp_path):
+    system, topology, positions = polymer(nonbonded="wca")
+    cases = [
+        (lambda: Solute.from_files(tmp_path / "missing.xml", tmp_path / "missing.pdb"), ValueError, "system:"),
+        (lambda: (tmp_path / "bad.xml").write_text("not xml") and Solute.from_files(tmp_path / "bad.xml", __file__),
+         ValueError, "system:"),
+        (lambda: Solute(system, topology, positions), ValueError, "sigma:"),
+        (lambda: Solute(system, topology, positions[:3], sigma=SIGMA, epsilon=EPSILON), ValueError, "positions:"),
+        (lambda: Solute(openmm.System(), topology, positions), ValueError, "system:"),
+        (lambda: solvate(system, topology, positions * 4, scene=sphere_scene(), sigma=SIGMA, epsilon=EPSILON),
+         ValueError, "geometry:"),
+        (lambda: solvate(system, topology, positions, scene=sphere_scene(), sigma=[SIGMA] * 2, epsilon=EPSILON),
+         ValueError, "sigma:"),
+        (lambda: Solute(system, topology, positions, sigma=SIGMA, epsilon=EPSILON, follow_interval=-1),
+         ValueError, "follow_interval:"),
+        (lambda: Solute(system, "topology", positions), TypeError, "topology:"),
+    ]
+    barostat = polymer(nonbonded="wca")[0]
+    barostat.addForce(openmm.MonteCarloBarostat(1.0, 150.0))
+    cases.append((lambda: Solute(barostat, topology, positions, sigma=SIGMA, epsilon=EPSILON), TypeError, "system:"))
+    for make, error, start in cases:
+        with pytest.raises(error) as caught:
+            make()
+        message = str(caught.value)
+        assert message.startswith(start) and "\n" not in message, message
