@@ -169,6 +169,53 @@ void testThreadCountChangesOnlyTheSummationOrder() {
     }
 }
 
+/** Solute particles: own sigma, epsilon, w = 1 (their per-particle w ignored), LB mixing with the solvent weighted
+ *  by the solvent's w, no solute-solute pairs; the solvent's pairs unchanged. */
+void testSoluteAgainstBruteForce() {
+    const vector<Vec3> positions = randomPositions(300, 5);
+    std::mt19937_64 rng(6);
+    std::uniform_real_distribution<double> uniform(0.0, 1.0);
+    vector<double> w;
+    for (size_t i = 0; i < positions.size(); i++)
+        w.push_back(i % 5 == 0 ? 0.0 : uniform(rng));
+    const vector<int> solute = {0, 5, 17, 33, 34, 120};
+    const vector<double> sigmas = {0.30, 0.34, 0.42, 0.38, 0.0, 0.34}, epsilons = {0.5, 1.2, 0.8, 2.0, 0.0, 0.99774};
+    vector<double> solventW(w);
+    vector<char> isSolute(positions.size(), 0);
+    for (int i : solute) {
+        solventW[i] = 0.0;
+        isSolute[i] = 1;
+    }
+    PairSum expected = bruteForce(positions, solventW);
+    int pairs = 0;
+    for (size_t k = 0; k < solute.size(); k++) {
+        const int i = solute[k];
+        const double sig = 0.5 * (sigmas[k] + SIGMA), eps = std::sqrt(epsilons[k] * EPSILON);
+        const double shift = 4 * eps * (std::pow(sig / CUTOFF, 12) - std::pow(sig / CUTOFF, 6));
+        for (size_t j = 0; j < positions.size(); j++) {
+            if (isSolute[j])
+                continue;
+            Vec3 d = positions[i] - positions[j];
+            for (int q = 0; q < 3; q++)
+                d[q] -= BOX[q] * std::round(d[q] / BOX[q]);
+            const double r2 = d.dot(d);
+            if (r2 >= CUTOFF * CUTOFF)
+                continue;
+            pairs += w[j] > 0.0 && w[j] < 1.0;
+            const double s6 = std::pow(sig * sig / r2, 3);
+            expected.energy += w[j] * (4 * eps * (s6 * s6 - s6) - shift);
+            const Vec3 f = d * (w[j] * 24 * eps * (2 * s6 * s6 - s6) / r2);
+            expected.forces[i] += f;
+            expected.forces[j] -= f;
+        }
+    }
+    ASSERT(pairs > 50); // solute pairs with solvent of intermediate w are there
+    WeightedLJForce* force = new WeightedLJForce(SIGMA, EPSILON, CUTOFF, SKIN);
+    force->setParticleWeights(w);
+    force->setSoluteParticles(solute, sigmas, epsilons);
+    assertMatches(expected, evaluate(force, positions));
+}
+
 } // namespace
 
 int main() {
@@ -177,5 +224,6 @@ int main() {
         testSphereWeightsAgainstBruteForce();
         testParticleWeightsAgainstBruteForce();
         testThreadCountChangesOnlyTheSummationOrder();
+        testSoluteAgainstBruteForce();
     });
 }
