@@ -1,6 +1,9 @@
 """A solute the user brings (openmm_mpc.solute), reference backend: its own forces unchanged, w ≡ 1,
 the solute–solvent pairs against a brute-force sum, the overlap rule, momentum, the guard, TOML, errors."""
 
+import importlib.util
+import os
+
 import numpy as np
 import openmm
 import pytest
@@ -180,3 +183,39 @@ def test_bad_input_gives_one_line_naming_the_parameter(tmp_path):
             make()
         message = str(caught.value)
         assert message.startswith(start) and "\n" not in message, message
+
+
+EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples")
+
+
+def test_the_shipped_toml_runs_on_both_backends_with_equal_forces():
+    scene = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
+    assert scene.solute.n_particles == 12 and isinstance(scene.geometry, SphereGeometry)
+    states = []
+    for backend in ("reference", "native") if openmm_mpc.backends.native_available() else ("reference",):
+        model = openmm_mpc.build_model(scene.replace(backend=backend, platform="Reference"))
+        simulation = model.create_simulation()
+        states.append(energy_forces(simulation.context))
+        simulation.step(10)
+        assert np.all(model.current_weights(simulation.context.getState(getPositions=True).getPositions(
+            asNumpy=True).value_in_unit(NM))[model.solute_indices] == 1.0)
+    if len(states) == 2:  # the same System on the two backends: equal to rounding
+        (e_ref, f_ref), (e_nat, f_nat) = states
+        assert abs(e_ref - e_nat) <= 1e-9 * abs(e_ref)
+        assert np.max(np.abs(f_ref - f_nat)) <= 1e-9 * np.max(np.abs(f_ref))
+
+
+def test_the_example_writes_the_shipped_toml_and_runs(tmp_path, capsys):
+    spec = importlib.util.spec_from_file_location("polymer_in_sphere", os.path.join(EXAMPLES, "polymer_in_sphere.py"))
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    example.main(["--steps", "500", "--write-toml", str(tmp_path)])
+    written = Scene.from_toml(tmp_path / "polymer_in_sphere.toml")
+    shipped = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
+    assert written.to_dict().keys() == shipped.to_dict().keys()
+    # The same scene but for the steps asked for here and the files' paths.
+    assert written.replace(steps=shipped.run.steps, solute=None) == shipped.replace(solute=None)
+    assert np.allclose(written.solute.positions, shipped.solute.positions, atol=1e-3)  # PDB precision
+    line = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step 500")][0]
+    radius_of_gyration = float(line.split("R_g = ")[1].split()[0])
+    assert 0.2 < radius_of_gyration < 1.0  # 12 beads of 0.33 nm bonds: between a globule and a straight rod

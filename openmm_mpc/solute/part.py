@@ -193,9 +193,9 @@ class Solute:
             raise ValueError("solute: a solute built in memory names no files; write them first with "
                              "Solute.write(system_path, pdb_path)")
         data = {"system": self.files[0], "positions": self.files[1], "follow_interval": self.follow_interval}
-        if self.declared_lj:
-            data["sigma_nm"] = self.sigma.tolist()
-            data["epsilon_kJ_per_mol"] = self.epsilon.tolist()
+        if self.declared_lj:  # one value where every particle has it
+            for key, values in (("sigma_nm", self.sigma), ("epsilon_kJ_per_mol", self.epsilon)):
+                data[key] = float(values[0]) if np.all(values == values[0]) else values.tolist()
         return data
 
     @classmethod

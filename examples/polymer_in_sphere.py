@@ -1,0 +1,119 @@
+"""A bead-spring polymer solvated in an atomistic sphere that follows it, in a coupled LJ–MPC box.
+
+    python examples/polymer_in_sphere.py                   # 2,000 steps (20 ps), about 15 s on 2 cores
+    python examples/polymer_in_sphere.py --steps 20000 --write-toml my_dir
+
+The polymer is built here as a plain OpenMM System: 12 argon-like beads joined by FENE bonds
+(K = 30 ε/σ², R0 = 1.5 σ) with a purely repulsive WCA potential between all beads (the
+Kremer–Grest model). ``openmm_mpc.solvate`` puts it at the centre of a sphere of atomistic LJ
+solvent (radius 1.4 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
+polymer atomistic (w = 1) wherever it goes; the sphere's centre follows the polymer's centre of
+mass every step, and the MPC fluid fills the rest of the 5.6 nm box.
+
+What the output looks like: a StateDataReporter line every 500 steps (temperature near 150 K),
+then one line per 500 steps with the polymer's radius of gyration (about 0.5 to 0.6 nm for 12
+beads), its farthest bead from the sphere's centre (well inside the 1.4 nm core) and how far the
+centre is from the polymer's centre of mass (below 0.01 nm: it follows every step).
+
+``--write-toml DIR`` writes the polymer (``polymer.xml``, ``polymer.pdb``) and a scene file
+``polymer_in_sphere.toml`` naming them in DIR; ``openmm-mpc run --config DIR/polymer_in_sphere.toml``
+runs the same thing from the command line (examples/polymer_in_sphere.toml is such a file).
+"""
+
+import argparse
+import os
+import sys
+
+import numpy as np
+import openmm
+import openmm.app as app
+from openmm import unit
+
+import openmm_mpc
+
+SIGMA = 0.34 * unit.nanometer  # the beads are the solvent's argon: σ, ε, m
+EPSILON = 0.99774 * unit.kilojoule_per_mole
+MASS = 39.948 * unit.amu
+
+
+def bead_spring_polymer(n_beads=12):
+    """(system, topology, positions): FENE bonds and WCA beads, on a helix with bonds of 0.97 σ."""
+    sigma, epsilon = SIGMA.value_in_unit(unit.nanometer), EPSILON.value_in_unit(unit.kilojoule_per_mole)
+    system = openmm.System()
+    for _ in range(n_beads):
+        system.addParticle(MASS)
+    fene = openmm.CustomBondForce("-0.5*k_fene*r0^2*log(1 - (r/r0)^2)")
+    fene.addGlobalParameter("k_fene", 30 * epsilon / sigma**2)
+    fene.addGlobalParameter("r0", 1.5 * sigma)
+    for i in range(n_beads - 1):
+        fene.addBond(i, i + 1, [])
+    system.addForce(fene)
+    wca = openmm.CustomNonbondedForce("4*eps_wca*((sig_wca/r)^12 - (sig_wca/r)^6) + eps_wca")
+    wca.addGlobalParameter("sig_wca", sigma)
+    wca.addGlobalParameter("eps_wca", epsilon)
+    wca.setNonbondedMethod(openmm.CustomNonbondedForce.CutoffNonPeriodic)  # the polymer's own pairs
+    wca.setCutoffDistance(2 ** (1 / 6) * sigma)
+    for _ in range(n_beads):
+        wca.addParticle([])
+    system.addForce(wca)
+
+    topology = app.Topology()
+    residue = topology.addResidue("POL", topology.addChain())
+    atoms = [topology.addAtom(f"B{i}", app.Element.getBySymbol("Ar"), residue) for i in range(n_beads)]
+    for a, b in zip(atoms[:-1], atoms[1:]):
+        topology.addBond(a, b)
+
+    bond = 0.97 * sigma  # a helix of radius 0.9 bond lengths, six beads a turn: no two beads closer than a bond
+    radius, turn = 0.9 * bond, np.pi / 3
+    rise = np.sqrt(bond**2 - (2 * radius * np.sin(turn / 2)) ** 2)
+    k = np.arange(n_beads)
+    positions = np.stack([radius * np.cos(k * turn), radius * np.sin(k * turn), rise * k], axis=1)
+    return system, topology, positions * unit.nanometer
+
+
+def polymer_scene(steps):
+    """The default solvent (argon at ρ* = 0.8, 150 K, its MPC parameters) in a 5.6 nm box (8³ cells)
+    with an atomistic sphere of 1.4 nm and a 0.7 nm buffer."""
+    box = openmm_mpc.PeriodicBox(5.6, 5.6, 5.6)
+    return openmm_mpc.Scene.default().replace(
+        box=box, geometry=openmm_mpc.SphereGeometry(1.4 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7)
+
+
+def radius_of_gyration(x):
+    return float(np.sqrt(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1))))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=2000, help="MD steps of 0.01 ps (default 2000)")
+    parser.add_argument("--write-toml", metavar="DIR", help="write the polymer and a scene file naming it here")
+    args = parser.parse_args(argv)
+
+    system, topology, positions = bead_spring_polymer()
+    scene = polymer_scene(args.steps)
+    model = openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
+                               follow_interval=1)
+    if args.write_toml:
+        os.makedirs(args.write_toml, exist_ok=True)
+        solute = model.scene.solute.write(os.path.join(args.write_toml, "polymer.xml"),
+                                          os.path.join(args.write_toml, "polymer.pdb"))
+        model.scene.replace(solute=solute).to_toml(os.path.join(args.write_toml, "polymer_in_sphere.toml"))
+
+    simulation = model.create_simulation()  # the coupling driver and the region following the polymer
+    simulation.reporters.append(app.StateDataReporter(sys.stdout, 500, step=True, temperature=True, speed=True))
+    polymer = model.solute_indices
+    for _ in range(args.steps // 500):
+        simulation.step(500)
+        x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        x = x[polymer]
+        geometry = model.scene.geometry
+        center = openmm_mpc.run.region.group_center(x, model.masses[polymer], scene.box.lengths)
+        lag = np.linalg.norm(openmm_mpc.physics.geometry.minimum_image(center - np.asarray(geometry.center),
+                                                                        np.asarray(scene.box.lengths)))
+        print(f"step {simulation.currentStep}: R_g = {radius_of_gyration(x):.3f} nm, farthest bead "
+              f"{geometry.distance(x, scene.box.lengths).max():.3f} nm from the centre, centre {lag:.4f} nm "
+              "from the polymer's centre of mass")
+
+
+if __name__ == "__main__":
+    main()
