@@ -8,12 +8,12 @@ The polymer is built here as a plain OpenMM System: 12 argon-like beads joined b
 Kremer–Grest model). ``openmm_mpc.solvate`` puts it at the centre of a sphere of atomistic LJ
 solvent (radius 1.4 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
 polymer atomistic (w = 1) wherever it goes; the sphere's centre follows the polymer's centre of
-mass every step, and the MPC fluid fills the rest of the 5.6 nm box.
+mass every 10 steps, and the MPC fluid fills the rest of the 5.6 nm box.
 
 What the output looks like: a StateDataReporter line every 500 steps (temperature near 150 K),
 then one line per 500 steps with the polymer's radius of gyration (about 0.5 to 0.6 nm for 12
 beads), its farthest bead from the sphere's centre (well inside the 1.4 nm core) and how far the
-centre is from the polymer's centre of mass (below 0.01 nm: it follows every step).
+centre is from the polymer's centre of mass (0: the line is printed at a step the centre moved).
 
 ``--write-toml DIR`` writes the polymer (``polymer.xml``, ``polymer.pdb``) and a scene file
 ``polymer_in_sphere.toml`` naming them in DIR; ``openmm-mpc run --config DIR/polymer_in_sphere.toml``
@@ -92,7 +92,7 @@ def main(argv=None):
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(args.steps)
     model = openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
-                               follow_interval=1)
+                               follow_interval=10)
     if args.write_toml:
         os.makedirs(args.write_toml, exist_ok=True)
         solute = model.scene.solute.write(os.path.join(args.write_toml, "polymer.xml"),

@@ -20,9 +20,14 @@ def helix(n_beads, bond_length, turn=np.pi / 3):
     return np.stack([radius * np.cos(k * turn), radius * np.sin(k * turn), rise * k], axis=1)
 
 
+NONBONDED_METHODS = {"nonbonded": openmm.NonbondedForce.NoCutoff, "cutoff": openmm.NonbondedForce.CutoffNonPeriodic,
+                     "periodic": openmm.NonbondedForce.CutoffPeriodic, "pme": openmm.NonbondedForce.PME}
+
+
 def polymer(n_beads=6, nonbonded="wca", sigma=SIGMA, epsilon=EPSILON, charges=None):
     """FENE-bonded beads (K = 30 ε/σ², R0 = 1.5 σ) with WCA beads (CustomNonbondedForce, "wca") or with a
-    NonbondedForce of the beads' σ, ε (and ``charges``, e; "nonbonded", 1-2 pairs excluded).
+    NonbondedForce of the beads' σ, ε (and ``charges``, e; 1-2 pairs excluded, 1-3 pairs scaled by 1/2) by
+    one of :data:`NONBONDED_METHODS` (cutoff 0.8 nm, no dispersion correction).
     Returns (system, topology, positions in nm)."""
     system = openmm.System()
     for _ in range(n_beads):
@@ -44,7 +49,9 @@ def polymer(n_beads=6, nonbonded="wca", sigma=SIGMA, epsilon=EPSILON, charges=No
         system.addForce(wca)
     else:
         force = openmm.NonbondedForce()
-        force.setNonbondedMethod(openmm.NonbondedForce.NoCutoff)
+        force.setNonbondedMethod(NONBONDED_METHODS[nonbonded])
+        force.setCutoffDistance(0.8)
+        force.setUseDispersionCorrection(False)
         for i in range(n_beads):
             force.addParticle(0.0 if charges is None else charges[i], sigma, epsilon)
         force.createExceptionsFromBonds([(i, i + 1) for i in range(n_beads - 1)], 0.5, 0.5)

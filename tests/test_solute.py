@@ -36,7 +36,7 @@ def own_context(system, positions):
     return openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
 
 
-@pytest.mark.parametrize("nonbonded", ["wca", "nonbonded"])
+@pytest.mark.parametrize("nonbonded", ["wca", "nonbonded", "cutoff", "periodic", "pme"])
 def test_the_solutes_own_energy_and_forces_are_those_of_its_own_system(nonbonded):
     charges = [0.3, -0.3, 0.2, -0.2, 0.1, -0.1]
     system, topology, positions = grouped_polymer(nonbonded=nonbonded, charges=charges)
@@ -44,6 +44,8 @@ def test_the_solutes_own_energy_and_forces_are_those_of_its_own_system(nonbonded
     simulation = model.create_simulation(platform="Reference")
     merged_energy, merged_forces = energy_forces(simulation.context, {SOLUTE_GROUP})
     placed = model.positions.value_in_unit(NM)[model.solute_indices]
+    # The solute alone in the model's box, so that periodic methods see the same images (PME: the same grid).
+    system.setDefaultPeriodicBoxVectors(*model.system.getDefaultPeriodicBoxVectors())
     context = own_context(system, placed)
     context.setPositions(placed)
     own_energy, own_forces = energy_forces(context)

@@ -4,7 +4,7 @@ coupled LJ–MPC solvent (:class:`Solute`, :func:`solvate`; docs/theory.md §10)
 from openmm_mpc.solute.part import Solute
 
 
-def solvate(system, topology, positions, scene=None, geometry=None, sigma=None, epsilon=None, follow_interval=1,
+def solvate(system, topology, positions, scene=None, geometry=None, sigma=None, epsilon=None, follow_interval=10,
             backend=None):
     """Solvate a molecule in a scene's coupled solvent; returns the :class:`~openmm_mpc.model.CoupledModel`.
 
@@ -23,7 +23,9 @@ def solvate(system, topology, positions, scene=None, geometry=None, sigma=None, 
         The solute's LJ σ (nm) and ε (kJ/mol) for mixing with the solvent; default None: those of its
         NonbondedForce.
     follow_interval : int
-        MD steps between moves of the region onto the solute's centre of mass; 0: it stays. Default 1.
+        MD steps between moves of the region onto the solute's centre of mass; 0: it stays. Default 10
+        (each move costs about one MD step of the 3,600-particle example in Python; the solute drifts
+        about 0.02 nm in 10 steps of 0.01 ps).
     backend : str or None
         "auto", "reference", "native"; default None: the scene's.
 

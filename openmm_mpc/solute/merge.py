@@ -7,10 +7,18 @@ solvent neither changes them nor costs anything in them where OpenMM allows it:
 
 - CustomNonbondedForce: the solvent is added with all-zero parameters and left out of the force's
   interaction groups (a group solute × solute is added where it had none), so no solvent pair is
-  ever evaluated;
-- NonbondedForce: the solvent is added with charge 0 and ε = 0, which is exact (every solvent pair
-  and every reciprocal-space term is zero); OpenMM still lists solvent pairs within its cutoff, so
-  this costs time in proportion to the whole box (docs/theory.md §10).
+  ever evaluated; a CutoffNonPeriodic one (no switching) becomes NoCutoff with its cutoff in the
+  expression, the same energy without a neighbour list over the whole box;
+- NonbondedForce without periodic images (NoCutoff, CutoffNonPeriodic; no switching function or
+  parameter offsets) is
+  rewritten as the same energy: a CustomNonbondedForce of Coulomb (with OpenMM's reaction field where
+  cut off) and Lorentz–Berthelot LJ over the group solute × solute, its exceptions excluded there and
+  added as a CustomBondForce of plain Coulomb and LJ (as OpenMM computes exceptions). Zero-padding it
+  instead would cost O(N²) for NoCutoff (16× the run time of the 3,600-particle example);
+- NonbondedForce with periodic images (CutoffPeriodic, Ewald, PME, LJPME), a switching function or offsets:
+  the solvent is added with charge 0 and ε = 0, which is exact (every solvent pair and reciprocal-space
+  term is zero), but OpenMM still lists the solvent pairs within its cutoff, a cost in proportion
+  to the whole box (docs/theory.md §10).
 
 The overlap rule: a solvent particle is removed where it lies closer than σ_ij = (σ_i + σ_solvent)/2
 (minimum image) to any solute particle i, the distance at which their mixed LJ potential is zero.
@@ -38,9 +46,66 @@ def overlapping(solvent, solute, reach, box):
     return hit
 
 
+def _cut_in_expression(expression, cutoff):
+    """``expression`` (a pair energy in r) set to zero beyond ``cutoff`` (nm) by the expression itself.
+
+    A CustomNonbondedForce with a cutoff lists every particle of the System in its neighbour list, even
+    with interaction groups (about 2 ms a step for the 3,600-particle example); without one, OpenMM loops
+    over the groups' pairs only. Without periodic images the two are the same energy.
+    """
+    return f"step({cutoff!r} - r)*solute_pair_energy; solute_pair_energy = {expression}"
+
+
+#: 1/(4π ε0) in kJ nm/(mol e²), as OpenMM defines it (SimTKOpenMMRealType.h).
+ONE_4PI_EPS0 = 1.0 / (4 * np.pi * 1e-6 * 8.8541878128e-12 / (1.602176634e-19**2 * 6.02214076e23))
+
+
+def _rewritten_nonbonded(force, n_solute, n_solvent):
+    """The energy of a non-periodic NonbondedForce as a CustomNonbondedForce (solute × solute) and a
+    CustomBondForce of its exceptions, with the solvent in neither."""
+    cutoff = force.getNonbondedMethod() == openmm.NonbondedForce.CutoffNonPeriodic
+    energy = ("one_4pi_eps0*q1*q2*(1/r + krf*r^2 - crf) + 4*eps*((sig/r)^12 - (sig/r)^6);"
+              "sig = 0.5*(sigma1 + sigma2); eps = sqrt(epsilon1*epsilon2)")
+    rc = force.getCutoffDistance().value_in_unit(unit.nanometer)
+    pair = openmm.CustomNonbondedForce(_cut_in_expression(energy, rc) if cutoff else energy)
+    pair.addGlobalParameter("one_4pi_eps0", ONE_4PI_EPS0)
+    dielectric = force.getReactionFieldDielectric()
+    # OpenMM's reaction field: k_rf = (ε − 1)/((2ε + 1) r_c³), c_rf = 3ε/((2ε + 1) r_c); none without a cutoff.
+    pair.addGlobalParameter("krf", (dielectric - 1) / ((2 * dielectric + 1) * rc**3) if cutoff else 0.0)
+    pair.addGlobalParameter("crf", 3 * dielectric / ((2 * dielectric + 1) * rc) if cutoff else 0.0)
+    for name in ("q", "sigma", "epsilon"):
+        pair.addPerParticleParameter(name)
+    for index in range(n_solute):
+        charge, sigma, epsilon = force.getParticleParameters(index)
+        pair.addParticle([charge.value_in_unit(unit.elementary_charge), sigma.value_in_unit(unit.nanometer),
+                          epsilon.value_in_unit(unit.kilojoule_per_mole)])
+    for _ in range(n_solvent):
+        pair.addParticle([0.0, 1.0, 0.0])
+    pair.setNonbondedMethod(openmm.CustomNonbondedForce.NoCutoff)
+    pair.addInteractionGroup(range(n_solute), range(n_solute))
+    exceptions = openmm.CustomBondForce("one_4pi_eps0*qq/r + 4*eps*((sig/r)^12 - (sig/r)^6)")
+    exceptions.addGlobalParameter("one_4pi_eps0", ONE_4PI_EPS0)
+    for name in ("qq", "sig", "eps"):
+        exceptions.addPerBondParameter(name)
+    for index in range(force.getNumExceptions()):
+        i, j, charge_product, sigma, epsilon = force.getExceptionParameters(index)
+        pair.addExclusion(i, j)
+        qq, eps = charge_product.value_in_unit(unit.elementary_charge**2), epsilon.value_in_unit(unit.kilojoule_per_mole)
+        if qq != 0.0 or eps != 0.0:
+            exceptions.addBond(i, j, [qq, sigma.value_in_unit(unit.nanometer), eps])
+    for new in (pair, exceptions):
+        new.setForceGroup(force.getForceGroup())
+        new.setName(force.getName())
+    return [pair, exceptions]
+
+
 def _restricted(force, n_solute, n_solvent):
-    """A copy of the solute's ``force`` over n_solute + n_solvent particles that the solvent takes no part in."""
+    """Copies of the solute's ``force`` over n_solute + n_solvent particles that the solvent takes no part in."""
     force = openmm.XmlSerializer.clone(force)
+    if (isinstance(force, openmm.NonbondedForce) and not force.getUseSwitchingFunction()
+            and force.getNumParticleParameterOffsets() == force.getNumExceptionParameterOffsets() == 0
+            and force.getNonbondedMethod() in (openmm.NonbondedForce.NoCutoff, openmm.NonbondedForce.CutoffNonPeriodic)):
+        return _rewritten_nonbonded(force, n_solute, n_solvent)
     if isinstance(force, openmm.NonbondedForce):
         for _ in range(n_solvent):
             force.addParticle(0.0, 1.0, 0.0)
@@ -51,7 +116,12 @@ def _restricted(force, n_solute, n_solvent):
         if force.getNumInteractionGroups() == 0:
             solute = range(n_solute)
             force.addInteractionGroup(solute, solute)
-    return force
+        if force.getNonbondedMethod() == openmm.CustomNonbondedForce.CutoffNonPeriodic \
+                and not force.getUseSwitchingFunction():
+            force.setEnergyFunction(_cut_in_expression(force.getEnergyFunction(),
+                                                       force.getCutoffDistance().value_in_unit(unit.nanometer)))
+            force.setNonbondedMethod(openmm.CustomNonbondedForce.NoCutoff)
+    return [force]
 
 
 def solute_topology(solute, n_solvent, box_vectors):
@@ -102,7 +172,8 @@ def compose(scene):
         system.addConstraint(*solute.system.getConstraintParameters(index))
     for force in solute.system.getForces():
         if not isinstance(force, DROPPED_FORCES):
-            system.addForce(_restricted(force, n_solute, n_solvent))
+            for restricted in _restricted(force, n_solute, n_solvent):
+                system.addForce(restricted)
     return types.SimpleNamespace(
         positions=np.concatenate([solute_positions, solvent_positions]), velocities=velocities, masses=masses,
         topology=solute_topology(solute, n_solvent, box_vectors), system=system,

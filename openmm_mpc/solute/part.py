@@ -5,6 +5,7 @@ parameters (σ, ε) its pairs with the solvent are mixed from. It validates them
 merged with a scene's solvent is in :mod:`openmm_mpc.solute.merge`.
 """
 
+import numbers
 import os
 
 import numpy as np
@@ -82,7 +83,9 @@ class Solute:
         Default None: those of the System's NonbondedForce (then it must have one).
     follow_interval : int
         The region's centre follows the solute's centre of mass every ``follow_interval`` MD steps
-        (:class:`~openmm_mpc.run.region.RegionFollower`); 0: the region stays put. Default 1.
+        (:class:`~openmm_mpc.run.region.RegionFollower`); 0: the region stays put. Default 10: a move
+        costs about as much as an MD step of the 3,600-particle example (positions to Python and the
+        region into every force), and a polymer of 12 beads drifts about 0.02 nm in 10 steps of 0.01 ps.
     files : (str, str) or None
         The files it was read from (System XML, PDB), which its TOML form names; set by :meth:`from_files`.
 
@@ -97,7 +100,7 @@ class Solute:
     1
     """
 
-    def __init__(self, system, topology, positions, sigma=None, epsilon=None, follow_interval=1, files=None):
+    def __init__(self, system, topology, positions, sigma=None, epsilon=None, follow_interval=10, files=None):
         if not isinstance(system, openmm.System):
             raise TypeError(f"system: expected an openmm.System, got {type(system).__name__}")
         if not isinstance(topology, app.Topology):
@@ -114,7 +117,7 @@ class Solute:
         if np.any(masses <= 0):
             raise ValueError("system: every solute particle needs a mass > 0 (no virtual sites or fixed particles)")
         _force_kinds(system)
-        if isinstance(follow_interval, bool) or int(follow_interval) != follow_interval or follow_interval < 0:
+        if isinstance(follow_interval, bool) or not isinstance(follow_interval, numbers.Integral) or follow_interval < 0:
             raise ValueError(f"follow_interval: must be an integer >= 0 (MD steps; 0: the region stays), "
                              f"got {follow_interval!r}")
         self.system, self.topology, self.positions, self.masses = system, topology, positions, masses
@@ -128,7 +131,7 @@ class Solute:
         return self.system.getNumParticles()
 
     @classmethod
-    def from_files(cls, system, positions, sigma=None, epsilon=None, follow_interval=1):
+    def from_files(cls, system, positions, sigma=None, epsilon=None, follow_interval=10):
         """A solute from a serialized System (``system``, XML) and a PDB or PDBx/mmCIF file (``positions``,
         topology and positions); a missing or unreadable file raises ValueError naming its parameter."""
         for name, path in (("system", system), ("positions", positions)):
@@ -213,7 +216,7 @@ class Solute:
                 raise ValueError(f"solute.{key}: must be a file path string, got {path!r}")
             paths.append(path if os.path.isabs(path) or base_directory is None else os.path.join(base_directory, path))
         return cls.from_files(*paths, sigma=data.get("sigma_nm"), epsilon=data.get("epsilon_kJ_per_mol"),
-                              follow_interval=data.get("follow_interval", 1))
+                              follow_interval=data.get("follow_interval", 10))
 
     def __eq__(self, other):
         return (isinstance(other, Solute) and self.files is not None and self.files == other.files
