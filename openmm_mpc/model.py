@@ -61,7 +61,7 @@ class CoupledModel:
             self.system = builder.build_base_system(scene)
             self.solute_indices = np.arange(0)
         else:  # particles 0 … n−1 are the solute with its own forces, then the solvent (openmm_mpc.solute)
-            composed = merge.compose(scene)
+            composed = merge.compose(scene, cut_in_expressions=not chosen.stock_cutoff_forces)
             positions, velocities, self.masses = composed.positions, composed.velocities, composed.masses
             self.topology, self.system, self.solute_indices = composed.topology, composed.system, composed.solute_indices
         self.positions = positions * unit.nanometer

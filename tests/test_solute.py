@@ -36,11 +36,15 @@ def own_context(system, positions):
     return openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("Reference"))
 
 
+BACKENDS = ["reference"] + (["native"] if openmm_mpc.backends.native_available() else [])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("nonbonded", ["wca", "nonbonded", "cutoff", "periodic", "pme"])
-def test_the_solutes_own_energy_and_forces_are_those_of_its_own_system(nonbonded):
+def test_the_solutes_own_energy_and_forces_are_those_of_its_own_system(nonbonded, backend):
     charges = [0.3, -0.3, 0.2, -0.2, 0.1, -0.1]
     system, topology, positions = grouped_polymer(nonbonded=nonbonded, charges=charges)
-    model = solvate(system, topology, positions, scene=sphere_scene(), sigma=SIGMA, epsilon=EPSILON)
+    model = solvate(system, topology, positions, scene=sphere_scene(backend), sigma=SIGMA, epsilon=EPSILON)
     simulation = model.create_simulation(platform="Reference")
     merged_energy, merged_forces = energy_forces(simulation.context, {SOLUTE_GROUP})
     placed = model.positions.value_in_unit(NM)[model.solute_indices]

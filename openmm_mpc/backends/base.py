@@ -24,10 +24,14 @@ class Backend(Protocol):
     collides_in_driver : bool
         True when the collision (and the thermostat passes) are done between steps by the
         coupling driver in NumPy, not by a force in the Context.
+    stock_cutoff_forces : bool
+        True when the backend's forces include stock OpenMM nonbonded forces with a cutoff (OpenMM's
+        CPU platform then refuses nonbonded forces without one, e.g. a solute's).
     """
 
     name: str
     collides_in_driver: bool
+    stock_cutoff_forces: bool
 
     def lj_force(self, scene, weights):
         """``(force, sink)``: the weighted LJ force for the initial per-particle ``weights`` and the

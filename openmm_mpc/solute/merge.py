@@ -8,7 +8,10 @@ solvent neither changes them nor costs anything in them where OpenMM allows it:
 - CustomNonbondedForce: the solvent is added with all-zero parameters and left out of the force's
   interaction groups (a group solute × solute is added where it had none), so no solvent pair is
   ever evaluated; a CutoffNonPeriodic one (no switching) becomes NoCutoff with its cutoff in the
-  expression, the same energy without a neighbour list over the whole box;
+  expression, the same energy without a neighbour list over the whole box (native backend; the
+  reference backend's LJ is a stock cut-off force, which OpenMM's CPU platform does not mix with
+  NoCutoff ones, so there it keeps its cutoff, and a NoCutoff solute force runs on the Reference
+  platform only);
 - NonbondedForce without periodic images (NoCutoff, CutoffNonPeriodic; no switching function or
   parameter offsets) is
   rewritten as the same energy: a CustomNonbondedForce of Coulomb (with OpenMM's reaction field where
@@ -60,14 +63,15 @@ def _cut_in_expression(expression, cutoff):
 ONE_4PI_EPS0 = 1.0 / (4 * np.pi * 1e-6 * 8.8541878128e-12 / (1.602176634e-19**2 * 6.02214076e23))
 
 
-def _rewritten_nonbonded(force, n_solute, n_solvent):
+def _rewritten_nonbonded(force, n_solute, n_solvent, cut_in_expressions):
     """The energy of a non-periodic NonbondedForce as a CustomNonbondedForce (solute × solute) and a
     CustomBondForce of its exceptions, with the solvent in neither."""
     cutoff = force.getNonbondedMethod() == openmm.NonbondedForce.CutoffNonPeriodic
     energy = ("one_4pi_eps0*q1*q2*(1/r + krf*r^2 - crf) + 4*eps*((sig/r)^12 - (sig/r)^6);"
               "sig = 0.5*(sigma1 + sigma2); eps = sqrt(epsilon1*epsilon2)")
     rc = force.getCutoffDistance().value_in_unit(unit.nanometer)
-    pair = openmm.CustomNonbondedForce(_cut_in_expression(energy, rc) if cutoff else energy)
+    cut_here = cutoff and cut_in_expressions
+    pair = openmm.CustomNonbondedForce(_cut_in_expression(energy, rc) if cut_here else energy)
     pair.addGlobalParameter("one_4pi_eps0", ONE_4PI_EPS0)
     dielectric = force.getReactionFieldDielectric()
     # OpenMM's reaction field: k_rf = (ε − 1)/((2ε + 1) r_c³), c_rf = 3ε/((2ε + 1) r_c); none without a cutoff.
@@ -81,7 +85,9 @@ def _rewritten_nonbonded(force, n_solute, n_solvent):
                           epsilon.value_in_unit(unit.kilojoule_per_mole)])
     for _ in range(n_solvent):
         pair.addParticle([0.0, 1.0, 0.0])
-    pair.setNonbondedMethod(openmm.CustomNonbondedForce.NoCutoff)
+    pair.setNonbondedMethod(openmm.CustomNonbondedForce.CutoffNonPeriodic if cutoff and not cut_here
+                            else openmm.CustomNonbondedForce.NoCutoff)
+    pair.setCutoffDistance(rc)
     pair.addInteractionGroup(range(n_solute), range(n_solute))
     exceptions = openmm.CustomBondForce("one_4pi_eps0*qq/r + 4*eps*((sig/r)^12 - (sig/r)^6)")
     exceptions.addGlobalParameter("one_4pi_eps0", ONE_4PI_EPS0)
@@ -99,13 +105,13 @@ def _rewritten_nonbonded(force, n_solute, n_solvent):
     return [pair, exceptions]
 
 
-def _restricted(force, n_solute, n_solvent):
+def _restricted(force, n_solute, n_solvent, cut_in_expressions):
     """Copies of the solute's ``force`` over n_solute + n_solvent particles that the solvent takes no part in."""
     force = openmm.XmlSerializer.clone(force)
     if (isinstance(force, openmm.NonbondedForce) and not force.getUseSwitchingFunction()
             and force.getNumParticleParameterOffsets() == force.getNumExceptionParameterOffsets() == 0
             and force.getNonbondedMethod() in (openmm.NonbondedForce.NoCutoff, openmm.NonbondedForce.CutoffNonPeriodic)):
-        return _rewritten_nonbonded(force, n_solute, n_solvent)
+        return _rewritten_nonbonded(force, n_solute, n_solvent, cut_in_expressions)
     if isinstance(force, openmm.NonbondedForce):
         for _ in range(n_solvent):
             force.addParticle(0.0, 1.0, 0.0)
@@ -116,7 +122,7 @@ def _restricted(force, n_solute, n_solvent):
         if force.getNumInteractionGroups() == 0:
             solute = range(n_solute)
             force.addInteractionGroup(solute, solute)
-        if force.getNonbondedMethod() == openmm.CustomNonbondedForce.CutoffNonPeriodic \
+        if cut_in_expressions and force.getNonbondedMethod() == openmm.CustomNonbondedForce.CutoffNonPeriodic \
                 and not force.getUseSwitchingFunction():
             force.setEnergyFunction(_cut_in_expression(force.getEnergyFunction(),
                                                        force.getCutoffDistance().value_in_unit(unit.nanometer)))
@@ -144,8 +150,11 @@ def solute_topology(solute, n_solvent, box_vectors):
     return topology
 
 
-def compose(scene):
-    """The solvated solute of ``scene`` (which has one): a namespace with ``positions`` (nm),
+def compose(scene, cut_in_expressions=True):
+    """The solvated solute of ``scene`` (which has one); ``cut_in_expressions``: whether a non-periodic
+    cutoff may become part of an expression (False where the System holds a stock nonbonded force with
+    a cutoff, as the reference backend's LJ: OpenMM's CPU platform refuses to mix forces with and
+    without a cutoff). A namespace with ``positions`` (nm),
     ``velocities`` (nm/ps), ``masses`` (amu), ``topology``, ``system`` (particles and the solute's own
     forces), ``solute_indices`` and ``n_removed`` (solvent particles removed for overlap)."""
     solute = scene.solute
@@ -172,7 +181,7 @@ def compose(scene):
         system.addConstraint(*solute.system.getConstraintParameters(index))
     for force in solute.system.getForces():
         if not isinstance(force, DROPPED_FORCES):
-            for restricted in _restricted(force, n_solute, n_solvent):
+            for restricted in _restricted(force, n_solute, n_solvent, cut_in_expressions):
                 system.addForce(restricted)
     return types.SimpleNamespace(
         positions=np.concatenate([solute_positions, solvent_positions]), velocities=velocities, masses=masses,

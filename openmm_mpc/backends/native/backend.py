@@ -38,6 +38,7 @@ class NativeBackend:
 
     name = "native"
     collides_in_driver = False
+    stock_cutoff_forces = False
 
     @staticmethod
     def _weight_source(scene, weights):

@@ -35,6 +35,7 @@ class ReferenceBackend:
 
     name = "reference"
     collides_in_driver = True
+    stock_cutoff_forces = True  # the LJ is a CustomNonbondedForce with a cutoff
 
     def lj_force(self, scene, weights):
         force = weighted_lj_force(scene.lennard_jones, weights)
