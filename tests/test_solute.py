@@ -225,3 +225,25 @@ def test_the_example_writes_the_shipped_toml_and_runs(tmp_path, capsys):
     line = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step 500")][0]
     radius_of_gyration = float(line.split("R_g = ")[1].split()[0])
     assert 0.2 < radius_of_gyration < 1.0  # 12 beads of 0.33 nm bonds: between a globule and a straight rod
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_slab_follows_the_solutes_x_and_a_fully_atomistic_box_takes_a_solute(backend):
+    system, topology, positions = polymer()
+    model = solvate(system, topology, positions, scene=sphere_scene(backend).replace(
+        geometry=openmm_mpc.SlabGeometry(1.4, 0.7)), sigma=SIGMA, epsilon=EPSILON, follow_interval=5)
+    simulation = model.create_simulation(platform="CPU")
+    simulation.step(60)
+    x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(NM)
+    com_x = model.masses[:6] @ x[:6, 0] / model.masses[:6].sum()
+    # Moved at step 60 onto the centre of mass (a slab's centre is an x), to rounding of the wrap into the box.
+    assert abs(model.scene.geometry.center - np.mod(com_x, 4.2)) < 1e-12
+    assert np.all(model.current_weights(x)[:6] == 1.0)
+    # A slab as wide as the box: every particle atomistic, no MPC, the solute in it all the same.
+    wide = solvate(system, topology, positions, scene=sphere_scene(backend).replace(
+        geometry=openmm_mpc.SlabGeometry(4.2, 0.0)), sigma=SIGMA, epsilon=EPSILON)
+    assert wide.scene.fully_atomistic and wide.collision_force is None
+    simulation = wide.create_simulation(platform="CPU")
+    energy_before = energy_forces(simulation.context)[0]
+    simulation.step(20)
+    assert np.isfinite(energy_forces(simulation.context)[0]) and energy_before < 0  # a bound LJ liquid
