@@ -120,6 +120,12 @@ void testWeightedLJForce() {
     copy = roundTrip(force);
     ASSERT(copy->usesSlabGeometry());
     ASSERT_EQUAL(force.getSlabCenter(), copy->getSlabCenter());
+    ASSERT(copy->getSoluteIndices().empty());
+    force.setSoluteParticles({3, 0}, {0.3, 0.42}, {0.5, 1.25}); // the solute: its indices, sigma and epsilon in order
+    copy = roundTrip(force);
+    ASSERT(copy->getSoluteIndices() == force.getSoluteIndices());
+    ASSERT(copy->getSoluteSigmas() == force.getSoluteSigmas());
+    ASSERT(copy->getSoluteEpsilons() == force.getSoluteEpsilons());
 }
 
 } // namespace
