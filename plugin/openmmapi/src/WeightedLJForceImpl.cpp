@@ -40,9 +40,8 @@ double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3
         return kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
     // The solute takes no part in the solvent's pairs (w = 0 there: not listed, no cost); its own
     // pairs with the solvent, by LB mixing weighted by the solvent's w, come from the solute kernel.
-    for (size_t i = 0; i < weights.size(); i++)
-        if (isSolute[i])
-            weights[i] = 0.0;
+    for (int i : soluteKernel->getIndices())
+        weights[i] = 0.0;
     double energy = kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
     return energy + soluteKernel->compute(positions, weights, isSolute, box, forces, virial.data());
 }

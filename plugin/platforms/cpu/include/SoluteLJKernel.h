@@ -33,6 +33,7 @@ public:
     void setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
                    const std::vector<double>& epsilons);
     int getNumSolute() const { return (int) index.size(); }
+    const std::vector<int>& getIndices() const { return index; }
     /**
      * Adds the solute-solvent forces to ``forces`` and their virial (9 values, row-major) to ``virial``
      * (if not null); returns their energy. ``weights``: the solvent's w, one per particle (the solute's
