@@ -247,3 +247,15 @@ def test_a_slab_follows_the_solutes_x_and_a_fully_atomistic_box_takes_a_solute(b
     energy_before = energy_forces(simulation.context)[0]
     simulation.step(20)
     assert np.isfinite(energy_forces(simulation.context)[0]) and energy_before < 0  # a bound LJ liquid
+
+
+def test_the_profiles_count_the_solvent_only():
+    system, topology, positions = polymer()
+    model = solvate(system, topology, positions, scene=sphere_scene().replace(
+        geometry=openmm_mpc.SlabGeometry(1.4, 0.7)), sigma=SIGMA, epsilon=EPSILON)
+    simulation = model.create_simulation(platform="CPU")
+    profiles = openmm_mpc.ProfileReporter(model, report_interval=5)
+    simulation.reporters.append(profiles)
+    simulation.step(10)
+    # A slab bins every particle along x: each sample holds exactly the solvent, not the solute's 6 beads.
+    assert [int(c.sum()) for c in profiles.counts] == [model.n_particles - 6] * 2

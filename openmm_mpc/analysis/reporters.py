@@ -26,7 +26,8 @@ class ProfileReporter(PeriodicReporter):
     """Accumulates density, temperature and mean-w profiles, one sample per report, binned in the
     scene geometry's own coordinate: x for a slab (bins of equal width over [0, L_x)), the distance
     r from the centre for a sphere (shells of equal volume over [0, L_min/2]; the box corners
-    beyond are in no bin). The number density of a bin is its count over its volume.
+    beyond are in no bin). The number density of a bin is its count over its volume. Only the
+    fluid is profiled: a solute's particles (``model.solute_indices``) are left out.
 
     Parameters
     ----------
@@ -70,6 +71,9 @@ class ProfileReporter(PeriodicReporter):
         self.edges = self.geometry.profile_edges(self.box_lengths, self.n_bins)
         #: Volume of each bin (all are equal), nm³.
         self.bin_volume = self.geometry.bin_volume(self.box_lengths, self.n_bins)
+        solute = np.asarray(getattr(model, "solute_indices", ()), dtype=np.int64)
+        #: The particles profiled (all but a solute's), or a slice of all of them.
+        self.fluid = np.setdiff1d(np.arange(len(model.masses)), solute) if solute.size else slice(None)
         self.counts = []
         self.twice_kinetic = []
         self.weight_sums = []
@@ -79,12 +83,13 @@ class ProfileReporter(PeriodicReporter):
             return
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        weights = self.model.current_weights(positions)[self.fluid]
+        positions, velocities, masses = positions[self.fluid], velocities[self.fluid], self.model.masses[self.fluid]
         # Index n_bins: outside every bin (a sphere's box corners); dropped below.
         bins = self.geometry.profile_bins(positions, self.box_lengths, self.n_bins)
-        weights = self.model.current_weights(positions)
         n = self.n_bins
         self.counts.append(np.bincount(bins, minlength=n + 1)[:n])
-        self.twice_kinetic.append(np.bincount(bins, weights=self.model.masses * np.sum(velocities**2, axis=1),
+        self.twice_kinetic.append(np.bincount(bins, weights=masses * np.sum(velocities**2, axis=1),
                                               minlength=n + 1)[:n])
         self.weight_sums.append(np.bincount(bins, weights=weights, minlength=n + 1)[:n])
 
