@@ -259,3 +259,37 @@ def test_the_profiles_count_the_solvent_only():
     simulation.step(10)
     # A slab bins every particle along x: each sample holds exactly the solvent, not the solute's 6 beads.
     assert [int(c.sum()) for c in profiles.counts] == [model.n_particles - 6] * 2
+
+
+def test_the_command_line_runs_the_shipped_solute_scene(tmp_path):
+    import json
+
+    from openmm_mpc.cli import main
+
+    out = tmp_path / "run"
+    assert main(["run", "--config", os.path.join(EXAMPLES, "polymer_in_sphere.toml"), "--steps", "40", "--out",
+                 str(out), "--report-interval", "20", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    scene = Scene.from_toml(out / "scene.toml")  # the run directory's scene names the solute's files too
+    model = openmm_mpc.build_model(scene)
+    assert scene.solute == Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml")).solute
+    # The System's particles: the solute's 12 and the solvent left after the overlapping ones were removed.
+    assert summary["n_particles"] == model.system.getNumParticles() == model.n_particles
+    assert 12 < scene.n_particles + 12 - model.n_particles < 12 * 8  # removed: a few per bead
+    # Resumed from its checkpoint, with the same particles (the overlap rule is deterministic).
+    assert main(["run", "--resume", str(out), "--steps", "60", "--quiet"]) == 0
+
+
+def test_a_bad_solute_table_is_refused_naming_the_key(tmp_path):
+    data = sphere_scene().to_dict()
+    cases = [({"positions": "polymer.pdb"}, "solute.system:"),
+             ({"system": "polymer.xml", "positions": "polymer.pdb", "colour": "red"}, "solute: unknown keys"),
+             ({"system": "missing.xml", "positions": "missing.pdb"}, "system: no such file")]
+    for table, start in cases:
+        with pytest.raises(ValueError) as caught:
+            Scene.from_dict({**data, "solute": table}, base_directory=str(tmp_path))
+        assert str(caught.value).startswith(start) and "\n" not in str(caught.value), str(caught.value)
+    # An in-memory solute names no files: its scene has no TOML form until they are written.
+    system, topology, positions = polymer()
+    with pytest.raises(ValueError, match="^solute: a solute built in memory"):
+        sphere_scene().replace(solute=Solute(system, topology, positions, SIGMA, EPSILON)).to_toml()

@@ -97,7 +97,7 @@ def summarise(model, simulation, profiles, initial, final, wall, steps):
     """
     scene = model.scene
     data = {
-        "n_particles": scene.n_particles, "steps_this_process": steps,
+        "n_particles": model.n_particles, "steps_this_process": steps,
         "simulated_time_ps": simulation.currentStep * scene.run.time_step, "wall_seconds": wall,
         "steps_per_second": steps / wall if wall > 0 else None,
         "backend": model.backend, "platform": simulation.context.getPlatform().getName(),
