@@ -167,8 +167,16 @@ class CoupledModel:
         """A plain openmm.app.Simulation with positions, velocities and the coupling driver set;
         ``properties`` default to :meth:`properties` of the platform."""
         platform = self.platform(platform)
-        simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(), platform,
-                                    self.properties(platform) if properties is None else properties)
+        try:
+            simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(), platform,
+                                        self.properties(platform) if properties is None else properties)
+        except openmm.OpenMMException as error:
+            if self.scene.solute is None or "agree on whether to apply a cutoff" not in str(error):
+                raise
+            # OpenMM's CPU and GPU platforms take nonbonded forces all with a cutoff or all without.
+            raise ValueError(f"system: the solute's nonbonded force has no cutoff, and the {self.backend} backend's "
+                             f"LJ has one, which the {platform.getName()} platform cannot mix; use backend='native' "
+                             "or the Reference platform, or give the solute's force a cutoff") from None
         simulation.context.setPositions(self.positions)
         simulation.context.setVelocities(self.velocities)
         return self.attach(simulation)

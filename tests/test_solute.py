@@ -293,3 +293,12 @@ def test_a_bad_solute_table_is_refused_naming_the_key(tmp_path):
     system, topology, positions = polymer()
     with pytest.raises(ValueError, match="^solute: a solute built in memory"):
         sphere_scene().replace(solute=Solute(system, topology, positions, SIGMA, EPSILON)).to_toml()
+
+
+def test_a_solute_force_without_cutoff_on_the_cpu_platform_of_the_reference_backend_is_one_clear_error():
+    system, topology, positions = polymer(nonbonded="nonbonded")
+    model = solvate(system, topology, positions, scene=sphere_scene("reference"))
+    with pytest.raises(ValueError) as caught:
+        model.create_simulation(platform="CPU")
+    assert str(caught.value).startswith("system: the solute's nonbonded force has no cutoff")
+    model.create_simulation(platform="Reference")  # where OpenMM mixes them
