@@ -1,0 +1,53 @@
+"""What a solute costs: the polymer example's scene with and without its polymer, interleaved.
+
+    python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
+
+Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent,
+the solvated polymer with the region fixed (follow_interval 0), following every 10 steps (the
+default) and following every step. Run from outside the source tree (the installed plugin).
+"""
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+import openmm_mpc
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
+from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
+
+
+def ms_per_step(model, steps, threads):
+    simulation = model.create_simulation(platform="CPU", properties={"Threads": str(threads)})
+    simulation.step(50)
+    start = time.perf_counter()
+    simulation.step(steps)
+    return 1e3 * (time.perf_counter() - start) / steps
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=1)
+    args = parser.parse_args()
+    scene = polymer_scene(args.steps).replace(backend="native")
+    system, topology, positions = bead_spring_polymer()
+    cases = {"no solute": lambda: openmm_mpc.build_model(scene)}
+    for interval in (0, 10, 1):
+        cases[f"polymer, follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
+            system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
+    times = {name: [] for name in cases}
+    for _ in range(args.repeats):  # interleaved, so that a busy machine slows every case alike
+        for name, build in cases.items():
+            times[name].append(ms_per_step(build(), args.steps, args.threads))
+    base = np.median(times["no solute"])
+    for name, values in times.items():
+        print(f"{name:32s} {np.median(values):6.3f} ms/step  ({np.median(values) / base:.2f} x no solute)")
+
+
+if __name__ == "__main__":
+    main()
