@@ -302,3 +302,29 @@ def test_a_solute_force_without_cutoff_on_the_cpu_platform_of_the_reference_back
         model.create_simulation(platform="CPU")
     assert str(caught.value).startswith("system: the solute's nonbonded force has no cutoff")
     model.create_simulation(platform="Reference")  # where OpenMM mixes them
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_solute_never_collides(backend):
+    # One bead, moved into the MPC region: no force acts on it there (the solvent's w = 0, no buffer), so
+    # only a collision could change its velocity; the solvent around it collides.
+    system = openmm.System()
+    system.addParticle(39.948)
+    topology = openmm.app.Topology()
+    topology.addAtom("Ar", openmm.app.Element.getBySymbol("Ar"), topology.addResidue("AR", topology.addChain()))
+    model = solvate(system, topology, [[0.0, 0.0, 0.0]], scene=sphere_scene(backend), sigma=SIGMA, epsilon=EPSILON,
+                    follow_interval=0)
+    index = [i for i, f in enumerate(model.system.getForces()) if isinstance(f, openmm.CMMotionRemover)]
+    model.system.removeForce(index[0])  # it would shift every velocity by the drift it removes
+    simulation = model.create_simulation(platform="Reference")
+    positions = model.positions.value_in_unit(NM).copy()
+    positions[0] = [0.05, 0.05, 0.05]  # a corner of the box: 3.5 nm from the centre, w = 0 all around
+    simulation.context.setPositions(positions)
+    before = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(NM / unit.picosecond)
+    simulation.step(31)  # across the collision at step 30
+    after = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True).value_in_unit(NM / unit.picosecond)
+    # Unchanged but for rounding (OpenMM's Verlet takes v from the position difference over the step);
+    # a collision changes a velocity by about its own size.
+    assert np.max(np.abs(after[0] - before[0])) <= 1e-12 * np.linalg.norm(before[0])
+    solvent_near = np.linalg.norm(minimum_image(positions[1:] - positions[0], 4.2), axis=1) < 1.0
+    assert np.all(np.any(after[1:][solvent_near] != before[1:][solvent_near], axis=1))  # they collided

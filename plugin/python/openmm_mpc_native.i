@@ -122,6 +122,8 @@ public:
     void setOption(const std::string& name, bool value);
     bool getOption(const std::string& name) const;
     void setThermostatPasses(int passes);
+    void setNonCollidingParticles(const std::vector<int>& indices);
+    const std::vector<int>& getNonCollidingParticles() const;
     int getThermostatPasses() const;
     bool isThermostatPassStep(long long step) const;
     void setNumThreads(int numThreads);

@@ -62,6 +62,10 @@ void testMPCCollisionForce() {
     force.setParticleWeights({0.0, 0.25, 1.0 / 3.0, 1.0}); // per-particle mode
     copy = roundTrip(force);
     assertSameWeightSource(force, *copy);
+    ASSERT(copy->getNonCollidingParticles().empty());
+    force.setNonCollidingParticles({4, 1, 2}); // a solute: never collides
+    copy = roundTrip(force);
+    ASSERT(copy->getNonCollidingParticles() == force.getNonCollidingParticles());
 }
 
 void assertSameSphere(const RegionSource& a, const RegionSource& b) {

@@ -81,6 +81,8 @@ def test_the_solute_particles_survive_an_xml_round_trip():
     assert force.getSoluteIndices() == list(range(6))
     assert np.array_equal(force.getSoluteSigmas(), SOLUTE_SIGMA)
     assert np.array_equal(force.getSoluteEpsilons(), SOLUTE_EPSILON)
+    collision = native.as_native(openmm.XmlSerializer.clone(model.collision_force))
+    assert collision.getNonCollidingParticles() == list(range(6))  # the solute never collides
 
 
 def test_a_solute_index_outside_the_system_is_refused():

@@ -62,6 +62,8 @@ class NativeBackend:
 
     def collision_force(self, scene, weights):
         force = collision_force(scene.collision, scene.run.seed, **self._weight_source(scene, weights))
+        if scene.solute is not None:  # always atomistic: it never collides (the solute's particles come first)
+            force.setNonCollidingParticles(list(range(scene.solute.n_particles)))
         return force, self._sink(scene, force)
 
     @staticmethod

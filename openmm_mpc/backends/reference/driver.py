@@ -33,6 +33,8 @@ class CouplingDriver:
 
     def __init__(self, scene, masses, weights, collide_here, weight_sinks, atomistic=()):
         self.atomistic = np.asarray(atomistic, dtype=np.int64)
+        #: The particles that collide: all (a slice) or all but the atomistic ones.
+        self.fluid = np.setdiff1d(np.arange(len(masses)), self.atomistic) if self.atomistic.size else slice(None)
         self.scene = scene
         self.masses = masses
         self.weights = np.array(weights, dtype=float)
@@ -108,11 +110,15 @@ class CouplingDriver:
             velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
             per_particle = scene.identity.per_particle
             # A thermostat pass is keyed on the step itself, a collision on its own count (as natively).
-            new_velocities, _ = collide(
-                positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
-                step if pass_step else step // scene.collision.collision_interval,
+            # Particles held atomistic (a solute's) never collide: the others collide alone, as the native
+            # force does (the random numbers are keyed on cells, not particles).
+            fluid = self.fluid
+            new_velocities = velocities.copy()
+            new_velocities[fluid], _ = collide(
+                positions[fluid], velocities[fluid], self.masses[fluid], scene.box.lengths, scene.collision,
+                scene.run.seed, step if pass_step else step // scene.collision.collision_interval,
                 geometry=None if per_particle else scene.geometry,
-                weights=self.weights if per_particle else None, kT=scene.kT, thermostat_pass=bool(pass_step))
+                weights=self.weights[fluid] if per_particle else None, kT=scene.kT, thermostat_pass=bool(pass_step))
             context.setVelocities(new_velocities)
             if collision_step:
                 self.collision_count += 1

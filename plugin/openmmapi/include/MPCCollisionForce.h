@@ -55,6 +55,10 @@ public:
     /** Threads for the collision; 0 (default): the CPU platform's Threads, else all cores. */
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
+    /** Particles that never collide (a solute's, always atomistic): left out of every cell, their
+     *  velocities untouched. Distinct indices >= 0; replaces any earlier set. */
+    void setNonCollidingParticles(const std::vector<int>& indices);
+    const std::vector<int>& getNonCollidingParticles() const { return nonColliding; }
     /** Copy geometry or weights and the thermostat settings into a Context. */
     void updateParametersInContext(OpenMM::Context& context);
     /** [collisionIndex, occupied, candidate, collided cells, collided particles] of the last collision in the Context (collisionIndex -1: none yet). */
@@ -65,6 +69,7 @@ public:
 protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
+    std::vector<int> nonColliding;
     double cellSize, rotationAngle;
     int collisionInterval;
     unsigned long long seed;

@@ -83,6 +83,14 @@ CollisionParams MPCCollisionForce::collisionParams() const {
     return params;
 }
 
+void MPCCollisionForce::setNonCollidingParticles(const std::vector<int>& indices) {
+    std::vector<int> sorted(indices);
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end() || (!sorted.empty() && sorted[0] < 0))
+        throw OpenMM::OpenMMException("MPCCollisionForce: non-colliding particle indices must be distinct and >= 0");
+    nonColliding = indices;
+}
+
 void MPCCollisionForce::setNumThreads(int numThreads) {
     this->numThreads = std::max(0, numThreads);
 }

@@ -30,17 +30,41 @@ void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& force
     context.getVelocities(velocities);
     double box[3];
     orthorhombicBox(context, box, "MPCCollisionForce");
-    const double* w = params.useGeometry ? nullptr : weights.data();
     if (collisionStep) {
         long long collisionIndex = step / interval;
-        lastStats = collider.collide(params, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w,
-                                     box, collisionIndex, pool.get());
+        lastStats = collideColliding(params, box, collisionIndex);
         lastCollisionIndex = collisionIndex;
     }
     else // a thermostat pass, keyed on the step itself
-        collider.collide(passParams, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w, box,
-                         step, pool.get());
+        collideColliding(passParams, box, step);
     context.setVelocities(velocities);
+}
+
+CollisionStats MPCCollisionForceImpl::collideColliding(const CollisionParams& p, const double box[3], long long index) {
+    const double* w = p.useGeometry ? nullptr : weights.data();
+    if (colliding.size() == masses.size())
+        return collider.collide(p, (int) masses.size(), &positions[0][0], &velocities[0][0], masses.data(), w, box,
+                                index, pool.get());
+    // Some particles never collide: collide the others alone (the random numbers are keyed on cells,
+    // not particles, so the rest collide as they would without them), then put their velocities back.
+    const size_t n = colliding.size();
+    collidingPositions.resize(n);
+    collidingVelocities.resize(n);
+    collidingWeights.resize(w == nullptr ? 0 : n);
+    for (size_t k = 0; k < n; k++) {
+        collidingPositions[k] = positions[colliding[k]];
+        collidingVelocities[k] = velocities[colliding[k]];
+        if (w != nullptr)
+            collidingWeights[k] = w[colliding[k]];
+    }
+    CollisionStats stats;
+    if (n > 0)
+        stats = collider.collide(p, (int) n, &collidingPositions[0][0], &collidingVelocities[0][0],
+                                 collidingMasses.data(), w == nullptr ? nullptr : collidingWeights.data(), box, index,
+                                 pool.get());
+    for (size_t k = 0; k < n; k++)
+        velocities[colliding[k]] = collidingVelocities[k];
+    return stats;
 }
 
 vector<long long> MPCCollisionForceImpl::getLastStats() const {
@@ -49,6 +73,19 @@ vector<long long> MPCCollisionForceImpl::getLastStats() const {
 }
 
 void MPCCollisionForceImpl::copyParameters() {
+    std::vector<char> collides(masses.size(), 1);
+    for (int i : owner.getNonCollidingParticles()) {
+        if (i >= (int) masses.size())
+            throw OpenMMException("MPCCollisionForce: a non-colliding particle is not a particle of the System");
+        collides[i] = 0;
+    }
+    colliding.clear();
+    collidingMasses.clear();
+    for (size_t i = 0; i < masses.size(); i++)
+        if (collides[i]) {
+            colliding.push_back((int) i);
+            collidingMasses.push_back(masses[i]);
+        }
     params = owner.collisionParams();
     passParams = params;
     passParams.thermostatOnly = owner.getThermostatPasses() > 0;

@@ -25,6 +25,9 @@ void MPCCollisionForceProxy::serialize(const void* object, SerializationNode& no
     node.setIntProperty("thermostatPasses", force.getThermostatPasses());
     node.setIntProperty("numThreads", force.getNumThreads());
     writeWeightSource(force, node);
+    SerializationNode& nonColliding = node.createChildNode("NonCollidingParticles"); // absent in older files
+    for (int i : force.getNonCollidingParticles())
+        nonColliding.createChildNode("Particle").setIntProperty("index", i);
 }
 
 void* MPCCollisionForceProxy::deserialize(const SerializationNode& node) const {
@@ -39,5 +42,12 @@ void* MPCCollisionForceProxy::deserialize(const SerializationNode& node) const {
     force->setThermostatPasses(node.getIntProperty("thermostatPasses", 0));
     force->setNumThreads(node.getIntProperty("numThreads", 0));
     readWeightSource(*force, node);
+    for (const SerializationNode& child : node.getChildren())
+        if (child.getName() == "NonCollidingParticles") {
+            std::vector<int> indices;
+            for (const SerializationNode& particle : child.getChildren())
+                indices.push_back(particle.getIntProperty("index"));
+            force->setNonCollidingParticles(indices);
+        }
     return force.release();
 }

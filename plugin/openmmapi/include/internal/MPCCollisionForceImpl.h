@@ -28,11 +28,17 @@ public:
     std::vector<long long> getLastStats() const;
 private:
     void copyParameters();
+    CollisionStats collideColliding(const CollisionParams& params, const double box[3], long long index);
     const MPCCollisionForce& owner;
     CollisionParams params, passParams; ///< the collision's, and the thermostat pass's (thermostatOnly set when there are passes)
     MPCCollider collider;
     std::vector<double> masses, weights;
     std::vector<OpenMM::Vec3> positions, velocities;
+    // The particles that collide (all but MPCCollisionForce::setNonCollidingParticles), and their
+    // positions, velocities, masses and w gathered where some do not.
+    std::vector<int> colliding;
+    std::vector<double> collidingMasses, collidingWeights;
+    std::vector<OpenMM::Vec3> collidingPositions, collidingVelocities;
     std::unique_ptr<Workers> pool; ///< none with one thread
     CollisionStats lastStats;
     long long lastCollisionIndex = -1;
