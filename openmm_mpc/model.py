@@ -43,6 +43,13 @@ class CoupledModel:
         Present with the buffer force, which does not conserve momentum.
     driver : CouplingDriver or None
         The reporter that must be attached to a Simulation (``attach``); None when nothing is due.
+    solute_indices : numpy.ndarray of int
+        The particles of the scene's solute (the first ones; empty without a solute), w ≡ 1.
+    solute_lj_force : openmm.Force or None
+        The solute–solvent LJ force where it is a force of its own (reference backend); the native
+        WeightedLJForce holds those pairs itself.
+    follower : RegionFollower or None
+        Moves the region onto the solute every ``scene.solute.follow_interval`` steps (``attach``).
 
     Example
     -------
