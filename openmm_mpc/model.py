@@ -70,7 +70,8 @@ class CoupledModel:
         else:  # particles 0 … n−1 are the solute with its own forces, then the solvent (openmm_mpc.solute)
             composed = merge.compose(scene, cut_in_expressions=not chosen.stock_cutoff_forces)
             positions, velocities, self.masses = composed.positions, composed.velocities, composed.masses
-            self.topology, self.system, self.solute_indices = composed.topology, composed.system, composed.solute_indices
+            self.topology, self.system = composed.topology, composed.system
+            self.solute_indices = composed.solute_indices
         self.positions = positions * unit.nanometer
         self.velocities = velocities * unit.nanometer / unit.picosecond
         self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths,
@@ -112,7 +113,8 @@ class CoupledModel:
             self.system.addForce(self.momentum_remover)
         driver = CouplingDriver(scene, self.masses, self.initial_weights,
                                 collide_here=scene.has_mpc and chosen.collides_in_driver,
-                                weight_sinks=[sink for sink in sinks if sink is not None], atomistic=self.solute_indices)
+                                weight_sinks=[sink for sink in sinks if sink is not None],
+                                atomistic=self.solute_indices)
         self.driver = driver if driver.needed else None
         self.follower = None
         if scene.solute is not None and scene.solute.follow_interval:

@@ -96,7 +96,8 @@ def _rewritten_nonbonded(force, n_solute, n_solvent, cut_in_expressions):
     for index in range(force.getNumExceptions()):
         i, j, charge_product, sigma, epsilon = force.getExceptionParameters(index)
         pair.addExclusion(i, j)
-        qq, eps = charge_product.value_in_unit(unit.elementary_charge**2), epsilon.value_in_unit(unit.kilojoule_per_mole)
+        qq = charge_product.value_in_unit(unit.elementary_charge**2)
+        eps = epsilon.value_in_unit(unit.kilojoule_per_mole)
         if qq != 0.0 or eps != 0.0:
             exceptions.addBond(i, j, [qq, sigma.value_in_unit(unit.nanometer), eps])
     for new in (pair, exceptions):
