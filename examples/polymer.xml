@@ -16,8 +16,6 @@
 		<Particle mass="39.948"/>
 		<Particle mass="39.948"/>
 		<Particle mass="39.948"/>
-		<Particle mass="39.948"/>
-		<Particle mass="39.948"/>
 	</Particles>
 	<Constraints/>
 	<Forces>
@@ -38,8 +36,6 @@
 				<Bond p1="6" p2="7"/>
 				<Bond p1="7" p2="8"/>
 				<Bond p1="8" p2="9"/>
-				<Bond p1="9" p2="10"/>
-				<Bond p1="10" p2="11"/>
 			</Bonds>
 		</Force>
 		<Force cutoff=".38163709642518684" energy="4*eps_wca*((sig_wca/r)^12 - (sig_wca/r)^6) + eps_wca" forceGroup="0" method="1" name="CustomNonbondedForce" switchingDistance="-1" type="CustomNonbondedForce" useLongRangeCorrection="0" useSwitchingFunction="0" version="3">
@@ -51,8 +47,6 @@
 			<ComputedValues/>
 			<EnergyParameterDerivatives/>
 			<Particles>
-				<Particle/>
-				<Particle/>
 				<Particle/>
 				<Particle/>
 				<Particle/>

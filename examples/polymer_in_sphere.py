@@ -1,18 +1,23 @@
 """A bead-spring polymer solvated in an atomistic sphere that follows it, in a coupled LJ–MPC box.
 
-    python examples/polymer_in_sphere.py                   # 2,000 steps (20 ps), about 15 s on 2 cores
+    python examples/polymer_in_sphere.py                   # 2,000 steps (20 ps), about 5 s on 2 cores
     python examples/polymer_in_sphere.py --steps 20000 --write-toml my_dir
 
-The polymer is built here as a plain OpenMM System: 12 argon-like beads joined by FENE bonds
+The polymer is built here as a plain OpenMM System: 10 argon-like beads joined by FENE bonds
 (K = 30 ε/σ², R0 = 1.5 σ) with a purely repulsive WCA potential between all beads (the
 Kremer–Grest model). ``openmm_mpc.solvate`` puts it at the centre of a sphere of atomistic LJ
-solvent (radius 1.4 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
+solvent (radius 2.0 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
 polymer atomistic (w = 1) wherever it goes; the sphere's centre follows the polymer's centre of
-mass every 10 steps, and the MPC fluid fills the rest of the 5.6 nm box.
+mass every 10 steps, and the MPC fluid fills the rest of the 7.0 nm box (three quarters of it).
+
+The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
+1.32 nm from the sphere's centre in 200 ps (20,000 steps); with the LJ cutoff (0.85 nm) on top, the
+solvent a bead interacts with is atomistic or just inside the buffer (w ≥ 0.85). A 12-bead chain
+in a 1.4 nm sphere reached 1.38 nm: a solute must fit with room for its cutoff, not just fit.
 
 What the output looks like: a StateDataReporter line every 500 steps (temperature near 150 K),
-then one line per 500 steps with the polymer's radius of gyration (about 0.5 to 0.6 nm for 12
-beads), its farthest bead from the sphere's centre (well inside the 1.4 nm core) and how far the
+then one line per 500 steps with the polymer's radius of gyration (about 0.5 to 0.8 nm for 10
+beads), its farthest bead from the sphere's centre (well inside the 2.0 nm core) and how far the
 centre is from the polymer's centre of mass (0: the line is printed at a step the centre moved).
 
 ``--write-toml DIR`` writes the polymer (``polymer.xml``, ``polymer.pdb``) and a scene file
@@ -36,7 +41,7 @@ EPSILON = 0.99774 * unit.kilojoule_per_mole
 MASS = 39.948 * unit.amu
 
 
-def bead_spring_polymer(n_beads=12):
+def bead_spring_polymer(n_beads=10):
     """(system, topology, positions): FENE bonds and WCA beads, on a helix with bonds of 0.97 σ."""
     sigma, epsilon = SIGMA.value_in_unit(unit.nanometer), EPSILON.value_in_unit(unit.kilojoule_per_mole)
     system = openmm.System()
@@ -72,11 +77,11 @@ def bead_spring_polymer(n_beads=12):
 
 
 def polymer_scene(steps):
-    """The default solvent (argon at ρ* = 0.8, 150 K, its MPC parameters) in a 5.6 nm box (8³ cells)
-    with an atomistic sphere of 1.4 nm and a 0.7 nm buffer."""
-    box = openmm_mpc.PeriodicBox(5.6, 5.6, 5.6)
+    """The default solvent (argon at ρ* = 0.8, 150 K, its MPC parameters) in a 7.0 nm box (10³ cells,
+    6,981 particles) with an atomistic sphere of 2.0 nm and a 0.7 nm buffer."""
+    box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
     return openmm_mpc.Scene.default().replace(
-        box=box, geometry=openmm_mpc.SphereGeometry(1.4 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7)
+        box=box, geometry=openmm_mpc.SphereGeometry(2.0 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7)
 
 
 def radius_of_gyration(x):

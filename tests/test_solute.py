@@ -196,7 +196,7 @@ EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examp
 
 def test_the_shipped_toml_runs_on_both_backends_with_equal_forces():
     scene = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
-    assert scene.solute.n_particles == 12 and isinstance(scene.geometry, SphereGeometry)
+    assert scene.solute.n_particles == 10 and isinstance(scene.geometry, SphereGeometry)
     states = []
     for backend in ("reference", "native") if openmm_mpc.backends.native_available() else ("reference",):
         model = openmm_mpc.build_model(scene.replace(backend=backend, platform="Reference"))
@@ -224,7 +224,7 @@ def test_the_example_writes_the_shipped_toml_and_runs(tmp_path, capsys):
     assert np.allclose(written.solute.positions, shipped.solute.positions, atol=1e-3)  # PDB precision
     line = [line for line in capsys.readouterr().out.splitlines() if line.startswith("step 500")][0]
     radius_of_gyration = float(line.split("R_g = ")[1].split()[0])
-    assert 0.2 < radius_of_gyration < 1.0  # 12 beads of 0.33 nm bonds: between a globule and a straight rod
+    assert 0.2 < radius_of_gyration < 1.0  # 10 beads of 0.33 nm bonds: between a globule and a straight rod
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -273,9 +273,9 @@ def test_the_command_line_runs_the_shipped_solute_scene(tmp_path):
     scene = Scene.from_toml(out / "scene.toml")  # the run directory's scene names the solute's files too
     model = openmm_mpc.build_model(scene)
     assert scene.solute == Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml")).solute
-    # The System's particles: the solute's 12 and the solvent left after the overlapping ones were removed.
+    # The System's particles: the solute's 10 and the solvent left after the overlapping ones were removed.
     assert summary["n_particles"] == model.system.getNumParticles() == model.n_particles
-    assert 12 < scene.n_particles + 12 - model.n_particles < 12 * 8  # removed: a few per bead
+    assert 10 < scene.n_particles + 10 - model.n_particles < 10 * 8  # removed: a few per bead
     # Resumed from its checkpoint, with the same particles (the overlap rule is deterministic).
     assert main(["run", "--resume", str(out), "--steps", "60", "--quiet"]) == 0
 
