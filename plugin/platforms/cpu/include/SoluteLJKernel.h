@@ -49,7 +49,7 @@ private:
     double sigma, epsilon, cutoff, capRatio;
     std::vector<int> index;
     std::vector<Pair> pair;            // mixed parameters of solute particle k with the solvent
-    std::vector<int> cellStart, cellParticles;  // scratch: the binned active solvent
+    std::vector<int> cellStart, cellParticles, active, cellIndex, fill;  // scratch: the binned active solvent
 };
 
 } // namespace OpenMMMPC

@@ -56,11 +56,8 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
     };
     cellStart.assign(numCells + 1, 0);
     std::vector<int>& members = cellParticles;
-    members.clear();
-    std::vector<int> cellIndex;  // of each active solvent particle, in input order
-    cellIndex.reserve(n / 4);
-    std::vector<int> active;
-    active.reserve(n / 4);
+    active.clear();     // the active solvent, in input order,
+    cellIndex.clear();  // and the cell of each (capacities kept between calls)
     for (int j = 0; j < n; j++) {
         if (isSolute[j] || !(weights[j] > 0.0))
             continue;
@@ -74,7 +71,7 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
     for (int c = 0; c < numCells; c++)
         cellStart[c + 1] += cellStart[c];
     members.resize(active.size());
-    std::vector<int> fill(cellStart.begin(), cellStart.end() - 1);
+    fill.assign(cellStart.begin(), cellStart.end() - 1);
     for (size_t a = 0; a < active.size(); a++)
         members[fill[cellIndex[a]]++] = active[a];
 
