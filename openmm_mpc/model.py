@@ -48,8 +48,8 @@ class CoupledModel:
     solute_lj_force : openmm.Force or None
         The solute–solvent LJ force where it is a force of its own (reference backend); the native
         WeightedLJForce holds those pairs itself.
-    follower : RegionFollower or None
-        Moves the region onto the solute every ``scene.solute.follow_interval`` steps (``attach``).
+    region_reporter : RegionSchedule, RegionFollower or None
+        The reporter of the scene's ``region_change``, made and attached by :meth:`attach`.
 
     Example
     -------
@@ -116,9 +116,7 @@ class CoupledModel:
                                 weight_sinks=[sink for sink in sinks if sink is not None],
                                 atomistic=self.solute_indices)
         self.driver = driver if driver.needed else None
-        self.follower = None
-        if scene.solute is not None and scene.solute.follow_interval:
-            self.follower = region.RegionFollower(self, self.solute_indices, scene.solute.follow_interval)
+        self.region_reporter = None  # the scene's region_change, made at the first attach
 
     @property
     def n_particles(self):
@@ -160,11 +158,15 @@ class CoupledModel:
 
     def attach(self, simulation):
         """Make a Simulation built from this model's System run the coupling (idempotent): the driver, and
-        the region following the solute where the scene's solute says so."""
+        the scene's ``region_change`` (a schedule, or following a group such as a solute)."""
         if self.driver is not None and self.driver not in simulation.reporters:
             simulation.reporters.insert(0, self.driver)
-        if self.follower is not None and self.follower not in simulation.reporters:
-            self.follower.attach(simulation)
+        if self.scene.region_change is not None:
+            # Counted from step 0 of the run (not of this process), so a resume changes it alike.
+            if self.region_reporter is None:
+                self.region_reporter = self.scene.region_change.reporter(self)
+            if self.region_reporter not in simulation.reporters:
+                self.region_reporter.attach(simulation)
         return simulation
 
     def properties(self, platform):

@@ -151,13 +151,13 @@ def test_the_bonds_stay_outside_the_capped_core_and_within_fene_and_the_solute_i
 
 def test_the_scene_with_a_solute_round_trips_through_toml(tmp_path):
     system, topology, positions = polymer()
-    solute = Solute(system, topology, positions, sigma=SIGMA, epsilon=EPSILON, follow_interval=5).write(
+    solute = Solute(system, topology, positions, sigma=SIGMA, epsilon=EPSILON).write(
         tmp_path / "polymer.xml", tmp_path / "polymer.pdb")
-    scene = sphere_scene().replace(solute=solute)
+    scene = sphere_scene().replace(solute=solute, region_change=openmm_mpc.FollowAtoms(atoms=range(6), interval=5))
     path = tmp_path / "scene.toml"
     scene.to_toml(path)
     again = Scene.from_toml(path)
-    assert again == scene and again.solute.follow_interval == 5
+    assert again == scene and again.region_change.interval == 5 and again.solute.n_particles == 6
     # The PDB holds positions to 1e-4 nm; the models place them alike.
     a, b = openmm_mpc.build_model(scene), openmm_mpc.build_model(again)
     assert np.max(np.abs(a.positions.value_in_unit(NM) - b.positions.value_in_unit(NM))) == 0.0
@@ -177,8 +177,10 @@ def test_bad_input_gives_one_line_naming_the_parameter(tmp_path):
          ValueError, "geometry:"),
         (lambda: solvate(system, topology, positions, scene=sphere_scene(), sigma=[SIGMA] * 2, epsilon=EPSILON),
          ValueError, "sigma:"),
-        (lambda: Solute(system, topology, positions, sigma=SIGMA, epsilon=EPSILON, follow_interval=-1),
-         ValueError, "follow_interval:"),
+        (lambda: solvate(system, topology, positions, scene=sphere_scene(), sigma=SIGMA, epsilon=EPSILON,
+                         follow_interval=-1), ValueError, "follow_interval:"),
+        (lambda: solvate(system, topology, positions, sigma=SIGMA, epsilon=EPSILON, scene=sphere_scene().replace(
+            region_change=openmm_mpc.FollowAtoms(atoms=[0]))), ValueError, "follow_interval:"),
         (lambda: Solute(system, "topology", positions), TypeError, "topology:"),
     ]
     barostat = polymer(nonbonded="wca")[0]

@@ -129,7 +129,9 @@ def run_scene(scene, out, checkpoint_every=None, resume=False, overwrite=False):
         checkpoint_every = checkpoint_every or header["checkpoint_every"]
     with SignalStop() as stop:
         model = build_model(scene)
-        simulation = model.create_simulation()  # the CPU threads come from scene.execution
+        # The CPU threads come from scene.execution; the region_change's reporter is attached here too,
+        # before a resume restores the region, so that it starts from the scene's.
+        simulation = model.create_simulation()
         if not resume:
             prepare_run_directory(out, overwrite, keep=[scene.buffer_force_table])
         write_scene_record(scene.replace(backend=model.backend), out)  # what ran, not "auto"

@@ -25,6 +25,7 @@ from openmm import unit
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cells
 from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
+from openmm_mpc.scene.region_change import REGION_CHANGES
 from openmm_mpc.physics.identity import IDENTITIES, PositionIdentity
 from openmm_mpc.scene import toml
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
@@ -95,6 +96,9 @@ class Scene:
         CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
         applied in the buffers from the start; None (default) for no force. Tables are iterated
         along x, so a sphere refuses one.
+    region_change : GeometrySchedule, FollowAtoms or None
+        How the region changes during the run (:mod:`openmm_mpc.scene.region_change`): a schedule
+        to a target geometry, or following a group of particles; None (default): it stays.
     solute : Solute or None
         A molecule the user brings (:class:`~openmm_mpc.solute.part.Solute`), always atomistic, placed
         at the region's centre, which it must fit inside; it needs position identity. Default None.
@@ -115,6 +119,7 @@ class Scene:
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
     execution: ExecutionSettings = dataclasses.field(default_factory=ExecutionSettings)
     buffer_force_table: object = None
+    region_change: object = None
     solute: object = None
 
     def __post_init__(self):
@@ -130,7 +135,7 @@ class Scene:
         self.geometry.check_fits(lengths)
         self.geometry = self.geometry.placed(lengths)
         a = self.collision.cell_size
-        for axis, length in zip("xyz", lengths):
+        for axis, length in zip("xyz", lengths if self.has_mpc else ()):  # no MPC particle: no grid to fit
             if whole_cells(length, a) is None:
                 raise ValueError(f"cell_size: box {axis} = {length} nm is not a whole number of MPC cells of "
                                  f"{a} nm ({length / a:.6g} cells); choose a cell size that divides every box edge")
@@ -156,6 +161,11 @@ class Scene:
             self._check_solute()
         if self.n_particles < 2:
             raise ValueError(f"number_density: box holds {self.n_particles} particles at this density; need >= 2")
+        if self.region_change is not None:
+            if not isinstance(self.region_change, REGION_CHANGES):
+                raise TypeError(f"region_change: expected one of {[cls.__name__ for cls in REGION_CHANGES]} or None, "
+                                f"got {type(self.region_change).__name__}")
+            self.region_change.check_scene(self)
 
     # Derived quantities -------------------------------------------------------------------
 

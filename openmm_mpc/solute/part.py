@@ -5,7 +5,6 @@ parameters (σ, ε) its pairs with the solvent are mixed from. It validates them
 merged with a scene's solvent is in :mod:`openmm_mpc.solute.merge`.
 """
 
-import numbers
 import os
 
 import numpy as np
@@ -66,7 +65,9 @@ class Solute:
     Its own forces (bonded, and nonbonded restricted to the solute) are kept as they are; its pairs
     with the solvent are LJ by Lorentz–Berthelot mixing of its own per-particle σ, ε with the
     solvent's, weighted by the solvent's w (docs/theory.md §10). It is placed with its centre of
-    mass at the region's centre and must fit inside the region's atomistic core.
+    mass at the region's centre and must fit inside the region's atomistic core. Its particles come
+    first in the merged System (0 … n − 1): the region follows it with the scene's
+    ``region_change=FollowAtoms(range(n), interval)`` (what :func:`~openmm_mpc.solute.solvate` sets).
 
     Parameters
     ----------
@@ -81,11 +82,6 @@ class Solute:
     sigma, epsilon : Quantity, float or array_like, or None
         LJ σ (nm) and ε (kJ/mol) for mixing with the solvent, one value or one per particle.
         Default None: those of the System's NonbondedForce (then it must have one).
-    follow_interval : int
-        The region's centre follows the solute's centre of mass every ``follow_interval`` MD steps
-        (:class:`~openmm_mpc.run.region.RegionFollower`); 0: the region stays put. Default 10: a move
-        costs about as much as an MD step of the 3,600-particle example (positions to Python and the
-        region into every force), and a polymer of 12 beads drifts about 0.02 nm in 10 steps of 0.01 ps.
     files : (str, str) or None
         The files it was read from (System XML, PDB), which its TOML form names; set by :meth:`from_files`.
 
@@ -100,7 +96,7 @@ class Solute:
     1
     """
 
-    def __init__(self, system, topology, positions, sigma=None, epsilon=None, follow_interval=10, files=None):
+    def __init__(self, system, topology, positions, sigma=None, epsilon=None, files=None):
         if not isinstance(system, openmm.System):
             raise TypeError(f"system: expected an openmm.System, got {type(system).__name__}")
         if not isinstance(topology, app.Topology):
@@ -117,13 +113,9 @@ class Solute:
         if np.any(masses <= 0):
             raise ValueError("system: every solute particle needs a mass > 0 (no virtual sites or fixed particles)")
         _force_kinds(system)
-        if isinstance(follow_interval, bool) or not isinstance(follow_interval, numbers.Integral) or follow_interval < 0:
-            raise ValueError(f"follow_interval: must be an integer >= 0 (MD steps; 0: the region stays), "
-                             f"got {follow_interval!r}")
         self.system, self.topology, self.positions, self.masses = system, topology, positions, masses
         self.sigma, self.epsilon = _lj_parameters(system, sigma, epsilon, n)
         self.declared_lj = sigma is not None
-        self.follow_interval = int(follow_interval)
         self.files = None if files is None else tuple(os.path.abspath(os.fspath(f)) for f in files)
 
     @property
@@ -131,7 +123,7 @@ class Solute:
         return self.system.getNumParticles()
 
     @classmethod
-    def from_files(cls, system, positions, sigma=None, epsilon=None, follow_interval=10):
+    def from_files(cls, system, positions, sigma=None, epsilon=None):
         """A solute from a serialized System (``system``, XML) and a PDB or PDBx/mmCIF file (``positions``,
         topology and positions); a missing or unreadable file raises ValueError naming its parameter."""
         for name, path in (("system", system), ("positions", positions)):
@@ -149,7 +141,7 @@ class Solute:
             structure = reader(os.fspath(positions))
         except Exception as error:
             raise ValueError(f"positions: {positions} is not a readable {reader.__name__[:-4]} file ({error})") from None
-        return cls(loaded, structure.topology, structure.getPositions(asNumpy=True), sigma, epsilon, follow_interval,
+        return cls(loaded, structure.topology, structure.getPositions(asNumpy=True), sigma, epsilon,
                    files=(system, positions))
 
     def write(self, system, positions):
@@ -159,8 +151,7 @@ class Solute:
             stream.write(openmm.XmlSerializer.serialize(self.system))
         with open(positions, "w") as stream:
             app.PDBFile.writeFile(self.topology, self.positions * unit.nanometer, stream, keepIds=True)
-        return Solute.from_files(system, positions, *((self.sigma, self.epsilon) if self.declared_lj else (None, None)),
-                                 follow_interval=self.follow_interval)
+        return Solute.from_files(system, positions, *((self.sigma, self.epsilon) if self.declared_lj else (None, None)))
 
     # Placement -------------------------------------------------------------------------------
 
@@ -191,11 +182,11 @@ class Solute:
     # TOML ------------------------------------------------------------------------------------
 
     def to_dict(self):
-        """The ``[solute]`` table: the files it was read from, its follow interval, declared σ, ε."""
+        """The ``[solute]`` table: the files it was read from and the declared σ, ε."""
         if self.files is None:
             raise ValueError("solute: a solute built in memory names no files; write them first with "
                              "Solute.write(system_path, pdb_path)")
-        data = {"system": self.files[0], "positions": self.files[1], "follow_interval": self.follow_interval}
+        data = {"system": self.files[0], "positions": self.files[1]}
         if self.declared_lj:  # one value where every particle has it
             for key, values in (("sigma_nm", self.sigma), ("epsilon_kJ_per_mol", self.epsilon)):
                 data[key] = float(values[0]) if np.all(values == values[0]) else values.tolist()
@@ -205,7 +196,7 @@ class Solute:
     def from_dict(cls, data, base_directory=None):
         """A solute from its ``[solute]`` table; relative paths start from ``base_directory``."""
         data = dict(data)
-        allowed = ["system", "positions", "follow_interval", "sigma_nm", "epsilon_kJ_per_mol"]
+        allowed = ["system", "positions", "sigma_nm", "epsilon_kJ_per_mol"]
         unknown = sorted(set(data) - set(allowed))
         if unknown:
             raise ValueError(f"solute: unknown keys {unknown}; allowed: {allowed}")
@@ -215,15 +206,14 @@ class Solute:
             if not isinstance(path, str):
                 raise ValueError(f"solute.{key}: must be a file path string, got {path!r}")
             paths.append(path if os.path.isabs(path) or base_directory is None else os.path.join(base_directory, path))
-        return cls.from_files(*paths, sigma=data.get("sigma_nm"), epsilon=data.get("epsilon_kJ_per_mol"),
-                              follow_interval=data.get("follow_interval", 10))
+        return cls.from_files(*paths, sigma=data.get("sigma_nm"), epsilon=data.get("epsilon_kJ_per_mol"))
 
     def __eq__(self, other):
         return (isinstance(other, Solute) and self.files is not None and self.files == other.files
-                and self.follow_interval == other.follow_interval and np.array_equal(self.sigma, other.sigma)
+                and np.array_equal(self.sigma, other.sigma)
                 and np.array_equal(self.epsilon, other.epsilon))
 
     def __repr__(self):
         where = f"from {self.files[0]}" if self.files else "in memory"
-        return f"Solute({self.n_particles} particles, {where}, follow_interval={self.follow_interval})"
+        return f"Solute({self.n_particles} particles, {where})"
 
