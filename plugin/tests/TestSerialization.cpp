@@ -62,6 +62,10 @@ void testMPCCollisionForce() {
     force.setParticleWeights({0.0, 0.25, 1.0 / 3.0, 1.0}); // per-particle mode
     copy = roundTrip(force);
     assertSameWeightSource(force, *copy);
+    ASSERT(copy->getNonCollidingParticles().empty());
+    force.setNonCollidingParticles({4, 1, 2}); // a solute: never collides
+    copy = roundTrip(force);
+    ASSERT(copy->getNonCollidingParticles() == force.getNonCollidingParticles());
 }
 
 void assertSameSphere(const RegionSource& a, const RegionSource& b) {
@@ -120,6 +124,12 @@ void testWeightedLJForce() {
     copy = roundTrip(force);
     ASSERT(copy->usesSlabGeometry());
     ASSERT_EQUAL(force.getSlabCenter(), copy->getSlabCenter());
+    ASSERT(copy->getSoluteIndices().empty());
+    force.setSoluteParticles({3, 0}, {0.3, 0.42}, {0.5, 1.25}); // the solute: its indices, sigma and epsilon in order
+    copy = roundTrip(force);
+    ASSERT(copy->getSoluteIndices() == force.getSoluteIndices());
+    ASSERT(copy->getSoluteSigmas() == force.getSoluteSigmas());
+    ASSERT(copy->getSoluteEpsilons() == force.getSoluteEpsilons());
 }
 
 } // namespace

@@ -38,6 +38,7 @@ class NativeBackend:
 
     name = "native"
     collides_in_driver = False
+    stock_cutoff_forces = False
 
     @staticmethod
     def _weight_source(scene, weights):
@@ -52,8 +53,17 @@ class NativeBackend:
                                   **self._weight_source(scene, weights))
         return force, self._sink(scene, force)
 
+    def solute_lj_force(self, scene, weights, solute_indices, lj_force):
+        """The solute's pairs with the solvent are the WeightedLJForce's own (``setSoluteParticles``):
+        nothing to add, no sink (the solute's w is fixed at 1 in the force)."""
+        solute = scene.solute
+        lj_force.setSoluteParticles([int(i) for i in solute_indices], solute.sigma.tolist(), solute.epsilon.tolist())
+        return None, None
+
     def collision_force(self, scene, weights):
         force = collision_force(scene.collision, scene.run.seed, **self._weight_source(scene, weights))
+        if scene.solute is not None:  # always atomistic: it never collides (the solute's particles come first)
+            force.setNonCollidingParticles(list(range(scene.solute.n_particles)))
         return force, self._sink(scene, force)
 
     @staticmethod
@@ -65,5 +75,5 @@ class NativeBackend:
             _set_region(force, geometry)
             force.updateParametersInContext(context)
 
-    def buffer_force(self, scene):
+    def buffer_force(self, scene, n_particles=None):
         return NativeBufferForce(scene.geometry, scene.box.lengths)

@@ -27,9 +27,14 @@ class CouplingDriver:
         True for the reference backend (NumPy collision); False when a native force collides.
     weight_sinks : list
         :class:`~openmm_mpc.backends.base.WeightSink` objects that receive new w.
+    atomistic : array_like of int
+        Particles whose w is held at 1 whatever the identity says (a solute's); default none.
     """
 
-    def __init__(self, scene, masses, weights, collide_here, weight_sinks):
+    def __init__(self, scene, masses, weights, collide_here, weight_sinks, atomistic=()):
+        self.atomistic = np.asarray(atomistic, dtype=np.int64)
+        #: The particles that collide: all (a slice) or all but the atomistic ones.
+        self.fluid = np.setdiff1d(np.arange(len(masses)), self.atomistic) if self.atomistic.size else slice(None)
         self.scene = scene
         self.masses = masses
         self.weights = np.array(weights, dtype=float)
@@ -60,6 +65,7 @@ class CouplingDriver:
         if self.weight_sinks and not scene.identity.per_particle:
             positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
             new_weights = scene.geometry.switching_weight(positions, scene.box.lengths)
+            new_weights[self.atomistic] = 1.0
             changed = np.nonzero(new_weights != self.weights)[0]
             self.weights = new_weights
             if changed.size:
@@ -92,6 +98,7 @@ class CouplingDriver:
             new_weights = scene.identity.next_weights(self.weights, positions, scene.geometry, scene.box.lengths,
                                                       scene.run.seed, step // self.weight_interval)
         if new_weights is not None:
+            new_weights[self.atomistic] = 1.0
             changed = np.nonzero(new_weights != self.weights)[0]
             self.weights = new_weights
             if changed.size:
@@ -103,11 +110,15 @@ class CouplingDriver:
             velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
             per_particle = scene.identity.per_particle
             # A thermostat pass is keyed on the step itself, a collision on its own count (as natively).
-            new_velocities, _ = collide(
-                positions, velocities, self.masses, scene.box.lengths, scene.collision, scene.run.seed,
-                step if pass_step else step // scene.collision.collision_interval,
+            # Particles held atomistic (a solute's) never collide: the others collide alone, as the native
+            # force does (the random numbers are keyed on cells, not particles).
+            fluid = self.fluid
+            new_velocities = velocities.copy()
+            new_velocities[fluid], _ = collide(
+                positions[fluid], velocities[fluid], self.masses[fluid], scene.box.lengths, scene.collision,
+                scene.run.seed, step if pass_step else step // scene.collision.collision_interval,
                 geometry=None if per_particle else scene.geometry,
-                weights=self.weights if per_particle else None, kT=scene.kT, thermostat_pass=bool(pass_step))
+                weights=self.weights[fluid] if per_particle else None, kT=scene.kT, thermostat_pass=bool(pass_step))
             context.setVelocities(new_velocities)
             if collision_step:
                 self.collision_count += 1

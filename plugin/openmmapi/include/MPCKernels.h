@@ -28,6 +28,9 @@ public:
     virtual void initialize(const OpenMM::System& system, int numThreads) = 0;
     /** Per-particle mode: w of each particle, by System index (called again after updateParametersInContext). */
     virtual void setParticleWeights(const std::vector<double>& weights) = 0;
+    /** Particles (System indices) that never collide (a solute): in no cell, velocities untouched; the
+     *  random numbers are keyed on cells, so the others collide as they would without them. */
+    virtual void setNonCollidingParticles(const std::vector<int>& particles) = 0;
     /** Collide; ``index`` is the collision index (a pass: the MD step), ``box`` the orthorhombic box lengths. */
     virtual CollisionStats collide(OpenMM::ContextImpl& context, const CollisionParams& params, const double box[3],
                                    long long index) = 0;

@@ -58,6 +58,10 @@ std::string MPCCollisionForceImpl::describeKernel() const {
 }
 
 void MPCCollisionForceImpl::copyParameters() {
+    for (int i : owner.getNonCollidingParticles())
+        if (i >= numParticles)
+            throw OpenMMException("MPCCollisionForce: a non-colliding particle is not a particle of the System");
+    kernel.getAs<ApplyMPCCollisionKernel>().setNonCollidingParticles(owner.getNonCollidingParticles());
     params = owner.collisionParams();
     passParams = params;
     passParams.thermostatOnly = owner.getThermostatPasses() > 0;

@@ -24,6 +24,7 @@ public:
         : ApplyMPCCollisionKernel(name, platform), cc(cc) {}
     void initialize(const OpenMM::System& system, int numThreads) override;
     void setParticleWeights(const std::vector<double>& weights) override;
+    void setNonCollidingParticles(const std::vector<int>& particles) override;
     CollisionStats collide(OpenMM::ContextImpl& context, const CollisionParams& params, const double box[3],
                            long long index) override;
     std::string describe() const override;
@@ -33,7 +34,7 @@ private:
     OpenMM::ComputeContext& cc;
     bool doubleArithmetic = false;
     int blockSize = 0, numAtoms = 0;
-    OpenMM::ComputeArray masses, weights, cellOfAtom, wrapped, members, cellCount, cellStart, stats;
+    OpenMM::ComputeArray masses, weights, collides, cellOfAtom, wrapped, members, cellCount, cellStart, stats;
     OpenMM::ComputeKernel binKernel, startsKernel, scatterKernel, cellsKernel;
     bool argsAdded = false;
 };

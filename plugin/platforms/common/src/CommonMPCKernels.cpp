@@ -51,6 +51,8 @@ void CommonApplyMPCCollisionKernel::initialize(const System& system, int numThre
         uploadReals<double>(masses, mass);
     else
         uploadReals<float>(masses, mass);
+    collides.initialize<int>(cc, std::max(1, numAtoms), "mpcCollides"); // by System index: 0 for a solute
+    collides.upload(vector<int>(std::max(1, numAtoms), 1));
     cellOfAtom.initialize<unsigned int>(cc, std::max(1, numAtoms), "mpcCellOfAtom");
     wrapped.initialize(cc, 3 * std::max(1, numAtoms), realSize, "mpcWrapped");
     members.initialize<int>(cc, std::max(1, numAtoms), "mpcMembers");
@@ -81,6 +83,14 @@ void CommonApplyMPCCollisionKernel::setParticleWeights(const vector<double>& val
         uploadReals<double>(weights, values);
     else
         uploadReals<float>(weights, values);
+}
+
+void CommonApplyMPCCollisionKernel::setNonCollidingParticles(const vector<int>& particles) {
+    ContextSelector selector(cc);
+    vector<int> flags(std::max(1, numAtoms), 1);
+    for (int i : particles)
+        flags[i] = 0;
+    collides.upload(flags);
 }
 
 CollisionStats CommonApplyMPCCollisionKernel::collide(ContextImpl& context, const CollisionParams& params,
@@ -122,7 +132,8 @@ CollisionStats CommonApplyMPCCollisionKernel::run(const CollisionParams& params,
     const uint32_t k0 = (uint32_t) (params.seed & 0xFFFFFFFFu), k1 = (uint32_t) (params.seed >> 32);
     ArrayInterface& posqCorrection = cc.getUseMixedPrecision() ? cc.getPosqCorrection() : cc.getPosq();
     Args(binKernel, add)(numAtoms)(cc.getPosq())(posqCorrection)((T) shift[0])((T) shift[1])((T) shift[2])((T) box[0])
-        ((T) box[1])((T) box[2])((T) a)(cells[0])(cells[1])(cells[2])(cellOfAtom)(wrapped)(cellCount)(stats);
+        ((T) box[1])((T) box[2])((T) a)(cells[0])(cells[1])(cells[2])(cc.getAtomIndexArray())(collides)(cellOfAtom)(wrapped)
+        (cellCount)(stats);
     Args(startsKernel, add)((int) numCells)(cellCount)(cellStart);
     Args(scatterKernel, add)(numAtoms)(cellOfAtom)(cellStart)(cellCount)(members);
     const RegionGeometry& g = params.geometry;

@@ -21,6 +21,7 @@ public:
         : ApplyMPCCollisionKernel(name, platform) {}
     void initialize(const OpenMM::System& system, int numThreads) override;
     void setParticleWeights(const std::vector<double>& weights) override { this->weights = weights; }
+    void setNonCollidingParticles(const std::vector<int>& particles) override;
     CollisionStats collide(OpenMM::ContextImpl& context, const CollisionParams& params, const double box[3],
                            long long index) override;
     std::string describe() const override;
@@ -28,6 +29,11 @@ private:
     MPCCollider collider;
     std::vector<double> masses, weights;
     std::vector<OpenMM::Vec3> positions, velocities;
+    // The particles that collide (all but the non-colliding ones), and their positions, velocities,
+    // masses and w gathered where some do not.
+    std::vector<int> colliding;
+    std::vector<double> collidingMasses, collidingWeights;
+    std::vector<OpenMM::Vec3> collidingPositions, collidingVelocities;
     std::unique_ptr<Workers> pool; ///< none with one thread
     int threads = 1;
 };

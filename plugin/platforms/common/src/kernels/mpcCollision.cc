@@ -44,11 +44,19 @@ DEVICE creal gammaVariate(unsigned int k0, unsigned int k1, unsigned int index, 
     return (creal) -1;
 }
 
+/** cellOfAtom of a particle that collides with none (MPCCollisionForce::setNonCollidingParticles). */
+#define NO_CELL 0xFFFFFFFFu
+
 KERNEL void mpcBinParticles(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection,
                             creal shiftX, creal shiftY, creal shiftZ, creal boxX, creal boxY, creal boxZ, creal cellSize,
-                            int cellsX, int cellsY, int cellsZ, GLOBAL unsigned int* RESTRICT cellOfAtom,
+                            int cellsX, int cellsY, int cellsZ, GLOBAL const int* RESTRICT atomIndex,
+                            GLOBAL const int* RESTRICT collides, GLOBAL unsigned int* RESTRICT cellOfAtom,
                             GLOBAL creal* RESTRICT wrapped, GLOBAL int* RESTRICT cellCount, GLOBAL int* RESTRICT stats) {
     for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
+        if (!collides[atomIndex[i]]) { // a solute particle: in no cell
+            cellOfAtom[i] = NO_CELL;
+            continue;
+        }
         const real4 p = posq[i];
         creal r[3] = {(creal) p.x, (creal) p.y, (creal) p.z};
 #ifdef MPC_MIXED_POSITIONS
@@ -108,7 +116,8 @@ KERNEL void mpcScatter(int numAtoms, GLOBAL const unsigned int* RESTRICT cellOfA
                        GLOBAL int* RESTRICT cellCount, GLOBAL int* RESTRICT members) {
     for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
         const unsigned int cell = cellOfAtom[i];
-        members[cellStart[cell] + ATOMIC_ADD(&cellCount[cell], 1)] = i;
+        if (cell != NO_CELL)
+            members[cellStart[cell] + ATOMIC_ADD(&cellCount[cell], 1)] = i;
     }
 }
 
