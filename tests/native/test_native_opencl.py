@@ -286,3 +286,32 @@ def test_matches_cpu_when_opencl_reorders_atoms():
     assert results["OpenCL"][1] == results["CPU"][1]
     assert results["CPU"][1][0] == 11
     assert np.max(np.abs(results["OpenCL"][0] - results["CPU"][0])) <= 2 * tolerance("double", positions, velocities)
+
+
+@pytest.mark.parametrize("precision", ["double", "single"])
+def test_non_colliding_particles_are_left_alone_as_on_the_cpu(precision):
+    """A solute's particles (MPCCollisionForce.setNonCollidingParticles) are in no cell on the device
+    either: their velocities come back exactly as the integrator leaves them (an unforced step),
+    and the rest collide as on the CPU (same stats, velocities to the tolerance above)."""
+    state = float32_state(9)
+    solute = list(range(0, len(state[2]), 7))  # every seventh particle, spread over every cell
+
+    def collide(platform, precision=None):
+        positions, velocities, masses = state
+        force = native.collision_force(rule(True), SEED, geometry=GEOMETRY)
+        force.setNonCollidingParticles(solute)
+        context, integrator = context_on(platform, force, masses, positions, velocities, precision, step_count=77)
+        integrator.step(1)
+        return state_arrays(context)[1], force.getLastCollisionStats(context)
+
+    expected, cpu_stats = collide("CPU")
+    got, stats = collide("OpenCL", precision)
+    assert stats == cpu_stats and stats[3] > 100
+    # Untouched but for each integrator's own velocity rounding (the CPU's Verlet v = Δx/Δt, the
+    # device's (v Δt)/Δt), the first term of the tolerance above; a collision changes them by ~0.1 nm/ps.
+    untouched = tolerance(precision, state[0], state[1])
+    assert np.max(np.abs(expected[solute] - state[1][solute])) <= 8 * EPS * np.max(np.abs(state[0])) / DT
+    assert np.max(np.abs(got[solute] - state[1][solute])) <= untouched
+    others = np.setdiff1d(np.arange(len(state[2])), solute)
+    assert np.max(np.abs(got[others] - expected[others])) <= tolerance(precision, state[0], expected)
+    assert np.max(np.abs(got[others] - state[1][others])) > 0.1  # the others did collide
