@@ -1,0 +1,179 @@
+"""A solvated polymer in the coupled box against the same polymer fully atomistic (issue 15, item 5).
+
+The polymer of examples/polymer_in_sphere.py (10 Kremer–Grest beads: FENE bonds, WCA between
+beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) in a 7.0 nm box
+(6,981 particles before the overlap is removed), two ways:
+
+- ``coupled``: an atomistic sphere of R = 2.0 nm and a 0.7 nm shell following the polymer's
+  centre of mass every 10 steps, the MPC fluid beyond (native backend, CPU platform);
+- ``atomistic``: the whole box atomistic (OpenMM NonbondedForce for the solvent), NVE after the
+  velocities are rescaled to T every 100 steps during the start.
+
+Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``. Every 0.1 ps
+the polymer's radius of gyration, end-to-end distance and centre of mass are recorded; every 1 ps
+the polymer–solvent pair distances are histogrammed (g(r) normalised by the solvent's mean number
+density). D of the centre of mass is the slope of its MSD between 10 and 100 ps, plus the
+Yeh–Hummer term with the seed's η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Errors:
+standard error over 5 blocks. Every run also records how far the polymer's farthest bead got from
+the region's centre (it must stay in the atomistic core) and the mean kinetic temperature.
+
+    python validation/solute_structure.py   (about 15 minutes on 2 cores)
+"""
+
+import json
+import os
+import sys
+
+import numpy as np
+from openmm import unit
+
+import openmm_mpc
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, kinetic_temperature
+from openmm_mpc.physics.geometry import minimum_image
+from openmm_mpc.run.progress import StepProgress
+from openmm_mpc.transport.estimators import yeh_hummer_correction
+from openmm_mpc.transport.matching import SEED_VISCOSITY_PA_S
+
+from _common import parser_for, prepare_outputs, replacing
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "examples"))
+from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
+
+BLOCKS = 5
+G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
+
+
+def build(kind, seed):
+    system, topology, positions = bead_spring_polymer()
+    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU")
+    if kind == "coupled":
+        return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
+                                  follow_interval=10)
+    box = scene.box.lengths[0]
+    return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
+                              geometry=openmm_mpc.SlabGeometry(box, 0.0), follow_interval=0)
+
+
+def blocked(values):
+    """Mean and standard error over BLOCKS consecutive blocks of a series."""
+    blocks = np.array_split(np.asarray(values, dtype=float), BLOCKS)
+    means = np.array([block.mean() for block in blocks])
+    return float(np.mean(values)), float(means.std(ddof=1) / np.sqrt(BLOCKS))
+
+
+def com_diffusion(times, centers, fit=(10.0, 100.0)):
+    """D from the slope of the centre of mass's MSD between ``fit`` (ps), averaged over time origins."""
+    dt = times[1] - times[0]
+    lags = np.arange(int(round(fit[0] / dt)), int(round(fit[1] / dt)) + 1, max(1, int(round(5.0 / dt))))
+    msd = np.array([np.mean(np.sum((centers[lag:] - centers[:-lag]) ** 2, axis=1)) for lag in lags])
+    return float(np.polyfit(lags * dt, msd, 1)[0] / 6.0)
+
+
+def run(kind, seed, ps, equilibration_ps):
+    model = build(kind, seed)
+    simulation = model.create_simulation()
+    scene = model.scene
+    dt = scene.run.time_step
+    box = np.asarray(scene.box.lengths)
+    polymer = model.solute_indices
+    solvent = np.setdiff1d(np.arange(model.n_particles), polymer)
+    masses = model.masses
+    steps, start = int(round(ps / dt)), int(round(equilibration_ps / dt))
+    simulation.reporters.append(StepProgress(start + steps, f"solute_structure {kind} seed {seed}"))
+    for _ in range(start // 100):
+        simulation.step(100)
+        if kind == "atomistic":  # no thermostat in the atomistic box: bring it to T, then NVE
+            state = simulation.context.getState(getVelocities=True)
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            ratio = scene.state.temperature / kinetic_temperature(velocities, masses)
+            simulation.context.setVelocities(velocities * np.sqrt(ratio))
+    gyration, end_to_end, centers, temperatures, farthest = [], [], [], [], 0.0
+    pair_counts = np.zeros(G_BINS)
+    edges = np.linspace(0.0, G_R_MAX, G_BINS + 1)
+    for index in range(steps // 10):
+        simulation.step(10)
+        full = index % 10 == 9
+        state = simulation.context.getState(getPositions=True, getVelocities=full)
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        beads = positions[polymer]
+        gyration.append(np.sqrt(np.mean(np.sum((beads - beads.mean(0)) ** 2, axis=1))))
+        end_to_end.append(np.linalg.norm(beads[-1] - beads[0]))
+        centers.append(masses[polymer] @ beads / masses[polymer].sum())  # unwrapped: the polymer is whole
+        if kind == "coupled":
+            farthest = max(farthest, float(model.scene.geometry.distance(beads, box).max()))  # the region moves
+        if full:
+            delta = minimum_image(positions[solvent][None, :, :] - beads[:, None, :], box)
+            pair_counts += np.histogram(np.linalg.norm(delta, axis=2), bins=edges)[0]
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            temperatures.append(kinetic_temperature(velocities, masses))
+    times = np.arange(1, len(centers) + 1) * 10 * dt
+    centers = np.array(centers)
+    shells = 4.0 / 3.0 * np.pi * (edges[1:] ** 3 - edges[:-1] ** 3)
+    density = len(solvent) / np.prod(box)
+    g = pair_counts / (len(temperatures) * len(polymer) * density * shells)
+    d_pbc = com_diffusion(times, centers)
+    d_blocks = [com_diffusion(block_times, block) for block_times, block in
+                zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))]
+    correction = yeh_hummer_correction(scene.state.temperature, SEED_VISCOSITY_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY,
+                                       box[0])
+    rg, rg_error = blocked(gyration)
+    re2, re2_error = blocked(np.square(end_to_end))
+    histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
+    return {"kind": kind, "seed": seed, "sampled_ps": ps, "n_particles": model.n_particles,
+            "mean_temperature_K": float(np.mean(temperatures)),
+            "radius_of_gyration_nm": rg, "radius_of_gyration_error": rg_error,
+            "mean_square_end_to_end_nm2": re2, "mean_square_end_to_end_error": re2_error,
+            "end_to_end_histogram_per_nm": histogram.tolist(), "end_to_end_bin_edges_nm": np.linspace(0, 3, 31).tolist(),
+            "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)),
+            "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
+            "g_r_nm": (0.5 * (edges[1:] + edges[:-1])).tolist(), "g": g.tolist(),
+            "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
+            "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None}
+
+
+def main():
+    parser = parser_for(__doc__)
+    parser.add_argument("--ps", type=float, default=2000.0, help="sampled time of each run, ps (default 2000)")
+    parser.add_argument("--equilibration-ps", type=float, default=50.0)
+    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
+    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
+    args = parser.parse_args()
+    prepare_outputs(args, args.out, args.figure)
+    runs = [run(kind, args.seed, args.ps, args.equilibration_ps) for kind in ("coupled", "atomistic")]
+    for result in runs:
+        print(f"{result['kind']}: T {result['mean_temperature_K']:.2f} K, R_g {result['radius_of_gyration_nm']:.4f} "
+              f"+- {result['radius_of_gyration_error']:.4f} nm, <R_e^2> {result['mean_square_end_to_end_nm2']:.4f} "
+              f"+- {result['mean_square_end_to_end_error']:.4f} nm2, D_com {result['com_D_corrected_nm2_per_ps']:.5f} "
+              f"+- {result['com_D_error']:.5f} nm2/ps, farthest bead {result['farthest_bead_from_region_center_nm']}",
+              flush=True)
+    with replacing(args.out), open(args.out, "w") as stream:
+        json.dump({"runs": runs}, stream, indent=1)
+    plot(runs, args.figure)
+
+
+def plot(runs, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for result, style in zip(runs, ("-", "--")):
+        edges = np.array(result["end_to_end_bin_edges_nm"])
+        left.step(edges[:-1], result["end_to_end_histogram_per_nm"], where="post", ls=style, label=result["kind"])
+        right.plot(result["g_r_nm"], result["g"], ls=style, label=result["kind"])
+    left.set_xlabel("end-to-end distance (nm)")
+    left.set_ylabel("probability density (1/nm)")
+    right.set_xlabel("r (nm)")
+    right.set_ylabel("g(r), polymer bead – solvent")
+    for axis in (left, right):
+        axis.legend(fontsize=8)
+    figure.tight_layout()
+    with replacing(path):
+        figure.savefig(path, dpi=110)
+
+
+if __name__ == "__main__":
+    main()
