@@ -168,6 +168,26 @@ public:
     }
 };
 
+class MPCStreamingIntegrator : public OpenMM::Integrator {
+public:
+    MPCStreamingIntegrator(double stepSize);
+    void setReachMargin(double margin);
+    double getReachMargin() const;
+    void setMomentumRemoval(bool enabled);
+    bool getMomentumRemoval() const;
+    void setDebugChecks(bool enabled);
+    bool getDebugChecks() const;
+    void step(int steps);
+    bool usesStreaming() const;
+    int getNumActiveParticles() const;
+    long long getNumSelections() const;
+    long long getNumViolations() const;
+    %extend {
+        static OpenMMMPC::MPCStreamingIntegrator& cast(OpenMM::Integrator& integrator);
+        static bool isinstance(OpenMM::Integrator& integrator);
+    }
+};
+
 bool hasWeightedLJKernel();
 
 }

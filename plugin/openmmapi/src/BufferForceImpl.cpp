@@ -20,6 +20,16 @@ void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
 }
 
 double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
+    return evaluate(context, positions, forces);
+}
+
+void BufferForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
+                                      bool subsetChanged) {
+    forces.resize(positions.size());
+    evaluate(context, positions, forces);
+}
+
+double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) const {
     double box[3];
     orthorhombicBox(context, box, "BufferForce");
     const double lx = box[0];

@@ -20,11 +20,19 @@ void WeightedLJForceImpl::initialize(ContextImpl& context) {
     virial.assign(9, 0.0);
 }
 
-double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
-    double box[3];
+void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
     orthorhombicBox(context, box, "WeightedLJForce");
     if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
         throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
+}
+
+double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
+    double box[3];
+    checkBox(context, box);
+    if (listOnSubset) { // the list holds indices into the integrator's subset, not into this array
+        kernel->forceRebuild();
+        listOnSubset = false;
+    }
     if (fromGeometry) {
         weights.resize(positions.size());
         for (size_t i = 0; i < positions.size(); i++) {
@@ -35,6 +43,23 @@ double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3
     std::fill(forces.begin(), forces.end(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
     return kernel->compute(positions, weights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+}
+
+void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
+                                          bool subsetChanged) {
+    double box[3];
+    checkBox(context, box);
+    if (subsetChanged || !listOnSubset)
+        kernel->forceRebuild();
+    listOnSubset = true;
+    subsetWeights.resize(positions.size());
+    for (size_t i = 0; i < positions.size(); i++) {
+        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+        subsetWeights[i] = geometry.weight(r, box);
+    }
+    forces.assign(positions.size(), Vec3());
+    std::fill(virial.begin(), virial.end(), 0.0);
+    kernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());
 }
 
 void WeightedLJForceImpl::copyParameters() {

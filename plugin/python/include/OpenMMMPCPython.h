@@ -7,6 +7,7 @@
 #include <Python.h>
 #include "BufferForce.h"
 #include "MPCCollisionForce.h"
+#include "MPCStreamingIntegrator.h"
 #include "WeightedLJForce.h"
 
 /** openmm.OpenMMException (RuntimeError if openmm does not import): what C++ exceptions become in Python. */
@@ -29,5 +30,7 @@ OpenMMMPC::BufferForce& OpenMMMPC_BufferForce_cast(OpenMM::Force& force);
 bool OpenMMMPC_BufferForce_isinstance(OpenMM::Force& force);
 OpenMMMPC::WeightedLJForce& OpenMMMPC_WeightedLJForce_cast(OpenMM::Force& force);
 bool OpenMMMPC_WeightedLJForce_isinstance(OpenMM::Force& force);
+OpenMMMPC::MPCStreamingIntegrator& OpenMMMPC_MPCStreamingIntegrator_cast(OpenMM::Integrator& integrator);
+bool OpenMMMPC_MPCStreamingIntegrator_isinstance(OpenMM::Integrator& integrator);
 
 #endif

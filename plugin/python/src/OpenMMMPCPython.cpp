@@ -145,3 +145,11 @@ WeightedLJForce& OpenMMMPC_WeightedLJForce_cast(OpenMM::Force& force) {
 bool OpenMMMPC_WeightedLJForce_isinstance(OpenMM::Force& force) {
     return dynamic_cast<WeightedLJForce*>(&force) != NULL;
 }
+
+MPCStreamingIntegrator& OpenMMMPC_MPCStreamingIntegrator_cast(OpenMM::Integrator& integrator) {
+    return dynamic_cast<MPCStreamingIntegrator&>(integrator);
+}
+
+bool OpenMMMPC_MPCStreamingIntegrator_isinstance(OpenMM::Integrator& integrator) {
+    return dynamic_cast<MPCStreamingIntegrator*>(&integrator) != NULL;
+}

@@ -3,13 +3,14 @@
 
 #include "BufferForce.h"
 #include "internal/RegionWeight.h"
+#include "internal/SubsetForceImpl.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <vector>
 
 namespace OpenMMMPC {
 
 /** The table interpolant as a force on the particles in the hybrid layers: along x (slab) or r (sphere). */
-class BufferForceImpl : public OpenMM::CustomCPPForceImpl {
+class BufferForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
 public:
     explicit BufferForceImpl(const BufferForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
     const BufferForce& getOwner() const { return owner; }
@@ -18,7 +19,15 @@ public:
                         std::vector<OpenMM::Vec3>& forces);
     /** The table and the geometry (a region resized or moved during a run). */
     void updateParametersInContext(OpenMM::ContextImpl& context);
+    bool actsInRegionOnly() const { return true; }
+    RegionGeometry actingRegion() const { return geometry; }
+    /** The force on the given particles (it has no list: the subset only bounds the loop). */
+    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                         std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
+    /** Forces (sized as positions, overwritten) and the energy of the given particles. */
+    double evaluate(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                    std::vector<OpenMM::Vec3>& forces) const;
     void copyTable();
     /** U and F_r of the interpolant at coordinate q on nodes h apart. */
     double interpolate(double q, double h, double& force) const;

@@ -4,6 +4,7 @@
 #include "WeightedLJForce.h"
 #include "WeightedLJKernel.h"
 #include "internal/RegionWeight.h"
+#include "internal/SubsetForceImpl.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <memory>
 #include <vector>
@@ -11,7 +12,7 @@
 namespace OpenMMMPC {
 
 /** Weights from the region (at every evaluation) or the force's per-particle values, then the CPU kernel. */
-class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl {
+class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
 public:
     explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
     const WeightedLJForce& getOwner() const { return owner; }
@@ -20,13 +21,20 @@ public:
                         std::vector<OpenMM::Vec3>& forces);
     void updateParametersInContext(OpenMM::ContextImpl& context) { copyParameters(); }
     const std::vector<double>& getVirial() const { return virial; }
+    bool actsInRegionOnly() const { return fromGeometry; }
+    RegionGeometry actingRegion() const { return geometry; }
+    /** The pair force among the given particles (w from the region); rebuilds the list when the subset changed. */
+    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                         std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
     void copyParameters();
+    void checkBox(OpenMM::ContextImpl& context, double box[3]) const;
+    bool listOnSubset = false; ///< the kernel's list was last built over a subset (indices of another array)
     const WeightedLJForce& owner;
     int numParticles = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;
-    std::vector<double> weights, virial;
+    std::vector<double> weights, virial, subsetWeights;
     std::unique_ptr<WeightedLJKernel> kernel;
 };
 

@@ -1,0 +1,90 @@
+#ifndef OPENMM_MPC_STREAMING_INTEGRATOR_H_
+#define OPENMM_MPC_STREAMING_INTEGRATOR_H_
+
+// The MPC fluid at its own time step: leapfrog for the particles that can feel a force before the
+// next collision, ballistic streaming once per collision interval for the rest.
+
+#include "openmm/Integrator.h"
+#include "openmm/Kernel.h"
+#include <string>
+#include <vector>
+
+namespace OpenMMMPC {
+
+struct StreamingDiagnostics;
+
+/**
+ * A leapfrog (VerletIntegrator) integrator that streams the MPC fluid between collisions.
+ *
+ * The region and the collision schedule are read from the System's plugin forces (one source of
+ * truth): WeightedLJForce and BufferForce say where a force can act (w > 0, or inside the
+ * hybrid layer), MPCCollisionForce when the velocities change (collision steps and thermostat
+ * passes, the "sync steps"). At every sync step, and at the start of every step() call, the
+ * particles are split into
+ *   - active: they may come within the acting region before the next sync step (clearance to it
+ *     at most |v| times the time left plus reachMargin; |v_x| for a slab). They are integrated with
+ *     exactly the arithmetic of OpenMM's VerletIntegrator, and the plugin forces are evaluated on
+ *     them only;
+ *   - inactive: the rest. They feel no force until the next sync step (w = 0 and outside the
+ *     buffer), so their straight-line flight is exact: they are moved by (steps · dt) · v at the next
+ *     sync step and at the end of step(), so the collision, Python, reporters and checkpoints always
+ *     see every particle current.
+ * With every particle active the result equals VerletIntegrator's. Results depend on where step()
+ * calls end only through rounding (x + (k1 dt) v + (k2 dt) v against x + ((k1 + k2) dt) v).
+ *
+ * The streaming applies when every force in the System is an MPCCollisionForce or a
+ * WeightedLJForce/BufferForce whose w follows from a region; otherwise (a foreign force, such as
+ * CMMotionRemover, or per-particle weights) every particle is active and all forces are evaluated
+ * by the Context, which is VerletIntegrator plus the momentum removal below.
+ *
+ * Momentum removal (off by default): the buffer force is an external field and does not conserve
+ * momentum. With setMomentumRemoval(true) the total momentum is set to zero (v -= P/M for every
+ * particle) at every collision step, after the collision; between collisions it drifts by the
+ * buffer force's net impulse (see docs/theory.md). Constraints and virtual sites are not supported.
+ */
+class MPCStreamingIntegrator : public OpenMM::Integrator {
+public:
+    /** stepSize: the MD time step (ps), > 0. */
+    explicit MPCStreamingIntegrator(double stepSize);
+    /** Extra clearance (nm, >= 0; default 0.01) a particle must keep beyond the reach |v| t to be inactive. */
+    void setReachMargin(double margin);
+    double getReachMargin() const { return reachMargin; }
+    /** Zero the total momentum at every collision step (default false). */
+    void setMomentumRemoval(bool enabled) { momentumRemoval = enabled; }
+    bool getMomentumRemoval() const { return momentumRemoval; }
+    /** Debug mode (default off): at every step, count the inactive particles with w > 0 or inside the buffer
+     *  (there should be none); O(N) per step. */
+    void setDebugChecks(bool enabled) { debugChecks = enabled; }
+    bool getDebugChecks() const { return debugChecks; }
+    /** Advance by ``steps`` MD steps; on return every particle's position and velocity are current. */
+    void step(int steps);
+    /** Diagnostics of the last step() call in the Context (all zero before): whether the streaming
+     *  applied, the active count at the last selection, the number of selections, and the violations
+     *  counted since the Context was created (debug mode). */
+    bool usesStreaming() const;
+    int getNumActiveParticles() const;
+    long long getNumSelections() const;
+    long long getNumViolations() const;
+protected:
+    void initialize(OpenMM::ContextImpl& context);
+    void cleanup();
+    std::vector<std::string> getKernelNames();
+    double computeKineticEnergy();
+    double getVelocityTimeOffset() const { return getStepSize() / 2; }
+private:
+    StreamingDiagnostics diagnostics() const;
+    bool hasKernel = false;
+    double reachMargin = 0.01;
+    bool momentumRemoval = false, debugChecks = false;
+    OpenMM::Kernel kernel;
+};
+
+/**
+ * Registers the integrator's kernel with the Reference and CPU platforms that are loaded and lack it.
+ * The constructor calls it, so a Context can be created right after; calling it again is harmless.
+ */
+void registerStreamingKernels();
+
+} // namespace OpenMMMPC
+
+#endif

@@ -1,0 +1,74 @@
+#include "MPCStreamingIntegrator.h"
+#include "internal/StreamingStepKernel.h"
+#include "openmm/OpenMMException.h"
+#include "openmm/internal/ContextImpl.h"
+#include <cmath>
+#include <string>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::string;
+using std::vector;
+
+MPCStreamingIntegrator::MPCStreamingIntegrator(double stepSize) {
+    if (!(stepSize > 0.0) || !std::isfinite(stepSize))
+        throw OpenMMException("MPCStreamingIntegrator: stepSize must be a finite time step > 0 (ps)");
+    setStepSize(stepSize);
+    setConstraintTolerance(1e-5);
+    // A Context checks its platform's kernels before initialize() runs: register them now.
+    registerStreamingKernels();
+}
+
+void MPCStreamingIntegrator::setReachMargin(double margin) {
+    if (!(margin >= 0.0) || !std::isfinite(margin))
+        throw OpenMMException("MPCStreamingIntegrator: reachMargin must be a finite length >= 0 (nm)");
+    reachMargin = margin;
+}
+
+void MPCStreamingIntegrator::initialize(ContextImpl& contextRef) {
+    if (owner != nullptr && &contextRef.getOwner() != owner)
+        throw OpenMMException("MPCStreamingIntegrator: this integrator is already bound to a context");
+    const System& system = contextRef.getSystem();
+    if (system.getNumConstraints() > 0)
+        throw OpenMMException("MPCStreamingIntegrator: constraints are not supported");
+    for (int i = 0; i < system.getNumParticles(); i++)
+        if (system.isVirtualSite(i))
+            throw OpenMMException("MPCStreamingIntegrator: virtual sites are not supported");
+    context = &contextRef;
+    owner = &contextRef.getOwner();
+    kernel = context->getPlatform().createKernel(IntegrateMPCStreamingStepKernel::Name(), contextRef);
+    kernel.getAs<IntegrateMPCStreamingStepKernel>().initialize(system, *this);
+    hasKernel = true;
+}
+
+void MPCStreamingIntegrator::cleanup() {
+    kernel = Kernel();
+    hasKernel = false;
+}
+
+vector<string> MPCStreamingIntegrator::getKernelNames() {
+    return {IntegrateMPCStreamingStepKernel::Name()};
+}
+
+double MPCStreamingIntegrator::computeKineticEnergy() {
+    return kernel.getAs<IntegrateMPCStreamingStepKernel>().computeKineticEnergy(*context, *this);
+}
+
+void MPCStreamingIntegrator::step(int steps) {
+    if (context == nullptr)
+        throw OpenMMException("MPCStreamingIntegrator: this integrator is not bound to a context");
+    if (steps < 0)
+        throw OpenMMException("MPCStreamingIntegrator: steps must be >= 0");
+    kernel.getAs<IntegrateMPCStreamingStepKernel>().execute(*context, *this, steps);
+}
+
+StreamingDiagnostics MPCStreamingIntegrator::diagnostics() const {
+    if (!hasKernel)
+        return StreamingDiagnostics();
+    return static_cast<const IntegrateMPCStreamingStepKernel&>(kernel.getImpl()).diagnostics();
+}
+
+bool MPCStreamingIntegrator::usesStreaming() const { return diagnostics().streaming; }
+int MPCStreamingIntegrator::getNumActiveParticles() const { return diagnostics().numActive; }
+long long MPCStreamingIntegrator::getNumSelections() const { return diagnostics().numSelections; }
+long long MPCStreamingIntegrator::getNumViolations() const { return diagnostics().numViolations; }

@@ -1,0 +1,100 @@
+// The active set of MPCStreamingIntegrator: which particles need every MD step, the straight-line
+// flight of the others, the debug check and the momentum removal.
+
+#include "StreamingStepKernel.h"
+#include <cmath>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+namespace {
+
+/** How far outside the region's outer edge (inner + buffer) r lies (negative inside), and the speed
+ *  at which that distance can shrink: |v_x| for a slab, |v| for a sphere. */
+inline double clearance(const RegionGeometry& region, const Vec3& r, const Vec3& v, const double box[3], double& speed) {
+    const double position[3] = {r[0], r[1], r[2]};
+    speed = region.sphere ? std::sqrt(v.dot(v)) : std::fabs(v[0]);
+    return region.distance(position, box) - (region.inner + region.bufferWidth);
+}
+
+/** Whether any force can act at r: w > 0 or inside a hybrid layer. */
+inline bool reachable(const vector<RegionGeometry>& regions, const Vec3& r, const double box[3]) {
+    const double position[3] = {r[0], r[1], r[2]};
+    for (const RegionGeometry& region : regions)
+        if (region.weight(position, box) > 0.0 || region.inBuffer(position, box))
+            return true;
+    return false;
+}
+
+} // namespace
+
+void ReferenceStreamingStepKernel::selectActive(long long step, long long horizonEnd, double dt, double margin,
+                                                const double box[3]) {
+    const vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    // Forces are evaluated at steps step ... horizonEnd - 1; (horizonEnd - step) dt is one step more than
+    // the flight before the last of them, which is the first part of the margin.
+    const double horizon = (double) (horizonEnd - step) * dt;
+    previousActive.swap(active);
+    active.clear();
+    inactive.clear();
+    const int n = (int) masses.size();
+    for (int i = 0; i < n; i++) {
+        bool needed = false;
+        for (const RegionGeometry& region : regions) {
+            double speed;
+            if (clearance(region, positions[i], velocities[i], box, speed) <= speed * horizon + margin) {
+                needed = true;
+                break;
+            }
+        }
+        (needed ? active : inactive).push_back(i);
+    }
+    subsetChanged = subsetChanged || active != previousActive;
+    anchorStep = step;
+    stats.numActive = (int) active.size();
+    stats.numSelections++;
+}
+
+void ReferenceStreamingStepKernel::streamInactive(long long toStep, double dt) {
+    if (toStep == anchorStep)
+        return;
+    vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    // No force acts on them between anchorStep and toStep, so leapfrog is a straight line; one
+    // multiplication instead of toStep - anchorStep additions (the difference is rounding).
+    const double flight = (double) (toStep - anchorStep) * dt;
+    for (int i : inactive)
+        if (masses[i] != 0.0)
+            positions[i] += velocities[i] * flight;
+    anchorStep = toStep;
+}
+
+long long ReferenceStreamingStepKernel::countViolations(long long step, double dt, const double box[3]) const {
+    const vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    const double flight = (double) (step - anchorStep) * dt;
+    long long violations = 0;
+    for (int i : inactive) {
+        const Vec3 r = masses[i] != 0.0 ? positions[i] + velocities[i] * flight : positions[i];
+        violations += reachable(regions, r, box) ? 1 : 0;
+    }
+    return violations;
+}
+
+void ReferenceStreamingStepKernel::removeMomentum() {
+    vector<Vec3>& velocities = *data.velocities;
+    Vec3 momentum;
+    double mass = 0.0;
+    for (size_t i = 0; i < masses.size(); i++) {
+        momentum += velocities[i] * masses[i];
+        mass += masses[i];
+    }
+    if (mass == 0.0)
+        return;
+    const Vec3 drift = momentum / mass;
+    for (size_t i = 0; i < masses.size(); i++)
+        if (masses[i] != 0.0)
+            velocities[i] -= drift;
+}
