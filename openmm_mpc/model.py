@@ -11,6 +11,9 @@ from openmm_mpc.backends.reference.forces import plain_lj_force
 from openmm_mpc.buffer.iteration import read_table
 from openmm_mpc.run import region
 
+#: The platforms with a kernel for the streaming integrator.
+STREAMING_PLATFORMS = ("Reference", "CPU")
+
 
 class CoupledModel:
     """A scene turned into an OpenMM System, Topology and initial state.
@@ -39,7 +42,11 @@ class CoupledModel:
     buffer_force : BufferForceTable or None
         The tabulated buffer force; None when the scene has no buffer.
     momentum_remover : openmm.CMMotionRemover or None
-        Present with the buffer force, which does not conserve momentum.
+        Present with the buffer force, which does not conserve momentum, unless the model streams
+        (then the integrator zeroes the total momentum at every collision instead).
+    streaming : bool
+        Whether :meth:`integrator` is the plugin's MPCStreamingIntegrator (``run.mpc_streaming``, the
+        native backend, w from a region, not fully atomistic) rather than VerletIntegrator.
     driver : CouplingDriver or None
         The reporter that must be attached to a Simulation (``attach``); None when nothing is due.
 
@@ -61,6 +68,8 @@ class CoupledModel:
         self.system = builder.build_base_system(scene)
         self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths,
                                                               scene.run.seed)
+        self.streaming = bool(scene.run.mpc_streaming and chosen.streams and not scene.fully_atomistic
+                              and not scene.identity.per_particle)
         sinks = []
         self.lj_force = self.collision_force = None
         if scene.fully_atomistic:
@@ -85,9 +94,12 @@ class CoupledModel:
             self.system.addForce(self.buffer_force.force)
             # The buffer force is an external field: it does not conserve momentum, and the momentum it
             # gives is conserved by everything else, so a net flow builds up (and heats the fluid).
-            # Removing the centre-of-mass motion every step keeps the total momentum at zero.
-            self.momentum_remover = openmm.CMMotionRemover(1)
-            self.system.addForce(self.momentum_remover)
+            # Removing the centre-of-mass motion every step keeps the total momentum at zero. The
+            # streaming integrator does it at every collision instead: a CMMotionRemover would move
+            # every particle every step (docs/theory.md, "The MPC fluid at its own time step").
+            if not self.streaming:
+                self.momentum_remover = openmm.CMMotionRemover(1)
+                self.system.addForce(self.momentum_remover)
         driver = CouplingDriver(scene, self.masses, self.initial_weights,
                                 collide_here=scene.has_mpc and chosen.collides_in_driver,
                                 weight_sinks=[sink for sink in sinks if sink is not None])
@@ -114,11 +126,17 @@ class CoupledModel:
         return region.set_region(self, simulation, geometry)
 
     def integrator(self):
-        """A new VerletIntegrator (leapfrog) at the scene's time step.
+        """A new integrator at the scene's time step: the MPCStreamingIntegrator where the model streams
+        (:attr:`streaming`; it zeroes the momentum at collisions when there is a buffer), else a
+        VerletIntegrator (leapfrog).
 
         Leapfrog evaluates forces at the start of each step, right after the driver has refreshed
         w from the same positions, so with a refresh interval of 1 the LJ force uses the exact w(x).
+        The streaming integrator is leapfrog for every particle that can feel a force.
         """
+        if self.streaming:
+            return self._backend.streaming_integrator(self.scene.run.time_step,
+                                                      momentum_removal=self.scene.has_buffer)
         return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
 
     def platform(self, name=None):
@@ -139,6 +157,9 @@ class CoupledModel:
         """A plain openmm.app.Simulation with positions, velocities and the coupling driver set;
         ``properties`` default to :meth:`properties` of the platform."""
         platform = self.platform(platform)
+        if self.streaming and integrator is None and platform.getName() not in STREAMING_PLATFORMS:
+            raise ValueError(f"run.mpc_streaming: the streaming integrator runs on the {' and '.join(STREAMING_PLATFORMS)} "
+                             f"platforms, not {platform.getName()}; set run.mpc_streaming = false there")
         simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(), platform,
                                     self.properties(platform) if properties is None else properties)
         simulation.context.setPositions(self.positions)

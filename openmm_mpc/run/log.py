@@ -70,8 +70,10 @@ class CSVLogReporter:
         state = simulation.context.getState(getEnergy=True)
         if self._dof is None:
             system = simulation.system
-            self._dof = 3 * system.getNumParticles() - system.getNumConstraints() - 3 * any(
-                isinstance(force, openmm.CMMotionRemover) for force in system.getForces())
+            # The total momentum is held at zero by a CMMotionRemover, or by the streaming integrator.
+            removes = any(isinstance(force, openmm.CMMotionRemover) for force in system.getForces()) or bool(
+                getattr(simulation.integrator, "getMomentumRemoval", lambda: False)())
+            self._dof = 3 * system.getNumParticles() - system.getNumConstraints() - 3 * removes
         kinetic = state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
         temperature = 2 * kinetic / (self._dof * unit.MOLAR_GAS_CONSTANT_R.value_in_unit(
             unit.kilojoule_per_mole / unit.kelvin))

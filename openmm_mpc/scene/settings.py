@@ -2,7 +2,7 @@
 executes (:class:`ExecutionSettings`, which does not change the results beyond rounding)."""
 
 from openmm_mpc.physics.philox import require_seed
-from openmm_mpc.scene.spec import NANOMETER, PICOSECOND, Part, choice, integer, quantity
+from openmm_mpc.scene.spec import NANOMETER, PICOSECOND, Part, choice, flag, integer, quantity
 
 PLATFORMS = ("Reference", "CPU", "CUDA", "OpenCL", "HIP")
 BACKENDS = ("auto", "reference", "native")
@@ -29,6 +29,10 @@ class RunSettings(Part):
     report_interval: int = integer(100, doc="MD steps between trajectory frames and profile samples")
     profile_bin_width: float = quantity(NANOMETER, None, low=0.0, low_open=True, optional=True,
                                         doc="Width of the bins along x for profiles; None means about σ/2")
+    mpc_streaming: bool = flag(True, doc=(
+        "Native backend, w from a region: integrate only the particles that can reach a force before the next "
+        "collision every MD step and stream the rest once per collision (MPCStreamingIntegrator); False: "
+        "VerletIntegrator for every particle and a CMMotionRemover with the buffer"))
 
 
 class ExecutionSettings(Part):

@@ -10,6 +10,9 @@ round-trips them):
   sphere's shell.
 - :func:`weighted_lj_force` → ``WeightedLJForce``: f_ij = w_i w_j f_ij^LJ with its own neighbour list.
 
+And one integrator, :func:`streaming_integrator` → ``MPCStreamingIntegrator``: leapfrog for the
+particles that can reach a force before the next collision, straight-line streaming for the rest.
+
 The factories take the scene's parts, which validated themselves when they were built
 (:class:`~openmm_mpc.physics.collision.SRDCollision`, :class:`~openmm_mpc.scene.scene.LennardJones`,
 :class:`~openmm_mpc.physics.geometry.SlabGeometry`, :class:`~openmm_mpc.physics.geometry.SphereGeometry`),
@@ -31,7 +34,7 @@ import warnings
 import numpy as np
 from openmm import unit
 
-from openmm_mpc._units import to_md_array
+from openmm_mpc._units import to_md, to_md_array
 
 try:
     import openmm  # noqa: F401  (loads libOpenMM before the extension)
@@ -54,14 +57,15 @@ else:
 
 __all__ = ["is_available", "import_error", "fallback_reason", "take_fallback_warning", "NativeFallbackWarning", "collision_force", "buffer_force", "weighted_lj_force", "collide",
            "set_particle_weights", "set_buffer_table", "as_native", "MPCCollisionForce", "BufferForce",
-           "WeightedLJForce"]
+           "WeightedLJForce", "MPCStreamingIntegrator", "streaming_integrator"]
 
 if _native is not None:
     MPCCollisionForce = _native.MPCCollisionForce
     BufferForce = _native.BufferForce
     WeightedLJForce = _native.WeightedLJForce
+    MPCStreamingIntegrator = _native.MPCStreamingIntegrator
 else:
-    MPCCollisionForce = BufferForce = WeightedLJForce = None
+    MPCCollisionForce = BufferForce = WeightedLJForce = MPCStreamingIntegrator = None
 
 
 class NativeFallbackWarning(UserWarning):
@@ -213,12 +217,61 @@ def buffer_force(table, geometry):
     return force
 
 
+def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, debug_checks=False):
+    """An ``MPCStreamingIntegrator``: the region and the collision schedule come from the System's plugin forces.
+
+    Parameters
+    ----------
+    time_step : float or Quantity
+        MD time step (ps), > 0.
+    momentum_removal : bool
+        Zero the total momentum at every collision step (what the buffer force needs). Default False.
+    reach_margin : float or Quantity
+        Clearance (nm, >= 0) an inactive particle keeps beyond |v| times the time to the next
+        collision. Default 0.01 nm.
+    debug_checks : bool
+        Count, at every step, inactive particles where a force acts (``getNumViolations``); O(N) a step.
+
+    Raises
+    ------
+    ValueError
+        If ``time_step`` is not > 0 or ``reach_margin`` is negative.
+    TypeError
+        If a flag is not a bool.
+    """
+    _require()
+    dt = float(to_md(time_step, unit.picosecond, "time_step"))
+    margin = float(to_md(reach_margin, unit.nanometer, "reach_margin"))
+    if not dt > 0 or not np.isfinite(dt):
+        raise ValueError(f"time_step: must be a finite time > 0 ps, got {dt!r}")
+    if not margin >= 0 or not np.isfinite(margin):
+        raise ValueError(f"reach_margin: must be a finite length >= 0 nm, got {margin!r}")
+    for name, value in (("momentum_removal", momentum_removal), ("debug_checks", debug_checks)):
+        if not isinstance(value, bool):
+            raise TypeError(f"{name}: expected True or False, got {value!r}")
+    integrator = _native.MPCStreamingIntegrator(dt)
+    integrator.setReachMargin(margin)
+    integrator.setMomentumRemoval(momentum_removal)
+    integrator.setDebugChecks(debug_checks)
+    return integrator
+
+
 # Operations on existing forces ----------------------------------------------------------------
 
 def as_native(force):
-    """The native class of a force returned as a plain ``openmm.Force`` (e.g. by XmlSerializer.deserialize
-    or System.getForce); the argument itself when it is already one."""
+    """The native class of a force (or of the streaming integrator) returned as a plain ``openmm.Force``
+    or ``openmm.Integrator`` (e.g. by XmlSerializer.deserialize or System.getForce); the argument itself
+    when it is already one."""
     _require()
+    if isinstance(force, openmm.Integrator):
+        cls = _native.MPCStreamingIntegrator
+        if isinstance(force, cls):
+            return force
+        if cls.isinstance(force):
+            casted = cls.cast(force)
+            casted._openmm_mpc_source = force
+            return casted
+        raise TypeError(f"integrator: not an openmm-mpc native integrator ({type(force).__name__})")
     for cls in (_native.MPCCollisionForce, _native.BufferForce, _native.WeightedLJForce):
         if isinstance(force, cls):
             return force

@@ -1,7 +1,7 @@
 """The native backend: the plugin's forces for the model, with the buffer table and weight sinks."""
 
 from openmm_mpc.backends.native import (_set_region, as_native, buffer_force, collision_force, set_buffer_table, set_particle_weights,
-                                        weighted_lj_force)
+                                        streaming_integrator, weighted_lj_force)
 from openmm_mpc.buffer.table import BufferForceTable
 
 
@@ -38,6 +38,12 @@ class NativeBackend:
 
     name = "native"
     collides_in_driver = False
+    #: It has the MPCStreamingIntegrator (for w from a region).
+    streams = True
+
+    @staticmethod
+    def streaming_integrator(time_step, momentum_removal):
+        return streaming_integrator(time_step, momentum_removal=momentum_removal)
 
     @staticmethod
     def _weight_source(scene, weights):

@@ -22,6 +22,8 @@ class ReferenceBackend:
 
     name = "reference"
     collides_in_driver = True
+    #: No streaming integrator: it needs the native forces (VerletIntegrator for every particle).
+    streams = False
 
     def lj_force(self, scene, weights):
         force = weighted_lj_force(scene.lennard_jones, weights)

@@ -4,7 +4,8 @@
 namespace OpenMMMPC {
 
 /**
- * Registers the XmlSerializer proxies of MPCCollisionForce, BufferForce and WeightedLJForce. A
+ * Registers the XmlSerializer proxies of MPCCollisionForce, BufferForce, WeightedLJForce and
+ * MPCStreamingIntegrator. A
  * static initializer of the library calls it when the library is loaded, as OpenMM's plugins do;
  * calling it again does nothing.
  */

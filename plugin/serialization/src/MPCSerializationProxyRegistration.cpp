@@ -6,6 +6,8 @@
 #include "BufferForceProxy.h"
 #include "MPCCollisionForce.h"
 #include "MPCCollisionForceProxy.h"
+#include "MPCStreamingIntegrator.h"
+#include "MPCStreamingIntegratorProxy.h"
 #include "WeightedLJForce.h"
 #include "WeightedLJForceProxy.h"
 #include "openmm/serialization/SerializationProxy.h"
@@ -19,6 +21,7 @@ void OpenMMMPC::registerSerializationProxies() {
         SerializationProxy::registerProxy(typeid(MPCCollisionForce), new MPCCollisionForceProxy());
         SerializationProxy::registerProxy(typeid(BufferForce), new BufferForceProxy());
         SerializationProxy::registerProxy(typeid(WeightedLJForce), new WeightedLJForceProxy());
+        SerializationProxy::registerProxy(typeid(MPCStreamingIntegrator), new MPCStreamingIntegratorProxy());
     });
 }
 
