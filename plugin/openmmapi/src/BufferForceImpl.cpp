@@ -20,16 +20,17 @@ void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
 }
 
 double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
-    return evaluate(context, positions, forces);
+    return evaluate(context, positions, forces, true);
 }
 
 void BufferForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
                                       bool subsetChanged) {
     forces.resize(positions.size());
-    evaluate(context, positions, forces);
+    evaluate(context, positions, forces, false);
 }
 
-double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) const {
+double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
+                                 bool includeEnergy) const {
     double box[3];
     orthorhombicBox(context, box, "BufferForce");
     const double lx = box[0];
@@ -44,6 +45,8 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
             for (int k = 0; k < 3; k++)
                 d[k] = RegionGeometry::minimumImage(positions[i][k] - geometry.center[k], box[k]);
             const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            if (!includeEnergy && !(r > geometry.inner && r < outer))
+                continue; // no force here, and the clamped energy is not wanted
             double radial;
             energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
             if (r > geometry.inner && r < outer)

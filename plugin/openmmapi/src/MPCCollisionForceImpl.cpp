@@ -43,6 +43,15 @@ void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& force
     context.setVelocities(velocities);
 }
 
+void MPCCollisionForceImpl::thermostatPassOnSubset(ContextImpl& context, long long step, int n, const double* positions,
+                                                   double* velocities, const double* subsetMasses) {
+    if (!passesOnSubset())
+        throw OpenMMException("MPCCollisionForce: a pass on a subset needs thermostat passes and w from a region");
+    double box[3];
+    orthorhombicBox(context, box, "MPCCollisionForce");
+    collider.collide(passParams, n, positions, velocities, subsetMasses, nullptr, box, step, pool.get());
+}
+
 vector<long long> MPCCollisionForceImpl::getLastStats() const {
     return {lastCollisionIndex, lastStats.occupiedCells, lastStats.candidateCells, lastStats.collidedCells,
             lastStats.collidedParticles};

@@ -25,9 +25,9 @@ public:
     void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                          std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
-    /** Forces (sized as positions, overwritten) and the energy of the given particles. */
+    /** Forces (sized as positions, overwritten) and, with includeEnergy, the energy of the given particles. */
     double evaluate(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
-                    std::vector<OpenMM::Vec3>& forces) const;
+                    std::vector<OpenMM::Vec3>& forces, bool includeEnergy) const;
     void copyTable();
     /** U and F_r of the interpolant at coordinate q on nodes h apart. */
     double interpolate(double q, double h, double& force) const;

@@ -26,6 +26,19 @@ public:
     void updateContextState(OpenMM::ContextImpl& context, bool& forcesInvalid);
     void updateParametersInContext(OpenMM::ContextImpl& context) { copyParameters(); }
     std::vector<long long> getLastStats() const;
+    /** Whether its thermostat passes can run on a subset of the particles (there are passes, w from a region). */
+    bool passesOnSubset() const { return passParams.thermostatOnly && params.useGeometry; }
+    /** The region whose w(r_cm) gives each cell's P = 1 - w. */
+    const RegionGeometry& collisionRegion() const { return params.geometry; }
+    /**
+     * The thermostat pass of MD step ``step`` on n particles only (flat arrays as MPCCollider takes them,
+     * in ascending index order), velocities updated in place. A pass touches only the cells with
+     * w(r_cm) > 0, so this equals the pass over all particles bit for bit when the subset holds
+     * every particle that lies within one cell extent (a along x for a slab, a sqrt(3) for a sphere)
+     * of the region's outer edge: a cell with any other particle has its centre of mass outside.
+     */
+    void thermostatPassOnSubset(OpenMM::ContextImpl& context, long long step, int n, const double* positions,
+                                double* velocities, const double* masses);
 private:
     void copyParameters();
     const MPCCollisionForce& owner;

@@ -10,12 +10,27 @@ using std::vector;
 
 namespace {
 
+/** The minimum image of delta, rounding ties either way (the selection has a margin; std::floor inlines, nearbyint does not). */
+inline double image(double delta, double box, double inverseBox) {
+    return delta - box * std::floor(delta * inverseBox + 0.5);
+}
+
 /** How far outside the region's outer edge (inner + buffer) r lies (negative inside), and the speed
  *  at which that distance can shrink: |v_x| for a slab, |v| for a sphere. */
-inline double clearance(const RegionGeometry& region, const Vec3& r, const Vec3& v, const double box[3], double& speed) {
-    const double position[3] = {r[0], r[1], r[2]};
-    speed = region.sphere ? std::sqrt(v.dot(v)) : std::fabs(v[0]);
-    return region.distance(position, box) - (region.inner + region.bufferWidth);
+inline double clearance(const RegionGeometry& region, const Vec3& r, const Vec3& v, const double box[3],
+                        const double inverseBox[3], double& speed) {
+    const double outer = region.inner + region.bufferWidth;
+    if (!region.sphere) {
+        speed = std::fabs(v[0]);
+        return std::fabs(image(r[0] - region.center[0], box[0], inverseBox[0])) - outer;
+    }
+    speed = std::sqrt(v.dot(v));
+    double d2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        const double d = image(r[k] - region.center[k], box[k], inverseBox[k]);
+        d2 += d * d;
+    }
+    return std::sqrt(d2) - outer;
 }
 
 /** Whether any force can act at r: w > 0 or inside a hybrid layer. */
@@ -40,11 +55,12 @@ void ReferenceStreamingStepKernel::selectActive(long long step, long long horizo
     active.clear();
     inactive.clear();
     const int n = (int) masses.size();
+    const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
     for (int i = 0; i < n; i++) {
         bool needed = false;
-        for (const RegionGeometry& region : regions) {
+        for (const Clearance& c : clearances) {
             double speed;
-            if (clearance(region, positions[i], velocities[i], box, speed) <= speed * horizon + margin) {
+            if (clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) <= speed * horizon + margin + c.extra) {
                 needed = true;
                 break;
             }

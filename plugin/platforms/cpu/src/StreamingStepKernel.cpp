@@ -3,6 +3,7 @@
 #include "internal/MPCCollisionForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include <cmath>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -22,10 +23,23 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
     streaming = true;
     subsetForces.clear();
     regions.clear();
+    clearances.clear();
     collisions.clear();
+    bool anyPasses = false;
+    passesOnActive = true;
     for (ForceImpl* impl : context.getForceImpls()) {
         if (MPCCollisionForceImpl* collision = dynamic_cast<MPCCollisionForceImpl*>(impl)) {
             collisions.push_back(collision);
+            const MPCCollisionForce& force = collision->getOwner();
+            if (force.getThermostatPasses() > 0) {
+                anyPasses = true;
+                passesOnActive = passesOnActive && collision->passesOnSubset();
+                // A pass touches the cells with w(r_cm) > 0, whose particles lie within one cell extent
+                // of the region: those must be active for the pass to run on the active set alone.
+                const RegionGeometry& region = collision->collisionRegion();
+                const double extent = region.sphere ? std::sqrt(3.0) * force.getCellSize() : force.getCellSize();
+                clearances.push_back({region, extent});
+            }
             continue;
         }
         SubsetForceImpl* subset = dynamic_cast<SubsetForceImpl*>(impl);
@@ -36,8 +50,14 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
         if (groups & (1 << impl->getOwner().getForceGroup())) {
             subsetForces.push_back(subset);
             regions.push_back(subset->actingRegion());
+            clearances.push_back({subset->actingRegion(), 0.0});
         }
     }
+    passesOnActive = passesOnActive && anyPasses;
+    if (!passesOnActive) // the passes (if any) are sync steps: no extra clearance for them
+        for (size_t k = clearances.size(); k-- > 0;)
+            if (clearances[k].extra > 0.0)
+                clearances.erase(clearances.begin() + k);
 }
 
 bool ReferenceStreamingStepKernel::isCollisionStep(long long step) const {
@@ -47,15 +67,43 @@ bool ReferenceStreamingStepKernel::isCollisionStep(long long step) const {
     return false;
 }
 
-bool ReferenceStreamingStepKernel::isSyncStep(long long step) const {
-    if (isCollisionStep(step))
-        return true;
+bool ReferenceStreamingStepKernel::isPassStep(long long step) const {
     for (const MPCCollisionForceImpl* collision : collisions) {
         const MPCCollisionForce& force = collision->getOwner();
-        if (force.getThermostatPasses() > 0 && force.isThermostatPassStep(step))
+        const bool collisionStep = step > 0 && step % force.getCollisionInterval() == 0;
+        if (!collisionStep && force.getThermostatPasses() > 0 && force.isThermostatPassStep(step))
             return true;
     }
     return false;
+}
+
+bool ReferenceStreamingStepKernel::isSyncStep(long long step) const {
+    return isCollisionStep(step) || (!passesOnActive && isPassStep(step));
+}
+
+void ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long step) {
+    const vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
+    const size_t n = active.size();
+    if (n == 0)
+        return;
+    activePositions.resize(n);
+    activeVelocities.resize(n);
+    activeMasses.resize(n);
+    for (size_t j = 0; j < n; j++) {
+        activePositions[j] = positions[active[j]];
+        activeVelocities[j] = velocities[active[j]];
+        activeMasses[j] = masses[active[j]];
+    }
+    for (MPCCollisionForceImpl* collision : collisions) {
+        const MPCCollisionForce& force = collision->getOwner();
+        const bool collisionStep = step > 0 && step % force.getCollisionInterval() == 0;
+        if (!collisionStep && force.getThermostatPasses() > 0 && force.isThermostatPassStep(step))
+            collision->thermostatPassOnSubset(context, step, (int) n, &activePositions[0][0], &activeVelocities[0][0],
+                                              activeMasses.data());
+    }
+    for (size_t j = 0; j < n; j++)
+        velocities[active[j]] = activeVelocities[j];
 }
 
 long long ReferenceStreamingStepKernel::nextSyncStep(long long step, long long end) const {
@@ -96,15 +144,30 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
             selectActive(step, nextSyncStep(step, end), dt, integrator.getReachMargin(), box);
             selected = true;
         }
+        if (passesOnActive && isPassStep(step))
+            passOnActive(context, step); // the pass's velocities, before this step's forces (as updateContextState)
         if (integrator.getDebugChecks())
             stats.numViolations += countViolations(step, dt, box);
         computeActiveForces(context);
-        for (size_t j = 0; j < active.size(); j++)
-            leapfrog(active[j], activeForces[j], dt);
+        leapfrogActive(dt);
         data.stepCount++;
         data.time += dt;
     }
     streamInactive(data.stepCount, dt);
+}
+
+// VerletIntegrator's arithmetic on the Reference platform, operation for operation: kick, drift,
+// then the velocity recomputed from the displacement (which is where constraints would act).
+static inline void leapfrogOne(Vec3& x, Vec3& v, const Vec3& f, double inverseMass, double dt, double velocityScale) {
+    double xPrime[3];
+    for (int k = 0; k < 3; k++) {
+        v[k] += inverseMass * f[k] * dt;
+        xPrime[k] = x[k] + v[k] * dt;
+    }
+    for (int k = 0; k < 3; k++) {
+        v[k] = velocityScale * (xPrime[k] - x[k]);
+        x[k] = xPrime[k];
+    }
 }
 
 void ReferenceStreamingStepKernel::fallbackStep(ContextImpl& context, const MPCStreamingIntegrator& integrator) {
@@ -114,29 +177,24 @@ void ReferenceStreamingStepKernel::fallbackStep(ContextImpl& context, const MPCS
         removeMomentum();
     context.calcForcesAndEnergy(true, false, integrator.getIntegrationForceGroups());
     const vector<Vec3>& forces = *data.forces;
-    const double dt = integrator.getStepSize();
+    vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
+    const double dt = integrator.getStepSize(), velocityScale = 1.0 / dt;
     for (size_t i = 0; i < masses.size(); i++)
-        leapfrog((int) i, forces[i], dt);
+        if (masses[i] != 0.0)
+            leapfrogOne(positions[i], velocities[i], forces[i], inverseMasses[i], dt, velocityScale);
     data.stepCount++;
     data.time += dt;
 }
 
-void ReferenceStreamingStepKernel::leapfrog(int i, const Vec3& f, double dt) {
-    // VerletIntegrator's arithmetic on the Reference platform, operation for operation: kick, drift,
-    // then the velocity recomputed from the displacement (which is where constraints would act).
-    if (masses[i] == 0.0)
-        return;
-    Vec3& x = (*data.positions)[i];
-    Vec3& v = (*data.velocities)[i];
+void ReferenceStreamingStepKernel::leapfrogActive(double dt) {
+    vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
     const double velocityScale = 1.0 / dt;
-    Vec3 xPrime;
-    for (int k = 0; k < 3; k++) {
-        v[k] += inverseMasses[i] * f[k] * dt;
-        xPrime[k] = x[k] + v[k] * dt;
-    }
-    for (int k = 0; k < 3; k++) {
-        v[k] = velocityScale * (xPrime[k] - x[k]);
-        x[k] = xPrime[k];
+    for (size_t j = 0; j < active.size(); j++) {
+        const int i = active[j];
+        if (masses[i] != 0.0)
+            leapfrogOne(positions[i], velocities[i], activeForces[j], inverseMasses[i], dt, velocityScale);
     }
 }
 
@@ -146,6 +204,7 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     activePositions.resize(n);
     for (size_t j = 0; j < n; j++)
         activePositions[j] = positions[active[j]];
+    // 0 + F1 + F2 ... in the Context's order, as OpenMM adds each force's array to a zeroed one.
     activeForces.assign(n, Vec3());
     for (SubsetForceImpl* force : subsetForces) {
         force->computeOnSubset(context, activePositions, forceScratch, subsetChanged);

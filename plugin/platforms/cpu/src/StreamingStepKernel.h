@@ -25,9 +25,13 @@ public:
 private:
     /** What the Context's forces allow, read at the start of every step() call (a region may have changed). */
     void makePlan(OpenMM::ContextImpl& context, int groups);
-    /** A step at which a collision force changes velocities (collision or thermostat pass). */
+    /** A step at which every particle must be current: a collision, or a thermostat pass that cannot run
+     *  on the active particles alone. */
     bool isSyncStep(long long step) const;
     bool isCollisionStep(long long step) const;
+    bool isPassStep(long long step) const;
+    /** The thermostat passes of ``step`` on the active particles (which hold every particle a pass can touch). */
+    void passOnActive(OpenMM::ContextImpl& context, long long step);
     /** The first sync step after ``step``, or ``end`` if none comes before it. */
     long long nextSyncStep(long long step, long long end) const;
     /** Splits the particles into active and inactive for the steps [step, horizonEnd). */
@@ -39,16 +43,25 @@ private:
     void removeMomentum();
     /** The plugin forces on the active particles, summed in the Context's order (as OpenMM sums them). */
     void computeActiveForces(OpenMM::ContextImpl& context);
-    /** VerletIntegrator's update of particle i with force f. */
-    void leapfrog(int i, const OpenMM::Vec3& f, double dt);
+    /** VerletIntegrator's update of the active particles with activeForces. */
+    void leapfrogActive(double dt);
     void fallbackStep(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator);
 
     OpenMM::ReferencePlatform::PlatformData& data;
     std::vector<double> masses, inverseMasses;
     bool streaming = false;
     std::vector<SubsetForceImpl*> subsetForces;
-    std::vector<RegionGeometry> regions;
+    std::vector<RegionGeometry> regions; ///< where the forces act
+    /** A region a particle must stay clear of by ``extra`` (nm) beyond its reach to be inactive. */
+    struct Clearance {
+        RegionGeometry region;
+        double extra;
+    };
+    std::vector<Clearance> clearances;
     std::vector<MPCCollisionForceImpl*> collisions;
+    bool passesOnActive = false; ///< the thermostat passes run on the active particles, not at sync steps
+    std::vector<double> activeMasses;
+    std::vector<OpenMM::Vec3> activeVelocities;
     std::vector<int> active, inactive, previousActive;
     std::vector<OpenMM::Vec3> activePositions, activeForces, forceScratch;
     bool subsetChanged = true;
