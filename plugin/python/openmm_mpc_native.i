@@ -180,6 +180,7 @@ public:
     void step(int steps);
     bool usesStreaming() const;
     int getNumActiveParticles() const;
+    int getNumForcedParticles() const;
     long long getNumSelections() const;
     long long getNumViolations() const;
     %extend {

@@ -59,10 +59,12 @@ public:
     /** Advance by ``steps`` MD steps; on return every particle's position and velocity are current. */
     void step(int steps);
     /** Diagnostics of the last step() call in the Context (all zero before): whether the streaming
-     *  applied, the active count at the last selection, the number of selections, and the violations
-     *  counted since the Context was created (debug mode). */
+     *  applied, the active count at the last selection (integrated every step) and how many of them
+     *  may feel a force (the others are active only for the thermostat passes and drift), the number
+     *  of selections, and the violations counted since the Context was created (debug mode). */
     bool usesStreaming() const;
     int getNumActiveParticles() const;
+    int getNumForcedParticles() const;
     long long getNumSelections() const;
     long long getNumViolations() const;
 protected:

@@ -70,5 +70,6 @@ StreamingDiagnostics MPCStreamingIntegrator::diagnostics() const {
 
 bool MPCStreamingIntegrator::usesStreaming() const { return diagnostics().streaming; }
 int MPCStreamingIntegrator::getNumActiveParticles() const { return diagnostics().numActive; }
+int MPCStreamingIntegrator::getNumForcedParticles() const { return diagnostics().numForced; }
 long long MPCStreamingIntegrator::getNumSelections() const { return diagnostics().numSelections; }
 long long MPCStreamingIntegrator::getNumViolations() const { return diagnostics().numViolations; }

@@ -15,6 +15,7 @@ namespace OpenMMMPC {
 struct StreamingDiagnostics {
     bool streaming = false;
     int numActive = 0;
+    int numForced = 0;
     long long numSelections = 0;
     long long numViolations = 0;
 };

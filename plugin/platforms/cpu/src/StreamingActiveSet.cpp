@@ -51,50 +51,76 @@ void ReferenceStreamingStepKernel::selectActive(long long step, long long horizo
     // Forces are evaluated at steps step ... horizonEnd - 1; (horizonEnd - step) dt is one step more than
     // the flight before the last of them, which is the first part of the margin.
     const double horizon = (double) (horizonEnd - step) * dt;
-    previousActive.swap(active);
+    previousForced.swap(forced);
     active.clear();
+    forced.clear();
+    drifting.clear();
     inactive.clear();
     const int n = (int) masses.size();
     const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
     for (int i = 0; i < n; i++) {
-        bool needed = false;
+        // forced: may feel a force before horizonEnd; drifting: feels none but may be in a cell that a
+        // thermostat pass touches; inactive: neither.
+        bool force = false, pass = false;
         for (const Clearance& c : clearances) {
             double speed;
-            if (clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) <= speed * horizon + margin + c.extra) {
-                needed = true;
-                break;
-            }
+            const double room = clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) - speed * horizon - margin;
+            force = force || (c.force && room <= 0.0);
+            pass = pass || room <= c.passExtra;
         }
-        (needed ? active : inactive).push_back(i);
+        if (force || pass)
+            active.push_back(i);
+        (force ? forced : pass ? drifting : inactive).push_back(i);
     }
-    subsetChanged = subsetChanged || active != previousActive;
-    anchorStep = step;
+    subsetChanged = subsetChanged || forced != previousForced;
+    anchorStep = driftAnchorStep = step;
+    selectionEnd = horizonEnd;
     stats.numActive = (int) active.size();
+    stats.numForced = (int) forced.size();
     stats.numSelections++;
 }
 
-void ReferenceStreamingStepKernel::streamInactive(long long toStep, double dt) {
-    if (toStep == anchorStep)
+void ReferenceStreamingStepKernel::stream(const vector<int>& particles, long long& anchor, long long toStep, double dt) {
+    if (toStep == anchor)
         return;
     vector<Vec3>& positions = *data.positions;
     const vector<Vec3>& velocities = *data.velocities;
-    // No force acts on them between anchorStep and toStep, so leapfrog is a straight line; one
-    // multiplication instead of toStep - anchorStep additions (the difference is rounding).
-    const double flight = (double) (toStep - anchorStep) * dt;
-    for (int i : inactive)
+    // No force acts on them between anchor and toStep, so leapfrog is a straight line; one
+    // multiplication instead of toStep - anchor additions (the difference is rounding).
+    const double flight = (double) (toStep - anchor) * dt;
+    for (int i : particles)
         if (masses[i] != 0.0)
             positions[i] += velocities[i] * flight;
-    anchorStep = toStep;
+    anchor = toStep;
+}
+
+void ReferenceStreamingStepKernel::streamInactive(long long toStep, double dt) {
+    stream(inactive, anchorStep, toStep, dt);
+    stream(drifting, driftAnchorStep, toStep, dt);
+}
+
+bool ReferenceStreamingStepKernel::mayFeelForce(int i, long long step, double dt, double margin, const double box[3]) const {
+    const double horizon = (double) (selectionEnd - step) * dt;
+    const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+    for (const Clearance& c : clearances) {
+        double speed;
+        if (c.force &&
+            clearance(c.region, (*data.positions)[i], (*data.velocities)[i], box, inverseBox, speed) <= speed * horizon + margin)
+            return true;
+    }
+    return false;
 }
 
 long long ReferenceStreamingStepKernel::countViolations(long long step, double dt, const double box[3]) const {
     const vector<Vec3>& positions = *data.positions;
     const vector<Vec3>& velocities = *data.velocities;
-    const double flight = (double) (step - anchorStep) * dt;
     long long violations = 0;
-    for (int i : inactive) {
-        const Vec3 r = masses[i] != 0.0 ? positions[i] + velocities[i] * flight : positions[i];
-        violations += reachable(regions, r, box) ? 1 : 0;
+    for (const vector<int>* particles : {&inactive, &drifting}) {
+        const double flight = (double) (step - (particles == &inactive ? anchorStep : driftAnchorStep)) * dt;
+        for (int i : *particles) {
+            const Vec3 r = masses[i] != 0.0 ? positions[i] + velocities[i] * flight : positions[i];
+            violations += reachable(regions, r, box) ? 1 : 0;
+        }
     }
     return violations;
 }

@@ -3,6 +3,7 @@
 #include "internal/MPCCollisionForceImpl.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
+#include <algorithm>
 #include <cmath>
 
 using namespace OpenMM;
@@ -38,7 +39,7 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
                 // of the region: those must be active for the pass to run on the active set alone.
                 const RegionGeometry& region = collision->collisionRegion();
                 const double extent = region.sphere ? std::sqrt(3.0) * force.getCellSize() : force.getCellSize();
-                clearances.push_back({region, extent});
+                clearances.push_back({region, false, extent}); // merged below once passesOnActive is known
             }
             continue;
         }
@@ -50,14 +51,34 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
         if (groups & (1 << impl->getOwner().getForceGroup())) {
             subsetForces.push_back(subset);
             regions.push_back(subset->actingRegion());
-            clearances.push_back({subset->actingRegion(), 0.0});
+            addClearance(subset->actingRegion(), true, -1.0);
         }
     }
     passesOnActive = passesOnActive && anyPasses;
-    if (!passesOnActive) // the passes (if any) are sync steps: no extra clearance for them
-        for (size_t k = clearances.size(); k-- > 0;)
-            if (clearances[k].extra > 0.0)
-                clearances.erase(clearances.begin() + k);
+    // The pass requirements were pushed first, unmerged; merge them (or drop them when the passes are sync steps).
+    vector<Clearance> all;
+    all.swap(clearances);
+    for (const Clearance& c : all) {
+        if (c.force)
+            addClearance(c.region, true, -1.0);
+        if (c.passExtra >= 0.0 && passesOnActive)
+            addClearance(c.region, false, c.passExtra);
+    }
+}
+
+static bool sameRegion(const RegionGeometry& a, const RegionGeometry& b) {
+    return a.sphere == b.sphere && a.inner == b.inner && a.bufferWidth == b.bufferWidth && a.center[0] == b.center[0] &&
+           (!a.sphere || (a.center[1] == b.center[1] && a.center[2] == b.center[2]));
+}
+
+void ReferenceStreamingStepKernel::addClearance(const RegionGeometry& region, bool force, double passExtra) {
+    for (Clearance& c : clearances)
+        if (sameRegion(c.region, region)) {
+            c.force = c.force || force;
+            c.passExtra = std::max(c.passExtra, passExtra);
+            return;
+        }
+    clearances.push_back({region, force, passExtra});
 }
 
 bool ReferenceStreamingStepKernel::isCollisionStep(long long step) const {
@@ -81,12 +102,14 @@ bool ReferenceStreamingStepKernel::isSyncStep(long long step) const {
     return isCollisionStep(step) || (!passesOnActive && isPassStep(step));
 }
 
-void ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long step) {
+bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long step, double dt, double margin,
+                                                const double box[3]) {
+    stream(drifting, driftAnchorStep, step, dt);
     const vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const size_t n = active.size();
     if (n == 0)
-        return;
+        return false;
     activePositions.resize(n);
     activeVelocities.resize(n);
     activeMasses.resize(n);
@@ -102,8 +125,21 @@ void ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
             collision->thermostatPassOnSubset(context, step, (int) n, &activePositions[0][0], &activeVelocities[0][0],
                                               activeMasses.data());
     }
-    for (size_t j = 0; j < n; j++)
-        velocities[active[j]] = activeVelocities[j];
+    bool reselect = false;
+    size_t f = 0; // walks forced alongside active (both in index order)
+    for (size_t j = 0; j < n; j++) {
+        const int i = active[j];
+        const bool isForced = f < forced.size() && forced[f] == i;
+        f += isForced ? 1 : 0;
+        if (isForced || velocities[i] == activeVelocities[j]) {
+            velocities[i] = activeVelocities[j];
+            continue;
+        }
+        // A drifting particle rescaled by the pass: its reach was bounded with the old speed.
+        velocities[i] = activeVelocities[j];
+        reselect = reselect || mayFeelForce(i, step, dt, margin, box);
+    }
+    return reselect;
 }
 
 long long ReferenceStreamingStepKernel::nextSyncStep(long long step, long long end) const {
@@ -118,7 +154,7 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
     makePlan(context, groups);
     stats.streaming = streaming;
     if (!streaming) {
-        stats.numActive = (int) masses.size();
+        stats.numActive = stats.numForced = (int) masses.size();
         for (int k = 0; k < steps; k++)
             fallbackStep(context, integrator);
         return;
@@ -128,7 +164,7 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
     orthorhombicBox(context, box, "MPCStreamingIntegrator");
     const long long end = data.stepCount + steps;
     // Every particle is current at the start of a call (Python may have changed positions, velocities or the region).
-    anchorStep = data.stepCount;
+    anchorStep = driftAnchorStep = data.stepCount;
     subsetChanged = true; // a getState() in between evaluated the forces over all particles
     bool selected = false;
     for (int k = 0; k < steps; k++) {
@@ -144,8 +180,11 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
             selectActive(step, nextSyncStep(step, end), dt, integrator.getReachMargin(), box);
             selected = true;
         }
-        if (passesOnActive && isPassStep(step))
-            passOnActive(context, step); // the pass's velocities, before this step's forces (as updateContextState)
+        // The pass's velocities, before this step's forces (as in updateContextState).
+        if (passesOnActive && isPassStep(step) && passOnActive(context, step, dt, integrator.getReachMargin(), box)) {
+            streamInactive(step, dt);
+            selectActive(step, nextSyncStep(step, end), dt, integrator.getReachMargin(), box);
+        }
         if (integrator.getDebugChecks())
             stats.numViolations += countViolations(step, dt, box);
         computeActiveForces(context);
@@ -191,19 +230,20 @@ void ReferenceStreamingStepKernel::leapfrogActive(double dt) {
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const double velocityScale = 1.0 / dt;
-    for (size_t j = 0; j < active.size(); j++) {
-        const int i = active[j];
+    for (size_t j = 0; j < forced.size(); j++) {
+        const int i = forced[j];
         if (masses[i] != 0.0)
             leapfrogOne(positions[i], velocities[i], activeForces[j], inverseMasses[i], dt, velocityScale);
     }
+
 }
 
 void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     const vector<Vec3>& positions = *data.positions;
-    const size_t n = active.size();
+    const size_t n = forced.size();
     activePositions.resize(n);
     for (size_t j = 0; j < n; j++)
-        activePositions[j] = positions[active[j]];
+        activePositions[j] = positions[forced[j]];
     // 0 + F1 + F2 ... in the Context's order, as OpenMM adds each force's array to a zeroed one.
     activeForces.assign(n, Vec3());
     for (SubsetForceImpl* force : subsetForces) {

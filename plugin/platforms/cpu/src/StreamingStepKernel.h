@@ -30,14 +30,19 @@ private:
     bool isSyncStep(long long step) const;
     bool isCollisionStep(long long step) const;
     bool isPassStep(long long step) const;
-    /** The thermostat passes of ``step`` on the active particles (which hold every particle a pass can touch). */
-    void passOnActive(OpenMM::ContextImpl& context, long long step);
+    /** The thermostat passes of ``step`` on the active particles (which hold every particle a pass can
+     *  touch). True if a drifting particle's new velocity may now take it to a force: select again. */
+    bool passOnActive(OpenMM::ContextImpl& context, long long step, double dt, double margin, const double box[3]);
     /** The first sync step after ``step``, or ``end`` if none comes before it. */
     long long nextSyncStep(long long step, long long end) const;
     /** Splits the particles into active and inactive for the steps [step, horizonEnd). */
     void selectActive(long long step, long long horizonEnd, double dt, double margin, const double box[3]);
-    /** Moves the inactive particles from anchorStep to ``toStep`` in straight lines. */
+    /** Moves the particles from step ``anchor`` to ``toStep`` in straight lines (anchor becomes toStep). */
+    void stream(const std::vector<int>& particles, long long& anchor, long long toStep, double dt);
+    /** Brings the inactive and the drifting particles to ``toStep``. */
     void streamInactive(long long toStep, double dt);
+    /** Whether particle i (current) can reach a force before the end of the selection's horizon. */
+    bool mayFeelForce(int i, long long step, double dt, double margin, const double box[3]) const;
     /** Inactive particles (at their streamed positions) where a force can act: should be none. */
     long long countViolations(long long step, double dt, const double box[3]) const;
     void removeMomentum();
@@ -52,20 +57,28 @@ private:
     bool streaming = false;
     std::vector<SubsetForceImpl*> subsetForces;
     std::vector<RegionGeometry> regions; ///< where the forces act
-    /** A region a particle must stay clear of by ``extra`` (nm) beyond its reach to be inactive. */
+    /** A region a particle must stay clear of beyond its reach: where forces act (``force``), and/or by
+     *  ``passExtra`` nm more where a thermostat pass may touch its cell (negative: no pass). */
     struct Clearance {
         RegionGeometry region;
-        double extra;
+        bool force;
+        double passExtra;
     };
+    /** Adds a requirement, merged with one on the same region (the forces usually share one). */
+    void addClearance(const RegionGeometry& region, bool force, double passExtra);
     std::vector<Clearance> clearances;
     std::vector<MPCCollisionForceImpl*> collisions;
     bool passesOnActive = false; ///< the thermostat passes run on the active particles, not at sync steps
     std::vector<double> activeMasses;
     std::vector<OpenMM::Vec3> activeVelocities;
-    std::vector<int> active, inactive, previousActive;
+    /// active = forced + drifting in index order (the passes' subset); forced: integrated, the force
+    /// subset; drifting: feel no force, streamed and brought current at every pass; inactive: streamed.
+    std::vector<int> active, forced, drifting, inactive, previousForced;
     std::vector<OpenMM::Vec3> activePositions, activeForces, forceScratch;
     bool subsetChanged = true;
-    long long anchorStep = 0; ///< the step at which the inactive particles' positions are current
+    long long anchorStep = 0;      ///< the step at which the inactive particles' positions are current
+    long long driftAnchorStep = 0; ///< the same for the drifting particles
+    long long selectionEnd = 0;    ///< the end of the last selection's horizon
     StreamingDiagnostics stats;
 };
 
