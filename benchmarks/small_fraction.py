@@ -16,19 +16,21 @@ For each box the fully atomistic version (OpenMM NonbondedForce, same cutoff, NV
 redrawn at T during the warm-up until the lattice has melted) and, for each f, the coupled box with the
 streaming integrator (``run.mpc_streaming``, the default) and with the old integration
 (VerletIntegrator for every particle and a CMMotionRemover) are timed in blocks of ``--steps`` steps
-(a whole number of collision intervals), the blocks interleaved, ``--repeats`` times; medians.
+(a whole number of collision intervals) after ``--warmup`` untimed steps, the blocks interleaved, ``--repeats`` times; medians.
 Every timed block must keep its kinetic temperature within ±5% of 150 K (``benchtools``).
 
 One JSON line per case: ``case`` "speedup", ``geometry``, ``f`` (the fraction with w > 0), ``n_particles``,
 ``speedup`` (atomistic time per simulated ps over the streaming coupled box's), ``speedup_verlet``
 (the same for the old integration), ``target`` (0.8 / f), the three times in ms per simulated ps, and
-``active_fraction`` (the streaming integrator's active particles at its last selection, over N).
+``active_fraction`` and ``forced_fraction`` (the streaming integrator's active particles — integrated every
+step or brought current for the thermostat passes — and those of them that may feel a force, at its
+last selection, over N).
 
 Then, per box, the floor: the f = 0.05 coupled box without its LJ force (what is left: integration,
 weights, buffer force, collisions), old and new, in ns per MPC particle (w = 0 at the start) per MD
 step: ``case`` "floor", ``floor_verlet_ns``, ``floor_streaming_ns``, ``ratio`` (old over new).
 
-``--quick``: the 34,000-particle boxes, 60-step blocks, 3 repeats, 300 warm-up steps (about 2 minutes on
+``--quick``: the 34,000-particle boxes, 60-step blocks, 3 repeats, 900 warm-up steps (under 3 minutes on
 2 cores).
 """
 
@@ -82,15 +84,16 @@ def measure_box(kind, box, args, log):
     fractions = SLAB_FRACTIONS if kind == "slab" else SPHERE_FRACTIONS
     properties = {"Threads": str(args.threads)}
     plain = base.replace(geometry=SlabGeometry(box[0], 0.0))  # w = 1 everywhere: the model builds a NonbondedForce
-    runs = {"atomistic": benchtools.Run.of(openmm_mpc.build_model(plain).create_simulation(properties=properties))}
-    benchtools.thermalize(runs["atomistic"], base.state.temperature)
+    atomistic = f"{kind} atomistic"
+    runs = {atomistic: benchtools.Run.of(openmm_mpc.build_model(plain).create_simulation(properties=properties))}
+    benchtools.thermalize(runs[atomistic], base.state.temperature)
     integrators, floor_runs, n_mpc = {}, {}, 0
     for fraction in fractions:
         for streaming in (True, False):
             scene = base.replace(geometry=region(kind, fraction, box, buffer_width), mpc_streaming=streaming)
             model = openmm_mpc.build_model(scene)
             simulation = model.create_simulation(properties=properties)
-            name = f"f={fraction} {'streaming' if streaming else 'verlet'}"
+            name = f"{kind} f={fraction} {'streaming' if streaming else 'verlet'}"
             runs[name] = benchtools.Run.of(simulation)
             runs[name].step(args.warmup)
             integrators[name] = simulation.integrator
@@ -102,13 +105,14 @@ def measure_box(kind, box, args, log):
     seconds = benchtools.interleaved(runs, args.steps, args.repeats, log)
     per_ps = {name: 1e3 * value / (args.steps * base.run.time_step) for name, value in seconds.items()}
     for fraction in fractions:
-        streaming, verlet = per_ps[f"f={fraction} streaming"], per_ps[f"f={fraction} verlet"]
+        streaming, verlet = per_ps[f"{kind} f={fraction} streaming"], per_ps[f"{kind} f={fraction} verlet"]
         print(json.dumps({"case": "speedup", "geometry": kind, "f": fraction, "n_particles": n,
-                          "speedup": round(per_ps["atomistic"] / streaming, 3),
-                          "speedup_verlet": round(per_ps["atomistic"] / verlet, 3), "target": round(0.8 / fraction, 2),
-                          "ms_per_ps_atomistic": round(per_ps["atomistic"], 2),
+                          "speedup": round(per_ps[atomistic] / streaming, 3),
+                          "speedup_verlet": round(per_ps[atomistic] / verlet, 3), "target": round(0.8 / fraction, 2),
+                          "ms_per_ps_atomistic": round(per_ps[atomistic], 2),
                           "ms_per_ps_streaming": round(streaming, 2), "ms_per_ps_verlet": round(verlet, 2),
-                          "active_fraction": round(integrators[f"f={fraction} streaming"].getNumActiveParticles() / n, 4)}),
+                          "active_fraction": round(integrators[f"{kind} f={fraction} streaming"].getNumActiveParticles() / n, 4),
+                          "forced_fraction": round(integrators[f"{kind} f={fraction} streaming"].getNumForcedParticles() / n, 4)}),
               flush=True)
     names = list(floor_runs)
     times = benchtools.interleaved_calls([lambda run=floor_runs[name]: run.step(args.steps) for name in names],
@@ -124,12 +128,13 @@ def main():
     parser.add_argument("--threads", type=benchtools.positive_int, default=2)
     parser.add_argument("--steps", type=benchtools.positive_int, default=90, help="MD steps per timed block")
     parser.add_argument("--repeats", type=benchtools.positive_int, default=3)
-    parser.add_argument("--warmup", type=benchtools.positive_int, default=600, help="untimed steps of each coupled box")
+    parser.add_argument("--warmup", type=benchtools.positive_int, default=1500,
+                        help="untimed steps of each coupled box (its LJ part melts from the lattice)")
     parser.add_argument("--large", action="store_true", help="also the boxes with every edge doubled")
-    parser.add_argument("--quick", action="store_true", help="60-step blocks, 300 warm-up steps, no --large")
+    parser.add_argument("--quick", action="store_true", help="60-step blocks, 900 warm-up steps, no --large")
     args = parser.parse_args()
     if args.quick:
-        args.steps, args.warmup, args.large = 60, 300, False
+        args.steps, args.warmup, args.large = 60, 900, False
     log = benchtools.TemperatureLog(openmm_mpc.Scene.default().state.temperature)
     for scale in (1, 2) if args.large else (1,):
         for kind, box in BOXES:
