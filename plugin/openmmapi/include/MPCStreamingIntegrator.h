@@ -6,6 +6,8 @@
 
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
+#include "openmm/State.h"
+#include <iosfwd>
 #include <string>
 #include <vector>
 
@@ -18,8 +20,8 @@ struct StreamingDiagnostics;
  *
  * The region and the collision schedule are read from the System's plugin forces (one source of
  * truth): WeightedLJForce and BufferForce say where a force can act (w > 0, or inside the
- * hybrid layer), MPCCollisionForce when the velocities change (collision steps and thermostat
- * passes, the "sync steps"). At every sync step, and at the start of every step() call, the
+ * hybrid layer), MPCCollisionForce when the velocities change (collision steps, the "sync steps", and
+ * thermostat passes). At every sync step, and at a step() call whose state Python changed, the
  * particles are split into
  *   - active: they may come within the acting region before the next sync step (clearance to it
  *     at most |v| times the time left plus reachMargin; |v_x| for a slab). They are integrated with
@@ -29,8 +31,10 @@ struct StreamingDiagnostics;
  *     buffer), so their straight-line flight is exact: they are moved by (steps · dt) · v at the next
  *     sync step and at the end of step(), so the collision, Python, reporters and checkpoints always
  *     see every particle current.
- * With every particle active the result equals VerletIntegrator's. Results depend on where step()
- * calls end only through rounding (x + (k1 dt) v + (k2 dt) v against x + ((k1 + k2) dt) v).
+ * With every particle active the result equals VerletIntegrator's. Where the Context still holds what
+ * the last step() call left, the next call continues the flights from their anchors, so where step()
+ * calls end does not change the trajectory; the anchors and sets go into Context checkpoints, so a
+ * restart continues bit for bit. A state changed from Python starts a fresh selection.
  *
  * The streaming applies when every force in the System is an MPCCollisionForce or a
  * WeightedLJForce/BufferForce whose w follows from a region; otherwise (a foreign force, such as
@@ -73,6 +77,8 @@ protected:
     std::vector<std::string> getKernelNames();
     double computeKineticEnergy();
     double getVelocityTimeOffset() const { return getStepSize() / 2; }
+    void createCheckpoint(std::ostream& stream) const;
+    void loadCheckpoint(std::istream& stream);
 private:
     StreamingDiagnostics diagnostics() const;
     bool hasKernel = false;

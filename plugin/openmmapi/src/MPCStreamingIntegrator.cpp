@@ -62,6 +62,16 @@ void MPCStreamingIntegrator::step(int steps) {
     kernel.getAs<IntegrateMPCStreamingStepKernel>().execute(*context, *this, steps);
 }
 
+void MPCStreamingIntegrator::createCheckpoint(std::ostream& stream) const {
+    if (hasKernel)
+        static_cast<const IntegrateMPCStreamingStepKernel&>(kernel.getImpl()).createCheckpoint(stream);
+}
+
+void MPCStreamingIntegrator::loadCheckpoint(std::istream& stream) {
+    if (hasKernel)
+        kernel.getAs<IntegrateMPCStreamingStepKernel>().loadCheckpoint(stream);
+}
+
 StreamingDiagnostics MPCStreamingIntegrator::diagnostics() const {
     if (!hasKernel)
         return StreamingDiagnostics();

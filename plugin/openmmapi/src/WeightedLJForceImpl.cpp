@@ -17,6 +17,10 @@ void WeightedLJForceImpl::initialize(ContextImpl& context) {
     const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
     kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
     kernel->setCapDistance(owner.getCapDistance());
+    // The streaming integrator's subset has its own list, so that a getState() over all particles
+    // between its steps does not invalidate it (nor it the full one).
+    subsetKernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
+    subsetKernel->setCapDistance(owner.getCapDistance());
     virial.assign(9, 0.0);
 }
 
@@ -29,10 +33,6 @@ void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
 double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
     double box[3];
     checkBox(context, box);
-    if (listOnSubset) { // the list holds indices into the integrator's subset, not into this array
-        kernel->forceRebuild();
-        listOnSubset = false;
-    }
     if (fromGeometry) {
         weights.resize(positions.size());
         for (size_t i = 0; i < positions.size(); i++) {
@@ -49,9 +49,8 @@ void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec
                                           bool subsetChanged) {
     double box[3];
     checkBox(context, box);
-    if (subsetChanged || !listOnSubset)
-        kernel->forceRebuild();
-    listOnSubset = true;
+    if (subsetChanged) // the same count can hold other particles: the list's indices would be stale
+        subsetKernel->forceRebuild();
     subsetWeights.resize(positions.size());
     for (size_t i = 0; i < positions.size(); i++) {
         const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
@@ -59,7 +58,7 @@ void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec
     }
     forces.assign(positions.size(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
-    kernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+    subsetKernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());
 }
 
 void WeightedLJForceImpl::copyParameters() {

@@ -7,6 +7,7 @@
 #include "openmm/KernelImpl.h"
 #include "openmm/System.h"
 #include "openmm/internal/ContextImpl.h"
+#include <iostream>
 #include <string>
 
 namespace OpenMMMPC {
@@ -30,6 +31,9 @@ public:
     /** Kinetic energy at the full step (the leapfrog velocities shifted by half a step of force, as VerletIntegrator). */
     virtual double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator) = 0;
     virtual StreamingDiagnostics diagnostics() const = 0;
+    /** The state a continuation needs (the flights' anchors and the sets), for Context checkpoints. */
+    virtual void createCheckpoint(std::ostream& stream) const = 0;
+    virtual void loadCheckpoint(std::istream& stream) = 0;
 };
 
 } // namespace OpenMMMPC

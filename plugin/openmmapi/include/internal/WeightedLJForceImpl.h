@@ -29,13 +29,12 @@ public:
 private:
     void copyParameters();
     void checkBox(OpenMM::ContextImpl& context, double box[3]) const;
-    bool listOnSubset = false; ///< the kernel's list was last built over a subset (indices of another array)
     const WeightedLJForce& owner;
     int numParticles = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;
     std::vector<double> weights, virial, subsetWeights;
-    std::unique_ptr<WeightedLJKernel> kernel;
+    std::unique_ptr<WeightedLJKernel> kernel, subsetKernel; ///< all particles; the streaming integrator's subset
 };
 
 } // namespace OpenMMMPC

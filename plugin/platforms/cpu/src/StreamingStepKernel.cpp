@@ -142,31 +142,26 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
     return reselect;
 }
 
-long long ReferenceStreamingStepKernel::nextSyncStep(long long step, long long end) const {
-    for (long long s = step + 1; s < end; s++) // at most one collision interval: the passes lie inside it
-        if (isSyncStep(s))
-            return s;
-    return end;
-}
-
 void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps) {
     const int groups = integrator.getIntegrationForceGroups();
     makePlan(context, groups);
     stats.streaming = streaming;
     if (!streaming) {
+        hasContinuation = false;
         stats.numActive = stats.numForced = (int) masses.size();
         for (int k = 0; k < steps; k++)
             fallbackStep(context, integrator);
         return;
     }
-    const double dt = integrator.getStepSize();
+    const double dt = integrator.getStepSize(), margin = integrator.getReachMargin();
     double box[3];
     orthorhombicBox(context, box, "MPCStreamingIntegrator");
     const long long end = data.stepCount + steps;
-    // Every particle is current at the start of a call (Python may have changed positions, velocities or the region).
-    anchorStep = driftAnchorStep = data.stepCount;
-    subsetChanged = true; // a getState() in between evaluated the forces over all particles
-    bool selected = false;
+    // Where the Context holds what the last call left, the flights go on from their anchors, so where
+    // step() calls end does not change the trajectory; else every particle is current and is selected afresh.
+    bool selected = continues(box);
+    if (!selected)
+        anchorStep = driftAnchorStep = data.stepCount;
     for (int k = 0; k < steps; k++) {
         const long long step = data.stepCount;
         if (isSyncStep(step)) {
@@ -177,13 +172,13 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
             selected = false;
         }
         if (!selected) {
-            selectActive(step, nextSyncStep(step, end), dt, integrator.getReachMargin(), box);
+            selectActive(step, horizonEnd(step, end), dt, margin, box);
             selected = true;
         }
         // The pass's velocities, before this step's forces (as in updateContextState).
-        if (passesOnActive && isPassStep(step) && passOnActive(context, step, dt, integrator.getReachMargin(), box)) {
+        if (passesOnActive && isPassStep(step) && passOnActive(context, step, dt, margin, box)) {
             streamInactive(step, dt);
-            selectActive(step, nextSyncStep(step, end), dt, integrator.getReachMargin(), box);
+            selectActive(step, horizonEnd(step, end), dt, margin, box);
         }
         if (integrator.getDebugChecks())
             stats.numViolations += countViolations(step, dt, box);
@@ -192,7 +187,67 @@ void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStream
         data.stepCount++;
         data.time += dt;
     }
-    streamInactive(data.stepCount, dt);
+    leaveCurrent(dt, box);
+}
+
+long long ReferenceStreamingStepKernel::horizonEnd(long long step, long long callEnd) const {
+    if (collisions.empty()) // nothing resets the velocities: the selection holds to the end of the call
+        return callEnd;
+    for (long long s = step + 1;; s++) // within one collision interval
+        if (isSyncStep(s))
+            return s;
+}
+
+void ReferenceStreamingStepKernel::leaveCurrent(double dt, const double box[3]) {
+    vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    const long long now = data.stepCount;
+    for (int set = 0; set < 2; set++) {
+        const vector<int>& particles = set == 0 ? inactive : drifting;
+        vector<Vec3>& saved = set == 0 ? savedInactive : savedDrifting;
+        // The same expression as stream(), so that continuing from the anchors gives these values again.
+        const double flight = (double) (now - (set == 0 ? anchorStep : driftAnchorStep)) * dt;
+        saved.resize(particles.size());
+        for (size_t j = 0; j < particles.size(); j++) {
+            const int i = particles[j];
+            saved[j] = positions[i];
+            if (masses[i] != 0.0)
+                positions[i] += velocities[i] * flight;
+        }
+    }
+    writtenPositions = positions;
+    writtenVelocities = velocities;
+    writtenClearances = clearances;
+    for (int k = 0; k < 3; k++)
+        writtenBox[k] = box[k];
+    writtenStep = now;
+    hasContinuation = true;
+}
+
+bool ReferenceStreamingStepKernel::continues(const double box[3]) {
+    if (!hasContinuation)
+        return false;
+    hasContinuation = false;
+    if (data.stepCount != writtenStep || (data.stepCount >= selectionEnd && !isSyncStep(data.stepCount)))
+        return false;
+    for (int k = 0; k < 3; k++)
+        if (box[k] != writtenBox[k])
+            return false;
+    if (clearances.size() != writtenClearances.size())
+        return false;
+    for (size_t c = 0; c < clearances.size(); c++)
+        if (!sameRegion(clearances[c].region, writtenClearances[c].region) || clearances[c].force != writtenClearances[c].force ||
+            clearances[c].passExtra != writtenClearances[c].passExtra)
+            return false;
+    // Exact comparison: anything Python set (positions, velocities, another checkpoint) ends the continuation.
+    if (*data.positions != writtenPositions || *data.velocities != writtenVelocities)
+        return false;
+    vector<Vec3>& positions = *data.positions;
+    for (size_t j = 0; j < inactive.size(); j++)
+        positions[inactive[j]] = savedInactive[j];
+    for (size_t j = 0; j < drifting.size(); j++)
+        positions[drifting[j]] = savedDrifting[j];
+    return true;
 }
 
 // VerletIntegrator's arithmetic on the Reference platform, operation for operation: kick, drift,

@@ -22,6 +22,8 @@ public:
     void execute(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps);
     double computeKineticEnergy(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator);
     StreamingDiagnostics diagnostics() const { return stats; }
+    void createCheckpoint(std::ostream& stream) const;
+    void loadCheckpoint(std::istream& stream);
 private:
     /** What the Context's forces allow, read at the start of every step() call (a region may have changed). */
     void makePlan(OpenMM::ContextImpl& context, int groups);
@@ -33,8 +35,13 @@ private:
     /** The thermostat passes of ``step`` on the active particles (which hold every particle a pass can
      *  touch). True if a drifting particle's new velocity may now take it to a force: select again. */
     bool passOnActive(OpenMM::ContextImpl& context, long long step, double dt, double margin, const double box[3]);
-    /** The first sync step after ``step``, or ``end`` if none comes before it. */
-    long long nextSyncStep(long long step, long long end) const;
+    /** The end of a selection made at ``step``: the next sync step; without collisions, the end of the call. */
+    long long horizonEnd(long long step, long long callEnd) const;
+    /** Brings every particle to the current step for the caller, keeping the flights' anchors aside. */
+    void leaveCurrent(double dt, const double box[3]);
+    /** Whether the Context holds exactly what leaveCurrent wrote (and the region and box are the same): then
+     *  the anchors are put back and the sets kept. */
+    bool continues(const double box[3]);
     /** Splits the particles into active and inactive for the steps [step, horizonEnd). */
     void selectActive(long long step, long long horizonEnd, double dt, double margin, const double box[3]);
     /** Moves the particles from step ``anchor`` to ``toStep`` in straight lines (anchor becomes toStep). */
@@ -80,6 +87,12 @@ private:
     long long driftAnchorStep = 0; ///< the same for the drifting particles
     long long selectionEnd = 0;    ///< the end of the last selection's horizon
     StreamingDiagnostics stats;
+    // What the last call left in the Context, to continue from it (see continues()).
+    bool hasContinuation = false;
+    long long writtenStep = 0;
+    double writtenBox[3] = {0.0, 0.0, 0.0};
+    std::vector<OpenMM::Vec3> writtenPositions, writtenVelocities, savedInactive, savedDrifting;
+    std::vector<Clearance> writtenClearances;
 };
 
 } // namespace OpenMMMPC
