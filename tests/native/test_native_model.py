@@ -74,7 +74,8 @@ def test_native_default_scene_runs_without_a_driver():
     model = build_model(scene)
     assert model.driver is None  # w(x) and collisions are both computed inside the forces
     names = sorted(model.system.getForce(i).getName() for i in range(model.system.getNumForces()))
-    assert names == ["BufferForce", "CMMotionRemover", "MPCCollision", "WeightedLennardJones"]
+    # No CMMotionRemover: the streaming integrator (the default) zeroes the momentum at collisions.
+    assert names == ["BufferForce", "MPCCollision", "WeightedLennardJones"] and model.streaming
     simulation = model.create_simulation()
     simulation.step(30)
     state = simulation.context.getState(getPositions=True, getVelocities=True)

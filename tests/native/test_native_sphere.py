@@ -127,11 +127,12 @@ def test_the_sphere_survives_xml():
 def test_coupled_sphere_run_conserves_momentum_and_keeps_the_temperature():
     """The native model of the coupled sphere (4.9 nm cube, R = 0.7 nm, 0.9 nm shell, ~2400
     particles), 300 steps = 10 collisions with the MBS thermostat at 150 K: momentum stays at
-    rounding (pair forces, collisions and the CMMotionRemover conserve it; 1e-9 of Σ m|v|), and
+    rounding (pair forces, collisions and the momentum removal conserve it; 1e-9 of Σ m|v|), and
     the kinetic temperature within ±5% = 3 of its standard deviations T sqrt(2/(3N)) ≈ 1.7%."""
     scene = make_scene(box=tuple(BOX)).replace(geometry=SphereGeometry(0.7, 0.9), backend="native", threads=2)
     model = build_model(scene)
-    assert model.backend == "native" and model.momentum_remover is not None
+    # The buffer's momentum is removed by the streaming integrator at collisions (the default) or a CMMotionRemover.
+    assert model.backend == "native" and model.streaming and model.integrator().getMomentumRemoval()
     simulation = model.create_simulation()
     temperatures = []
     for _ in range(10):

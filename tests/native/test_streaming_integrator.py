@@ -131,10 +131,26 @@ def test_momentum_is_zeroed_at_collisions_and_kept_without_buffer():
     assert np.abs(momentum(context, no_buffer.masses) - start).max() < 1e-9 * scale
 
 
+def test_where_calls_end_does_not_change_the_trajectory():
+    """Every particle is current when step() returns, yet a call that finds the Context as the last one left
+    it continues the straight flights from their anchors: 10 calls of 37 steps equal one call of 370 bit for
+    bit (Reference); velocities changed from Python make the next call select afresh."""
+    model = build_model(scene_with_passes())
+    chunked, single = model.integrator(), model.integrator()
+    context_chunked, (x_chunked, v_chunked) = run(model, chunked, 10, 37)
+    context_single, (x_single, v_single) = run(model, single, 1, 370)
+    np.testing.assert_array_equal(x_chunked, x_single)
+    np.testing.assert_array_equal(v_chunked, v_single)
+    assert chunked.getNumSelections() == single.getNumSelections()  # no selection at a call's start
+    selections = single.getNumSelections()
+    context_single.setVelocities(1.01 * v_single)
+    single.step(5)
+    assert single.getNumSelections() == selections + 1
+
+
 def test_reference_restart_from_a_checkpoint_is_bit_exact():
-    """The integrator keeps no state between step() calls (every particle is current on return and the
-    active set is chosen afresh from the Context's state), so a checkpoint restores everything: the
-    continuation equals the uninterrupted run bit for bit."""
+    """A checkpoint taken between collisions (step 45) holds, besides the Context's state, the integrator's
+    anchors and sets: the continuation equals the uninterrupted run bit for bit."""
     model = build_model(scene_with_passes())
     integrator = model.integrator()
     context = context_of(model, integrator)
