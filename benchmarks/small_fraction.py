@@ -16,7 +16,8 @@ For each box the fully atomistic version (OpenMM NonbondedForce, same cutoff, NV
 redrawn at T during the warm-up until the lattice has melted) and, for each f, the coupled box with the
 streaming integrator (``run.mpc_streaming``, the default) and with the old integration
 (VerletIntegrator for every particle and a CMMotionRemover) are timed in blocks of ``--steps`` steps
-(a whole number of collision intervals) after ``--warmup`` untimed steps, the blocks interleaved, ``--repeats`` times; medians.
+(a whole number of collision intervals) after ``--warmup`` untimed steps (velocities redrawn at T
+``--rounds`` times on the way: the LJ part melts from the lattice), the blocks interleaved, ``--repeats`` times; medians.
 Every timed block must keep its kinetic temperature within ±5% of 150 K (``benchtools``).
 
 One JSON line per case: ``case`` "speedup", ``geometry``, ``f`` (the fraction with w > 0), ``n_particles``,
@@ -30,8 +31,8 @@ Then, per box, the floor: the f = 0.05 coupled box without its LJ force (what is
 weights, buffer force, collisions), old and new, in ns per MPC particle (w = 0 at the start) per MD
 step: ``case`` "floor", ``floor_verlet_ns``, ``floor_streaming_ns``, ``ratio`` (old over new).
 
-``--quick``: the 34,000-particle boxes, 60-step blocks, 3 repeats, 900 warm-up steps (under 3 minutes on
-2 cores).
+``--quick``: the 34,000-particle boxes, 60-step blocks, 3 repeats, 600 warm-up steps with 3 velocity
+redraws (under 3 minutes on 2 quiet cores).
 """
 
 import json
@@ -86,7 +87,7 @@ def measure_box(kind, box, args, log):
     plain = base.replace(geometry=SlabGeometry(box[0], 0.0))  # w = 1 everywhere: the model builds a NonbondedForce
     atomistic = f"{kind} atomistic"
     runs = {atomistic: benchtools.Run.of(openmm_mpc.build_model(plain).create_simulation(properties=properties))}
-    benchtools.thermalize(runs[atomistic], base.state.temperature)
+    benchtools.thermalize(runs[atomistic], base.state.temperature, rounds=args.rounds)
     integrators, floor_runs, n_mpc = {}, {}, 0
     for fraction in fractions:
         for streaming in (True, False):
@@ -95,7 +96,10 @@ def measure_box(kind, box, args, log):
             simulation = model.create_simulation(properties=properties)
             name = f"{kind} f={fraction} {'streaming' if streaming else 'verlet'}"
             runs[name] = benchtools.Run.of(simulation)
-            runs[name].step(args.warmup)
+            # The LJ part melts from the lattice and releases heat that only the MPC cells' thermostat
+            # takes out: velocities redrawn at T during the warm-up, as for the atomistic box.
+            benchtools.thermalize(runs[name], base.state.temperature, rounds=args.rounds,
+                                  steps=args.warmup // (args.rounds + 1))
             integrators[name] = simulation.integrator
             if fraction == fractions[0]:
                 floor_runs["streaming" if streaming else "verlet"] = without_lj(model, args.threads, streaming)
@@ -130,11 +134,13 @@ def main():
     parser.add_argument("--repeats", type=benchtools.positive_int, default=3)
     parser.add_argument("--warmup", type=benchtools.positive_int, default=1500,
                         help="untimed steps of each coupled box (its LJ part melts from the lattice)")
+    parser.add_argument("--rounds", type=benchtools.positive_int, default=10,
+                        help="velocity redraws at T during each warm-up (benchtools.thermalize)")
     parser.add_argument("--large", action="store_true", help="also the boxes with every edge doubled")
-    parser.add_argument("--quick", action="store_true", help="60-step blocks, 900 warm-up steps, no --large")
+    parser.add_argument("--quick", action="store_true", help="60-step blocks, 600 warm-up steps, 3 redraws, no --large")
     args = parser.parse_args()
     if args.quick:
-        args.steps, args.warmup, args.large = 60, 900, False
+        args.steps, args.warmup, args.rounds, args.large = 60, 600, 3, False
     log = benchtools.TemperatureLog(openmm_mpc.Scene.default().state.temperature)
     for scale in (1, 2) if args.large else (1,):
         for kind, box in BOXES:
