@@ -23,15 +23,18 @@ struct StreamingDiagnostics;
  * hybrid layer), MPCCollisionForce when the velocities change (collision steps, the "sync steps", and
  * thermostat passes). At every sync step, and at a step() call whose state Python changed, the
  * particles are split into
- *   - active: they may come within the acting region before the next sync step (clearance to it
- *     at most |v| times the time left plus reachMargin; |v_x| for a slab). They are integrated with
+ *   - forced: they may come within the acting region before the next sync step (clearance to it at
+ *     most |v| times the time left plus reachMargin; |v_x| for a slab). They are integrated with
  *     exactly the arithmetic of OpenMM's VerletIntegrator, and the plugin forces are evaluated on
  *     them only;
+ *   - drifting (only with thermostat passes): not forced, but within one cell extent more, so a pass
+ *     may rescale them; streamed, brought current before every pass, which runs on the forced and
+ *     drifting particles alone (it touches only cells with w(r_cm) > 0, which hold no others);
  *   - inactive: the rest. They feel no force until the next sync step (w = 0 and outside the
  *     buffer), so their straight-line flight is exact: they are moved by (steps · dt) · v at the next
  *     sync step and at the end of step(), so the collision, Python, reporters and checkpoints always
  *     see every particle current.
- * With every particle active the result equals VerletIntegrator's. Where the Context still holds what
+ * With every particle forced the result equals VerletIntegrator's. Where the Context still holds what
  * the last step() call left, the next call continues the flights from their anchors, so where step()
  * calls end does not change the trajectory; the anchors and sets go into Context checkpoints, so a
  * restart continues bit for bit. A state changed from Python starts a fresh selection.
