@@ -5,6 +5,7 @@
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -64,6 +65,11 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
         if (c.passExtra >= 0.0 && passesOnActive)
             addClearance(c.region, false, c.passExtra);
     }
+}
+
+/** Bit-for-bit equality (memcmp: faster than comparing doubles, and stricter). */
+static bool sameBits(const vector<Vec3>& a, const vector<Vec3>& b) {
+    return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0);
 }
 
 static bool sameRegion(const RegionGeometry& a, const RegionGeometry& b) {
@@ -240,7 +246,7 @@ bool ReferenceStreamingStepKernel::continues(const double box[3]) {
             clearances[c].passExtra != writtenClearances[c].passExtra)
             return false;
     // Exact comparison: anything Python set (positions, velocities, another checkpoint) ends the continuation.
-    if (*data.positions != writtenPositions || *data.velocities != writtenVelocities)
+    if (!sameBits(*data.positions, writtenPositions) || !sameBits(*data.velocities, writtenVelocities))
         return false;
     vector<Vec3>& positions = *data.positions;
     for (size_t j = 0; j < inactive.size(); j++)
