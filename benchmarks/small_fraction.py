@@ -29,7 +29,7 @@ last selection, over N).
 
 Then, per box, the floor: the f = 0.05 coupled box without its LJ force (what is left: integration,
 weights, buffer force, collisions), old and new, in ns per MPC particle (w = 0 at the start) per MD
-step: ``case`` "floor", ``floor_verlet_ns``, ``floor_streaming_ns``, ``ratio`` (old over new).
+step, from interleaved blocks of 10 × ``--steps`` steps: ``case`` "floor", ``floor_verlet_ns``, ``floor_streaming_ns``, ``ratio`` (old over new).
 
 ``--quick``: the 34,000-particle boxes, 60-step blocks, 3 repeats, 600 warm-up steps with 3 velocity
 redraws (under 3 minutes on 2 quiet cores).
@@ -118,10 +118,12 @@ def measure_box(kind, box, args, log):
                           "active_fraction": round(integrators[f"{kind} f={fraction} streaming"].getNumActiveParticles() / n, 4),
                           "forced_fraction": round(integrators[f"{kind} f={fraction} streaming"].getNumForcedParticles() / n, 4)}),
               flush=True)
-    names = list(floor_runs)
-    times = benchtools.interleaved_calls([lambda run=floor_runs[name]: run.step(args.steps) for name in names],
+    # Ten times longer blocks than the coupled boxes' (they are cheap): a block then holds 20 collisions,
+    # not 2, and the collision is most of the streaming floor.
+    names, floor_steps = list(floor_runs), 10 * args.steps
+    times = benchtools.interleaved_calls([lambda run=floor_runs[name]: run.step(floor_steps) for name in names],
                                          args.repeats)
-    floor = {name: 1e9 * value / (args.steps * n_mpc) for name, value in zip(names, times)}
+    floor = {name: 1e9 * value / (floor_steps * n_mpc) for name, value in zip(names, times)}
     print(json.dumps({"case": "floor", "geometry": kind, "f": fractions[0], "n_particles": n, "n_mpc": n_mpc,
                       "floor_verlet_ns": round(floor["verlet"], 2), "floor_streaming_ns": round(floor["streaming"], 3),
                       "ratio": round(floor["verlet"] / floor["streaming"], 1)}), flush=True)
