@@ -139,6 +139,14 @@ class CoupledModel:
                                                       momentum_removal=self.scene.has_buffer)
         return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
 
+    def _stop_streaming(self):
+        """The every-step integration instead (a platform without the streaming kernel): VerletIntegrator
+        from :meth:`integrator`, and the CMMotionRemover that comes with a buffer."""
+        self.streaming = False
+        if self.scene.has_buffer and self.momentum_remover is None:
+            self.momentum_remover = openmm.CMMotionRemover(1)
+            self.system.addForce(self.momentum_remover)
+
     def platform(self, name=None):
         return openmm.Platform.getPlatformByName(name or self.scene.execution.platform)
 
@@ -155,11 +163,12 @@ class CoupledModel:
 
     def create_simulation(self, platform=None, properties=None, integrator=None):
         """A plain openmm.app.Simulation with positions, velocities and the coupling driver set;
-        ``properties`` default to :meth:`properties` of the platform."""
+        ``properties`` default to :meth:`properties` of the platform. On a platform without the
+        streaming kernel (other than Reference and CPU) the model integrates every particle every step
+        (:attr:`streaming` becomes False, a CMMotionRemover joins the buffer force)."""
         platform = self.platform(platform)
-        if self.streaming and integrator is None and platform.getName() not in STREAMING_PLATFORMS:
-            raise ValueError(f"run.mpc_streaming: the streaming integrator runs on the {' and '.join(STREAMING_PLATFORMS)} "
-                             f"platforms, not {platform.getName()}; set run.mpc_streaming = false there")
+        if self.streaming and platform.getName() not in STREAMING_PLATFORMS:
+            self._stop_streaming()
         simulation = app.Simulation(self.topology, self.system, integrator or self.integrator(), platform,
                                     self.properties(platform) if properties is None else properties)
         simulation.context.setPositions(self.positions)

@@ -257,3 +257,15 @@ def test_profiles_agree_with_the_every_step_integration():
         a, b = means[True][:, column], means[False][:, column]
         error = np.sqrt(a.var(ddof=1) / len(a) + b.var(ddof=1) / len(b))
         assert abs(a.mean() - b.mean()) < 4 * error + 1e-12, (name, a.mean(), b.mean(), error)
+
+
+def test_a_platform_without_the_kernel_gets_the_every_step_integration(monkeypatch):
+    """Where the platform has no streaming kernel (CUDA, OpenCL: here the Reference platform declared so),
+    create_simulation falls back to VerletIntegrator and adds the CMMotionRemover that the buffer needs."""
+    import openmm_mpc.model
+    model = build_model(scene_with_passes())
+    monkeypatch.setattr(openmm_mpc.model, "STREAMING_PLATFORMS", ("CPU",))
+    simulation = model.create_simulation("Reference")
+    assert isinstance(simulation.integrator, openmm.VerletIntegrator) and not model.streaming
+    assert sum(isinstance(f, openmm.CMMotionRemover) for f in model.system.getForces()) == 1
+    simulation.step(3)
