@@ -314,10 +314,12 @@ def test_a_solute_never_collides(backend):
     system.addParticle(39.948)
     topology = openmm.app.Topology()
     topology.addAtom("Ar", openmm.app.Element.getBySymbol("Ar"), topology.addResidue("AR", topology.addChain()))
-    model = solvate(system, topology, [[0.0, 0.0, 0.0]], scene=sphere_scene(backend), sigma=SIGMA, epsilon=EPSILON,
-                    follow_interval=0)
+    # Verlet (no streaming, whose momentum removal at collisions would shift every velocity by the drift
+    # it removes), and the CMMotionRemover that comes with the buffer taken out for the same reason.
+    model = solvate(system, topology, [[0.0, 0.0, 0.0]], scene=sphere_scene(backend).replace(mpc_streaming=False),
+                    sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     index = [i for i, f in enumerate(model.system.getForces()) if isinstance(f, openmm.CMMotionRemover)]
-    model.system.removeForce(index[0])  # it would shift every velocity by the drift it removes
+    model.system.removeForce(index[0])
     simulation = model.create_simulation(platform="Reference")
     positions = model.positions.value_in_unit(NM).copy()
     positions[0] = [0.05, 0.05, 0.05]  # a corner of the box: 3.5 nm from the centre, w = 0 all around

@@ -36,6 +36,8 @@ class ReferenceBackend:
     name = "reference"
     collides_in_driver = True
     stock_cutoff_forces = True  # the LJ is a CustomNonbondedForce with a cutoff
+    #: No streaming integrator: it needs the native forces (VerletIntegrator for every particle).
+    streams = False
 
     def lj_force(self, scene, weights):
         force = weighted_lj_force(scene.lennard_jones, weights)

@@ -17,7 +17,8 @@ void MPCCollisionForceImpl::initialize(ContextImpl& context) {
     platformName = platform.getName();
     kernel = hostFallback ? Kernel(new CpuApplyMPCCollisionKernel(name, platform)) : platform.createKernel(name, context);
     numParticles = context.getSystem().getNumParticles();
-    kernel.getAs<ApplyMPCCollisionKernel>().initialize(context.getSystem(), resolveThreads(context, owner.getNumThreads()));
+    numThreads = resolveThreads(context, owner.getNumThreads());
+    kernel.getAs<ApplyMPCCollisionKernel>().initialize(context.getSystem(), numThreads);
     copyParameters();
 }
 
@@ -42,6 +43,20 @@ void MPCCollisionForceImpl::updateContextState(ContextImpl& context, bool& force
 
 void MPCCollisionForceImpl::updateParametersInContext(ContextImpl& context) {
     copyParameters();
+}
+
+void MPCCollisionForceImpl::thermostatPassOnSubset(ContextImpl& context, long long step, int n, const double* positions,
+                                                   double* velocities, const double* subsetMasses) {
+    if (!passesOnSubset())
+        throw OpenMMException("MPCCollisionForce: a pass on a subset needs thermostat passes, w from a region and "
+                              "every particle colliding");
+    if (!subsetCollider) {
+        subsetCollider.reset(new MPCCollider());
+        subsetPool = makeWorkers(numThreads);
+    }
+    double box[3];
+    orthorhombicBox(context, box, "MPCCollisionForce");
+    subsetCollider->collide(passParams, n, positions, velocities, subsetMasses, nullptr, box, step, subsetPool.get());
 }
 
 vector<long long> MPCCollisionForceImpl::getLastStats() const {

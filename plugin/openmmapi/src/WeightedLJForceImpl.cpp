@@ -19,14 +19,22 @@ void WeightedLJForceImpl::initialize(ContextImpl& context) {
     kernel->setCapDistance(owner.getCapDistance());
     soluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), owner.getCapDistance()));
     copySolute();
+    // The streaming integrator's subset has its own list, so that a getState() over all particles
+    // between its steps does not invalidate it (nor it the full one).
+    subsetKernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
+    subsetKernel->setCapDistance(owner.getCapDistance());
     virial.assign(9, 0.0);
+}
+
+void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
+    orthorhombicBox(context, box, "WeightedLJForce");
+    if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
+        throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
 }
 
 double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
     double box[3];
-    orthorhombicBox(context, box, "WeightedLJForce");
-    if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
-        throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
+    checkBox(context, box);
     if (fromGeometry) {
         weights.resize(positions.size());
         for (size_t i = 0; i < positions.size(); i++) {
@@ -55,6 +63,22 @@ void WeightedLJForceImpl::copySolute() {
     for (int i : indices)
         isSolute[i] = 1;
     soluteKernel->setSolute(indices, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
+}
+
+void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
+                                          bool subsetChanged) {
+    double box[3];
+    checkBox(context, box);
+    if (subsetChanged) // the same count can hold other particles: the list's indices would be stale
+        subsetKernel->forceRebuild();
+    subsetWeights.resize(positions.size());
+    for (size_t i = 0; i < positions.size(); i++) {
+        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+        subsetWeights[i] = geometry.weight(r, box);
+    }
+    forces.assign(positions.size(), Vec3());
+    std::fill(virial.begin(), virial.end(), 0.0);
+    subsetKernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());
 }
 
 void WeightedLJForceImpl::copyParameters() {

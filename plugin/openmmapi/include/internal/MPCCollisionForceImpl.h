@@ -1,12 +1,15 @@
 #ifndef OPENMM_MPC_COLLISION_FORCE_IMPL_H_
 #define OPENMM_MPC_COLLISION_FORCE_IMPL_H_
 
+#include "MPCCollider.h"
 #include "MPCCollisionForce.h"
 #include "MPCKernels.h"
+#include "Parallel.h"
 #include "internal/CollisionParams.h"
 #include "openmm/Kernel.h"
 #include "openmm/internal/ForceImpl.h"
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -34,6 +37,23 @@ public:
     std::vector<long long> getLastStats() const;
     /** Which kernel collides in this Context (for the run's log). */
     std::string describeKernel() const;
+    /** Whether its thermostat passes can run on a subset of the particles (there are passes, w from a
+     *  region, every particle may collide). */
+    bool passesOnSubset() const {
+        return passParams.thermostatOnly && params.useGeometry && owner.getNonCollidingParticles().empty();
+    }
+    /** The region whose w(r_cm) gives each cell's P = 1 - w. */
+    const RegionGeometry& collisionRegion() const { return params.geometry; }
+    /**
+     * The thermostat pass of MD step ``step`` on n particles only (flat arrays as MPCCollider takes them,
+     * in ascending index order), velocities updated in place. A pass touches only the cells with
+     * w(r_cm) > 0, so this equals the pass over all particles bit for bit when the subset holds
+     * every particle that lies within one cell extent (a along x for a slab, a sqrt(3) for a sphere)
+     * of the region's outer edge: a cell with any other particle has its centre of mass outside.
+     * Host only (the streaming integrator runs on Reference and CPU): its own MPCCollider, made at the first call.
+     */
+    void thermostatPassOnSubset(OpenMM::ContextImpl& context, long long step, int n, const double* positions,
+                                double* velocities, const double* masses);
 private:
     void copyParameters();
     const MPCCollisionForce& owner;
@@ -41,9 +61,12 @@ private:
     OpenMM::Kernel kernel;
     bool hostFallback = false; ///< the platform has no ApplyMPCCollisionKernel: the host collider runs
     std::string platformName;
-    int numParticles = 0;
+    int numParticles = 0, numThreads = 1;
     CollisionStats lastStats;
     long long lastCollisionIndex = -1;
+    // The thermostat passes on a subset (thermostatPassOnSubset): a host collider of their own.
+    std::unique_ptr<MPCCollider> subsetCollider;
+    std::unique_ptr<Workers> subsetPool; ///< none with one thread
 };
 
 } // namespace OpenMMMPC

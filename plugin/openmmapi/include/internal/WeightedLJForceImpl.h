@@ -5,6 +5,7 @@
 #include "SoluteLJKernel.h"
 #include "WeightedLJKernel.h"
 #include "internal/RegionWeight.h"
+#include "internal/SubsetForceImpl.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <memory>
 #include <vector>
@@ -12,7 +13,7 @@
 namespace OpenMMMPC {
 
 /** Weights from the region (at every evaluation) or the force's per-particle values, then the CPU kernel. */
-class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl {
+class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
 public:
     explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
     const WeightedLJForce& getOwner() const { return owner; }
@@ -24,15 +25,23 @@ public:
         copySolute();
     }
     const std::vector<double>& getVirial() const { return virial; }
+    /** Whether forces act only where the region's w > 0 (not with per-particle w, nor with a solute,
+     *  whose pairs computeOnSubset leaves out): the streaming integrator's condition. */
+    bool actsInRegionOnly() const { return fromGeometry && owner.getSoluteIndices().empty(); }
+    RegionGeometry actingRegion() const { return geometry; }
+    /** The pair force among the given particles (w from the region); rebuilds the list when the subset changed. */
+    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+                         std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
     void copyParameters();
     void copySolute();
+    void checkBox(OpenMM::ContextImpl& context, double box[3]) const;
     const WeightedLJForce& owner;
     int numParticles = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;
-    std::vector<double> weights, virial;
-    std::unique_ptr<WeightedLJKernel> kernel;
+    std::vector<double> weights, virial, subsetWeights;
+    std::unique_ptr<WeightedLJKernel> kernel, subsetKernel; ///< all particles; the streaming integrator's subset
     // The solute (WeightedLJForce::setSoluteParticles): its pairs with the solvent, its flag per particle.
     std::unique_ptr<SoluteLJKernel> soluteKernel;
     std::vector<char> isSolute;

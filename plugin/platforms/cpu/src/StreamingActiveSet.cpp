@@ -1,0 +1,142 @@
+// The active set of MPCStreamingIntegrator: which particles need every MD step, the straight-line
+// flight of the others, the debug check and the momentum removal.
+
+#include "StreamingStepKernel.h"
+#include <cmath>
+
+using namespace OpenMM;
+using namespace OpenMMMPC;
+using std::vector;
+
+namespace {
+
+/** The minimum image of delta, rounding ties either way (the selection has a margin; std::floor inlines, nearbyint does not). */
+inline double image(double delta, double box, double inverseBox) {
+    return delta - box * std::floor(delta * inverseBox + 0.5);
+}
+
+/** How far outside the region's outer edge (inner + buffer) r lies (negative inside), and the speed
+ *  at which that distance can shrink: |v_x| for a slab, |v| for a sphere. */
+inline double clearance(const RegionGeometry& region, const Vec3& r, const Vec3& v, const double box[3],
+                        const double inverseBox[3], double& speed) {
+    const double outer = region.inner + region.bufferWidth;
+    if (!region.sphere) {
+        speed = std::fabs(v[0]);
+        return std::fabs(image(r[0] - region.center[0], box[0], inverseBox[0])) - outer;
+    }
+    speed = std::sqrt(v.dot(v));
+    double d2 = 0.0;
+    for (int k = 0; k < 3; k++) {
+        const double d = image(r[k] - region.center[k], box[k], inverseBox[k]);
+        d2 += d * d;
+    }
+    return std::sqrt(d2) - outer;
+}
+
+/** Whether any force can act at r: w > 0 or inside a hybrid layer. */
+inline bool reachable(const vector<RegionGeometry>& regions, const Vec3& r, const double box[3]) {
+    const double position[3] = {r[0], r[1], r[2]};
+    for (const RegionGeometry& region : regions)
+        if (region.weight(position, box) > 0.0 || region.inBuffer(position, box))
+            return true;
+    return false;
+}
+
+} // namespace
+
+void ReferenceStreamingStepKernel::selectActive(long long step, long long horizonEnd, double dt, double margin,
+                                                const double box[3]) {
+    const vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    // Forces are evaluated at steps step ... horizonEnd - 1; (horizonEnd - step) dt is one step more than
+    // the flight before the last of them, which is the first part of the margin.
+    const double horizon = (double) (horizonEnd - step) * dt;
+    previousForced.swap(forced);
+    active.clear();
+    forced.clear();
+    drifting.clear();
+    inactive.clear();
+    const int n = (int) masses.size();
+    const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+    for (int i = 0; i < n; i++) {
+        // forced: may feel a force before horizonEnd; drifting: feels none but may be in a cell that a
+        // thermostat pass touches; inactive: neither.
+        bool force = false, pass = false;
+        for (const Clearance& c : clearances) {
+            double speed;
+            const double room = clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) - speed * horizon - margin;
+            force = force || (c.force && room <= 0.0);
+            pass = pass || room <= c.passExtra;
+        }
+        if (force || pass)
+            active.push_back(i);
+        (force ? forced : pass ? drifting : inactive).push_back(i);
+    }
+    subsetChanged = subsetChanged || forced != previousForced;
+    anchorStep = driftAnchorStep = step;
+    selectionEnd = horizonEnd;
+    stats.numActive = (int) active.size();
+    stats.numForced = (int) forced.size();
+    stats.numSelections++;
+}
+
+void ReferenceStreamingStepKernel::stream(const vector<int>& particles, long long& anchor, long long toStep, double dt) {
+    if (toStep == anchor)
+        return;
+    vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    // No force acts on them between anchor and toStep, so leapfrog is a straight line; one
+    // multiplication instead of toStep - anchor additions (the difference is rounding).
+    const double flight = (double) (toStep - anchor) * dt;
+    for (int i : particles)
+        if (masses[i] != 0.0)
+            positions[i] += velocities[i] * flight;
+    anchor = toStep;
+}
+
+void ReferenceStreamingStepKernel::streamInactive(long long toStep, double dt) {
+    stream(inactive, anchorStep, toStep, dt);
+    stream(drifting, driftAnchorStep, toStep, dt);
+}
+
+bool ReferenceStreamingStepKernel::mayFeelForce(int i, long long step, double dt, double margin, const double box[3]) const {
+    const double horizon = (double) (selectionEnd - step) * dt;
+    const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
+    for (const Clearance& c : clearances) {
+        double speed;
+        if (c.force &&
+            clearance(c.region, (*data.positions)[i], (*data.velocities)[i], box, inverseBox, speed) <= speed * horizon + margin)
+            return true;
+    }
+    return false;
+}
+
+long long ReferenceStreamingStepKernel::countViolations(long long step, double dt, const double box[3]) const {
+    const vector<Vec3>& positions = *data.positions;
+    const vector<Vec3>& velocities = *data.velocities;
+    long long violations = 0;
+    for (const vector<int>* particles : {&inactive, &drifting}) {
+        const double flight = (double) (step - (particles == &inactive ? anchorStep : driftAnchorStep)) * dt;
+        for (int i : *particles) {
+            const Vec3 r = masses[i] != 0.0 ? positions[i] + velocities[i] * flight : positions[i];
+            violations += reachable(regions, r, box) ? 1 : 0;
+        }
+    }
+    return violations;
+}
+
+void ReferenceStreamingStepKernel::removeMomentum() {
+    vector<Vec3>& velocities = *data.velocities;
+    Vec3 momentum;
+    double mass = 0.0;
+    for (size_t i = 0; i < masses.size(); i++) {
+        momentum += velocities[i] * masses[i];
+        mass += masses[i];
+    }
+    if (mass == 0.0)
+        return;
+    const Vec3 drift = momentum / mass;
+    for (size_t i = 0; i < masses.size(); i++)
+        if (masses[i] != 0.0)
+            velocities[i] -= drift;
+}
