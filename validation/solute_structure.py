@@ -44,12 +44,12 @@ BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed):
+def build(kind, seed, follow_interval=10):
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU")
     if kind == "coupled":
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
-                                  follow_interval=10)
+                                  follow_interval=follow_interval)
     box = scene.box.lengths[0]
     return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                               geometry=openmm_mpc.SlabGeometry(box, 0.0), follow_interval=0)
@@ -70,8 +70,8 @@ def com_diffusion(times, centers, fit=(10.0, 100.0)):
     return float(np.polyfit(lags * dt, msd, 1)[0] / 6.0)
 
 
-def run(kind, seed, ps, equilibration_ps):
-    model = build(kind, seed)
+def run(kind, seed, ps, equilibration_ps, follow_interval=10):
+    model = build(kind, seed, follow_interval)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -120,7 +120,8 @@ def run(kind, seed, ps, equilibration_ps):
     rg, rg_error = blocked(gyration)
     re2, re2_error = blocked(np.square(end_to_end))
     histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
-    return {"kind": kind, "seed": seed, "sampled_ps": ps, "n_particles": model.n_particles,
+    return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
+            "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
             "radius_of_gyration_nm": rg, "radius_of_gyration_error": rg_error,
             "mean_square_end_to_end_nm2": re2, "mean_square_end_to_end_error": re2_error,
@@ -137,11 +138,14 @@ def main():
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time of each run, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=50.0)
     parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--follow-interval", type=int, default=10,
+                        help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
+    parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
     args = parser.parse_args()
     prepare_outputs(args, args.out, args.figure)
-    runs = [run(kind, args.seed, args.ps, args.equilibration_ps) for kind in ("coupled", "atomistic")]
+    runs = [run(kind, args.seed, args.ps, args.equilibration_ps, args.follow_interval) for kind in args.kinds]
     for result in runs:
         print(f"{result['kind']}: T {result['mean_temperature_K']:.2f} K, R_g {result['radius_of_gyration_nm']:.4f} "
               f"+- {result['radius_of_gyration_error']:.4f} nm, <R_e^2> {result['mean_square_end_to_end_nm2']:.4f} "
