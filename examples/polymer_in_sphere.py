@@ -76,12 +76,19 @@ def bead_spring_polymer(n_beads=10):
     return system, topology, positions * unit.nanometer
 
 
+#: The buffer force F(r) iterated for this solvent and sphere (``openmm-mpc equilibrate`` on
+#: polymer_scene without the polymer; docs/validation.md §11): without it the LJ sphere around the
+#: polymer holds 20% too few solvent particles, and the polymer diffuses twice as fast.
+BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "polymer_in_sphere_buffer_force.csv")
+
+
 def polymer_scene(steps):
     """The default solvent (argon at ρ* = 0.8, 150 K, its MPC parameters) in a 7.0 nm box (10³ cells,
-    6,981 particles) with an atomistic sphere of 2.0 nm and a 0.7 nm buffer."""
+    6,981 particles) with an atomistic sphere of 2.0 nm and a 0.7 nm buffer, and its buffer force."""
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
     return openmm_mpc.Scene.default().replace(
-        box=box, geometry=openmm_mpc.SphereGeometry(2.0 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7)
+        box=box, geometry=openmm_mpc.SphereGeometry(2.0 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
+        buffer_force_table=BUFFER_FORCE_TABLE)
 
 
 def radius_of_gyration(x):
