@@ -51,6 +51,7 @@ def build(kind, seed, follow_interval=10):
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
     box = scene.box.lengths[0]
+    scene = scene.replace(buffer_force_table=None)  # the whole box atomistic: no buffer
     return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                               geometry=openmm_mpc.SlabGeometry(box, 0.0), follow_interval=0)
 
@@ -141,11 +142,16 @@ def main():
     parser.add_argument("--follow-interval", type=int, default=10,
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
     parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
+    parser.add_argument("--reuse", action="store_true",
+                        help="take the runs of the kinds not in --kinds from the existing --out file")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
     args = parser.parse_args()
     prepare_outputs(args, args.out, args.figure)
     runs = [run(kind, args.seed, args.ps, args.equilibration_ps, args.follow_interval) for kind in args.kinds]
+    if args.reuse:  # the other kinds' runs from the existing result file
+        with open(args.out) as stream:
+            runs += [earlier for earlier in json.load(stream)["runs"] if earlier["kind"] not in args.kinds]
     for result in runs:
         print(f"{result['kind']}: T {result['mean_temperature_K']:.2f} K, R_g {result['radius_of_gyration_nm']:.4f} "
               f"+- {result['radius_of_gyration_error']:.4f} nm, <R_e^2> {result['mean_square_end_to_end_nm2']:.4f} "
