@@ -1,10 +1,13 @@
-"""What a solute costs: the polymer example's scene with and without its polymer, interleaved.
+"""What a solute costs: the polymer example's scene with and without its polymer, and against the
+same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
 
 Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent,
 the solvated polymer with the region fixed (follow_interval 0), following every 10 steps (the
-default) and following every step. Run from outside the source tree (the installed plugin).
+default) and following every step, the polymer in a smaller sphere (R = 1.4 nm), and the polymer in
+the same box fully atomistic (the solvent's LJ an OpenMM NonbondedForce); f is the fraction of
+particles with w > 0 at the start.
 """
 
 import argparse
@@ -40,13 +43,25 @@ def main():
     for interval in (0, 10, 1):
         cases[f"polymer, follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
             system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
+    small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,
+                                                geometry=openmm_mpc.SphereGeometry(1.4, 0.7))
+    cases["polymer, sphere R = 1.4 nm (no table)"] = lambda: openmm_mpc.solvate(
+        system, topology, positions, scene=small, sigma=SIGMA, epsilon=EPSILON, follow_interval=10)
+    atomistic = scene.replace(buffer_force_table=None)
+    cases["polymer, fully atomistic box"] = lambda: openmm_mpc.solvate(
+        system, topology, positions, scene=atomistic, geometry=openmm_mpc.SlabGeometry(scene.box.lengths[0], 0.0),
+        sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
+    fractions = {name: float(np.mean(build().initial_weights > 0)) for name, build in cases.items()}
     times = {name: [] for name in cases}
     for _ in range(args.repeats):  # interleaved, so that a busy machine slows every case alike
         for name, build in cases.items():
             times[name].append(ms_per_step(build(), args.steps, args.threads))
     base = np.median(times["no solute"])
+    atomistic_time = np.median(times["polymer, fully atomistic box"])
     for name, values in times.items():
-        print(f"{name:32s} {np.median(values):6.3f} ms/step  ({np.median(values) / base:.2f} x no solute)")
+        print(f"{name:40s} f = {fractions[name]:.3f}  {np.median(values):7.3f} ms/step  "
+              f"({np.median(values) / base:.2f} x no solute, {atomistic_time / np.median(values):.2f} x faster than "
+              f"fully atomistic)")
 
 
 if __name__ == "__main__":
