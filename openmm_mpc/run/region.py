@@ -31,6 +31,7 @@ from openmm import unit
 
 from openmm_mpc._units import to_md
 from openmm_mpc.physics.geometry import minimum_image
+from openmm_mpc.scene.region_change import changed_needs
 
 
 class RegionTableWarning(UserWarning):
@@ -62,11 +63,11 @@ def resized_scene(scene, geometry):
     table = scene.buffer_force_table
     if table is not None and not _table_fits(old, geometry.placed(scene.box.lengths)):
         table = None
-    new = scene.replace(geometry=geometry, buffer_force_table=table)
-    for name in ("has_lj", "has_mpc", "has_buffer", "weights_fixed"):
-        if getattr(new, name) != getattr(scene, name):
-            raise ValueError(f"geometry: {name} would change from {getattr(scene, name)} to {getattr(new, name)}; "
-                             "a running model keeps its forces (build a new model for this region)")
+    new = scene.replace(geometry=geometry, buffer_force_table=table)  # validates it against the box first
+    changed = changed_needs(scene, geometry)
+    if changed is not None:
+        raise ValueError(f"geometry: {changed[0]} would change from {changed[1]} to {changed[2]}; a running model "
+                         "keeps its forces (build a new model for this region)")
     return new
 
 

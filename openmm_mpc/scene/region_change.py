@@ -118,22 +118,35 @@ def region_change_from_dict(data):
     return tagged_from_dict(REGION_CHANGES, data, "region_change", None)
 
 
+#: What a scene asks of its identity, from its geometry, to know which forces its model needs.
+FORCE_NEEDS = ("has_lj", "has_mpc", "has_buffer", "weights_fixed")
+
+
+def changed_needs(scene, geometry):
+    """The first of :data:`FORCE_NEEDS` that ``geometry`` (placed in the scene's box) would change, as
+    (name, now, then), or None: a running model keeps its forces, so it takes no such geometry."""
+    lengths = scene.box.lengths
+    placed = geometry.placed(lengths)
+    for name in FORCE_NEEDS:
+        method = getattr(scene.identity, name)
+        now = method(scene.geometry) if name == "has_buffer" else method(scene.geometry, lengths)
+        then = method(placed) if name == "has_buffer" else method(placed, lengths)
+        if now != then:
+            return name, now, then
+    return None
+
+
 def _check_target(target, scene):
     """The rules of :func:`openmm_mpc.run.region.resized_scene`, checked without building the scene."""
     geometry = scene.geometry
     if type(target) is not type(geometry):
         raise TypeError(f"region_change.target: a running model keeps its kind of geometry "
                         f"({type(geometry).__name__}); got {type(target).__name__}")
-    lengths = scene.box.lengths
     try:
-        target.check_fits(lengths)
+        target.check_fits(scene.box.lengths)
     except ValueError as error:
         raise ValueError(f"region_change.target: {error}") from None
-    placed = target.placed(lengths)
-    for name in ("has_lj", "has_mpc", "has_buffer", "weights_fixed"):
-        method = getattr(scene.identity, name)
-        now = method(geometry) if name == "has_buffer" else method(geometry, lengths)
-        then = method(placed) if name == "has_buffer" else method(placed, lengths)
-        if now != then:
-            raise ValueError(f"region_change.target: {name} would change from {now} to {then}; a running model "
-                             "keeps its forces")
+    changed = changed_needs(scene, target)
+    if changed is not None:
+        raise ValueError(f"region_change.target: {changed[0]} would change from {changed[1]} to {changed[2]}; a "
+                         "running model keeps its forces")
