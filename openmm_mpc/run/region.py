@@ -135,7 +135,42 @@ def interpolate_geometry(start, target, fraction):
     return start.replace(**changes)
 
 
-class RegionSchedule:
+class RegionUpdater:
+    """Base of the reporters that change a running model's region every ``interval`` MD steps.
+
+    Updates fall on steps ``start_step`` + k ``interval`` (k >= 0); a ``start_step`` of None is the
+    step at :meth:`attach`. A subclass sets ``include`` (the state its report needs) and ``report``.
+    """
+
+    include = ()
+
+    def __init__(self, model, interval, start_step):
+        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
+            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
+        if start_step is not None and (isinstance(start_step, bool) or int(start_step) != start_step or start_step < 0):
+            raise ValueError(f"start_step: must be an integer >= 0 or None, got {start_step!r}")
+        self.model = model
+        self.interval = int(interval)
+        self.start_step = None if start_step is None else int(start_step)
+
+    def attach(self, simulation):
+        """Start the updates (at the simulation's current step unless a start_step was given),
+        appended to its reporters."""
+        if self.start_step is None:
+            self.start_step = simulation.currentStep
+        simulation.reporters.append(self)
+        return simulation
+
+    def describeNextReport(self, simulation):
+        step = simulation.currentStep
+        if step < self.start_step:
+            steps = self.start_step - step
+        else:
+            steps = self.interval - (step - self.start_step) % self.interval
+        return {"steps": steps, "periodic": False, "include": list(self.include)}
+
+
+class RegionSchedule(RegionUpdater):
     """Reporter that takes the region of a running model linearly to ``target`` over ``duration``.
 
     Every ``interval`` steps after :meth:`attach` it calls :func:`set_region` with the geometry
@@ -163,29 +198,13 @@ class RegionSchedule:
     """
 
     def __init__(self, model, target, duration, interval=10, start_step=None):
-        self.model = model
         self.start = model.scene.geometry
         self.target = resized_scene(model.scene, target).geometry
         self.duration = float(to_md(duration, unit.picosecond, "duration"))
         if not self.duration > 0.0:
             raise ValueError(f"duration: must be > 0 ps, got {self.duration}")
-        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
-            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
-        self.interval = int(interval)
-        self.start_step = _start_step(start_step)
+        super().__init__(model, interval, start_step)
         self.fraction = 0.0
-
-    def attach(self, simulation):
-        """Start the schedule (at the simulation's current step unless a start_step was given),
-        appended to its reporters."""
-        if self.start_step is None:
-            self.start_step = simulation.currentStep
-        simulation.reporters.append(self)
-        return simulation
-
-    def describeNextReport(self, simulation):
-        steps = _steps_to_update(simulation.currentStep, self.start_step, self.interval)
-        return {"steps": steps, "periodic": False, "include": []}
 
     def report(self, simulation, state):
         if self.fraction >= 1.0 or simulation.currentStep < self.start_step:
@@ -194,19 +213,6 @@ class RegionSchedule:
         self.fraction = min(1.0, elapsed / self.duration)
         set_region(self.model, simulation,
                    self.target if self.fraction >= 1.0 else interpolate_geometry(self.start, self.target, self.fraction))
-
-
-def _start_step(start_step):
-    if start_step is not None and (isinstance(start_step, bool) or int(start_step) != start_step or start_step < 0):
-        raise ValueError(f"start_step: must be an integer >= 0 or None, got {start_step!r}")
-    return None if start_step is None else int(start_step)
-
-
-def _steps_to_update(step, start_step, interval):
-    """Steps from ``step`` to the next update at ``start_step`` + k ``interval`` (k >= 0)."""
-    if step < start_step:
-        return start_step - step
-    return interval - (step - start_step) % interval
 
 
 def group_center(positions, masses, box_lengths):
@@ -238,7 +244,7 @@ def group_center(positions, masses, box_lengths):
     return np.mod(center, box)
 
 
-class RegionFollower:
+class RegionFollower(RegionUpdater):
     """Reporter that keeps the region of a running model centred on a group of particles.
 
     Every ``interval`` steps after :meth:`attach` it moves the region's centre, through
@@ -267,6 +273,8 @@ class RegionFollower:
     >>> follower = RegionFollower(model, atoms=range(10), interval=5).attach(simulation)  # doctest: +SKIP
     """
 
+    include = ("positions",)
+
     def __init__(self, model, atoms, interval=1, start_step=None):
         atoms = np.asarray(list(atoms))
         n = model.n_particles
@@ -274,20 +282,8 @@ class RegionFollower:
             raise ValueError(f"atoms: must be a non-empty sequence of particle indices, got {atoms.tolist()!r}")
         if atoms.min() < 0 or atoms.max() >= n:
             raise ValueError(f"atoms: indices must be in [0, {n}), got {atoms.min()} to {atoms.max()}")
-        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
-            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
-        self.model = model
+        super().__init__(model, interval, start_step)
         self.atoms = atoms
-        self.interval = int(interval)
-        self.start_step = _start_step(start_step)
-
-    def attach(self, simulation):
-        """Start following (at the simulation's current step unless a start_step was given),
-        appended to its reporters."""
-        if self.start_step is None:
-            self.start_step = simulation.currentStep
-        simulation.reporters.append(self)
-        return simulation
 
     def center(self, positions):
         """The centre the region takes for ``positions`` (N×3, nm): a tuple (sphere) or x (slab), nm."""
@@ -297,9 +293,6 @@ class RegionFollower:
             return float(center[0])
         return tuple(float(c) for c in center)
 
-    def describeNextReport(self, simulation):
-        steps = _steps_to_update(simulation.currentStep, self.start_step, self.interval)
-        return {"steps": steps, "periodic": False, "include": ["positions"]}
 
     def report(self, simulation, state):
         positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)

@@ -4,10 +4,10 @@ import numpy as np
 from openmm import unit
 
 from openmm_mpc._units import to_md, to_md_array
-from openmm_mpc.run.region import _start_step, _steps_to_update, set_region
+from openmm_mpc.run.region import RegionUpdater, set_region
 
 
-class RegionPath:
+class RegionPath(RegionUpdater):
     """Reporter that puts the region's centre at ``center_at(t)`` every ``interval`` steps.
 
     ``t`` is the simulation's time (MD step count times the scene's time step), passed as an
@@ -36,19 +36,8 @@ class RegionPath:
     def __init__(self, model, center_at, interval=1, start_step=None):
         if not callable(center_at):
             raise TypeError(f"center_at: expected a function of time, got {type(center_at).__name__}")
-        if isinstance(interval, bool) or int(interval) != interval or interval < 1:
-            raise ValueError(f"interval: must be an integer >= 1, got {interval!r}")
-        self.model = model
+        super().__init__(model, interval, start_step)
         self.center_at = center_at
-        self.interval = int(interval)
-        self.start_step = _start_step(start_step)
-
-    def attach(self, simulation):
-        """Start moving the region (at the current step unless a start_step was given); appended to the reporters."""
-        if self.start_step is None:
-            self.start_step = simulation.currentStep
-        simulation.reporters.append(self)
-        return simulation
 
     def center(self, time):
         """The centre at ``time`` (ps, a Quantity or bare), wrapped into the box: a tuple (sphere) or x (slab), nm."""
@@ -63,10 +52,6 @@ class RegionPath:
         if center.shape != (3,):
             raise ValueError(f"center_at: a sphere's centre is (x, y, z), got {center.tolist()!r}")
         return tuple(float(c) for c in np.mod(center, box))
-
-    def describeNextReport(self, simulation):
-        return {"steps": _steps_to_update(simulation.currentStep, self.start_step, self.interval),
-                "periodic": False, "include": []}
 
     def report(self, simulation, state):
         time = simulation.currentStep * self.model.scene.run.time_step
