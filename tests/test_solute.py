@@ -263,7 +263,7 @@ def test_the_profiles_count_the_solvent_only():
     assert [int(c.sum()) for c in profiles.counts] == [model.n_particles - 6] * 2
 
 
-def test_the_command_line_runs_the_shipped_solute_scene(tmp_path):
+def test_the_command_line_runs_the_shipped_solute_scene(tmp_path, capsys):
     import json
 
     from openmm_mpc.cli import main
@@ -278,6 +278,7 @@ def test_the_command_line_runs_the_shipped_solute_scene(tmp_path):
     # The System's particles: the solute's 10 and the solvent left after the overlapping ones were removed.
     assert summary["n_particles"] == model.system.getNumParticles() == model.n_particles
     assert 10 < scene.n_particles + 10 - model.n_particles < 10 * 8  # removed: a few per bead
+    assert f"{model.n_particles} particles, backend" in capsys.readouterr().err  # the run's line counts the System
     # Resumed from its checkpoint, with the same particles (the overlap rule is deterministic).
     assert main(["run", "--resume", str(out), "--steps", "60", "--quiet"]) == 0
 

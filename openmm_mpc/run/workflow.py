@@ -154,7 +154,7 @@ def _run(scene, model, simulation, out, identity, checkpoint_every, resume, stop
     guard = StabilityGuard(model, interval=min(interval, GUARD_INTERVAL))
     simulation.reporters += [guard, trajectory, profiles, progress, csv_log, stop.reporter]  # stop.reporter last
     kernels = "; ".join(f"{name}: {kernel}" for name, kernel in native_kernels_in(simulation.context).items())
-    log(f"{scene.n_particles} particles, backend {model.backend}, platform "
+    log(f"{model.n_particles} particles, backend {model.backend}, platform "
         f"{simulation.context.getPlatform().getName()}, steps {start_step} to {steps} -> {out}"
         + (f" (kernels: {kernels})" if kernels else ""))
 
