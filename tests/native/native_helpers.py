@@ -44,3 +44,19 @@ def state_arrays(context):
     state = context.getState(getPositions=True, getVelocities=True)
     return (state.getPositions(asNumpy=True).value_in_unit(openmm.unit.nanometer),
             state.getVelocities(asNumpy=True).value_in_unit(openmm.unit.nanometer / openmm.unit.picosecond))
+
+
+def assert_collision_restart_continues_exactly(context, integrator, force):
+    """5 steps, a checkpoint, 6 steps; back to the checkpoint, the same 6 steps: positions and
+    velocities equal to the bit, and the last collision the 5th (a collision interval of 2: collisions
+    3, 4, 5 at step counts 6, 8, 10)."""
+    integrator.step(5)
+    checkpoint = context.createCheckpoint()
+    integrator.step(6)
+    first = state_arrays(context)
+    context.loadCheckpoint(checkpoint)
+    integrator.step(6)
+    second = state_arrays(context)
+    np.testing.assert_array_equal(first[0], second[0])
+    np.testing.assert_array_equal(first[1], second[1])
+    assert force.getLastCollisionStats(context)[0] == 5

@@ -28,7 +28,7 @@ native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 
-from native_helpers import KT, fluid, make_system, state_arrays  # noqa: E402
+from native_helpers import KT, assert_collision_restart_continues_exactly, fluid, make_system, state_arrays  # noqa: E402
 
 REQUIRE_OPENCL = os.environ.get("OPENMM_MPC_REQUIRE_OPENCL", "") not in ("", "0")
 BOX = np.array([9.8, 4.2, 4.2])  # 14 x 6 x 6 cells of 0.7 nm
@@ -226,16 +226,7 @@ def test_checkpoint_restart_continues_exactly(precision):
     positions, velocities, masses = float32_state(29)
     force = native.collision_force(rule(True, interval=2), SEED, geometry=GEOMETRY)
     context, integrator = context_on("OpenCL", force, masses, positions, velocities, precision)
-    integrator.step(5)
-    checkpoint = context.createCheckpoint()
-    integrator.step(6)
-    first = state_arrays(context)
-    context.loadCheckpoint(checkpoint)
-    integrator.step(6)
-    second = state_arrays(context)
-    np.testing.assert_array_equal(first[0], second[0])
-    np.testing.assert_array_equal(first[1], second[1])
-    assert force.getLastCollisionStats(context)[0] == 5  # collisions 3, 4, 5 at step counts 6, 8, 10
+    assert_collision_restart_continues_exactly(context, integrator, force)
 
 
 def test_weights_update_in_context():
