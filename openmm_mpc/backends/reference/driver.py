@@ -64,13 +64,16 @@ class CouplingDriver:
         self.scene = scene
         if self.weight_sinks and not scene.identity.per_particle:
             positions = context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
-            new_weights = scene.geometry.switching_weight(positions, scene.box.lengths)
-            new_weights[self.atomistic] = 1.0
-            changed = np.nonzero(new_weights != self.weights)[0]
-            self.weights = new_weights
-            if changed.size:
-                for sink in self.weight_sinks:
-                    sink.update(new_weights, changed, context)
+            self._set_weights(scene.geometry.switching_weight(positions, scene.box.lengths), context)
+
+    def _set_weights(self, new_weights, context):
+        """Hold ``new_weights`` (the atomistic particles' set to 1) and push those that changed into every sink."""
+        new_weights[self.atomistic] = 1.0
+        changed = np.nonzero(new_weights != self.weights)[0]
+        self.weights = new_weights
+        if changed.size:
+            for sink in self.weight_sinks:
+                sink.update(new_weights, changed, context)
 
     @property
     def needed(self):
@@ -98,12 +101,7 @@ class CouplingDriver:
             new_weights = scene.identity.next_weights(self.weights, positions, scene.geometry, scene.box.lengths,
                                                       scene.run.seed, step // self.weight_interval)
         if new_weights is not None:
-            new_weights[self.atomistic] = 1.0
-            changed = np.nonzero(new_weights != self.weights)[0]
-            self.weights = new_weights
-            if changed.size:
-                for sink in self.weight_sinks:
-                    sink.update(new_weights, changed, context)
+            self._set_weights(new_weights, context)
         collision_step = self.collide_here and step % scene.collision.collision_interval == 0
         pass_step = self.collide_here and not collision_step and scene.collision.is_thermostat_pass(step)
         if collision_step or pass_step:
