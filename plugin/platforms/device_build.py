@@ -11,7 +11,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 COMMON = os.path.join(HERE, "common")
 KERNELS = os.path.join(COMMON, "src", "kernels")
 # The names in CommonMPCKernelSources.h: one string per kernels/<name>.cc.
-KERNEL_FILES = ("region", "philox", "mpcCollision", "bufferForce")
+KERNEL_FILES = ("region", "philox", "cells", "mpcCollision", "bufferForce", "weightedLJ")
 
 
 def embed_kernels(output_dir):

@@ -156,6 +156,7 @@ public:
     double getAtomisticRadius() const;
     double getBufferWidth() const;
     void updateParametersInContext(OpenMM::Context& context);
+    std::string getKernelName(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const;
     %extend {
         static OpenMMMPC::BufferForce& cast(OpenMM::Force& force);
@@ -187,6 +188,7 @@ public:
     void setNumThreads(int numThreads);
     int getNumThreads() const;
     void updateParametersInContext(OpenMM::Context& context);
+    std::string getKernelName(OpenMM::Context& context) const;
     std::vector<double> getLastVirial(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const;
     void setSoluteParticles(const std::vector<int>& indices, const std::vector<double>& sigmas,

@@ -4,6 +4,7 @@
 #include "WeightSource.h"
 #include "openmm/Context.h"
 #include "openmm/Force.h"
+#include <string>
 #include <vector>
 
 namespace OpenMMMPC {
@@ -24,6 +25,8 @@ public:
     const std::vector<double>& getTable() const { return table; }
     /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
+    /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
+    std::string getKernelName(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const { return true; }
 protected:
     OpenMM::ForceImpl* createImpl() const;

@@ -39,9 +39,8 @@ public:
 };
 
 /**
- * The buffer force (BufferForce.h) as a platform kernel. Written for the device (platforms/common);
- * BufferForceImpl does not ask for it yet (it is still a CustomCPPForceImpl: see plugin/README.md,
- * "The buffer force on the device", for how it is to be wired with the active set).
+ * The buffer force (BufferForce.h) as a platform kernel, for the device (platforms/common).
+ * BufferForceImpl asks for it where the platform has it and otherwise computes on the host.
  */
 class CalcBufferForceKernel : public OpenMM::KernelImpl {
 public:
@@ -52,6 +51,30 @@ public:
     /** Adds the forces to the platform's force buffer; returns the energy where the platform sums it
      *  itself (a device kernel adds it to the energy buffer and returns 0). */
     virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /** Which kernel this is, for the run's log. */
+    virtual std::string describe() const = 0;
+};
+
+/**
+ * The weighted LJ force (WeightedLJForce.h) as a platform kernel, for the device (platforms/common):
+ * w evaluated on the device from the region, or per-particle values uploaded when they change.
+ * WeightedLJForceImpl asks for it where the platform has it and otherwise computes on the host.
+ */
+class CalcWeightedLJForceKernel : public OpenMM::KernelImpl {
+public:
+    static std::string Name() { return "CalcWeightedLJForce"; }
+    CalcWeightedLJForceKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    /** The pair parameters (nm, kJ/mol), fixed for the Context's lifetime. */
+    virtual void initialize(const OpenMM::System& system, double sigma, double epsilon, double cutoff, double capDistance) = 0;
+    /** w from ``geometry`` at every evaluation, or (fromGeometry false) the per-particle ``weights`` by System index. */
+    virtual void setWeights(bool fromGeometry, const RegionGeometry& geometry, const std::vector<double>& weights) = 0;
+    /** The solute (WeightedLJForce::setSoluteParticles), already checked; empty: none. */
+    virtual void setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
+                           const std::vector<double>& epsilons) = 0;
+    /** Adds the forces to the platform's force buffer and the energy to its energy buffer; returns 0. */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /** Which kernel this is, for the run's log. */
+    virtual std::string describe() const = 0;
 };
 
 } // namespace OpenMMMPC

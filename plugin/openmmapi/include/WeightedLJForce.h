@@ -4,6 +4,7 @@
 #include "WeightSource.h"
 #include "openmm/Context.h"
 #include "openmm/Force.h"
+#include <string>
 #include <vector>
 
 namespace OpenMMMPC {
@@ -26,6 +27,8 @@ public:
     void setNumThreads(int numThreads);
     int getNumThreads() const { return numThreads; }
     void updateParametersInContext(OpenMM::Context& context);
+    /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
+    std::string getKernelName(OpenMM::Context& context) const;
     /** The pair virial sum_{i<j} r_ij (x) F_ij of the last evaluation in the Context, 9 values row-major (kJ/mol). */
     std::vector<double> getLastVirial(OpenMM::Context& context) const;
     bool usesPeriodicBoundaryConditions() const { return true; }

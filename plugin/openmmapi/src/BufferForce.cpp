@@ -26,3 +26,7 @@ ForceImpl* BufferForce::createImpl() const {
 void BufferForce::updateParametersInContext(Context& context) {
     dynamic_cast<BufferForceImpl&>(getImplInContext(context)).updateParametersInContext(getContextImpl(context));
 }
+
+std::string BufferForce::getKernelName(Context& context) const {
+    return dynamic_cast<const BufferForceImpl&>(getImplInContext(context)).describeKernel();
+}

@@ -1,6 +1,8 @@
 #include "internal/BufferForceImpl.h"
 #include "internal/ImplUtilities.h"
+#include "MPCKernels.h"
 #include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
 #include <algorithm>
 #include <cmath>
 
@@ -9,14 +11,32 @@ using namespace OpenMMMPC;
 using std::vector;
 
 void BufferForceImpl::initialize(ContextImpl& context) {
-    CustomCPPForceImpl::initialize(context);
-    geometry = geometryOf(owner);
-    copyTable();
+    Platform& platform = context.getPlatform();
+    onDevice = platform.supportsKernels({CalcBufferForceKernel::Name()});
+    if (onDevice)
+        deviceKernel = platform.createKernel(CalcBufferForceKernel::Name(), context);
+    else
+        CustomCPPForceImpl::initialize(context);
+    updateParametersInContext(context);
 }
 
 void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
     geometry = geometryOf(owner);
     copyTable();
+    if (onDevice)
+        deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry);
+}
+
+double BufferForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    if (!onDevice)
+        return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
+    if ((groups & (1 << owner.getForceGroup())) == 0)
+        return 0.0;
+    return deviceKernel.getAs<CalcBufferForceKernel>().execute(context, includeForces, includeEnergy);
+}
+
+std::string BufferForceImpl::describeKernel() const {
+    return onDevice ? deviceKernel.getAs<CalcBufferForceKernel>().describe() : "host code (CustomCPPForceImpl)";
 }
 
 double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {

@@ -51,3 +51,7 @@ void WeightedLJForce::updateParametersInContext(Context& context) {
 vector<double> WeightedLJForce::getLastVirial(Context& context) const {
     return dynamic_cast<const WeightedLJForceImpl&>(getImplInContext(context)).getVirial();
 }
+
+std::string WeightedLJForce::getKernelName(Context& context) const {
+    return dynamic_cast<const WeightedLJForceImpl&>(getImplInContext(context)).describeKernel();
+}

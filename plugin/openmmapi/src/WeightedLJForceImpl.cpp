@@ -1,6 +1,8 @@
 #include "internal/WeightedLJForceImpl.h"
 #include "internal/ImplUtilities.h"
+#include "MPCKernels.h"
 #include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
 #include <algorithm>
 
 using namespace OpenMM;
@@ -8,10 +10,21 @@ using namespace OpenMMMPC;
 using std::vector;
 
 void WeightedLJForceImpl::initialize(ContextImpl& context) {
-    CustomCPPForceImpl::initialize(context);
     numParticles = context.getSystem().getNumParticles();
+    Platform& platform = context.getPlatform();
+    if (platform.supportsKernels({CalcWeightedLJForceKernel::Name()})) {
+        onDevice = true;
+        deviceKernel = platform.createKernel(CalcWeightedLJForceKernel::Name(), context);
+        deviceKernel.getAs<CalcWeightedLJForceKernel>().initialize(context.getSystem(), owner.getSigma(), owner.getEpsilon(),
+                                                                   owner.getCutoff(), owner.getCapDistance());
+        copyParameters();
+        copySolute();
+        return;
+    }
+    CustomCPPForceImpl::initialize(context);
     copyParameters();
-    int threads = resolveThreads(context, owner.getNumThreads());
+    const int threads = resolveThreads(context, owner.getNumThreads());
+    numThreads = threads;
     // On the Reference platform the list is rebuilt at every evaluation (skin 0): the forces then
     // depend on the current positions only, so a restart from a checkpoint is bit-identical.
     const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
@@ -30,6 +43,27 @@ void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
     orthorhombicBox(context, box, "WeightedLJForce");
     if (owner.getCutoff() > 0.5 * std::min(box[0], std::min(box[1], box[2])))
         throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
+}
+
+double WeightedLJForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    if (!onDevice)
+        return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
+    if ((groups & (1 << owner.getForceGroup())) == 0)
+        return 0.0;
+    return deviceKernel.getAs<CalcWeightedLJForceKernel>().execute(context, includeForces, includeEnergy);
+}
+
+const vector<double>& WeightedLJForceImpl::getVirial() const {
+    if (onDevice)
+        throw OpenMMException("WeightedLJForce: getLastVirial is computed on the Reference and CPU platforms only, not by "
+                              "the device kernel");
+    return virial;
+}
+
+std::string WeightedLJForceImpl::describeKernel() const {
+    if (onDevice)
+        return deviceKernel.getAs<CalcWeightedLJForceKernel>().describe();
+    return "host code (CPU LJ kernel, " + std::to_string(numThreads) + " thread" + (numThreads == 1 ? "" : "s") + ")";
 }
 
 double WeightedLJForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {
@@ -59,6 +93,10 @@ void WeightedLJForceImpl::copySolute() {
     for (int i : indices)
         if (i >= numParticles)
             throw OpenMMException("WeightedLJForce: a solute index is not a particle of the System");
+    if (onDevice) {
+        deviceKernel.getAs<CalcWeightedLJForceKernel>().setSolute(indices, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
+        return;
+    }
     isSolute.assign(numParticles, 0);
     for (int i : indices)
         isSolute[i] = 1;
@@ -88,4 +126,6 @@ void WeightedLJForceImpl::copyParameters() {
         checkWeights(owner.getParticleWeights(), numParticles, "WeightedLJForce");
         weights = owner.getParticleWeights();
     }
+    if (onDevice)
+        deviceKernel.getAs<CalcWeightedLJForceKernel>().setWeights(fromGeometry, geometry, weights);
 }

@@ -1,6 +1,6 @@
-# C++ tests of the device kernels that no ForceImpl asks for yet (the buffer force: see
-# plugin/README.md), on OpenMM's OpenCL platform, built from platforms/common and platforms/opencl
-# against the wheel's libOpenMMOpenCL. Without CL/cl.h or an OpenCL platform they say so and pass,
+# C++ test of BufferForce on OpenMM's OpenCL platform, where it runs the device kernel; built from
+# platforms/common and platforms/opencl against the wheel's libOpenMMOpenCL. Without CL/cl.h or an
+# OpenCL platform it says so and passes,
 # unless OPENMM_MPC_REQUIRE_OPENCL=1 (CI).
 #   make -C plugin/tests/opencl test OPENMM=<site-packages>/OpenMM.libs PYTHON=<python>
 OPENMM ?= /work/venv/lib/python3.11/site-packages/OpenMM.libs

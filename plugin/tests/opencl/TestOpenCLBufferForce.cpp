@@ -1,6 +1,5 @@
-// The buffer force's device kernel (CommonCalcBufferForceKernel) on OpenCL against BufferForce on
-// the Reference platform. No ForceImpl asks for that kernel yet, so the test drives it through a
-// force of its own (DeviceBufferForce below, a test harness only) until BufferForceImpl is wired.
+// BufferForce on OpenCL, where BufferForceImpl asks for the device kernel (CommonCalcBufferForceKernel),
+// against BufferForce on the Reference platform (host code).
 //
 // Tolerances: the kernel computes in double (where the device has it) and OpenMM accumulates forces
 // in 64-bit fixed point with 2^-32 kJ/mol/nm resolution: double precision, forces within 1e-9 of
@@ -32,40 +31,6 @@ using namespace OpenMMMPC;
 extern "C" void registerKernelFactories(); // OpenCLMPCKernelFactory.cpp
 
 namespace {
-
-class DeviceBufferForce : public Force {
-public:
-    explicit DeviceBufferForce(const BufferForce& source) : source(source) {}
-    bool usesPeriodicBoundaryConditions() const override { return true; }
-    const BufferForce& source;
-protected:
-    ForceImpl* createImpl() const override;
-};
-
-class DeviceBufferForceImpl : public ForceImpl {
-public:
-    explicit DeviceBufferForceImpl(const DeviceBufferForce& owner) : owner(owner) {}
-    const Force& getOwner() const override { return owner; }
-    void initialize(ContextImpl& context) override {
-        kernel = context.getPlatform().createKernel(CalcBufferForceKernel::Name(), context);
-        kernel.getAs<CalcBufferForceKernel>().setParameters(owner.source.getTable(), geometryOf(owner.source));
-    }
-    void updateContextState(ContextImpl& context, bool& forcesInvalid) override {}
-    double calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) override {
-        if ((groups & (1 << owner.getForceGroup())) == 0)
-            return 0.0;
-        return kernel.getAs<CalcBufferForceKernel>().execute(context, includeForces, includeEnergy);
-    }
-    std::map<std::string, double> getDefaultParameters() override { return {}; }
-    std::vector<std::string> getKernelNames() override { return {CalcBufferForceKernel::Name()}; }
-private:
-    const DeviceBufferForce& owner;
-    Kernel kernel;
-};
-
-ForceImpl* DeviceBufferForce::createImpl() const {
-    return new DeviceBufferForceImpl(*this);
-}
 
 int failures = 0;
 
@@ -105,7 +70,7 @@ void compare(const std::string& name, BufferForce& reference, const std::vector<
     }
     check(nonzero > 50 && nonzero < (int) positions.size(), name + ": some particles in the layer, not all");
     for (const char* precision : {"double", "single", "mixed"}) {
-        State got = evaluate(new DeviceBufferForce(reference), positions, "OpenCL", {{"Precision", precision}});
+        State got = evaluate(new BufferForce(reference), positions, "OpenCL", {{"Precision", precision}});
         const std::string mode = precision;
         const double tolerance = mode == "single" ? 1e-5 : 1e-9, forceTolerance = mode == "mixed" ? 1e-6 : tolerance;
         double worst = 0.0;

@@ -6,13 +6,18 @@
 #include "WeightedLJKernel.h"
 #include "internal/RegionWeight.h"
 #include "internal/SubsetForceImpl.h"
+#include "openmm/Kernel.h"
 #include "openmm/internal/CustomCPPForceImpl.h"
 #include <memory>
 #include <vector>
 
 namespace OpenMMMPC {
 
-/** Weights from the region (at every evaluation) or the force's per-particle values, then the CPU kernel. */
+/**
+ * Where the platform has a CalcWeightedLJForceKernel (OpenCL, CUDA: the device library loaded), the
+ * force is that kernel's, on the device arrays. Elsewhere (Reference, CPU) it is host code: w from the
+ * region at every evaluation or the per-particle values, then the CPU kernels (CustomCPPForceImpl).
+ */
 class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
 public:
     explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
@@ -20,11 +25,15 @@ public:
     void initialize(OpenMM::ContextImpl& context);
     double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                         std::vector<OpenMM::Vec3>& forces);
+    double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     void updateParametersInContext(OpenMM::ContextImpl& context) {
         copyParameters();
         copySolute();
     }
-    const std::vector<double>& getVirial() const { return virial; }
+    /** The last host evaluation's pair virial; throws on a device kernel (it does not compute one). */
+    const std::vector<double>& getVirial() const;
+    /** Which kernel computes the force, for the run's log. */
+    std::string describeKernel() const;
     /** Whether forces act only where the region's w > 0 (not with per-particle w, nor with a solute,
      *  whose pairs computeOnSubset leaves out): the streaming integrator's condition. */
     bool actsInRegionOnly() const { return fromGeometry && owner.getSoluteIndices().empty(); }
@@ -37,7 +46,9 @@ private:
     void copySolute();
     void checkBox(OpenMM::ContextImpl& context, double box[3]) const;
     const WeightedLJForce& owner;
-    int numParticles = 0;
+    bool onDevice = false;       ///< the platform has a CalcWeightedLJForceKernel
+    OpenMM::Kernel deviceKernel; ///< that kernel, where onDevice
+    int numParticles = 0, numThreads = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;
     std::vector<double> weights, virial, subsetWeights;

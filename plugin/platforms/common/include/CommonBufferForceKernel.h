@@ -16,6 +16,7 @@ public:
         : CalcBufferForceKernel(name, platform), cc(cc) {}
     void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) override;
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override;
+    std::string describe() const override;
 private:
     template <class T> void launch(bool includeForces, bool includeEnergy);
     OpenMM::ComputeContext& cc;

@@ -11,8 +11,10 @@ namespace OpenMMMPC {
 struct CommonMPCKernelSources {
     static const std::string region;
     static const std::string philox;
+    static const std::string cells;
     static const std::string mpcCollision;
     static const std::string bufferForce;
+    static const std::string weightedLJ;
 };
 
 } // namespace OpenMMMPC

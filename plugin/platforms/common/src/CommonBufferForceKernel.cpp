@@ -76,3 +76,9 @@ void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy)
     argsAdded = true;
     kernel->execute(cc.getNumAtoms());
 }
+
+std::string CommonCalcBufferForceKernel::describe() const {
+    const std::string precision = cc.getUseDoublePrecision() ? "double" : cc.getUseMixedPrecision() ? "mixed" : "single";
+    return "common-compute buffer-force kernel (" + precision + " precision, " + (doubleArithmetic ? "double" : "float") +
+           " arithmetic)";
+}

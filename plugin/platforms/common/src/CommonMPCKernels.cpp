@@ -67,7 +67,7 @@ void CommonApplyMPCCollisionKernel::initialize(const System& system, int numThre
     defines["COLL_BLOCK"] = std::to_string(blockSize);
     if (cc.getUseMixedPrecision())
         defines["MPC_MIXED_POSITIONS"] = "1";
-    ComputeProgram program = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::philox +
+    ComputeProgram program = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::philox + CommonMPCKernelSources::cells +
                                                CommonMPCKernelSources::mpcCollision, defines);
     binKernel = program->createKernel("mpcBinParticles");
     startsKernel = program->createKernel("mpcCellStarts");

@@ -4,6 +4,7 @@
 
 #include "CommonBufferForceKernel.h"
 #include "CommonMPCKernels.h"
+#include "CommonWeightedLJForceKernel.h"
 #include "openmm/KernelFactory.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
@@ -25,6 +26,8 @@ public:
             return new CommonApplyMPCCollisionKernel(name, platform, cc);
         if (name == CalcBufferForceKernel::Name())
             return new CommonCalcBufferForceKernel(name, platform, cc);
+        if (name == CalcWeightedLJForceKernel::Name())
+            return new CommonCalcWeightedLJForceKernel(name, platform, cc);
         throw OpenMMException("CudaMPCKernelFactory: no kernel named " + name);
     }
 };
@@ -37,6 +40,7 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
         if (platform.getName() == "CUDA") {
             platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new CudaMPCKernelFactory());
             platform.registerKernelFactory(CalcBufferForceKernel::Name(), new CudaMPCKernelFactory());
+            platform.registerKernelFactory(CalcWeightedLJForceKernel::Name(), new CudaMPCKernelFactory());
         }
     }
 }

@@ -5,6 +5,7 @@
 #include "OpenCLMPCKernelFactory.h"
 #include "CommonBufferForceKernel.h"
 #include "CommonMPCKernels.h"
+#include "CommonWeightedLJForceKernel.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/windowsExport.h"
@@ -20,6 +21,7 @@ extern "C" OPENMM_EXPORT void registerKernelFactories() {
         if (platform.getName() == "OpenCL") {
             platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new OpenCLMPCKernelFactory());
             platform.registerKernelFactory(CalcBufferForceKernel::Name(), new OpenCLMPCKernelFactory());
+            platform.registerKernelFactory(CalcWeightedLJForceKernel::Name(), new OpenCLMPCKernelFactory());
         }
     }
 }
@@ -32,5 +34,7 @@ KernelImpl* OpenCLMPCKernelFactory::createKernelImpl(std::string name, const Pla
         return new CommonApplyMPCCollisionKernel(name, platform, cc);
     if (name == CalcBufferForceKernel::Name())
         return new CommonCalcBufferForceKernel(name, platform, cc);
+    if (name == CalcWeightedLJForceKernel::Name())
+        return new CommonCalcWeightedLJForceKernel(name, platform, cc);
     throw OpenMMException("OpenCLMPCKernelFactory: no kernel named " + name);
 }

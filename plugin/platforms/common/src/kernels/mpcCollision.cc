@@ -2,8 +2,8 @@
  * One MPC (SRD, random axis) collision on the device, the passes of platforms/cpu's MPCCollider:
  *
  *   mpcBinParticles   per particle: wrapped position on the shifted grid, its cell, cell counts (int atomics)
- *   mpcCellStarts     one work group: exclusive prefix sum of the counts (where each cell's members start)
- *   mpcScatter        per particle: its slot among its cell's members (int atomics: any order)
+ *   mpcCellStarts     (cells.cc) one work group: exclusive prefix sum of the counts (where each cell's members start)
+ *   mpcScatter        (cells.cc) per particle: its slot among its cell's members (int atomics: any order)
  *   mpcCollideCells   per cell: members sorted by System index, then the sums, the decision, the
  *                     rotation, the thermostat and the new velocities, in that one work item
  *
@@ -11,7 +11,7 @@
  * that, and makes every per-cell sum add its particles in the CPU's (and numpy.bincount's) order.
  * So no float atomics: the result does not depend on the launch configuration, and in double
  * precision it equals the CPU collider's up to the device's cos, sin, log and pow.
- * Needs region.cc and philox.cc before it. Defines: COLL_REAL (the arithmetic type), SCAN_SIZE, COLL_BLOCK,
+ * Needs region.cc, philox.cc and cells.cc before it. Defines: COLL_REAL (the arithmetic type), SCAN_SIZE, COLL_BLOCK,
  * MPC_MIXED_POSITIONS (posq + posqCorrection).
  */
 
@@ -43,9 +43,6 @@ DEVICE creal gammaVariate(unsigned int k0, unsigned int k1, unsigned int index, 
     }
     return (creal) -1;
 }
-
-/** cellOfAtom of a particle that collides with none (MPCCollisionForce::setNonCollidingParticles). */
-#define NO_CELL 0xFFFFFFFFu
 
 KERNEL void mpcBinParticles(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection,
                             creal shiftX, creal shiftY, creal shiftZ, creal boxX, creal boxY, creal boxZ, creal cellSize,
@@ -85,42 +82,6 @@ KERNEL void mpcBinParticles(int numAtoms, GLOBAL const real4* RESTRICT posq, GLO
     }
 }
 
-/** One work group of SCAN_SIZE: cellStart = exclusive prefix sum of cellCount, which is reset to 0 for mpcScatter. */
-KERNEL void mpcCellStarts(int numCells, GLOBAL int* RESTRICT cellCount, GLOBAL int* RESTRICT cellStart) {
-    LOCAL int partial[SCAN_SIZE];
-    const int t = LOCAL_ID;
-    const int begin = (int) (((mm_long) numCells * t) / SCAN_SIZE), end = (int) (((mm_long) numCells * (t + 1)) / SCAN_SIZE);
-    int sum = 0;
-    for (int c = begin; c < end; c++)
-        sum += cellCount[c];
-    partial[t] = sum;
-    SYNC_THREADS;
-    if (t == 0) {
-        int run = 0;
-        for (int j = 0; j < SCAN_SIZE; j++) {
-            const int value = partial[j];
-            partial[j] = run;
-            run += value;
-        }
-    }
-    SYNC_THREADS;
-    int run = partial[t];
-    for (int c = begin; c < end; c++) {
-        cellStart[c] = run;
-        run += cellCount[c];
-        cellCount[c] = 0;
-    }
-}
-
-KERNEL void mpcScatter(int numAtoms, GLOBAL const unsigned int* RESTRICT cellOfAtom, GLOBAL const int* RESTRICT cellStart,
-                       GLOBAL int* RESTRICT cellCount, GLOBAL int* RESTRICT members) {
-    for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
-        const unsigned int cell = cellOfAtom[i];
-        if (cell != NO_CELL)
-            members[cellStart[cell] + ATOMIC_ADD(&cellCount[cell], 1)] = i;
-    }
-}
-
 /** Rodrigues rotation of (rx, ry, rz) about the unit axis, operation for operation as the CPU's rotateRelative. */
 DEVICE void rotateRelative(creal rx, creal ry, creal rz, const creal* axis, creal cosA, creal sinA, creal* out) {
     const creal r[3] = {rx, ry, rz};
@@ -155,15 +116,7 @@ KERNEL void mpcCollideCells(int numCells, GLOBAL const int* RESTRICT cellStart, 
         if (count < 2)
             continue;
         const int start = cellStart[c], end = start + count;
-        for (int a = start + 1; a < end; a++) { // insertion sort by System index (cells hold few particles)
-            const int member = members[a], key = atomIndex[member];
-            int b = a - 1;
-            while (b >= start && atomIndex[members[b]] > key) {
-                members[b + 1] = members[b];
-                b--;
-            }
-            members[b + 1] = member;
-        }
+        sortBySystemIndex(members, start, end, atomIndex);
         creal mass = 0, weighted = 0, weightedY = 0, weightedZ = 0, momentum[3] = {0, 0, 0};
         for (int a = start; a < end; a++) {
             const int i = members[a], system = atomIndex[i];
