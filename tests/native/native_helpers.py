@@ -1,7 +1,10 @@
 """Helpers of the native-backend tests (each test module skips itself without the plugin)."""
 
+import os
+
 import numpy as np
 import openmm
+import pytest
 
 from openmm_mpc._units import BOLTZMANN
 
@@ -60,3 +63,33 @@ def assert_collision_restart_continues_exactly(context, integrator, force):
     np.testing.assert_array_equal(first[0], second[0])
     np.testing.assert_array_equal(first[1], second[1])
     assert force.getLastCollisionStats(context)[0] == 5
+
+
+REQUIRE_OPENCL = os.environ.get("OPENMM_MPC_REQUIRE_OPENCL", "") not in ("", "0")
+
+
+def opencl_missing():
+    """Why the OpenCL device kernels cannot be tested here, or None."""
+    from openmm_mpc.backends.native import device
+
+    status = device.device_kernels().get("OpenCL")
+    if status != "loaded":
+        return f"the OpenCL kernel library is {status}"
+    try:
+        system = openmm.System()
+        system.addParticle(1.0)
+        openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("OpenCL"))
+    except Exception as error:  # noqa: BLE001 - no device: OpenMMException
+        return f"no OpenCL device ({str(error).splitlines()[0]}); apt-get install pocl-opencl-icd gives one on the CPU"
+    return None
+
+
+@pytest.fixture
+def opencl_device():
+    """Skips the test, saying why, without an OpenCL device; fails it instead where OPENMM_MPC_REQUIRE_OPENCL=1.
+    A module uses it for every test with ``pytestmark = pytest.mark.usefixtures("opencl_device")``."""
+    missing = opencl_missing()
+    if missing is not None:
+        if REQUIRE_OPENCL:
+            pytest.fail(f"OPENMM_MPC_REQUIRE_OPENCL is set but {missing}")
+        pytest.skip(missing)

@@ -14,8 +14,6 @@ double and mixed (velocities in double): 8 ε max|x|/Δt + 1e-11 max|v|; single:
 of max|v| (2 · 2⁻²³ ≈ 2.4e-7).
 """
 
-import os
-
 import numpy as np
 import openmm
 import pytest
@@ -28,42 +26,17 @@ native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 
-from native_helpers import KT, assert_collision_restart_continues_exactly, fluid, make_system, state_arrays  # noqa: E402
+from native_helpers import (KT, assert_collision_restart_continues_exactly, fluid, make_system,  # noqa: E402
+                            opencl_device, state_arrays)  # noqa: F401 - opencl_device: the fixture
 
-REQUIRE_OPENCL = os.environ.get("OPENMM_MPC_REQUIRE_OPENCL", "") not in ("", "0")
+pytestmark = pytest.mark.usefixtures("opencl_device")
+
 BOX = np.array([9.8, 4.2, 4.2])  # 14 x 6 x 6 cells of 0.7 nm
 SEED = 2**40 + 987654321
 GEOMETRY = SlabGeometry(2.1, 1.4, center=4.0)
 DT = 0.002
 EPS = np.finfo(float).eps
 FLOAT_ULP = 2.0**-23
-
-
-def _opencl_missing():
-    """Why the OpenCL kernel cannot be tested here, or None."""
-    from openmm_mpc.backends.native import device
-
-    status = device.device_kernels().get("OpenCL")
-    if status != "loaded":
-        return f"the OpenCL collision kernel library is {status}"
-    try:
-        system = openmm.System()
-        system.addParticle(1.0)
-        openmm.Context(system, openmm.VerletIntegrator(0.001), openmm.Platform.getPlatformByName("OpenCL"))
-    except Exception as error:  # noqa: BLE001 - no device: OpenMMException
-        return f"no OpenCL device ({str(error).splitlines()[0]}); apt-get install pocl-opencl-icd gives one on the CPU"
-    return None
-
-
-MISSING = _opencl_missing()
-
-
-@pytest.fixture(autouse=True)
-def opencl_device():
-    if MISSING is not None:
-        if REQUIRE_OPENCL:
-            pytest.fail(f"OPENMM_MPC_REQUIRE_OPENCL is set but {MISSING}")
-        pytest.skip(MISSING)
 
 
 def float32_state(seed, n_per_cell=5, mixed_masses=True):
