@@ -4,13 +4,14 @@ Skipped, with the reason, where there is no OpenCL device or the OpenCL kernel l
 built; failed instead where OPENMM_MPC_REQUIRE_OPENCL=1 (CI, which installs pocl).
 
 Tolerances. Both platforms get the same float32-representable positions, so the only differences
-are the arithmetic. The device kernel computes in double (pocl has it, also in single precision)
-and accumulates each particle's force in OpenMM's 64-bit fixed point (2⁻³² kJ/mol/nm ≈ 2.3e-10
-absolute, 1e-12 of the largest |F| ≈ 1e3 here) after summing its pairs in another order than the
-CPU's half list (≈ 1e-14 relative). So in double precision forces agree to 1e-9 of max|F| and the
-energy to 1e-9 relative. In single and mixed precision getState returns forces as float (6e-8 of
-|F|): 1e-6 of max|F|; the energy of single precision is summed in float over ~1,000 work items'
-partial sums (√1000 · 6e-8 ≈ 2e-6): 1e-5 relative; mixed sums it in double: 1e-9.
+are the arithmetic. In double precision the device computes in double and accumulates each
+particle's force in OpenMM's 64-bit fixed point (2⁻³² kJ/mol/nm ≈ 2.3e-10 absolute, 1e-12 of the
+largest |F| ≈ 1e3 here) after summing its pairs in another order than the CPU's half list (≈ 1e-14
+relative): forces within 1e-9 of max|F|, the energy within 1e-9 relative. In single and mixed
+precision it computes in float, as OpenMM's own nonbonded forces do: the repulsive r⁻¹³ term turns
+a float rounding of r (2⁻²⁴) into 13 × 6e-8 ≈ 8e-7 of a pair's force, and a particle sums ~50
+pairs that partly cancel: 1e-5 of max|F| (1.6e-6 measured); the energy is summed in float per pair:
+1e-5 relative (2e-7 measured).
 """
 
 import numpy as np
@@ -31,8 +32,8 @@ pytestmark = pytest.mark.usefixtures("opencl_device")
 BOX = np.array([5.0, 4.0, 4.5])
 LJ = LennardJones.argon()
 SOLUTE = ([3, 10, 500, 501], [0.30, 0.40, 0.50, 0.34], [1.2, 0.5, 0.8, 0.99])
-FORCE_TOLERANCE = {"double": 1e-9, "single": 1e-6, "mixed": 1e-6}
-ENERGY_TOLERANCE = {"double": 1e-9, "single": 1e-5, "mixed": 1e-9}
+FORCE_TOLERANCE = {"double": 1e-9, "single": 1e-5, "mixed": 1e-5}
+ENERGY_TOLERANCE = {"double": 1e-9, "single": 1e-5, "mixed": 1e-5}
 
 
 def liquid(seed=1):

@@ -32,8 +32,8 @@ private:
     double sigma = 0, epsilon = 0, cutoff = 0, capDistance = 0;
     RegionGeometry geometry;
     OpenMM::ComputeArray particleWeights, pairType, pairConstants, weightOfAtom, position, cellOfAtom, members, cellCount,
-        cellStart;
-    OpenMM::ComputeKernel binKernel, startsKernel, scatterKernel, sortKernel, forceKernel;
+        cellStart, slotData, slotType;
+    OpenMM::ComputeKernel binKernel, startsKernel, scatterKernel, sortKernel, gatherKernel, forceKernel;
     bool argsAdded = false;
 };
 

@@ -12,6 +12,10 @@ using namespace OpenMM;
 using namespace OpenMMMPC;
 using std::vector;
 
+namespace {
+const int LJ_TILE = 32; // ljForce's work-group size, as kernels/weightedLJ.cc defines it
+}
+
 template <class T>
 void CommonCalcWeightedLJForceKernel::upload(ComputeArray& array, const vector<double>& values) {
     array.upload(vector<T>(values.begin(), values.end()));
@@ -25,7 +29,9 @@ void CommonCalcWeightedLJForceKernel::initialize(const System& system, double si
     cutoff = cutoffValue;
     capDistance = capValue;
     numAtoms = cc.getNumAtoms();
-    doubleArithmetic = cc.getSupportsDoublePrecision();
+    // The precision of OpenMM's own nonbonded forces: float unless the Context is in double precision
+    // (mixed precision, too, computes forces in float).
+    doubleArithmetic = cc.getUseDoublePrecision();
     const int realSize = doubleArithmetic ? sizeof(double) : sizeof(float);
     const int size = std::max(1, numAtoms);
     particleWeights.initialize(cc, size, realSize, "ljParticleWeights");
@@ -36,6 +42,8 @@ void CommonCalcWeightedLJForceKernel::initialize(const System& system, double si
     position.initialize(cc, 3 * size, realSize, "ljPosition");
     cellOfAtom.initialize<unsigned int>(cc, size, "ljCellOfAtom");
     members.initialize<int>(cc, size, "ljMembers");
+    slotData.initialize(cc, 4 * size, realSize, "ljSlotData");
+    slotType.initialize<int>(cc, size, "ljSlotType");
     cellCount.initialize<int>(cc, 1, "ljCellCount");
     cellStart.initialize<int>(cc, 1, "ljCellStart");
     setSolute({}, {}, {});
@@ -53,6 +61,7 @@ void CommonCalcWeightedLJForceKernel::initialize(const System& system, double si
     startsKernel = program->createKernel("mpcCellStarts");
     scatterKernel = program->createKernel("mpcScatter");
     sortKernel = program->createKernel("ljSortCells");
+    gatherKernel = program->createKernel("ljGather");
     forceKernel = program->createKernel("ljForce");
     // No per-particle parameters that OpenMM would have to keep together: w and the solute's
     // constants are looked up by System index, so OpenMM may reorder atoms freely.
@@ -146,17 +155,20 @@ void CommonCalcWeightedLJForceKernel::launch(bool includeForces, bool includeEne
     Args(startsKernel, add)(numCells)(cellCount)(cellStart);
     Args(scatterKernel, add)(numAtoms)(cellOfAtom)(cellStart)(cellCount)(members);
     Args(sortKernel, add)(numCells)(cellStart)(cellCount)(members)(cc.getAtomIndexArray());
-    Args(forceKernel, add)(numCells)(cellStart)(cellCount)(members)(cellOfAtom)(cc.getAtomIndexArray())(pairType)
-        (pairConstants)(weightOfAtom)(position)(cells[0])(cells[1])(cells[2])((T) box[0])((T) box[1])((T) box[2])
-        ((T) (cutoff * cutoff))(cc.getLongForceBuffer())(cc.getEnergyBuffer())((int) includeForces)((int) includeEnergy);
+    Args(gatherKernel, add)(numCells)(cellStart)(cellCount)(members)(cc.getAtomIndexArray())(pairType)(weightOfAtom)
+        (position)(slotData)(slotType);
+    Args(forceKernel, add)(numCells)(cellStart)(cellCount)(members)(slotData)(slotType)(pairConstants)(cells[0])(cells[1])(cells[2])((T) box[0])((T) box[1])((T) box[2])
+        ((T) (1 / box[0]))((T) (1 / box[1]))((T) (1 / box[2]))((T) (cutoff * cutoff))(cc.getLongForceBuffer())(cc.getEnergyBuffer())((int) includeForces)((int) includeEnergy);
     cc.clearBuffer(cellCount);
     binKernel->execute(numAtoms, blockSize);
     const int scanSize = std::min(256, cc.getMaxThreadBlockSize());
     startsKernel->execute(scanSize, scanSize);
     scatterKernel->execute(numAtoms, blockSize);
     sortKernel->execute(numCells, blockSize);
-    // The default block size: OpenMM sizes the energy buffer (one slot per work item) for it.
-    forceKernel->execute(numAtoms);
+    gatherKernel->execute(numAtoms, blockSize);
+    // One work group of LJ_TILE per cell, but no more work items than the energy buffer has slots (one each).
+    const int groups = std::max(1, std::min(numCells, (int) (cc.getEnergyBuffer().getSize() / LJ_TILE)));
+    forceKernel->execute(groups * LJ_TILE, LJ_TILE);
 }
 
 std::string CommonCalcWeightedLJForceKernel::describe() const {
