@@ -5,7 +5,8 @@ import pytest
 
 from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.estimators import velocity_autocorrelation
-from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit, power_law_fit_linear
+from openmm_mpc.transport.tails import (continuum_tail, fit_tail, periodic_box_tail, power_law_fit,
+                                       power_law_fit_linear)
 from test_transport import ornstein_uhlenbeck
 
 
@@ -113,3 +114,50 @@ def test_linear_power_law_fit_takes_noisy_negative_points_and_covers_the_truth()
     exponent, amplitude, error = power_law_fit_linear(times, values, errors)
     assert np.isfinite(error) and 0 < error < 1.0
     assert abs(exponent + 1.5) < 3 * error
+
+
+def test_fit_tail_recovers_minus_three_halves_with_an_honest_error():
+    """A t^-1.5 tail on the 5–12 ps window of vacf_tails.py (0.1 ps lags, 71 points) with independent
+    Gaussian noise of 10% of its value at 12 ps: the fitted exponent of each of 40 noise draws must be
+    within 4 of its own standard errors of −1.5 (a 4σ miss has probability 6e-5 per draw), and the pulls
+    (p + 1.5)/σ_p must scatter with a standard deviation in [0.7, 1.35] (the 99% range of the sample
+    standard deviation of 40 unit normals is about 0.77–1.24; the wider band leaves room for the
+    linearised error of a non-linear fit). The error itself must be small enough to mean something."""
+    times = np.arange(0.0, 15.05, 0.1)
+    truth = 2e-2 * np.where(times > 0, times, 1.0) ** -1.5
+    errors = np.full(times.size, 0.1 * 2e-2 * 12.0**-1.5)
+    pulls = []
+    for seed in range(40):
+        values = truth + np.random.default_rng(seed).normal(size=times.size) * errors
+        fit = fit_tail(times, values, errors, (5.0, 12.0))
+        assert fit.ok and fit.n_points == 71 and fit.reason is None
+        assert 0 < fit.exponent_error < 0.1
+        assert abs(fit.exponent + 1.5) < 4 * fit.exponent_error
+        pulls.append((fit.exponent + 1.5) / fit.exponent_error)
+    assert 0.7 < np.std(pulls, ddof=1) < 1.35
+    assert "nan" not in fit.label() and fit.label().startswith("p = -1.")
+
+
+def test_fit_tail_gives_a_reason_where_the_tail_changes_sign():
+    """A tail that crosses zero inside the window (2e-3 t^-1.5 − 1.2e-4 is zero at 6.5 ps) has no
+    power-law exponent: the fit must say so in words, not return NaN or a number."""
+    times = np.arange(0.1, 15.05, 0.1)
+    values = 2e-3 * times**-1.5 - 1.2e-4 + np.random.default_rng(1).normal(size=times.size) * 1e-6
+    errors = np.full(times.size, 1e-6)
+    fit = fit_tail(times, values, errors, (5.0, 12.0))
+    assert not fit.ok and fit.exponent is None and fit.exponent_error is None
+    assert "changes sign" in fit.reason
+    assert fit.label().startswith("no fit (5–12 ps): the tail changes sign") and "nan" not in fit.label()
+    # Mostly positive but one point 5 errors below zero: not noise on a positive tail either.
+    values = 2e-3 * times**-1.5
+    values[times > 11.95] = -5e-6
+    fit = fit_tail(times, values, errors, (5.0, 12.0))
+    assert not fit.ok and "negative by more than 4 errors at t = 12 ps" in fit.reason
+    # Too few points, a NaN, a zero error: reasons too.
+    assert "needs at least 3" in fit_tail(times, values, errors, (5.0, 5.15)).reason
+    broken = 2e-3 * times**-1.5
+    broken[60] = np.nan
+    assert "not finite" in fit_tail(times, broken, errors, (5.0, 12.0)).reason
+    assert "no positive error" in fit_tail(times, 2e-3 * times**-1.5, np.zeros(times.size), (5.0, 12.0)).reason
+    with pytest.raises(ValueError, match="window"):
+        fit_tail(times, values, errors, (12.0, 5.0))

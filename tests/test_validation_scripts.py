@@ -30,3 +30,34 @@ def test_help_exits_zero_and_writes_nothing(script):
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.startswith("usage:")
     assert tree_snapshot() == before
+
+
+def test_vacf_figures_redraw_from_the_stored_results_with_an_exponent_or_a_reason(tmp_path):
+    """Every stored VACF run with curves refits to its recorded exponent (same data, same fit: to 1e-6)
+    or, where its tail changes sign in the window (pure MPC in the 7 nm box), to a stated reason;
+    no label says "nan". The redraw writes only the figure it is asked for."""
+    sys.path.insert(0, os.path.join(ROOT, "validation"))
+    try:
+        from _vacf_figure import entries_from_results, refit
+    finally:
+        sys.path.pop(0)
+    stored = sorted(glob.glob(os.path.join(ROOT, "validation", "results", "vacf_tails*_curves.npz")))
+    assert len(stored) >= 5
+    reasons = {}
+    for curves in stored:
+        for entry in entries_from_results(curves.replace("_curves.npz", ".json")):
+            fit = refit(entry)
+            assert "nan" not in fit.label(entry.get("exponent_error_blocks")).lower()
+            if fit.ok:
+                assert fit.exponent == pytest.approx(entry["exponent"], abs=1e-6)
+            else:
+                reasons[(os.path.basename(curves), entry["system"])] = fit.reason
+    assert list(reasons) == [("vacf_tails_exponents_curves.npz", "mpc")]
+    assert "changes sign" in reasons[("vacf_tails_exponents_curves.npz", "mpc")]
+    before = tree_snapshot()
+    figure = tmp_path / "tails.png"
+    done = subprocess.run([sys.executable, "vacf_tails.py", "--redraw", "results/vacf_tails_exponents_b.json",
+                           "--figure", str(figure)], cwd=os.path.join(ROOT, "validation"), capture_output=True,
+                          text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert figure.stat().st_size > 10_000 and tree_snapshot() == before

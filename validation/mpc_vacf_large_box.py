@@ -23,6 +23,7 @@ vacf_tails.py.
 
     python validation/mpc_vacf_large_box.py [--cells 48] [--sample-ps 3000]   (about 45 minutes)
     python validation/mpc_vacf_large_box.py --cells 20 --sample-ps 300          (a 2-minute check)
+    python validation/mpc_vacf_large_box.py --redraw                            (the figure from the JSON)
 """
 
 import json
@@ -36,9 +37,10 @@ from openmm_mpc.analysis.correlation import VelocityAutocorrelationReporter
 from openmm_mpc.model import build_model
 from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
-from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
+from openmm_mpc.transport.tails import continuum_tail, fit_tail, periodic_box_tail
 
 from _common import parser_for, replacing, prepare_outputs
+from _vacf_figure import plot_tails
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FIT_WINDOW_PS = (30.0, 80.0)
@@ -67,16 +69,15 @@ def matched_viscosity():
 
 
 def fit_exponent(times, normalized, error, blocks, window, offset):
-    inside = (times >= window[0]) & (times <= window[1])
-    if inside.sum() < 4:  # a short check run: the window lies beyond its largest lag
-        return {"window_ps": list(window), "exponent": None, "lags_in_window": int(inside.sum())}
-    exponent, amplitude, fit_error = power_law_fit_linear(times[inside], normalized[inside] + offset, error[inside])
-    block_error = error[inside] * np.sqrt(blocks.shape[0])
-    per_block = [power_law_fit_linear(times[inside], block[inside] / block[0] + offset, block_error)[0]
-                 for block in blocks]
-    return {"window_ps": list(window), "exponent": exponent, "exponent_error_fit": fit_error,
-            "exponent_error_blocks": float(np.std(per_block, ddof=1) / np.sqrt(len(per_block))),
-            "lags_in_window": int(inside.sum())}
+    """The exponent in ``window`` (:func:`~openmm_mpc.transport.tails.fit_tail`: None with its reason where the
+    tail changes sign or the window lies beyond the largest lag) and the spread of the blocks' exponents."""
+    fit = fit_tail(times, normalized + offset, error, window)
+    block_error = error * np.sqrt(blocks.shape[0])
+    per_block = [block_fit.exponent for block_fit in
+                 (fit_tail(times, block / block[0] + offset, block_error, window) for block in blocks) if block_fit.ok]
+    spread = float(np.std(per_block, ddof=1) / np.sqrt(len(per_block))) if fit.ok and len(per_block) >= 3 else None
+    return {"window_ps": list(window), "exponent": fit.exponent, "exponent_error_fit": fit.exponent_error,
+            "exponent_error_blocks": spread, "fit_reason": fit.reason, "lags_in_window": fit.n_points}
 
 
 def main():
@@ -86,7 +87,14 @@ def main():
     parser.add_argument("--max-lag-ps", type=float, default=100.0)
     parser.add_argument("--out", default=os.path.join(HERE, "results", "mpc_vacf_large_box.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "mpc_vacf_large_box.png"))
+    parser.add_argument("--redraw", action="store_true",
+                        help="draw --figure from the stored --out JSON (its curves) and run nothing")
     args = parser.parse_args()
+    if args.redraw:
+        prepare_outputs(args, args.figure)
+        with open(args.out) as stream:
+            plot(json.load(stream), args.figure)
+        return
     prepare_outputs(args, args.out, args.figure)
 
     scene = pure_mpc_cube(openmm_mpc.Scene.default(), args.cells)
@@ -119,7 +127,7 @@ def main():
     continuum = continuum_tail(times[1:], diffusion.value, nu, n_particles / np.prod(box))
     fits = [fit_exponent(times, normalized, error, blocks, window, offset) for window in EARLIER_WINDOWS_PS + (FIT_WINDOW_PS,)]
     main_fit = fits[-1]
-    if main_fit["exponent"] is None:
+    if main_fit["lags_in_window"] < 3:
         raise SystemExit(f"the fit window {FIT_WINDOW_PS} ps needs --max-lag-ps above {FIT_WINDOW_PS[1]}; fits: {fits}")
     inside = (times[1:] >= FIT_WINDOW_PS[0]) & (times[1:] <= FIT_WINDOW_PS[1])
     weights = 1 / error[1:][inside] ** 2
@@ -132,7 +140,8 @@ def main():
               "D_nm2_per_ps": diffusion.value, "D_error": diffusion.error, "D_integrated_to_ps": args.max_lag_ps,
               "nu_nm2_per_ps": nu, "nu_error": nu_error, "nu_source": nu_source, "k0_offset": offset,
               "fit_window_ps": list(FIT_WINDOW_PS), "fits": fits,
-              "exponent": main_fit["exponent"], "exponent_pass": bool(abs(main_fit["exponent"] + 1.5) <= 0.2),
+              "exponent": main_fit["exponent"], "fit_reason": main_fit["fit_reason"],
+              "exponent_pass": bool(main_fit["exponent"] is not None and abs(main_fit["exponent"] + 1.5) <= 0.2),
               "amplitude_over_periodic_prediction": amplitude,
               "amplitude_error": float(np.std(block_amplitudes, ddof=1) / np.sqrt(len(block_amplitudes))),
               "amplitude_pass": bool(abs(amplitude - 1) <= 0.3),
@@ -142,41 +151,24 @@ def main():
     with replacing(args.out), open(args.out, "w") as stream:
         json.dump(result, stream, indent=1)
     for fit in fits:
-        print(f"window {fit['window_ps']} ps: exponent {fit['exponent']:.3f} ± {fit['exponent_error_fit']:.3f} (fit), "
-              f"± {fit['exponent_error_blocks']:.3f} (blocks), {fit['lags_in_window']} lags")
+        print(f"window {fit['window_ps']} ps: " + (f"no fit: {fit['fit_reason']}" if fit["exponent"] is None else
+              f"exponent {fit['exponent']:.3f} ± {fit['exponent_error_fit']:.3f} (fit), "
+              + ("" if fit["exponent_error_blocks"] is None else f"± {fit['exponent_error_blocks']:.3f} (blocks), ")
+              + f"{fit['lags_in_window']} lags"))
     print(f"D = {diffusion.value:.5f} ± {diffusion.error:.5f} nm²/ps, ν = {nu:.4f} ({nu_source}); amplitude over "
           f"the lattice prediction in {FIT_WINDOW_PS} ps: {amplitude:.3f} ± {result['amplitude_error']:.3f}; {wall:.0f} s")
     plot(result, args.figure)
 
 
 def plot(result, path):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    t, c, err = (np.array(result[key]) for key in ("_t", "_c", "_err"))
-    lattice = np.array(result["_lattice"])
-    offset = result["k0_offset"]
-    figure, axis = plt.subplots(figsize=(6.5, 4.5))
-    shown = t > 0
-    positive = shown & (c + offset > 0)
-    axis.errorbar(t[positive], c[positive] + offset, yerr=err[positive], fmt="o", ms=3, label="measured C(t)/C(0) + 2/(3N)")
-    axis.plot(t[shown], lattice[shown] + offset, "k-", label="prediction (2/(3n))[4π(D+ν)t]^(−3/2)")
-    window = result["fit_window_ps"]
-    axis.axvspan(*window, color="0.9", zorder=0, label=f"fit window {window[0]:.0f}–{window[1]:.0f} ps")
-    axis.set_xscale("log")
-    axis.set_yscale("log")
-    axis.set_xlabel("t (ps)")
-    axis.set_ylabel("normalised VACF")
-    axis.set_title(f"pure MPC, {result['box_nm'][0]:.1f} nm box, N = {result['n_particles']:,}: "
-                   f"exponent {result['exponent']:.2f} ± {result['fits'][-1]['exponent_error_fit']:.2f}", fontsize=9)
-    axis.set_ylim(1e-6, 1)
-    axis.legend(fontsize=8)
-    figure.tight_layout()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
+    """The figure of :mod:`_vacf_figure` (|C| with its sign marked, and t^{3/2} C on a linear axis) for ``result``."""
+    entry = {key: value for key, value in result.items() if not key.startswith("_")}
+    entry.update({key[1:]: np.asarray(value, dtype=float) for key, value in result.items() if key.startswith("_")})
+    entry.update(system="pure MPC", exponent_error_blocks=result["fits"][-1].get("exponent_error_blocks"))
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with replacing(path):
-        figure.savefig(path, dpi=120)
+        plot_tails([entry], path, f"N = {result['n_particles']:,}, {result['time_origins']:,} time origins, "
+                                  f"lags to {result['_t'][-1]:.0f} ps")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,10 @@ noisy tail has negative points), with the block errors; the block spread of the 
 
     python validation/vacf_tails.py [--systems ...] [--sample-ps 1000] [--box 7.0]   (about 35 min)
     python validation/vacf_tails.py --quick                                          (about 4 min)
+    python validation/vacf_tails.py --redraw results/A.json [B.json ...] --figure F.png  (seconds: no run)
+
+The exponent is :func:`openmm_mpc.transport.tails.fit_tail`'s: where the tail changes sign in the
+window there is no exponent, and the JSON and the figure say why (``fit_reason``) instead of NaN.
 """
 
 import json
@@ -39,9 +43,10 @@ from openmm_mpc import ConstantIdentity, PeriodicBox, RandomWalkIdentity
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.analysis.correlation import TransverseCurrentReporter, VelocityAutocorrelationReporter
 from openmm_mpc.transport.campaigns.measure import equilibrate_temperature
-from openmm_mpc.transport.tails import continuum_tail, periodic_box_tail, power_law_fit_linear
+from openmm_mpc.transport.tails import continuum_tail, fit_tail, periodic_box_tail
 
 from _common import parser_for, replacing, prepare_outputs
+from _vacf_figure import entries_from_results, plot_tails
 
 SYSTEMS = {
     "mpc": ConstantIdentity(0.0),
@@ -112,13 +117,15 @@ def analyse(name, scene, model, vacf, current, wall):
               "nu_nm2_per_ps": nu.value, "nu_error": nu.error, "fit_window_ps": list(FIT_WINDOW_PS),
               "k0_offset": offset}
     blocks = vacf.block_vacfs()
-    exponent, _, exponent_error = power_law_fit_linear(times[window], normalized[window] + offset, error[window])
-    raw_exponent, _, raw_error = power_law_fit_linear(times[window], normalized[window], error[window])
-    # Block spread: each block fitted with the block-to-block scatter as its per-point error.
-    block_error = error[window] * np.sqrt(blocks.shape[0])
-    block_exponents = [power_law_fit_linear(times[window], block[window] / block[0] + offset, block_error)[0]
-                       for block in blocks]
-    spread = float(np.std(block_exponents, ddof=1) / np.sqrt(len(block_exponents)))
+    fit = fit_tail(times, normalized + offset, error, FIT_WINDOW_PS)
+    raw = fit_tail(times, normalized, error, FIT_WINDOW_PS)
+    # Block spread: each block fitted with the block-to-block scatter as its per-point error; blocks
+    # without a fit (their tail changes sign) are counted, not averaged in.
+    block_error = error * np.sqrt(blocks.shape[0])
+    block_fits = [fit_tail(times, block / block[0] + offset, block_error, FIT_WINDOW_PS) for block in blocks]
+    block_exponents = [block_fit.exponent for block_fit in block_fits if block_fit.ok]
+    spread = (float(np.std(block_exponents, ddof=1) / np.sqrt(len(block_exponents)))
+              if fit.ok and len(block_exponents) >= 3 else None)
     predicted_lattice = lattice[window[1:]]
     predicted_continuum = continuum[window[1:]]
     weights = 1 / error[window] ** 2
@@ -127,44 +134,29 @@ def analyse(name, scene, model, vacf, current, wall):
                                 / np.sum(weights * predicted_continuum**2))
     block_amplitudes = [np.sum(weights * (block[window] / block[0]) * predicted_lattice)
                         / np.sum(weights * predicted_lattice**2) for block in vacf.block_vacfs()]
-    result.update({"exponent": exponent, "exponent_error_fit": exponent_error, "exponent_error_blocks": spread,
-                   "exponent_raw": raw_exponent, "exponent_raw_error_fit": raw_error,
+    result.update({**fit.to_json(), "exponent_error_blocks": spread, "blocks_fitted": len(block_exponents),
+                   "exponent_raw": raw.exponent, "exponent_raw_error_fit": raw.exponent_error,
+                   "exponent_raw_reason": raw.reason,
                    "amplitude_over_periodic_prediction": amplitude,
                    "amplitude_error": float(np.std(block_amplitudes, ddof=1) / np.sqrt(len(block_amplitudes))),
                    "amplitude_over_continuum_prediction_k0_corrected": amplitude_continuum,
-                   "exponent_pass": bool(abs(exponent + 1.5) <= 0.2),
+                   "exponent_pass": bool(fit.ok and abs(fit.exponent + 1.5) <= 0.2),
                    "amplitude_pass": bool(abs(amplitude - 1) <= 0.3),
                    "_t": times.tolist(), "_c": normalized.tolist(), "_err": error.tolist(),
                    "_continuum": [float("nan")] + continuum.tolist(), "_lattice": [float("nan")] + lattice.tolist()})
     return result
 
 
-def plot(results, path):
-    import matplotlib
+def as_entry(result):
+    """A run's result in the form :func:`_vacf_figure.plot_tails` draws (its curves as arrays)."""
+    entry = {key: value for key, value in result.items() if not key.startswith("_")}
+    entry.update({key[1:]: np.asarray(value, dtype=float) for key, value in result.items() if key.startswith("_")})
+    return entry
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    columns = min(3, len(results))
-    rows = int(np.ceil(len(results) / columns))
-    figure, axes = plt.subplots(rows, columns, figsize=(4.2 * columns, 3.6 * rows), squeeze=False)
-    for axis, result in zip(axes.flat, results):
-        t, c, err = (np.array(result[key]) for key in ("_t", "_c", "_err"))
-        positive = c > 0
-        axis.errorbar(t[positive], c[positive], yerr=err[positive], fmt=".", ms=2, lw=0.5, color="k", label="measured")
-        axis.loglog(t[1:], np.array(result["_continuum"])[1:], "C0-", lw=1, label="continuum (2/3n)[4π(D+ν)t]^-3/2")
-        axis.loglog(t[1:], np.array(result["_lattice"])[1:], "C3--", lw=1, label="periodic box, k ≠ 0")
-        axis.axvspan(*result["fit_window_ps"], color="0.9", zorder=0)
-        axis.set_xlim(0.1, t[-1]), axis.set_ylim(1e-5, 1.0)
-        axis.set_title(f"{result['system']}: exponent {result['exponent']:.2f} ± {result['exponent_error_blocks']:.2f}, "
-                       f"A/A_pred {result['amplitude_over_periodic_prediction']:.2f}", fontsize=8)
-        axis.set_xlabel("t (ps)"), axis.set_ylabel("C(t)/C(0)")
-        axis.legend(fontsize=6, loc="lower left")
-    for axis in list(axes.flat)[len(results):]:
-        axis.set_visible(False)
-    figure.tight_layout()
+def plot(entries, path, suptitle=None):
     with replacing(path):
-        figure.savefig(path, dpi=110)
+        plot_tails(entries, path, suptitle)
 
 
 def main():
@@ -180,7 +172,18 @@ def main():
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "vacf_tails.json"))
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "vacf_tails.png"))
+    parser.add_argument("--redraw", nargs="+", metavar="RESULTS.json",
+                        help="draw --figure from stored results (each JSON with its *_curves.npz) and run nothing")
     args = parser.parse_args()
+    if args.redraw:
+        prepare_outputs(args, args.figure)
+        try:
+            entries = [entry for path in args.redraw for entry in entries_from_results(path)]
+            entries.sort(key=lambda entry: (list(SYSTEMS).index(entry["system"]), entry["box_nm"][0]))
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
+        plot(entries, args.figure, "stored results: " + ", ".join(os.path.basename(path) for path in args.redraw))
+        return
     curves = os.path.splitext(args.out)[0] + "_curves.npz"
     prepare_outputs(args, args.out, args.figure, curves)
     sample_ps = 300.0 if args.quick else args.sample_ps
@@ -191,7 +194,7 @@ def main():
     results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes)
                for name in args.systems]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
-    plot(results, args.figure)
+    plot([as_entry(result) for result in results], args.figure)
     public = [{key: value for key, value in result.items() if not key.startswith("_")} for result in results]
     with replacing(curves):
         np.savez(curves,  # the curves, for a later re-analysis
