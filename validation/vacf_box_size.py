@@ -3,7 +3,9 @@
 Reads what vacf_tails.py and mpc_vacf_large_box.py saved and plots, per system, the measured
 C(t)/C(0) + 2/(3N) divided by each run's own continuum prediction (2/(3n)) [4π(D + ν)t]^(−3/2):
 a t^(−3/2) tail with the predicted amplitude is the line at 1, and a flatter exponent is a
-rising curve. Runs whose files are missing are skipped.
+rising curve. Runs whose files are missing are skipped. The legend gives each run's exponent with
+its fit error (:func:`~openmm_mpc.transport.tails.fit_tail`; the block errors are in the runs'
+figures), or why it has none.
 
     python validation/vacf_box_size.py   (seconds) → docs/figures/vacf_box_size.png
 """
@@ -12,6 +14,8 @@ import json
 import os
 
 import numpy as np
+
+from openmm_mpc.transport.tails import fit_tail
 
 from _common import parser_for, replacing, prepare_outputs
 
@@ -35,11 +39,11 @@ def load(stem, system):
     if system is None:  # mpc_vacf_large_box.py: one record with its curves inside
         t, c, err, lattice = (np.array(data[key]) for key in ("_t", "_c", "_err", "_lattice"))
         continuum = np.array(data["_continuum"])
-        return t, c + data["k0_offset"], err, continuum, data["fit_window_ps"], data["exponent"]
+        return t, c + data["k0_offset"], err, continuum, fit_tail(t, c + data["k0_offset"], err, data["fit_window_ps"])
     record = next(entry for entry in data if entry["system"] == system)
     curves = np.load(os.path.join(RESULTS, stem + "_curves.npz"))
     t, c, err, continuum = (curves[f"{system}_{key}"] for key in ("t", "c", "err", "continuum"))
-    return t, c + record["k0_offset"], err, continuum, record["fit_window_ps"], record["exponent"]
+    return t, c + record["k0_offset"], err, continuum, fit_tail(t, c + record["k0_offset"], err, record["fit_window_ps"])
 
 
 def main():
@@ -50,22 +54,22 @@ def main():
     import matplotlib.pyplot as plt
 
     systems = ["w0.5", "w0.25", "mpc"]
-    figure, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    figure, axes = plt.subplots(1, 3, figsize=(14, 3.8))
     for axis, system in zip(axes, systems):
         for index, (name, label, stem, key) in enumerate(run for run in RUNS if run[0] == system):
             loaded = load(stem, key)
             if loaded is None:
                 continue
-            t, c, err, continuum, window, exponent = loaded
+            t, c, err, continuum, fit = loaded
             shown = (t >= 1.0) & np.isfinite(continuum)
             axis.errorbar(t[shown], c[shown] / continuum[shown], yerr=err[shown] / continuum[shown], fmt="o-",
-                          ms=2, lw=0.6, color=f"C{index}", label=f"{label}: p = {exponent:.2f} in {window[0]:g}–{window[1]:g} ps")
+                          ms=2, lw=0.6, color=f"C{index}", label=f"{label}: {fit.label()}")
         axis.axhline(1.0, color="k", lw=0.8)
         axis.set_xscale("log")
         axis.set_ylim(-1.0, 2.5)
         axis.set_xlabel("t (ps)")
         axis.set_title(system, fontsize=9)
-        axis.legend(fontsize=7, loc="upper left")
+        axis.legend(fontsize=6, loc="upper left")
     axes[0].set_ylabel("(C(t)/C(0) + 2/(3N)) / continuum prediction")
     figure.tight_layout()
     path = os.path.join(HERE, "..", "docs", "figures", "vacf_box_size.png")
