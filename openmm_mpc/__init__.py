@@ -17,6 +17,7 @@ from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.scene.scene import ExecutionSettings, LennardJones, PeriodicBox, RunSettings, Scene, StatePoint
 from openmm_mpc.physics.switching import CosSquaredSwitching
 from openmm_mpc.scene.region_change import FollowAtoms, GeometrySchedule
+from openmm_mpc.scene.body_force import BodyForce
 from openmm_mpc.solute import Solute, solvate
 
 __version__ = "0.1.0"
@@ -24,5 +25,5 @@ __version__ = "0.1.0"
 __all__ = ["Scene", "LennardJones", "StatePoint", "PeriodicBox", "RunSettings", "ExecutionSettings",
            "SlabGeometry", "SphereGeometry", "CosSquaredSwitching",
            "SRDCollision", "MBSThermostat", "PositionIdentity", "ConstantIdentity", "RandomWalkIdentity",
-           "GeometrySchedule", "FollowAtoms", "CoupledModel", "build_model", "ProfileReporter",
+           "GeometrySchedule", "FollowAtoms", "BodyForce", "CoupledModel", "build_model", "ProfileReporter",
            "Solute", "solvate"]

@@ -57,6 +57,9 @@ class CoupledModel:
         WeightedLJForce holds those pairs itself.
     region_reporter : RegionSchedule, RegionFollower or None
         The reporter of the scene's ``region_change``, made and attached by :meth:`attach`.
+    body_force_reporter : BodyForceKick or None
+        The reporter that applies the scene's ``body_force`` (velocity kicks), made and attached by
+        :meth:`attach`.
 
     Example
     -------
@@ -129,6 +132,7 @@ class CoupledModel:
                                 atomistic=self.solute_indices)
         self.driver = driver if driver.needed else None
         self.region_reporter = None  # the scene's region_change, made at the first attach
+        self.body_force_reporter = None  # the scene's body_force, made at the first attach
 
     @property
     def n_particles(self):
@@ -183,8 +187,8 @@ class CoupledModel:
         return openmm.Platform.getPlatformByName(name or self.scene.execution.platform)
 
     def attach(self, simulation):
-        """Make a Simulation built from this model's System run the coupling (idempotent): the driver, and
-        the scene's ``region_change`` (a schedule, or following a group such as a solute)."""
+        """Make a Simulation built from this model's System run the coupling (idempotent): the driver, the
+        scene's ``region_change`` (a schedule, or following a group such as a solute) and its ``body_force``."""
         if self.driver is not None and self.driver not in simulation.reporters:
             simulation.reporters.insert(0, self.driver)
         if self.scene.region_change is not None:
@@ -193,6 +197,13 @@ class CoupledModel:
                 self.region_reporter = self.scene.region_change.reporter(self)
             if self.region_reporter not in simulation.reporters:
                 self.region_reporter.attach(simulation)
+        if self.scene.body_force is not None:
+            if self.body_force_reporter is None:
+                from openmm_mpc.run.body_force import BodyForceKick
+
+                self.body_force_reporter = BodyForceKick.for_scene(self.scene)
+            if self.body_force_reporter not in simulation.reporters:
+                simulation.reporters.append(self.body_force_reporter)
         return simulation
 
     def properties(self, platform):

@@ -27,6 +27,7 @@ from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cell
 from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
 from openmm_mpc.scene.region_change import REGION_CHANGES
 from openmm_mpc.physics.identity import IDENTITIES, PositionIdentity
+from openmm_mpc.scene.body_force import BodyForce
 from openmm_mpc.scene import toml
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
 from openmm_mpc.scene.settings import (BACKENDS, EXECUTION_FIELDS, PLATFORMS, RUN_FIELDS, ExecutionSettings,
@@ -102,6 +103,10 @@ class Scene:
     solute : Solute or None
         A molecule the user brings (:class:`~openmm_mpc.solute.part.Solute`), always atomistic, placed
         at the region's centre, which it must fit inside; it needs position identity. Default None.
+    body_force : BodyForce or None
+        A body force on every particle along y, constant or A cos(2π x / L_x)
+        (:class:`~openmm_mpc.scene.body_force.BodyForce`), applied as velocity kicks; a constant one
+        is refused with a buffer (whose momentum removal would undo it). Default None.
 
     Examples
     --------
@@ -121,6 +126,7 @@ class Scene:
     buffer_force_table: object = None
     region_change: object = None
     solute: object = None
+    body_force: object = None
 
     def __post_init__(self):
         for name, kind in (("lennard_jones", LennardJones), ("state", StatePoint), ("box", PeriodicBox),
@@ -166,6 +172,10 @@ class Scene:
                 raise TypeError(f"region_change: expected one of {[cls.__name__ for cls in REGION_CHANGES]} or None, "
                                 f"got {type(self.region_change).__name__}")
             self.region_change.check_scene(self)
+        if self.body_force is not None:
+            if not isinstance(self.body_force, BodyForce):
+                raise TypeError(f"body_force: expected a BodyForce or None, got {type(self.body_force).__name__}")
+            self.body_force.check_scene(self)
 
     # Derived quantities -------------------------------------------------------------------
 

@@ -14,6 +14,7 @@ import tomli_w
 from openmm_mpc.physics.collision import SRDCollision
 from openmm_mpc.physics.geometry import geometry_from_dict
 from openmm_mpc.physics.identity import identity_from_dict
+from openmm_mpc.scene.body_force import BodyForce
 from openmm_mpc.scene.parts import LennardJones, PeriodicBox, StatePoint
 from openmm_mpc.scene.region_change import region_change_from_dict
 from openmm_mpc.scene.settings import ExecutionSettings, RunSettings
@@ -24,7 +25,8 @@ PART_READERS = {"lennard_jones": LennardJones.from_dict, "state": StatePoint.fro
                 "collision": SRDCollision.from_dict,
                 "identity": lambda data, section: identity_from_dict(data),
                 "run": RunSettings.from_dict, "execution": ExecutionSettings.from_dict,
-                "region_change": lambda data, section: region_change_from_dict(data)}
+                "region_change": lambda data, section: region_change_from_dict(data),
+                "body_force": BodyForce.from_dict}
 REQUIRED = ("lennard_jones", "state", "box", "geometry", "collision")
 #: The buffer-force table file, ``[buffer] table = "path"`` (relative to the scene file).
 BUFFER_SECTION = "buffer"

@@ -1,7 +1,8 @@
 """Shear viscosity by periodic forcing: a steady sinusoidal shear flow driven by a body force.
 
-Every collision interval Δt each particle's x velocity is kicked by A Δt cos(k z), k = 2π/L_z.
-In the linear regime the x velocity field is u(z) = U cos(k z), and between two kicks the mode
+Every collision interval Δt each particle's y velocity is kicked by A Δt cos(k x), k = 2π/L_x (the
+cosine :class:`~openmm_mpc.scene.body_force.BodyForce`, whose kick this is). In the linear regime
+the y velocity field is u(x) = U cos(k x), and between two kicks the mode
 decays by a factor λ = exp(−ν k² Δt) (streaming and collisions together; this is what defines ν
 at this wave vector). Measured just before a kick, the steady amplitude U obeys
 U = λ (U + A Δt), so
@@ -14,8 +15,9 @@ happen at discrete times; unlike a pair virial it works for the MPC fluid's coll
 The MBS thermostat removes the viscous heat (it rescales velocities relative to each cell's
 centre of mass, so it does not damp the flow).
 
-The amplitude is estimated as U = 2 ⟨v_x cos(k z)⟩ over the particles (equal masses) and time;
-errors are from blocks of the time series.
+The amplitude is estimated as U = 2 ⟨v_y cos(k x)⟩ over the particles (equal masses) and time;
+errors are from blocks of the time series. :func:`forced_amplitude` is the inverse: the U a given ν
+settles at.
 """
 
 import dataclasses
@@ -25,13 +27,14 @@ from openmm import unit
 
 from openmm_mpc._units import BOLTZMANN, require_int, require_positive
 from openmm_mpc.model import build_model
+from openmm_mpc.scene.body_force import BodyForce
 from openmm_mpc.transport.analytic import srd_transport
 from openmm_mpc.transport.campaigns.calibration import pure_mpc_cube
 from openmm_mpc.transport.estimators import Estimate, _blocked
 
 
 def kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval, wave_number):
-    """ν from the steady amplitude U (measured before a kick) of a flow kicked by A Δt cos(kz).
+    """ν from the steady amplitude U (measured before a kick) of a flow kicked by A Δt cos(kx) (in v_y).
 
     Parameters
     ----------
@@ -51,6 +54,32 @@ def kinematic_viscosity_from_forced_amplitude(amplitude, acceleration, interval,
     return np.log1p(acceleration * interval / amplitude) / (wave_number**2 * interval)
 
 
+def forced_amplitude(acceleration, kinematic_viscosity, wave_number, interval):
+    """The steady amplitude U, just before a kick, of a mode kicked by A τ cos(kx) every τ and decaying as e^{−ν k² t}.
+
+    U = λ A τ / (1 − λ), λ = exp(−ν k² τ): the inverse of :func:`kinematic_viscosity_from_forced_amplitude`.
+    Averaged over the time between kicks the amplitude is A / (ν k²) = A ρ L² / (4π² η) exactly,
+    the steady amplitude of a continuous force; just before a kick it is lower by a factor
+    ν k² τ / (e^{ν k² τ} − 1) ≈ 1 − ν k² τ / 2.
+
+    Parameters
+    ----------
+    acceleration : float
+        A, nm/ps² (either sign; U has its sign).
+    kinematic_viscosity : float
+        ν, nm²/ps (> 0).
+    wave_number : float
+        k, 1/nm.
+    interval : float
+        τ between kicks, ps (> 0).
+    """
+    if not kinematic_viscosity > 0 or not interval > 0:
+        raise ValueError(f"kinematic_viscosity: ν and the interval must be > 0, got {kinematic_viscosity!r}, "
+                         f"{interval!r}")
+    decay = float(np.exp(-kinematic_viscosity * wave_number**2 * interval))
+    return acceleration * interval * decay / (1.0 - decay)
+
+
 @dataclasses.dataclass(frozen=True)
 class ForcedShearMeasurement:
     """Result of :func:`measure_viscosity_periodic_forcing` (MD units).
@@ -58,7 +87,7 @@ class ForcedShearMeasurement:
     Attributes
     ----------
     kinematic_viscosity : Estimate
-        ν at k = 2π/L_z, nm²/ps.
+        ν at k = 2π/L_x, nm²/ps.
     shear_viscosity : Estimate
         η = ρ_m ν, amu/(nm ps).
     amplitude : Estimate
@@ -130,16 +159,16 @@ def measure_viscosity_periodic_forcing(scene, collisions=4000, cells_per_edge=10
     acceleration = flow_fraction * thermal_speed * (1.0 - np.exp(-decay)) / (np.exp(-decay) * collision_time)
     transient = int(np.ceil(10.0 / decay))
 
+    force = BodyForce(acceleration, "cosine")
+    box = (length, length, length)
     amplitudes = np.empty(collisions)
     for index in range(transient + collisions):
         state = context.getState(getPositions=True, getVelocities=True)
-        z = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)[:, 2]
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-        cosine = np.cos(wave_number * z)
         if index >= transient:
-            amplitudes[index - transient] = 2.0 * np.mean(velocities[:, 0] * cosine)
-        velocities[:, 0] += acceleration * collision_time * cosine
-        context.setVelocities(velocities)
+            amplitudes[index - transient] = 2.0 * np.mean(velocities[:, 1] * force.profile_at(positions[:, 0], length))
+        context.setVelocities(force.kick(positions, velocities, box, collision_time))
         simulation.step(1)
 
     mass_density = model.masses.sum() / length**3
