@@ -178,3 +178,24 @@ def test_cosine_kicks_keep_the_streaming_integrator_of_the_coupled_scene():
     expected = 0.01 * np.sum(decay ** np.arange(10)) + start * decay**10
     noise = np.sqrt(scene.kT / scene.lennard_jones.mass) * np.sqrt(2.0 / model.n_particles)
     assert abs(amplitude() - expected) < 3 * np.sqrt(2) * noise + 0.05 * expected
+
+
+def test_steady_shear_profile_of_a_uniform_fluid_is_the_homogeneous_cosine_and_a_step_in_eta_kinks_it():
+    """Uniform η: u = (A ρ / (η k²)) cos kx to the trapezoid rule's error ((k dx)²/12 ≈ 3e-7 relative on
+    4,000 points). A step in η in the middle of the box: the stress η u' stays continuous, so u' jumps
+    by the viscosities' ratio there, and u is periodic with zero mean."""
+    from openmm_mpc.transport.campaigns.shear import steady_shear_profile
+
+    length, points = 11.2, 4000
+    x = np.arange(points) * length / points
+    k = 2 * np.pi / length
+    uniform = steady_shear_profile(x, np.full(points, 100.0), 800.0, 1e-3, length)
+    np.testing.assert_allclose(uniform, 800.0 * 1e-3 / (100.0 * k**2) * np.cos(k * x), atol=1e-6 * 0.08)
+    eta = np.where(np.abs(x - length / 2) < 1.0, 50.0, 100.0)
+    stepped = steady_shear_profile(x, eta, 800.0, 1e-3, length)
+    slope = np.gradient(stepped, x)
+    inside, outside = np.searchsorted(x, length / 2 + 0.99), np.searchsorted(x, length / 2 + 1.01)
+    assert slope[inside] / slope[outside] == pytest.approx(2.0, rel=0.02)
+    assert abs(stepped.mean()) < 1e-12 and abs(stepped[0] - stepped[-1]) < 1e-4 * np.abs(stepped).max()
+    with pytest.raises(ValueError, match="^viscosity"):
+        steady_shear_profile(x, -eta, 800.0, 1e-3, length)

@@ -180,3 +180,49 @@ def measure_viscosity_periodic_forcing(scene, collisions=4000, cells_per_edge=10
                                   _blocked(amplitudes, n_blocks, lambda block: viscosity_of(block) * mass_density),
                                   _blocked(amplitudes, n_blocks, np.mean), float(acceleration), float(wave_number),
                                   float(length), thermal_speed, fast.n_particles, collisions)
+
+
+def steady_shear_profile(x, viscosity, mass_density, acceleration, length):
+    """The steady flow u_y(x) of a fluid with η(x) driven by A cos(2π x / L): what an η mismatch looks like.
+
+    Momentum balance in steady state, d/dx (η du/dx) = −ρ A cos(kx), integrates to
+    η(x) u'(x) = −(ρ A / k) sin(kx) + C; C makes u periodic (∮ u' dx = 0) and the constant of the
+    second integration gives zero mean momentum (the total momentum is held at zero). For a
+    uniform η it is (A ρ / (η k²)) cos(kx); where η changes, the shear rate u' jumps by the ratio
+    of the viscosities while the stress η u' stays continuous: a kink in u at each step of η.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        A uniform grid over one period, [0, L) (nm), fine enough to resolve η(x).
+    viscosity : numpy.ndarray
+        η at ``x``, amu/(nm ps) (> 0).
+    mass_density : float or numpy.ndarray
+        ρ (at ``x``), amu/nm³.
+    acceleration : float
+        A, nm/ps².
+    length : float
+        L, nm.
+
+    Returns
+    -------
+    numpy.ndarray
+        u_y at ``x``, nm/ps (continuous forcing: the mean over the time between kicks).
+    """
+    x, viscosity = np.asarray(x, dtype=float), np.asarray(viscosity, dtype=float)
+    if x.shape != viscosity.shape or x.ndim != 1 or x.size < 8:
+        raise ValueError("x: a 1-d grid of at least 8 points, of the shape of viscosity")
+    if np.any(viscosity <= 0):
+        raise ValueError("viscosity: must be > 0 everywhere")
+    k = 2.0 * np.pi / length
+    dx = length / x.size
+    if not np.allclose(np.diff(x), dx, rtol=1e-9, atol=1e-12):
+        raise ValueError(f"x: must be a uniform grid of spacing L / len(x) = {dx:g} nm over [0, L)")
+    inverse = 1.0 / viscosity
+    stress = -(np.asarray(mass_density) * acceleration / k) * np.sin(k * x)
+    constant = -np.sum(stress * inverse) / np.sum(inverse)
+    slope = (stress + constant) * inverse
+    # Trapezoid on the periodic grid: u at each point from the slope at its left and right.
+    u = np.concatenate([[0.0], np.cumsum(0.5 * (slope[1:] + slope[:-1]) * dx)])
+    weights = np.broadcast_to(np.asarray(mass_density, dtype=float), u.shape)
+    return u - np.sum(weights * u) / np.sum(weights)
