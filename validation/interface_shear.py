@@ -50,6 +50,8 @@ from _common import parser_for, prepare_outputs, replacing
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 N_BLOCKS = 10
+GRID_POINTS = 2240  # the fine grid of the computed profiles (0.005 nm); every STORED-th point is stored
+STORED = 8
 
 
 class ShearProbe:
@@ -100,7 +102,7 @@ def stored_viscosities(mass_density):
             "lj": (lj["eta_Pa_s"] / PA_S, lj["eta_error_Pa_s"] / PA_S)}
 
 
-def predictions(scene, acceleration, tau, viscosities, points=2240):
+def predictions(scene, acceleration, tau, viscosities, points=GRID_POINTS):
     """The homogeneous and composite profiles on a fine grid (before-kick values, nm/ps)."""
     length = scene.box.x
     k = 2.0 * np.pi / length
@@ -123,7 +125,7 @@ def predictions(scene, acceleration, tau, viscosities, points=2240):
     return grid, curves
 
 
-def fit_viscosities(scene, result, tau, points=2240):
+def fit_viscosities(scene, result, tau, points=GRID_POINTS):
     """η of the slab and of the MPC fluid that the measured profile implies: the composite profile
     (η(x) = w η_slab + (1 − w) η_MPC, :func:`steady_shear_profile`, before-kick factor of η_MPC)
     least-squares fitted to the binned profile with its block errors. Returns the derived fields
@@ -156,7 +158,7 @@ def fit_viscosities(scene, result, tau, points=2240):
             "fit_correlation": float(covariance[0, 1] / np.sqrt(covariance[0, 0] * covariance[1, 1])),
             "fit_chi2": float(np.sum(two.fun**2)), "fit_dof": int(x.size - 2),
             "fit_homogeneous_eta_Pa_s": float(one.x[0] * PA_S), "fit_homogeneous_chi2": float(np.sum(one.fun**2)),
-            "_curve_fitted": _fitted_curve(two.x).tolist()}
+            "_curve_fitted": _fitted_curve(two.x)[::STORED].tolist()}
 
 
 def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
@@ -207,7 +209,7 @@ def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
                 / abs(predicted["target"])),
             "temperature_xz_K": float(temperature), "temperature_xz_error": float(temperature_error),
             "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist(),
-            "_grid": grid.tolist(), **{f"_curve_{name}": curve.tolist() for name, curve in curves.items()}}
+            "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
     result.update(fit_viscosities(scene, result, tau))
     return result
 
