@@ -102,15 +102,25 @@ def stored_viscosities(mass_density):
             "lj": (lj["eta_Pa_s"] / PA_S, lj["eta_error_Pa_s"] / PA_S)}
 
 
+def weight_at(scene, x):
+    """The switching weight w at the positions ``x`` along the box's x axis (nm)."""
+    positions = np.zeros((len(x), 3))
+    positions[:, 0] = x
+    return scene.geometry.switching_weight(positions, scene.box.lengths)
+
+
+def grid_and_weight(scene, points=GRID_POINTS):
+    """A uniform grid over [0, L_x) (nm) and the switching weight w on it."""
+    grid = np.arange(points) * scene.box.x / points
+    return grid, weight_at(scene, grid)
+
+
 def predictions(scene, acceleration, tau, viscosities, points=GRID_POINTS):
     """The homogeneous and composite profiles on a fine grid (before-kick values, nm/ps)."""
     length = scene.box.x
     k = 2.0 * np.pi / length
     rho = scene.state.number_density * scene.lennard_jones.mass
-    grid = np.arange(points) * length / points
-    positions = np.zeros((points, 3))
-    positions[:, 0] = grid
-    w = scene.geometry.switching_weight(positions, scene.box.lengths)
+    grid, w = grid_and_weight(scene, points)
     curves = {}
     for name in ("target", "mpc", "lj"):
         eta = viscosities[name][0]
@@ -135,10 +145,7 @@ def fit_viscosities(scene, result, tau, points=GRID_POINTS):
     x, profile, error = (np.array(result[key]) for key in ("_x", "_profile", "_profile_error"))
     length, acceleration = scene.box.x, result["acceleration_nm_per_ps2"]
     k, rho = 2.0 * np.pi / length, scene.state.number_density * scene.lennard_jones.mass
-    grid = np.arange(points) * length / points
-    positions = np.zeros((points, 3))
-    positions[:, 0] = grid
-    w = scene.geometry.switching_weight(positions, scene.box.lengths)
+    grid, w = grid_and_weight(scene, points)
 
     def _fitted_curve(parameters):
         slab, mpc = parameters
@@ -174,9 +181,7 @@ def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
     k = probe.k
     cosine = amplitude * np.cos(k * centres)
     chi2 = float(np.sum(((profile - cosine) / profile_error) ** 2))
-    positions = np.zeros((probe.bins, 3))
-    positions[:, 0] = centres
-    w = scene.geometry.switching_weight(positions, scene.box.lengths)
+    w = weight_at(scene, centres)
     buffer = (w > 0) & (w < 1)
     grid, curves = predictions(scene, acceleration, tau, viscosities)
     rho = scene.state.number_density * scene.lennard_jones.mass
@@ -187,29 +192,29 @@ def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
     composite_cosine = 2 * np.mean(composite_bins * np.cos(k * centres)) * np.cos(k * centres)
     temperature, temperature_error, _ = blocked(probe.temperatures)
     result = {"scene": "Scene.default_with_buffer_force() + BodyForce(cosine)", "n_particles": scene.n_particles,
-            "acceleration_nm_per_ps2": acceleration, "kick_interval_ps": tau, "sampled_ps": sampled_ps,
-            "kicks_sampled": len(probe.amplitudes), "n_blocks": N_BLOCKS, "wall_seconds": wall,
-            "amplitude_nm_per_ps": float(amplitude), "amplitude_error": float(amplitude_error),
-            "sine_amplitude_nm_per_ps": float(sine), "sine_amplitude_error": float(sine_error),
-            "predicted_amplitude_nm_per_ps": predicted,
-            "amplitude_over_target": float(amplitude / predicted["target"]),
-            "amplitude_over_target_error": float(amplitude_error / predicted["target"]),
-            "eta_amu_per_nm_ps": {name: list(value) for name, value in viscosities.items()},
-            "profile_chi2": chi2, "profile_bins": probe.bins,
-            "max_buffer_deviation_over_error": float(np.max(np.abs(profile - cosine)[buffer] / profile_error[buffer])),
-            "max_buffer_deviation_over_amplitude": float(np.max(np.abs(profile - cosine)[buffer]) / abs(amplitude)),
-            "composite_max_deviation_over_amplitude": float(np.max(np.abs(composite_bins - composite_cosine))
-                                                             / abs(predicted["target"])),
-            "composite_amplitude_over_target": float(2 * np.mean(curves["composite"] * np.cos(k * grid))
-                                                     / predicted["target"]),
-            "half_lj_eta_amplitude_over_target": float(2 * np.mean(curves["half"] * np.cos(k * grid))
+              "acceleration_nm_per_ps2": acceleration, "kick_interval_ps": tau, "sampled_ps": sampled_ps,
+              "kicks_sampled": len(probe.amplitudes), "n_blocks": N_BLOCKS, "wall_seconds": wall,
+              "amplitude_nm_per_ps": float(amplitude), "amplitude_error": float(amplitude_error),
+              "sine_amplitude_nm_per_ps": float(sine), "sine_amplitude_error": float(sine_error),
+              "predicted_amplitude_nm_per_ps": predicted,
+              "amplitude_over_target": float(amplitude / predicted["target"]),
+              "amplitude_over_target_error": float(amplitude_error / predicted["target"]),
+              "eta_amu_per_nm_ps": {name: list(value) for name, value in viscosities.items()},
+              "profile_chi2": chi2, "profile_bins": probe.bins,
+              "max_buffer_deviation_over_error": float(np.max(np.abs(profile - cosine)[buffer] / profile_error[buffer])),
+              "max_buffer_deviation_over_amplitude": float(np.max(np.abs(profile - cosine)[buffer]) / abs(amplitude)),
+              "composite_max_deviation_over_amplitude": float(np.max(np.abs(composite_bins - composite_cosine))
+                                                               / abs(predicted["target"])),
+              "composite_amplitude_over_target": float(2 * np.mean(curves["composite"] * np.cos(k * grid))
                                                        / predicted["target"]),
-            "half_lj_eta_max_deviation_over_amplitude": float(np.max(np.abs(
-                curves["half"] - 2 * np.mean(curves["half"] * np.cos(k * grid)) * np.cos(k * grid)))
-                / abs(predicted["target"])),
-            "temperature_xz_K": float(temperature), "temperature_xz_error": float(temperature_error),
-            "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist(),
-            "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
+              "half_lj_eta_amplitude_over_target": float(2 * np.mean(curves["half"] * np.cos(k * grid))
+                                                         / predicted["target"]),
+              "half_lj_eta_max_deviation_over_amplitude": float(np.max(np.abs(
+                  curves["half"] - 2 * np.mean(curves["half"] * np.cos(k * grid)) * np.cos(k * grid)))
+                  / abs(predicted["target"])),
+              "temperature_xz_K": float(temperature), "temperature_xz_error": float(temperature_error),
+              "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist(),
+              "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
     result.update(fit_viscosities(scene, result, tau))
     return result
 
