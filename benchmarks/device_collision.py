@@ -4,7 +4,7 @@
 
 The scene is native_collision.py's smaller box (14.0 × 10.5 × 10.5 nm, 31,417 particles, the default
 collision with its MBS thermostat, a slab whose w > 0 part is a quarter of the box), colliding at
-every step. Per platform (CPU with 2 threads; OpenCL in single and in double precision) the time is
+every step. Per platform (CPU with 2 threads; OpenCL in single, mixed and double precision) the time is
 the extra wall time per MD step of a Context whose only force is the collision over the same Context
 without it, blocks interleaved (benchtools.interleaved), medians; each timed block's kinetic T is
 checked to stay within the band around 150 K. It prints one JSON line per platform with the key
@@ -22,7 +22,7 @@ import openmm_mpc
 from native_collision import BOXES, scene_for
 
 PLATFORMS = (("CPU 2 threads", "CPU", {"Threads": "2"}), ("OpenCL single", "OpenCL", {"Precision": "single"}),
-             ("OpenCL double", "OpenCL", {"Precision": "double"}))
+             ("OpenCL mixed", "OpenCL", {"Precision": "mixed"}), ("OpenCL double", "OpenCL", {"Precision": "double"}))
 
 
 def context_on(model, system, platform, properties):
