@@ -21,7 +21,9 @@ context: on pocl, an OpenCL device made of the same CPU cores, only that ratio m
 
 One JSON line per case: ``case``, ``platform``, ``precision``, ``n_particles``, ``f``, ``speedup``
 (atomistic time per simulated ps over the coupled box's), ``target`` (0.8 / f), both times in ms per
-simulated ps, ``cpu_ms_per_ps`` with ``--cpu``, and ``kernels`` (what each force of the coupled box ran).
+simulated ps, ``ms_per_ps_floor`` (the coupled box without its LJ force: integration, collisions,
+buffer force, momentum removal), ``cpu_ms_per_ps`` with ``--cpu``, and ``kernels`` (what each force
+of the coupled box ran).
 """
 
 import json
@@ -53,6 +55,21 @@ def run_of(scene, platform, properties):
     return benchtools.Run.of(simulation), native.kernels_in(simulation.context)
 
 
+def floor_of(scene, platform, properties):
+    """The coupled box without its LJ force (integration, collisions, buffer force, momentum removal), on ``platform``."""
+    model = openmm_mpc.build_model(scene)
+    simulation = model.create_simulation(platform, properties)  # settles the integrator for the platform
+    system = openmm.XmlSerializer.clone(model.system)
+    for index in reversed(range(system.getNumForces())):
+        if system.getForce(index).getName() == "WeightedLennardJones":
+            system.removeForce(index)
+    integrator = openmm.XmlSerializer.clone(simulation.integrator)
+    context = openmm.Context(system, integrator, openmm.Platform.getPlatformByName(platform), properties)
+    context.setPositions(model.positions)
+    context.setVelocities(model.velocities)
+    return benchtools.Run.of(context)
+
+
 def measure(name, scene, args, log):
     properties = {"Precision": args.precision}
     atomistic = scene.replace(geometry=SlabGeometry(scene.box.lengths[0], 0.0), buffer_force_table=None)
@@ -63,6 +80,7 @@ def measure(name, scene, args, log):
         runs["coupled CPU"], _ = run_of(scene, "CPU", {"Threads": "2"})
     for run in runs.values():
         benchtools.thermalize(run, scene.state.temperature, rounds=args.rounds, steps=args.warmup // (args.rounds + 1))
+    runs["floor"] = floor_of(scene, args.platform, properties)  # no LJ: it has nothing to melt
     seconds = benchtools.interleaved({f"{name} {key}": run for key, run in runs.items()}, args.steps, args.repeats, log)
     per_ps = {key.split(" ", 1)[1]: 1e3 * value / (args.steps * scene.run.time_step) for key, value in seconds.items()}
     positions = openmm_mpc.build_model(scene).positions.value_in_unit(openmm.unit.nanometer)
@@ -70,7 +88,8 @@ def measure(name, scene, args, log):
     line = {"case": name, "platform": args.platform, "precision": args.precision, "n_particles": scene.n_particles,
             "f": round(fraction, 3), "speedup": round(per_ps["atomistic"] / per_ps["coupled"], 3),
             "target": round(0.8 / fraction, 2), "ms_per_ps_coupled": round(per_ps["coupled"], 2),
-            "ms_per_ps_atomistic": round(per_ps["atomistic"], 2), "kernels": kernels}
+            "ms_per_ps_atomistic": round(per_ps["atomistic"], 2), "ms_per_ps_floor": round(per_ps["floor"], 2),
+            "kernels": kernels}
     if args.cpu:
         line["cpu_ms_per_ps"] = round(per_ps["coupled CPU"], 2)
     print(json.dumps(line), flush=True)
