@@ -171,8 +171,11 @@ class CoupledModel:
         The streaming integrator is leapfrog for every particle that can feel a force.
         """
         if self.streaming:
+            # A solute's own forces were restricted to the solute (openmm_mpc.solute.merge): they do not
+            # stop the rest of the fluid streaming.
             return self._backend.streaming_integrator(self.scene.run.time_step,
-                                                      momentum_removal=self.scene.has_buffer)
+                                                      momentum_removal=self.scene.has_buffer,
+                                                      foreign_forces_on_solute=self.scene.solute is not None)
         return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
 
     def _stop_streaming(self):

@@ -211,6 +211,8 @@ public:
     bool getMomentumRemoval() const;
     void setDebugChecks(bool enabled);
     bool getDebugChecks() const;
+    void setForeignForcesOnSolute(bool enabled);
+    bool getForeignForcesOnSolute() const;
     void step(int steps);
     bool usesStreaming() const;
     int getNumActiveParticles() const;

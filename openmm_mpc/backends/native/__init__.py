@@ -220,7 +220,8 @@ def buffer_force(table, geometry):
     return force
 
 
-def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, debug_checks=False):
+def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, debug_checks=False,
+                         foreign_forces_on_solute=False):
     """An ``MPCStreamingIntegrator``: the region and the collision schedule come from the System's plugin forces.
 
     Parameters
@@ -234,6 +235,11 @@ def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, d
         collision. Default 0.01 nm.
     debug_checks : bool
         Count, at every step, inactive particles where a force acts (``getNumViolations``); O(N) a step.
+    foreign_forces_on_solute : bool
+        The System's forces other than the plugin's act only on the WeightedLJForce's solute (as
+        :func:`openmm_mpc.solvate` makes a solute's own forces): they are evaluated for the solute,
+        which is integrated at every step, and the rest of the fluid still streams. Default False
+        (such a force makes every particle integrated at every step).
 
     Raises
     ------
@@ -249,13 +255,15 @@ def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, d
         raise ValueError(f"time_step: must be a finite time > 0 ps, got {dt!r}")
     if not margin >= 0 or not np.isfinite(margin):
         raise ValueError(f"reach_margin: must be a finite length >= 0 nm, got {margin!r}")
-    for name, value in (("momentum_removal", momentum_removal), ("debug_checks", debug_checks)):
+    for name, value in (("momentum_removal", momentum_removal), ("debug_checks", debug_checks),
+                        ("foreign_forces_on_solute", foreign_forces_on_solute)):
         if not isinstance(value, bool):
             raise TypeError(f"{name}: expected True or False, got {value!r}")
     integrator = _native.MPCStreamingIntegrator(dt)
     integrator.setReachMargin(margin)
     integrator.setMomentumRemoval(momentum_removal)
     integrator.setDebugChecks(debug_checks)
+    integrator.setForeignForcesOnSolute(foreign_forces_on_solute)
     return integrator
 
 

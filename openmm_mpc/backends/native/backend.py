@@ -43,8 +43,9 @@ class NativeBackend:
     streams = True
 
     @staticmethod
-    def streaming_integrator(time_step, momentum_removal):
-        return streaming_integrator(time_step, momentum_removal=momentum_removal)
+    def streaming_integrator(time_step, momentum_removal, foreign_forces_on_solute=False):
+        return streaming_integrator(time_step, momentum_removal=momentum_removal,
+                                    foreign_forces_on_solute=foreign_forces_on_solute)
 
     @staticmethod
     def _weight_source(scene, weights):

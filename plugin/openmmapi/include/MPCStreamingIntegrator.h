@@ -63,6 +63,14 @@ public:
      *  (there should be none); O(N) per step. */
     void setDebugChecks(bool enabled) { debugChecks = enabled; }
     bool getDebugChecks() const { return debugChecks; }
+    /** Whether the System's forces other than the plugin's act only on the solute of its WeightedLJForce
+     *  (default false). Then they no longer stop the streaming: the solute is integrated at every step
+     *  wherever it is, those forces are evaluated through the Context (with the plugin forces suspended)
+     *  and applied to the integrated particles, and the rest streams as without them. The caller vouches
+     *  for the restriction: openmm_mpc's solvate restricts every force of the solute to the solute. A
+     *  CMMotionRemover still makes every particle integrated. */
+    void setForeignForcesOnSolute(bool enabled) { foreignForcesOnSolute = enabled; }
+    bool getForeignForcesOnSolute() const { return foreignForcesOnSolute; }
     /** Advance by ``steps`` MD steps; on return every particle's position and velocity are current. */
     void step(int steps);
     /** Diagnostics of the last step() call in the Context (all zero before): whether the streaming
@@ -86,7 +94,7 @@ private:
     StreamingDiagnostics diagnostics() const;
     bool hasKernel = false;
     double reachMargin = 0.01;
-    bool momentumRemoval = false, debugChecks = false;
+    bool momentumRemoval = false, debugChecks = false, foreignForcesOnSolute = false;
     OpenMM::Kernel kernel;
 };
 

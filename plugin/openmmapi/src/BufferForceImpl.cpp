@@ -28,6 +28,8 @@ void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
 }
 
 double BufferForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    if (suspended)
+        return 0.0;
     if (!onDevice)
         return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
     if ((groups & (1 << owner.getForceGroup())) == 0)
@@ -43,8 +45,8 @@ double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& p
     return evaluate(context, positions, forces, true);
 }
 
-void BufferForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
-                                      bool subsetChanged) {
+void BufferForceImpl::computeOnSubset(ContextImpl& context, const vector<int>& indices, const vector<Vec3>& positions,
+                                      vector<Vec3>& forces, bool subsetChanged) {
     forces.resize(positions.size());
     evaluate(context, positions, forces, false);
 }

@@ -46,6 +46,8 @@ void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
 }
 
 double WeightedLJForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
+    if (suspended)
+        return 0.0;
     if (!onDevice)
         return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
     if ((groups & (1 << owner.getForceGroup())) == 0)
@@ -100,23 +102,50 @@ void WeightedLJForceImpl::copySolute() {
     isSolute.assign(numParticles, 0);
     for (int i : indices)
         isSolute[i] = 1;
+    subsetSoluteStale = true;
     soluteKernel->setSolute(indices, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
 }
 
-void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
-                                          bool subsetChanged) {
+vector<int> WeightedLJForceImpl::soluteParticles() const {
+    vector<int> indices = owner.getSoluteIndices();
+    std::sort(indices.begin(), indices.end());
+    return indices;
+}
+
+void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<int>& indices, const vector<Vec3>& positions,
+                                          vector<Vec3>& forces, bool subsetChanged) {
     double box[3];
     checkBox(context, box);
-    if (subsetChanged) // the same count can hold other particles: the list's indices would be stale
+    const bool withSolute = soluteKernel->getNumSolute() > 0;
+    if (subsetChanged || (withSolute && subsetSoluteStale)) { // the list's indices would be stale
         subsetKernel->forceRebuild();
+        subsetSoluteStale = false;
+        if (withSolute) { // the solute's positions in the subset, which holds every solute particle
+            subsetIsSolute.resize(indices.size());
+            vector<int> soluteSlots;
+            for (size_t j = 0; j < indices.size(); j++) {
+                subsetIsSolute[j] = isSolute[indices[j]];
+                if (subsetIsSolute[j])
+                    soluteSlots.push_back((int) j);
+            }
+            if (soluteSlots.size() != owner.getSoluteIndices().size())
+                throw OpenMMException("WeightedLJForce: a solute particle is missing from the integrator's subset");
+            if (!subsetSoluteKernel)
+                subsetSoluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(),
+                                                            owner.getCapDistance()));
+            subsetSoluteKernel->setSolute(soluteSlots, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
+        }
+    }
     subsetWeights.resize(positions.size());
     for (size_t i = 0; i < positions.size(); i++) {
         const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
-        subsetWeights[i] = geometry.weight(r, box);
+        subsetWeights[i] = withSolute && subsetIsSolute[i] ? 0.0 : geometry.weight(r, box);
     }
     forces.assign(positions.size(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
     subsetKernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());
+    if (withSolute) // as computeForce: the solute's pairs with the solvent, weighted by the solvent's w
+        subsetSoluteKernel->compute(positions, subsetWeights, subsetIsSolute, box, forces, virial.data());
 }
 
 void WeightedLJForceImpl::copyParameters() {

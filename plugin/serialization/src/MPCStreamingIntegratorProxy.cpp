@@ -19,6 +19,7 @@ void MPCStreamingIntegratorProxy::serialize(const void* object, SerializationNod
     node.setDoubleProperty("reachMargin", integrator.getReachMargin());
     node.setBoolProperty("momentumRemoval", integrator.getMomentumRemoval());
     node.setBoolProperty("debugChecks", integrator.getDebugChecks());
+    node.setBoolProperty("foreignForcesOnSolute", integrator.getForeignForcesOnSolute());
 }
 
 void* MPCStreamingIntegratorProxy::deserialize(const SerializationNode& node) const {
@@ -30,5 +31,6 @@ void* MPCStreamingIntegratorProxy::deserialize(const SerializationNode& node) co
     integrator->setReachMargin(node.getDoubleProperty("reachMargin"));
     integrator->setMomentumRemoval(node.getBoolProperty("momentumRemoval"));
     integrator->setDebugChecks(node.getBoolProperty("debugChecks", false));
+    integrator->setForeignForcesOnSolute(node.getBoolProperty("foreignForcesOnSolute", false));
     return integrator.release();
 }

@@ -30,7 +30,8 @@ public:
     bool actsInRegionOnly() const { return true; }
     RegionGeometry actingRegion() const { return geometry; }
     /** The force on the given particles (it has no list: the subset only bounds the loop). */
-    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
+    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<int>& indices,
+                         const std::vector<OpenMM::Vec3>& positions,
                          std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
     /** Forces (sized as positions, overwritten) and, with includeEnergy, the energy of the given particles. */

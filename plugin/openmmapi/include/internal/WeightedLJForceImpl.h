@@ -34,13 +34,16 @@ public:
     const std::vector<double>& getVirial() const;
     /** Which kernel computes the force, for the run's log. */
     std::string describeKernel() const;
-    /** Whether forces act only where the region's w > 0 (not with per-particle w, nor with a solute,
-     *  whose pairs computeOnSubset leaves out): the streaming integrator's condition. */
-    bool actsInRegionOnly() const { return fromGeometry && owner.getSoluteIndices().empty(); }
+    /** Whether forces act only where the region's w > 0 and on the solute (not with per-particle w):
+     *  the streaming integrator's condition. A solute-solvent pair is weighted by the solvent's w, so
+     *  outside the region only the solute feels a force. */
+    bool actsInRegionOnly() const { return fromGeometry; }
     RegionGeometry actingRegion() const { return geometry; }
+    std::vector<int> soluteParticles() const;
     /** The pair force among the given particles (w from the region); rebuilds the list when the subset changed. */
-    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
-                         std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
+    void computeOnSubset(OpenMM::ContextImpl& context, const std::vector<int>& indices,
+                         const std::vector<OpenMM::Vec3>& positions, std::vector<OpenMM::Vec3>& forces,
+                         bool subsetChanged);
 private:
     void copyParameters();
     void copySolute();
@@ -54,8 +57,9 @@ private:
     std::vector<double> weights, virial, subsetWeights;
     std::unique_ptr<WeightedLJKernel> kernel, subsetKernel; ///< all particles; the streaming integrator's subset
     // The solute (WeightedLJForce::setSoluteParticles): its pairs with the solvent, its flag per particle.
-    std::unique_ptr<SoluteLJKernel> soluteKernel;
-    std::vector<char> isSolute;
+    std::unique_ptr<SoluteLJKernel> soluteKernel, subsetSoluteKernel; ///< all particles; the integrator's subset
+    std::vector<char> isSolute, subsetIsSolute;
+    bool subsetSoluteStale = true; ///< the solute changed since subsetSoluteKernel was set
 };
 
 } // namespace OpenMMMPC

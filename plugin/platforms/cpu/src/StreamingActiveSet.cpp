@@ -61,7 +61,7 @@ void ReferenceStreamingStepKernel::selectActive(long long step, long long horizo
     for (int i = 0; i < n; i++) {
         // forced: may feel a force before horizonEnd; drifting: feels none but may be in a cell that a
         // thermostat pass touches; inactive: neither.
-        bool force = false, pass = false;
+        bool force = isSolute[i] != 0, pass = false; // the solute: always (its own forces act anywhere)
         for (const Clearance& c : clearances) {
             double speed;
             const double room = clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) - speed * horizon - margin;
@@ -100,6 +100,8 @@ void ReferenceStreamingStepKernel::streamInactive(long long toStep, double dt) {
 }
 
 bool ReferenceStreamingStepKernel::mayFeelForce(int i, long long step, double dt, double margin, const double box[3]) const {
+    if (isSolute[i])
+        return true;
     const double horizon = (double) (selectionEnd - step) * dt;
     const double inverseBox[3] = {1.0 / box[0], 1.0 / box[1], 1.0 / box[2]};
     for (const Clearance& c : clearances) {

@@ -1,4 +1,5 @@
 #include "StreamingStepKernel.h"
+#include "openmm/CMMotionRemover.h"
 #include "internal/ImplUtilities.h"
 #include "internal/MPCCollisionForceImpl.h"
 #include "openmm/OpenMMException.h"
@@ -21,13 +22,14 @@ void ReferenceStreamingStepKernel::initialize(const System& system, const MPCStr
     }
 }
 
-void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
+void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups, bool foreignOnSolute) {
     streaming = true;
     subsetForces.clear();
     regions.clear();
     clearances.clear();
     collisions.clear();
-    bool anyPasses = false;
+    solute.clear();
+    bool anyPasses = false, anyForeign = false;
     passesOnActive = true;
     for (ForceImpl* impl : context.getForceImpls()) {
         if (MPCCollisionForceImpl* collision = dynamic_cast<MPCCollisionForceImpl*>(impl)) {
@@ -45,16 +47,37 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups) {
             continue;
         }
         SubsetForceImpl* subset = dynamic_cast<SubsetForceImpl*>(impl);
-        if (subset == nullptr || !subset->actsInRegionOnly()) {
-            streaming = false; // a force that may act on any particle: every particle must be integrated
+        if (subset == nullptr) {
+            // Another force: with foreignOnSolute it is taken to act on the solute only (the caller
+            // restricted it), else it may act on any particle and every particle must be integrated.
+            // A CMMotionRemover moves every particle whatever it is told.
+            anyForeign = true;
+            if (!foreignOnSolute || dynamic_cast<const CMMotionRemover*>(&impl->getOwner()) != nullptr)
+                streaming = false;
+            continue;
+        }
+        if (!subset->actsInRegionOnly()) {
+            streaming = false; // per-particle w: the force may act on any particle
             continue;
         }
         if (groups & (1 << impl->getOwner().getForceGroup())) {
             subsetForces.push_back(subset);
             regions.push_back(subset->actingRegion());
             addClearance(subset->actingRegion(), true, -1.0);
+            const vector<int> particles = subset->soluteParticles();
+            solute.insert(solute.end(), particles.begin(), particles.end());
         }
     }
+    std::sort(solute.begin(), solute.end());
+    solute.erase(std::unique(solute.begin(), solute.end()), solute.end());
+    // Foreign forces need a solute to act on: without one there is nothing they could be restricted to.
+    evaluateForeign = anyForeign && streaming;
+    groupsForForeign = groups;
+    if (evaluateForeign && solute.empty())
+        streaming = evaluateForeign = false;
+    isSolute.assign(masses.size(), 0);
+    for (int i : solute)
+        isSolute[i] = 1;
     passesOnActive = passesOnActive && anyPasses;
     // The pass requirements were pushed first, unmerged; merge them (or drop them when the passes are sync steps).
     vector<Clearance> all;
@@ -150,7 +173,7 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
 
 void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps) {
     const int groups = integrator.getIntegrationForceGroups();
-    makePlan(context, groups);
+    makePlan(context, groups, integrator.getForeignForcesOnSolute());
     stats.streaming = streaming;
     if (!streaming) {
         hasContinuation = false;
@@ -307,8 +330,28 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
         activePositions[j] = positions[forced[j]];
     // 0 + F1 + F2 ... in the Context's order, as OpenMM adds each force's array to a zeroed one.
     activeForces.assign(n, Vec3());
+    if (evaluateForeign) {
+        // The other forces (the solute's own) through the Context, with the plugin forces suspended; they
+        // act on the solute alone, which is current (forced); the inactive particles' stale positions
+        // they do not read.
+        for (SubsetForceImpl* force : subsetForces)
+            force->setSuspended(true);
+        try {
+            context.calcForcesAndEnergy(true, false, groupsForForeign);
+        }
+        catch (...) {
+            for (SubsetForceImpl* force : subsetForces)
+                force->setSuspended(false);
+            throw;
+        }
+        for (SubsetForceImpl* force : subsetForces)
+            force->setSuspended(false);
+        const vector<Vec3>& foreign = *data.forces;
+        for (size_t j = 0; j < n; j++)
+            activeForces[j] = foreign[forced[j]];
+    }
     for (SubsetForceImpl* force : subsetForces) {
-        force->computeOnSubset(context, activePositions, forceScratch, subsetChanged);
+        force->computeOnSubset(context, forced, activePositions, forceScratch, subsetChanged);
         for (size_t j = 0; j < n; j++)
             activeForces[j] += forceScratch[j];
     }

@@ -26,7 +26,8 @@ public:
     void loadCheckpoint(std::istream& stream);
 private:
     /** What the Context's forces allow, read at the start of every step() call (a region may have changed). */
-    void makePlan(OpenMM::ContextImpl& context, int groups);
+    /** The sets' rules from the System's forces; foreignOnSolute: forces other than the plugin's act on the solute only. */
+    void makePlan(OpenMM::ContextImpl& context, int groups, bool foreignOnSolute);
     /** A step at which every particle must be current: a collision, or a thermostat pass that cannot run
      *  on the active particles alone. */
     bool isSyncStep(long long step) const;
@@ -63,6 +64,12 @@ private:
     std::vector<double> masses, inverseMasses;
     bool streaming = false;
     std::vector<SubsetForceImpl*> subsetForces;
+    /// The plugin forces' solute (always forced) and its flag per particle; whether the System's other
+    /// forces (restricted to the solute) are evaluated through the Context at every step, in these groups.
+    std::vector<int> solute;
+    std::vector<char> isSolute;
+    bool evaluateForeign = false;
+    int groupsForForeign = 0;
     std::vector<RegionGeometry> regions; ///< where the forces act
     /** A region a particle must stay clear of beyond its reach: where forces act (``force``), and/or by
      *  ``passExtra`` nm more where a thermostat pass may touch its cell (negative: no pass). */
