@@ -46,8 +46,8 @@ def test_streaming_with_a_solute_equals_every_step_integration_to_rounding(platf
     streaming = native.streaming_integrator(model.scene.run.time_step, foreign_forces_on_solute=True)
     context, (x_stream, v_stream) = run(model, streaming, 37, 10, platform)  # diagnostics need the live Context
     _, (x_verlet, v_verlet) = run(model, openmm.VerletIntegrator(model.scene.run.time_step), 37, 10, platform)
-    # (the passes run at sync steps: a solute does not collide, which the passes on a subset do not know)
-    assert streaming.usesStreaming() and n_solute <= streaming.getNumForcedParticles() <= streaming.getNumActiveParticles() < n / 2
+    # the passes run on the active particles (forced and drifting), the solute left out of them
+    assert streaming.usesStreaming() and n_solute <= streaming.getNumForcedParticles() < streaming.getNumActiveParticles() < n
     assert np.abs(x_stream - x_verlet).max() < 1e-9
     assert np.abs(v_stream - v_verlet).max() < 1e-8
 

@@ -48,8 +48,7 @@ void MPCCollisionForceImpl::updateParametersInContext(ContextImpl& context) {
 void MPCCollisionForceImpl::thermostatPassOnSubset(ContextImpl& context, long long step, int n, const double* positions,
                                                    double* velocities, const double* subsetMasses) {
     if (!passesOnSubset())
-        throw OpenMMException("MPCCollisionForce: a pass on a subset needs thermostat passes, w from a region and "
-                              "every particle colliding");
+        throw OpenMMException("MPCCollisionForce: a pass on a subset needs thermostat passes and w from a region");
     if (!subsetCollider) {
         subsetCollider.reset(new MPCCollider());
         subsetPool = makeWorkers(numThreads);

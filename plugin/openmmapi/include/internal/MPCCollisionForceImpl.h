@@ -38,9 +38,9 @@ public:
     /** Which kernel collides in this Context (for the run's log). */
     std::string describeKernel() const;
     /** Whether its thermostat passes can run on a subset of the particles (there are passes, w from a
-     *  region, every particle may collide). */
+     *  region); the subset must leave out the non-colliding particles, as the full pass does. */
     bool passesOnSubset() const {
-        return passParams.thermostatOnly && params.useGeometry && owner.getNonCollidingParticles().empty();
+        return passParams.thermostatOnly && params.useGeometry;
     }
     /** The region whose w(r_cm) gives each cell's P = 1 - w. */
     const RegionGeometry& collisionRegion() const { return params.geometry; }

@@ -78,6 +78,10 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups, bo
     isSolute.assign(masses.size(), 0);
     for (int i : solute)
         isSolute[i] = 1;
+    nonColliding.assign(masses.size(), 0);
+    for (MPCCollisionForceImpl* collision : collisions)
+        for (int i : collision->getOwner().getNonCollidingParticles())
+            nonColliding[i] = 1;
     passesOnActive = passesOnActive && anyPasses;
     // The pass requirements were pushed first, unmerged; merge them (or drop them when the passes are sync steps).
     vector<Clearance> all;
@@ -136,16 +140,22 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
     stream(drifting, driftAnchorStep, step, dt);
     const vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
-    const size_t n = active.size();
+    // The active particles that collide (not a solute): those the pass sees, as the full pass on the
+    // Context collides the colliding particles only.
+    passMembers.clear();
+    for (int i : active)
+        if (!nonColliding[i])
+            passMembers.push_back(i);
+    const size_t n = passMembers.size();
     if (n == 0)
         return false;
     activePositions.resize(n);
     activeVelocities.resize(n);
     activeMasses.resize(n);
     for (size_t j = 0; j < n; j++) {
-        activePositions[j] = positions[active[j]];
-        activeVelocities[j] = velocities[active[j]];
-        activeMasses[j] = masses[active[j]];
+        activePositions[j] = positions[passMembers[j]];
+        activeVelocities[j] = velocities[passMembers[j]];
+        activeMasses[j] = masses[passMembers[j]];
     }
     for (MPCCollisionForceImpl* collision : collisions) {
         const MPCCollisionForce& force = collision->getOwner();
@@ -155,11 +165,12 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
                                               activeMasses.data());
     }
     bool reselect = false;
-    size_t f = 0; // walks forced alongside active (both in index order)
+    size_t f = 0; // walks forced alongside the pass's members (both in index order)
     for (size_t j = 0; j < n; j++) {
-        const int i = active[j];
+        const int i = passMembers[j];
+        while (f < forced.size() && forced[f] < i)
+            f++;
         const bool isForced = f < forced.size() && forced[f] == i;
-        f += isForced ? 1 : 0;
         if (isForced || velocities[i] == activeVelocities[j]) {
             velocities[i] = activeVelocities[j];
             continue;

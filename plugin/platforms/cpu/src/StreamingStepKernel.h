@@ -67,7 +67,8 @@ private:
     /// The plugin forces' solute (always forced) and its flag per particle; whether the System's other
     /// forces (restricted to the solute) are evaluated through the Context at every step, in these groups.
     std::vector<int> solute;
-    std::vector<char> isSolute;
+    std::vector<char> isSolute, nonColliding; ///< nonColliding: a collision force's non-colliding particles
+    std::vector<int> passMembers;             ///< the active particles a thermostat pass sees
     bool evaluateForeign = false;
     int groupsForForeign = 0;
     std::vector<RegionGeometry> regions; ///< where the forces act
