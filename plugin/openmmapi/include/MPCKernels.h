@@ -38,21 +38,26 @@ public:
     virtual std::string describe() const = 0;
 };
 
+/** What the two force kernels share: an evaluation into the platform's buffers, and a description. */
+class CalcDeviceForceKernel : public OpenMM::KernelImpl {
+public:
+    CalcDeviceForceKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    /** Adds the forces to the platform's force buffer and the energy to its energy buffer; returns 0. */
+    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
+    /** Which kernel this is, for the run's log. */
+    virtual std::string describe() const = 0;
+};
+
 /**
  * The buffer force (BufferForce.h) as a platform kernel, for the device (platforms/common).
  * BufferForceImpl asks for it where the platform has it and otherwise computes on the host.
  */
-class CalcBufferForceKernel : public OpenMM::KernelImpl {
+class CalcBufferForceKernel : public CalcDeviceForceKernel {
 public:
     static std::string Name() { return "CalcBufferForce"; }
-    CalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    CalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform) : CalcDeviceForceKernel(name, platform) {}
     /** The table (at least two values) and the region; called again when either changes. */
     virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) = 0;
-    /** Adds the forces to the platform's force buffer; returns the energy where the platform sums it
-     *  itself (a device kernel adds it to the energy buffer and returns 0). */
-    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
-    /** Which kernel this is, for the run's log. */
-    virtual std::string describe() const = 0;
 };
 
 /**
@@ -60,10 +65,11 @@ public:
  * w evaluated on the device from the region, or per-particle values uploaded when they change.
  * WeightedLJForceImpl asks for it where the platform has it and otherwise computes on the host.
  */
-class CalcWeightedLJForceKernel : public OpenMM::KernelImpl {
+class CalcWeightedLJForceKernel : public CalcDeviceForceKernel {
 public:
     static std::string Name() { return "CalcWeightedLJForce"; }
-    CalcWeightedLJForceKernel(const std::string& name, const OpenMM::Platform& platform) : KernelImpl(name, platform) {}
+    CalcWeightedLJForceKernel(const std::string& name, const OpenMM::Platform& platform)
+        : CalcDeviceForceKernel(name, platform) {}
     /** The pair parameters (nm, kJ/mol), fixed for the Context's lifetime. */
     virtual void initialize(const OpenMM::System& system, double sigma, double epsilon, double cutoff, double capDistance) = 0;
     /** w from ``geometry`` at every evaluation, or (fromGeometry false) the per-particle ``weights`` by System index. */
@@ -71,10 +77,6 @@ public:
     /** The solute (WeightedLJForce::setSoluteParticles), already checked; empty: none. */
     virtual void setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
                            const std::vector<double>& epsilons) = 0;
-    /** Adds the forces to the platform's force buffer and the energy to its energy buffer; returns 0. */
-    virtual double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) = 0;
-    /** Which kernel this is, for the run's log. */
-    virtual std::string describe() const = 0;
 };
 
 } // namespace OpenMMMPC

@@ -2,7 +2,6 @@
 #include "internal/ImplUtilities.h"
 #include "MPCKernels.h"
 #include "openmm/OpenMMException.h"
-#include "openmm/Platform.h"
 #include <algorithm>
 #include <cmath>
 
@@ -11,12 +10,7 @@ using namespace OpenMMMPC;
 using std::vector;
 
 void BufferForceImpl::initialize(ContextImpl& context) {
-    Platform& platform = context.getPlatform();
-    onDevice = platform.supportsKernels({CalcBufferForceKernel::Name()});
-    if (onDevice)
-        deviceKernel = platform.createKernel(CalcBufferForceKernel::Name(), context);
-    else
-        CustomCPPForceImpl::initialize(context);
+    chooseKernel(context, CalcBufferForceKernel::Name());
     updateParametersInContext(context);
 }
 
@@ -27,18 +21,8 @@ void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
         deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry);
 }
 
-double BufferForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
-    if (suspended)
-        return 0.0;
-    if (!onDevice)
-        return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
-    if ((groups & (1 << owner.getForceGroup())) == 0)
-        return 0.0;
-    return deviceKernel.getAs<CalcBufferForceKernel>().execute(context, includeForces, includeEnergy);
-}
-
 std::string BufferForceImpl::describeKernel() const {
-    return onDevice ? deviceKernel.getAs<CalcBufferForceKernel>().describe() : "host code (CustomCPPForceImpl)";
+    return onDevice ? describeDeviceKernel() : "host code (CustomCPPForceImpl)";
 }
 
 double BufferForceImpl::computeForce(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces) {

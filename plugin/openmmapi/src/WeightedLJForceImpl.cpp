@@ -2,7 +2,6 @@
 #include "internal/ImplUtilities.h"
 #include "MPCKernels.h"
 #include "openmm/OpenMMException.h"
-#include "openmm/Platform.h"
 #include <algorithm>
 
 using namespace OpenMM;
@@ -11,17 +10,14 @@ using std::vector;
 
 void WeightedLJForceImpl::initialize(ContextImpl& context) {
     numParticles = context.getSystem().getNumParticles();
-    Platform& platform = context.getPlatform();
-    if (platform.supportsKernels({CalcWeightedLJForceKernel::Name()})) {
-        onDevice = true;
-        deviceKernel = platform.createKernel(CalcWeightedLJForceKernel::Name(), context);
+    chooseKernel(context, CalcWeightedLJForceKernel::Name());
+    if (onDevice) {
         deviceKernel.getAs<CalcWeightedLJForceKernel>().initialize(context.getSystem(), owner.getSigma(), owner.getEpsilon(),
                                                                    owner.getCutoff(), owner.getCapDistance());
         copyParameters();
         copySolute();
         return;
     }
-    CustomCPPForceImpl::initialize(context);
     copyParameters();
     const int threads = resolveThreads(context, owner.getNumThreads());
     numThreads = threads;
@@ -45,16 +41,6 @@ void WeightedLJForceImpl::checkBox(ContextImpl& context, double box[3]) const {
         throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
 }
 
-double WeightedLJForceImpl::calcForcesAndEnergy(ContextImpl& context, bool includeForces, bool includeEnergy, int groups) {
-    if (suspended)
-        return 0.0;
-    if (!onDevice)
-        return CustomCPPForceImpl::calcForcesAndEnergy(context, includeForces, includeEnergy, groups);
-    if ((groups & (1 << owner.getForceGroup())) == 0)
-        return 0.0;
-    return deviceKernel.getAs<CalcWeightedLJForceKernel>().execute(context, includeForces, includeEnergy);
-}
-
 const vector<double>& WeightedLJForceImpl::getVirial() const {
     if (onDevice)
         throw OpenMMException("WeightedLJForce: getLastVirial is computed on the Reference and CPU platforms only, not by "
@@ -64,7 +50,7 @@ const vector<double>& WeightedLJForceImpl::getVirial() const {
 
 std::string WeightedLJForceImpl::describeKernel() const {
     if (onDevice)
-        return deviceKernel.getAs<CalcWeightedLJForceKernel>().describe();
+        return describeDeviceKernel();
     return "host code (CPU LJ kernel, " + std::to_string(numThreads) + " thread" + (numThreads == 1 ? "" : "s") + ")";
 }
 

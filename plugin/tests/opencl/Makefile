@@ -13,7 +13,7 @@ BUILD := build
 INC := -I$(PLUGIN)/openmmapi/include -I$(PLUGIN)/platforms/common/include -I$(PLUGIN)/platforms/common/src \
        -I$(PLUGIN)/platforms/opencl/include -I$(PLUGIN)/platforms/cpu/src -isystem $(OPENMM)/include
 # the buffer force on the CPU side (the reference the device kernel is compared with), the device side
-SOURCES := $(addprefix $(PLUGIN)/openmmapi/src/,BufferForce.cpp BufferForceImpl.cpp ImplUtilities.cpp WeightSource.cpp) \
+SOURCES := $(addprefix $(PLUGIN)/openmmapi/src/,BufferForce.cpp BufferForceImpl.cpp DeviceOrHostForceImpl.cpp ImplUtilities.cpp WeightSource.cpp) \
            $(wildcard $(PLUGIN)/platforms/common/src/*.cpp) $(wildcard $(PLUGIN)/platforms/opencl/src/*.cpp)
 KERNELS := $(wildcard $(PLUGIN)/platforms/common/src/kernels/*.cc)
 LIBS := -L$(OPENMM)/lib -L$(OPENMM)/lib/plugins -lOpenMM -lOpenMMOpenCL -lOpenCL \

@@ -3,9 +3,7 @@
 
 #include "BufferForce.h"
 #include "internal/RegionWeight.h"
-#include "internal/SubsetForceImpl.h"
-#include "openmm/Kernel.h"
-#include "openmm/internal/CustomCPPForceImpl.h"
+#include "internal/DeviceOrHostForceImpl.h"
 #include <string>
 #include <vector>
 
@@ -15,16 +13,15 @@ namespace OpenMMMPC {
  * The table interpolant as a force on the particles in the hybrid layers: along x (slab) or r (sphere).
  * The platform's CalcBufferForceKernel where it has one (OpenCL, CUDA), else host code (CustomCPPForceImpl).
  */
-class BufferForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
+class BufferForceImpl : public DeviceOrHostForceImpl {
 public:
-    explicit BufferForceImpl(const BufferForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
+    explicit BufferForceImpl(const BufferForce& owner) : DeviceOrHostForceImpl(owner), owner(owner) {}
     const BufferForce& getOwner() const { return owner; }
     void initialize(OpenMM::ContextImpl& context);
     double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                         std::vector<OpenMM::Vec3>& forces);
     /** The table and the geometry (a region resized or moved during a run). */
     void updateParametersInContext(OpenMM::ContextImpl& context);
-    double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     /** Which kernel computes the force, for the run's log. */
     std::string describeKernel() const;
     bool actsInRegionOnly() const { return true; }
@@ -41,8 +38,6 @@ private:
     /** U and F_r of the interpolant at coordinate q on nodes h apart. */
     double interpolate(double q, double h, double& force) const;
     const BufferForce& owner;
-    bool onDevice = false;       ///< the platform has a CalcBufferForceKernel
-    OpenMM::Kernel deviceKernel; ///< that kernel, where onDevice
     RegionGeometry geometry;
     std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
 };

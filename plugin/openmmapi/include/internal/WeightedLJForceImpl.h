@@ -5,9 +5,7 @@
 #include "SoluteLJKernel.h"
 #include "WeightedLJKernel.h"
 #include "internal/RegionWeight.h"
-#include "internal/SubsetForceImpl.h"
-#include "openmm/Kernel.h"
-#include "openmm/internal/CustomCPPForceImpl.h"
+#include "internal/DeviceOrHostForceImpl.h"
 #include <memory>
 #include <vector>
 
@@ -18,14 +16,13 @@ namespace OpenMMMPC {
  * force is that kernel's, on the device arrays. Elsewhere (Reference, CPU) it is host code: w from the
  * region at every evaluation or the per-particle values, then the CPU kernels (CustomCPPForceImpl).
  */
-class WeightedLJForceImpl : public OpenMM::CustomCPPForceImpl, public SubsetForceImpl {
+class WeightedLJForceImpl : public DeviceOrHostForceImpl {
 public:
-    explicit WeightedLJForceImpl(const WeightedLJForce& owner) : CustomCPPForceImpl(owner), owner(owner) {}
+    explicit WeightedLJForceImpl(const WeightedLJForce& owner) : DeviceOrHostForceImpl(owner), owner(owner) {}
     const WeightedLJForce& getOwner() const { return owner; }
     void initialize(OpenMM::ContextImpl& context);
     double computeForce(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                         std::vector<OpenMM::Vec3>& forces);
-    double calcForcesAndEnergy(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy, int groups);
     void updateParametersInContext(OpenMM::ContextImpl& context) {
         copyParameters();
         copySolute();
@@ -49,8 +46,6 @@ private:
     void copySolute();
     void checkBox(OpenMM::ContextImpl& context, double box[3]) const;
     const WeightedLJForce& owner;
-    bool onDevice = false;       ///< the platform has a CalcWeightedLJForceKernel
-    OpenMM::Kernel deviceKernel; ///< that kernel, where onDevice
     int numParticles = 0, numThreads = 0;
     bool fromGeometry = true; ///< w from the region at each evaluation, else per particle
     RegionGeometry geometry;

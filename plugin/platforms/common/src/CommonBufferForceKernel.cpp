@@ -1,5 +1,6 @@
 #include "CommonBufferForceKernel.h"
 #include "CommonMPCKernelSources.h"
+#include "DeviceBox.h"
 #include "KernelArgs.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/common/ComputeForceInfo.h"
@@ -61,11 +62,8 @@ double CommonCalcBufferForceKernel::execute(ContextImpl& context, bool includeFo
 
 template <class T>
 void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy) {
-    Vec3 a, b, c;
-    cc.getPeriodicBoxVectors(a, b, c);
-    if (cc.getBoxIsTriclinic())
-        throw OpenMMException("BufferForce: only rectangular periodic boxes are supported");
-    const double box[3] = {a[0], b[1], c[2]};
+    double box[3];
+    rectangularBox(cc, box, "BufferForce");
     // the node spacing follows the current box, as on the CPU
     const double h = geometry.sphere ? 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals : box[0] / intervals;
     ArrayInterface& posqCorrection = cc.getUseMixedPrecision() ? cc.getPosqCorrection() : cc.getPosq();

@@ -1,5 +1,6 @@
 #include "CommonWeightedLJForceKernel.h"
 #include "CommonMPCKernelSources.h"
+#include "DeviceBox.h"
 #include "KernelArgs.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/common/ComputeForceInfo.h"
@@ -129,11 +130,8 @@ double CommonCalcWeightedLJForceKernel::execute(ContextImpl& context, bool inclu
 
 template <class T>
 void CommonCalcWeightedLJForceKernel::launch(bool includeForces, bool includeEnergy) {
-    Vec3 a, b, c;
-    cc.getPeriodicBoxVectors(a, b, c);
-    if (cc.getBoxIsTriclinic())
-        throw OpenMMException("WeightedLJForce: only rectangular periodic boxes are supported");
-    const double box[3] = {a[0], b[1], c[2]};
+    double box[3];
+    rectangularBox(cc, box, "WeightedLJForce");
     if (cutoff > 0.5 * std::min(box[0], std::min(box[1], box[2])))
         throw OpenMMException("WeightedLJForce: the cutoff must not exceed half the smallest box length");
     int cells[3];

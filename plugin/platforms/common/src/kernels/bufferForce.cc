@@ -27,14 +27,8 @@ KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOB
     const creal toFixed = (creal) 4294967296.0; // OpenMM's fixed-point force scale, 2^32
     mixed energy = 0;
     for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
-        const real4 p = posq[i];
-        creal r[3] = {(creal) p.x, (creal) p.y, (creal) p.z};
-#ifdef MPC_MIXED_POSITIONS
-        const real4 q = posqCorrection[i];
-        r[0] += (creal) q.x;
-        r[1] += (creal) q.y;
-        r[2] += (creal) q.z;
-#endif
+        creal r[3];
+        loadPosition(posq, posqCorrection, i, r);
         creal f[3] = {0, 0, 0};
         creal radial;
         if (sphere) {

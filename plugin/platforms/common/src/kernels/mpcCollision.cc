@@ -54,14 +54,8 @@ KERNEL void mpcBinParticles(int numAtoms, GLOBAL const real4* RESTRICT posq, GLO
             cellOfAtom[i] = NO_CELL;
             continue;
         }
-        const real4 p = posq[i];
-        creal r[3] = {(creal) p.x, (creal) p.y, (creal) p.z};
-#ifdef MPC_MIXED_POSITIONS
-        const real4 q = posqCorrection[i];
-        r[0] += (creal) q.x;
-        r[1] += (creal) q.y;
-        r[2] += (creal) q.z;
-#endif
+        creal r[3];
+        loadPosition(posq, posqCorrection, i, r);
         const creal shift[3] = {shiftX, shiftY, shiftZ}, box[3] = {boxX, boxY, boxZ};
         const int cells[3] = {cellsX, cellsY, cellsZ};
         mm_long index[3];

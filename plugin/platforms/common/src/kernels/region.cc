@@ -31,6 +31,20 @@ DEVICE creal numpyMod(creal a, creal b) {
     return mod;
 }
 
+/** Particle i's position in creal: posq, plus posqCorrection in mixed precision (MPC_MIXED_POSITIONS). */
+DEVICE void loadPosition(GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection, int i, creal* r) {
+    const real4 p = posq[i];
+    r[0] = (creal) p.x;
+    r[1] = (creal) p.y;
+    r[2] = (creal) p.z;
+#ifdef MPC_MIXED_POSITIONS
+    const real4 q = posqCorrection[i];
+    r[0] += (creal) q.x;
+    r[1] += (creal) q.y;
+    r[2] += (creal) q.z;
+#endif
+}
+
 DEVICE creal minimumImage(creal delta, creal box) {
     return delta - box * rint(delta / box); // rint: round half to even, as std::nearbyint and np.round
 }

@@ -32,14 +32,8 @@ KERNEL void ljBin(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const 
                   GLOBAL creal* RESTRICT weightOfAtom, GLOBAL creal* RESTRICT position,
                   GLOBAL unsigned int* RESTRICT cellOfAtom, GLOBAL int* RESTRICT cellCount) {
     for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
-        const real4 p = posq[i];
-        creal r[3] = {(creal) p.x, (creal) p.y, (creal) p.z};
-#ifdef MPC_MIXED_POSITIONS
-        const real4 q = posqCorrection[i];
-        r[0] += (creal) q.x;
-        r[1] += (creal) q.y;
-        r[2] += (creal) q.z;
-#endif
+        creal r[3];
+        loadPosition(posq, posqCorrection, i, r);
         const int system = atomIndex[i];
         creal w;
         if (pairType[system] > 0)
