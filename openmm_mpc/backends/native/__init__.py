@@ -294,9 +294,10 @@ def as_native(force):
 
 
 def kernels_in(context):
-    """{force name: the kernel that runs it} for the native forces of ``context``'s System, e.g.
-    {"MPCCollision": "common-compute collision kernel (single precision, double arithmetic)",
-    "WeightedLennardJones": "host code (CustomCPPForceImpl)"}; empty without the plugin."""
+    """{force name: the kernel that runs it} for the native forces of ``context``'s System (each
+    force's ``getKernelName``), e.g. on OpenCL {"MPCCollision": "common-compute collision kernel
+    (single precision, double arithmetic)", "WeightedLennardJones": "common-compute weighted LJ
+    kernel (single precision, float arithmetic)", ...}; empty without the plugin."""
     if _native is None:
         return {}
     kernels = {}
@@ -305,8 +306,7 @@ def kernels_in(context):
             native_force = as_native(force)
         except TypeError:
             continue
-        getter = getattr(native_force, "getKernelName", None)
-        kernels[force.getName()] = getter(context) if getter else "host code (CustomCPPForceImpl)"
+        kernels[force.getName()] = native_force.getKernelName(context)
     return kernels
 
 
