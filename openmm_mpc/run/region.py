@@ -23,6 +23,7 @@ a non-zero table would push where the old buffer was, so it is dropped to zero w
 for the new region (``openmm-mpc equilibrate``) if the buffer force is needed there.
 """
 
+import copy
 import dataclasses
 import warnings
 
@@ -60,6 +61,13 @@ def resized_scene(scene, geometry):
     if type(geometry) is not type(old):
         raise TypeError(f"geometry: a running model keeps its kind of geometry ({type(old).__name__}); "
                         f"got {type(geometry).__name__}")
+    if geometry.center is not None and geometry == dataclasses.replace(old, center=geometry.center):
+        # Only the centre moved (a follower's every move): nothing the scene validates depends on where
+        # a region lies in the periodic box (its fit, the cells, the table, a solute's fit are about
+        # sizes), and the forces stay, so the scene is not validated again (it costs a move 0.4 ms).
+        moved = copy.copy(scene)
+        moved.geometry = geometry
+        return moved
     table = scene.buffer_force_table
     if table is not None and not _table_fits(old, geometry.placed(scene.box.lengths)):
         table = None
