@@ -83,6 +83,8 @@ class PressureTensorSampler:
         self.model = model
         self.simulation = simulation
         self.native = model.lj_force if hasattr(model.lj_force, "getLastVirial") else None
+        if self.native is not None and not self.native.getKernelName(simulation.context).startswith("host code"):
+            self.native = None  # a device kernel computes no virial: the NumPy sum instead
         self.box = np.asarray(model.scene.box.lengths, dtype=float)
         self.volume = float(np.prod(self.box))
 
