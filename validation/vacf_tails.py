@@ -62,9 +62,11 @@ FIT_WINDOW_PS = (5.0, 12.0)  # after the kinetic and cage decay of the LJ-like s
 N_BLOCKS = 10
 
 
-def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None):
+def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None):
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
+    if threads is not None:
+        scene = scene.replace(execution=scene.execution.replace(threads=threads))
     if thermostat_passes is not None:
         collision = scene.collision
         scene = scene.replace(collision=collision.replace(
@@ -169,6 +171,8 @@ def main():
     parser.add_argument("--thermostat-passes", type=int, default=None,
                         help="thermostat passes between collisions (default: the default scene's, 2; the runs "
                              "before they existed had 0)")
+    parser.add_argument("--threads", type=int, default=None,
+                        help="threads of the CPU platform (default: OpenMM's choice, all cores)")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "vacf_tails.json"))
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "vacf_tails.png"))
@@ -191,7 +195,8 @@ def main():
     def progress(message):
         print(message, file=sys.stderr, flush=True)
 
-    results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes)
+    results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes,
+                          args.threads)
                for name in args.systems]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     plot([as_entry(result) for result in results], args.figure)
