@@ -93,6 +93,14 @@ class RandomWalkIdentity(Part):
     Every ``update_interval`` MD steps, w ← reflect(w + step_size · ξ), ξ a standard normal
     drawn from the counter (particle, update index) so a restart continues exactly.
 
+    A jump of w does work on the interpolated pairs, so the walk heats the fluid: the seed's walk
+    (0.1 every 10 steps) at about 90 K/ps between thermostat events. Use it with the cell
+    thermostat on every cell with 0 < w_cm < 1 at every MD step, which conserves each cell's
+    momentum: ``MBSThermostat(T, buffer_cells=True, passes_between_collisions=n - 1)`` for a
+    collision interval of n steps. In the default fluid that keeps the mean T 0.3% above T, against
+    +3.5% with the default scene's two passes and +14% with none (docs/validation.md §7,
+    ``validation/random_walk_heating.py``).
+
     Examples
     --------
     >>> RandomWalkIdentity(0.05, update_interval=10).weight_update_interval(None)
