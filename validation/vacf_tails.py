@@ -62,11 +62,14 @@ FIT_WINDOW_PS = (5.0, 12.0)  # after the kinetic and cage decay of the LJ-like s
 N_BLOCKS = 10
 
 
-def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None):
+def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None,
+               seed=None):
     scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
     if threads is not None:
         scene = scene.replace(execution=scene.execution.replace(threads=threads))
+    if seed is not None:
+        scene = scene.replace(seed=seed)
     if thermostat_passes is not None:
         collision = scene.collision
         scene = scene.replace(collision=collision.replace(
@@ -112,7 +115,7 @@ def analyse(name, scene, model, vacf, current, wall):
     lattice = periodic_box_tail(times[1:], diffusion.value, nu.value, box, n_particles)
     offset = 2.0 / (3.0 * n_particles)
     result = {"system": name, "identity": scene.identity.to_dict(), "collision": scene.collision.to_dict(), "n_particles": n_particles,
-              "box_nm": list(box), "sampled_ps": vacf.n_samples * SAMPLE_STEPS * dt,
+              "seed": scene.run.seed, "box_nm": list(box), "sampled_ps": vacf.n_samples * SAMPLE_STEPS * dt,
               "time_origins": vacf.n_samples, "sample_interval_ps": SAMPLE_STEPS * dt, "n_blocks": N_BLOCKS,
               "wall_seconds": wall, "temperature_K": float(temperature),
               "D_nm2_per_ps": diffusion.value, "D_error": diffusion.error,
@@ -173,6 +176,8 @@ def main():
                              "before they existed had 0)")
     parser.add_argument("--threads", type=int, default=None,
                         help="threads of the CPU platform (default: OpenMM's choice, all cores)")
+    parser.add_argument("--seed", type=int, default=None,
+                        help="the run's random seed (default: the default scene's), for independent repeats")
     parser.add_argument("--out", default=os.path.join(os.path.dirname(__file__), "results", "vacf_tails.json"))
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "docs", "figures",
                                                          "vacf_tails.png"))
@@ -196,7 +201,7 @@ def main():
         print(message, file=sys.stderr, flush=True)
 
     results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes,
-                          args.threads)
+                          args.threads, args.seed)
                for name in args.systems]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     plot([as_entry(result) for result in results], args.figure)
