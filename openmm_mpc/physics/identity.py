@@ -98,8 +98,10 @@ class RandomWalkIdentity(Part):
     thermostat on every cell with 0 < w_cm < 1 at every MD step, which conserves each cell's
     momentum: ``MBSThermostat(T, buffer_cells=True, passes_between_collisions=n - 1)`` for a
     collision interval of n steps. In the default fluid that keeps the mean T 0.3% above T, against
-    +3.5% with the default scene's two passes and +14% with none (docs/validation.md §7,
-    ``validation/random_walk_heating.py``).
+    +3.5% with the default scene's two passes and +14% with none (docs/validation.md §7b,
+    ``validation/random_walk_heating.py``). The every-step rescaling adds momentum transport (the
+    random-walk fluid's ν is then 0.195 nm²/ps by periodic forcing), so compare its tail or flow with
+    its own measured D and ν.
 
     Examples
     --------
