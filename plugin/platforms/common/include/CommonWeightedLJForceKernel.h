@@ -2,7 +2,7 @@
 #define OPENMM_MPC_COMMON_WEIGHTED_LJ_FORCE_KERNEL_H_
 
 // The weighted LJ force on the device (kernels/weightedLJ.cc): a cell list of the w > 0 particles
-// rebuilt at every evaluation, one work item per listed particle.
+// rebuilt at every evaluation, one work group per cell, one work item per listed particle in it.
 
 #include "MPCKernels.h"
 #include "openmm/common/ComputeArray.h"
