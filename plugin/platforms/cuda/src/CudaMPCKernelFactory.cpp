@@ -2,11 +2,8 @@
 // CUDA platform's headers and library are found (setup.py says so when they are not); it is the
 // OpenCL factory with CudaPlatform's PlatformData.
 
-#include "CommonBufferForceKernel.h"
-#include "CommonMPCKernels.h"
-#include "CommonWeightedLJForceKernel.h"
+#include "CommonKernelFactory.h"
 #include "openmm/KernelFactory.h"
-#include "openmm/OpenMMException.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/windowsExport.h"
 #include "openmm/cuda/CudaContext.h"
@@ -21,14 +18,7 @@ class CudaMPCKernelFactory : public KernelFactory {
 public:
     KernelImpl* createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const override {
         CudaPlatform::PlatformData& data = *static_cast<CudaPlatform::PlatformData*>(context.getPlatformData());
-        ComputeContext& cc = *data.contexts[0];
-        if (name == ApplyMPCCollisionKernel::Name())
-            return new CommonApplyMPCCollisionKernel(name, platform, cc);
-        if (name == CalcBufferForceKernel::Name())
-            return new CommonCalcBufferForceKernel(name, platform, cc);
-        if (name == CalcWeightedLJForceKernel::Name())
-            return new CommonCalcWeightedLJForceKernel(name, platform, cc);
-        throw OpenMMException("CudaMPCKernelFactory: no kernel named " + name);
+        return createCommonKernel(name, platform, *data.contexts[0], "CudaMPCKernelFactory");
     }
 };
 
@@ -37,10 +27,8 @@ public:
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "CUDA") {
-            platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new CudaMPCKernelFactory());
-            platform.registerKernelFactory(CalcBufferForceKernel::Name(), new CudaMPCKernelFactory());
-            platform.registerKernelFactory(CalcWeightedLJForceKernel::Name(), new CudaMPCKernelFactory());
-        }
+        if (platform.getName() == "CUDA")
+            for (const std::string& name : commonKernelNames())
+                platform.registerKernelFactory(name, new CudaMPCKernelFactory());
     }
 }

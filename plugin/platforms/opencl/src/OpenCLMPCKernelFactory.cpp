@@ -3,10 +3,7 @@
 // OpenMM's own Platform::loadPluginLibrary calls too, so it could also live in OpenMM's plugin folder.
 
 #include "OpenCLMPCKernelFactory.h"
-#include "CommonBufferForceKernel.h"
-#include "CommonMPCKernels.h"
-#include "CommonWeightedLJForceKernel.h"
-#include "openmm/OpenMMException.h"
+#include "CommonKernelFactory.h"
 #include "openmm/internal/ContextImpl.h"
 #include "openmm/internal/windowsExport.h"
 #include "openmm/opencl/OpenCLContext.h"
@@ -18,23 +15,14 @@ using namespace OpenMMMPC;
 extern "C" OPENMM_EXPORT void registerKernelFactories() {
     for (int i = 0; i < Platform::getNumPlatforms(); i++) {
         Platform& platform = Platform::getPlatform(i);
-        if (platform.getName() == "OpenCL") {
-            platform.registerKernelFactory(ApplyMPCCollisionKernel::Name(), new OpenCLMPCKernelFactory());
-            platform.registerKernelFactory(CalcBufferForceKernel::Name(), new OpenCLMPCKernelFactory());
-            platform.registerKernelFactory(CalcWeightedLJForceKernel::Name(), new OpenCLMPCKernelFactory());
-        }
+        if (platform.getName() == "OpenCL")
+            for (const std::string& name : commonKernelNames())
+                platform.registerKernelFactory(name, new OpenCLMPCKernelFactory());
     }
 }
 
 KernelImpl* OpenCLMPCKernelFactory::createKernelImpl(std::string name, const Platform& platform, ContextImpl& context) const {
-    // With several devices OpenMM integrates on the first context, so the collision works there.
+    // With several devices OpenMM integrates on the first context, so the kernels work there.
     OpenCLPlatform::PlatformData& data = *static_cast<OpenCLPlatform::PlatformData*>(context.getPlatformData());
-    ComputeContext& cc = *data.contexts[0];
-    if (name == ApplyMPCCollisionKernel::Name())
-        return new CommonApplyMPCCollisionKernel(name, platform, cc);
-    if (name == CalcBufferForceKernel::Name())
-        return new CommonCalcBufferForceKernel(name, platform, cc);
-    if (name == CalcWeightedLJForceKernel::Name())
-        return new CommonCalcWeightedLJForceKernel(name, platform, cc);
-    throw OpenMMException("OpenCLMPCKernelFactory: no kernel named " + name);
+    return createCommonKernel(name, platform, *data.contexts[0], "OpenCLMPCKernelFactory");
 }
