@@ -52,6 +52,9 @@ class CoupledModel:
         The reporter that must be attached to a Simulation (``attach``); None when nothing is due.
     solute_indices : numpy.ndarray of int
         The particles of the scene's solute (the first ones; empty without a solute), w ≡ 1.
+    solute_system : openmm.System or None
+        The solute's own forces over its particles alone (None without a solute): the streaming
+        integrator evaluates them in a Context of their own rather than over all N particles.
     solute_lj_force : openmm.Force or None
         The solute–solvent LJ force where it is a force of its own (reference backend); the native
         WeightedLJForce holds those pairs itself.
@@ -77,11 +80,13 @@ class CoupledModel:
             self.topology = builder.build_topology(scene)
             self.system = builder.build_base_system(scene)
             self.solute_indices = np.arange(0)
+            self.solute_system = None
         else:  # particles 0 … n−1 are the solute with its own forces, then the solvent (openmm_mpc.solute)
             composed = merge.compose(scene, cut_in_expressions=not chosen.stock_cutoff_forces)
             positions, velocities, self.masses = composed.positions, composed.velocities, composed.masses
             self.topology, self.system = composed.topology, composed.system
             self.solute_indices = composed.solute_indices
+            self.solute_system = composed.own_forces
         self.positions = positions * unit.nanometer
         self.velocities = velocities * unit.nanometer / unit.picosecond
         self.initial_weights = scene.identity.initial_weights(positions, scene.geometry, scene.box.lengths,
@@ -172,10 +177,12 @@ class CoupledModel:
         """
         if self.streaming:
             # A solute's own forces were restricted to the solute (openmm_mpc.solute.merge): they do not
-            # stop the rest of the fluid streaming.
+            # stop the rest of the fluid streaming, and are evaluated over the solute's particles alone.
+            solute = None if self.solute_system is None else (self.solute_system, self.solute_indices)
             return self._backend.streaming_integrator(self.scene.run.time_step,
                                                       momentum_removal=self.scene.has_buffer,
-                                                      foreign_forces_on_solute=self.scene.solute is not None)
+                                                      foreign_forces_on_solute=self.scene.solute is not None,
+                                                      solute_system=solute)
         return openmm.VerletIntegrator(self.scene.run.time_step * unit.picosecond)
 
     def _stop_streaming(self):

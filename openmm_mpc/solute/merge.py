@@ -131,6 +131,27 @@ def _restricted(force, n_solute, n_solvent, cut_in_expressions):
     return [force]
 
 
+#: NonbondedForce methods with a reciprocal-space part, whose cost is the box's, not the solute's.
+RECIPROCAL_SPACE = (openmm.NonbondedForce.Ewald, openmm.NonbondedForce.PME, openmm.NonbondedForce.LJPME)
+
+
+def own_forces_system(solute, box_vectors):
+    """The solute's System with the forces it keeps in the merge (its own bonded and nonbonded ones) and
+    the scene's box: what the streaming integrator evaluates in a private Reference Context of the
+    solute's particles alone, the same forces on the solute as the merged copies (which the integrator
+    checks). None where a force has a reciprocal-space part (Ewald, PME): its grid is the whole box's, so
+    it stays in the Context."""
+    if any(isinstance(force, openmm.NonbondedForce) and force.getNonbondedMethod() in RECIPROCAL_SPACE
+           for force in solute.system.getForces()):
+        return None
+    system = openmm.XmlSerializer.clone(solute.system)
+    for index in reversed(range(system.getNumForces())):
+        if isinstance(system.getForce(index), DROPPED_FORCES):
+            system.removeForce(index)
+    system.setDefaultPeriodicBoxVectors(*box_vectors)
+    return system
+
+
 def solute_topology(solute, n_solvent, box_vectors):
     """The solute's chains, residues, atoms and bonds, then one argon-like residue per solvent particle."""
     topology = app.Topology()
@@ -157,7 +178,8 @@ def compose(scene, cut_in_expressions=True):
     a cutoff, as the reference backend's LJ: OpenMM's CPU platform refuses to mix forces with and
     without a cutoff). A namespace with ``positions`` (nm),
     ``velocities`` (nm/ps), ``masses`` (amu), ``topology``, ``system`` (particles and the solute's own
-    forces), ``solute_indices`` and ``n_removed`` (solvent particles removed for overlap)."""
+    forces), ``solute_indices``, ``own_forces`` (:func:`own_forces_system`) and ``n_removed`` (solvent
+    particles removed for overlap)."""
     solute = scene.solute
     box = np.asarray(scene.box.lengths, dtype=float)
     solvent_positions, solvent_velocities = builder.initial_state(scene)
@@ -187,4 +209,5 @@ def compose(scene, cut_in_expressions=True):
     return types.SimpleNamespace(
         positions=np.concatenate([solute_positions, solvent_positions]), velocities=velocities, masses=masses,
         topology=solute_topology(solute, n_solvent, box_vectors), system=system,
-        solute_indices=np.arange(n_solute), n_removed=int((~keep).sum()))
+        solute_indices=np.arange(n_solute), own_forces=own_forces_system(solute, box_vectors),
+        n_removed=int((~keep).sum()))

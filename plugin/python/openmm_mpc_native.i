@@ -213,6 +213,11 @@ public:
     bool getDebugChecks() const;
     void setForeignForcesOnSolute(bool enabled);
     bool getForeignForcesOnSolute() const;
+    void setSoluteSystem(const OpenMM::System& system, const std::vector<int>& particles);
+    bool hasSoluteSystem() const;
+    const OpenMM::System& getSoluteSystem() const;
+    const std::vector<int>& getSoluteSystemParticles() const;
+    bool usesSoluteContext() const;
     void step(int steps);
     bool usesStreaming() const;
     int getNumActiveParticles() const;

@@ -1,6 +1,7 @@
 """MPCStreamingIntegrator with a solute: the solute's own forces (restricted to it by the merge) are
-evaluated through the Context for the solute alone, the solute is integrated at every step, and the
-rest of the fluid still streams (``foreign_forces_on_solute``)."""
+evaluated for the solute alone, through the Context or in a private Context of the solute's own System
+(``solute_system``), the solute is integrated at every step, and the rest of the fluid still streams
+(``foreign_forces_on_solute``)."""
 
 import numpy as np
 import openmm
@@ -95,3 +96,78 @@ def test_the_model_streams_with_a_solute_and_the_flag_survives_xml():
     simulation.step(60)
     assert simulation.integrator.usesStreaming()
     assert simulation.integrator.getNumForcedParticles() < len(model.masses) / 2
+
+
+def with_solute_system(model, **settings):
+    """The streaming integrator with the model's solute System (its own forces over its particles alone)."""
+    return native.streaming_integrator(model.scene.run.time_step, foreign_forces_on_solute=True,
+                                       solute_system=(model.solute_system, model.solute_indices), **settings)
+
+
+@pytest.mark.parametrize("platform", ["Reference", "CPU"])
+def test_the_solute_system_in_its_own_context_equals_every_step_integration(platform):
+    """The solute's own forces from its private Reference Context, not through the Context: the same run
+    and bound as test_streaming_with_a_solute_equals_every_step_integration_to_rounding, against
+    VerletIntegrator on Reference for both platforms. The private Context computes the solute's forces
+    in double precision, where the CPU platform's own copy of the WCA would run in single (whose rounding
+    moves a bead by ~1e-7 nm in 80 steps, as the CPU Verlet run does); the plugin's CPU forces are double.
+    A force left out or doubled would move a bead by >= 1e-4 nm."""
+    model = build_model(solvated())
+    streaming = with_solute_system(model)
+    context, (x_stream, v_stream) = run(model, streaming, 37, 10, platform)
+    _, (x_verlet, v_verlet) = run(model, openmm.VerletIntegrator(model.scene.run.time_step), 37, 10, "Reference")
+    assert streaming.usesStreaming() and streaming.usesSoluteContext()
+    assert np.abs(x_stream - x_verlet).max() < 1e-9
+    assert np.abs(v_stream - v_verlet).max() < 1e-8
+
+
+def test_a_solute_system_whose_forces_differ_is_not_used():
+    """A solute System with FENE bonds 10% stiffer than the Context's: the check at the first step finds
+    forces that differ by far more than 1e-4 of the largest (about 10% of the bond forces), so the
+    integrator evaluates the solute's forces through the Context, and the run is VerletIntegrator's to
+    the bound above."""
+    model = build_model(solvated())
+    stiffer = openmm.XmlSerializer.clone(model.solute_system)
+    fene = next(force for force in stiffer.getForces() if isinstance(force, openmm.CustomBondForce))
+    fene.setGlobalParameterDefaultValue(0, 1.1 * fene.getGlobalParameterDefaultValue(0))
+    streaming = native.streaming_integrator(model.scene.run.time_step, foreign_forces_on_solute=True,
+                                            solute_system=(stiffer, model.solute_indices))
+    context, (x_stream, _) = run(model, streaming, 37, 4)
+    _, (x_verlet, _) = run(model, openmm.VerletIntegrator(model.scene.run.time_step), 37, 4)
+    assert streaming.usesStreaming() and not streaming.usesSoluteContext()
+    assert np.abs(x_stream - x_verlet).max() < 1e-9
+
+
+def test_the_model_gives_its_integrator_the_solute_system_and_xml_keeps_it():
+    model = build_model(solvated())
+    integrator = model.integrator()
+    assert integrator.hasSoluteSystem()
+    assert list(integrator.getSoluteSystemParticles()) == list(model.solute_indices)
+    copy = native.as_native(openmm.XmlSerializer.deserialize(openmm.XmlSerializer.serialize(integrator)))
+    assert copy.hasSoluteSystem() and list(copy.getSoluteSystemParticles()) == list(model.solute_indices)
+    assert (openmm.XmlSerializer.serialize(copy.getSoluteSystem())
+            == openmm.XmlSerializer.serialize(model.solute_system))
+    simulation = model.create_simulation("CPU")
+    simulation.step(40)
+    assert simulation.integrator.usesStreaming() and simulation.integrator.usesSoluteContext()
+
+
+@pytest.mark.parametrize("particles, message", [([0, 1], "one distinct particle index"),
+                                                 ([0, 0, 1, 2, 3, 4], "one distinct particle index"),
+                                                 ([-1, 1, 2, 3, 4, 5], "one distinct particle index")])
+def test_a_solute_system_with_wrong_particles_is_refused(particles, message):
+    model = build_model(solvated())
+    with pytest.raises(ValueError, match=f"solute_system: needs {message}"):
+        native.streaming_integrator(0.002, foreign_forces_on_solute=True, solute_system=(model.solute_system, particles))
+    with pytest.raises(TypeError, match="solute_system"):
+        native.streaming_integrator(0.002, solute_system=model.solute_system)
+
+
+def test_a_solute_with_reciprocal_space_keeps_its_forces_in_the_context():
+    """PME's grid is the whole box's: such a solute gets no private Context (it would run PME on the
+    Reference platform), and the integrator evaluates its forces through the Context."""
+    system, topology, positions = polymer(nonbonded="pme")
+    scene = solvated().replace(solute=Solute(system, topology, positions))
+    model = build_model(scene)
+    assert model.solute_system is None
+    assert not model.integrator().hasSoluteSystem()

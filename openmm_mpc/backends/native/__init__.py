@@ -221,7 +221,7 @@ def buffer_force(table, geometry):
 
 
 def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, debug_checks=False,
-                         foreign_forces_on_solute=False):
+                         foreign_forces_on_solute=False, solute_system=None):
     """An ``MPCStreamingIntegrator``: the region and the collision schedule come from the System's plugin forces.
 
     Parameters
@@ -240,13 +240,20 @@ def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, d
         :func:`openmm_mpc.solvate` makes a solute's own forces): they are evaluated for the solute,
         which is integrated at every step, and the rest of the fluid still streams. Default False
         (such a force makes every particle integrated at every step).
+    solute_system : tuple (openmm.System, sequence of int) or None
+        With ``foreign_forces_on_solute``: the solute's own forces as a System of its particles alone,
+        and the Context particle of each of its particles. The integrator evaluates them in a private
+        Context of those particles instead of through the Context (whose every evaluation costs in
+        proportion to all N), after checking once that both give the same forces
+        (``usesSoluteContext`` says whether it does). Default None.
 
     Raises
     ------
     ValueError
-        If ``time_step`` is not > 0 or ``reach_margin`` is negative.
+        If ``time_step`` is not > 0, ``reach_margin`` is negative, or ``solute_system``'s particles are
+        not one distinct index >= 0 per particle of its System.
     TypeError
-        If a flag is not a bool.
+        If a flag is not a bool, or ``solute_system`` is not a (System, indices) pair.
     """
     _require()
     dt = float(to_md(time_step, unit.picosecond, "time_step"))
@@ -264,6 +271,16 @@ def streaming_integrator(time_step, momentum_removal=False, reach_margin=0.01, d
     integrator.setMomentumRemoval(momentum_removal)
     integrator.setDebugChecks(debug_checks)
     integrator.setForeignForcesOnSolute(foreign_forces_on_solute)
+    if solute_system is not None:
+        if not (isinstance(solute_system, tuple) and len(solute_system) == 2
+                and isinstance(solute_system[0], openmm.System)):
+            raise TypeError(f"solute_system: expected a (System, particle indices) pair, got {solute_system!r}")
+        system, particles = solute_system
+        particles = [int(i) for i in np.asarray(particles, dtype=np.int64).ravel()]
+        if len(particles) != system.getNumParticles() or len(set(particles)) != len(particles) or min(particles, default=0) < 0:
+            raise ValueError(f"solute_system: needs one distinct particle index >= 0 per particle of its System "
+                             f"({system.getNumParticles()}), got {len(particles)} indices")
+        integrator.setSoluteSystem(system, particles)
     return integrator
 
 

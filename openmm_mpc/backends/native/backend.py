@@ -43,9 +43,9 @@ class NativeBackend:
     streams = True
 
     @staticmethod
-    def streaming_integrator(time_step, momentum_removal, foreign_forces_on_solute=False):
+    def streaming_integrator(time_step, momentum_removal, foreign_forces_on_solute=False, solute_system=None):
         return streaming_integrator(time_step, momentum_removal=momentum_removal,
-                                    foreign_forces_on_solute=foreign_forces_on_solute)
+                                    foreign_forces_on_solute=foreign_forces_on_solute, solute_system=solute_system)
 
     @staticmethod
     def _weight_source(scene, weights):

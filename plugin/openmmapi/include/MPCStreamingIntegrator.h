@@ -7,7 +7,9 @@
 #include "openmm/Integrator.h"
 #include "openmm/Kernel.h"
 #include "openmm/State.h"
+#include "openmm/System.h"
 #include <iosfwd>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -71,6 +73,25 @@ public:
      *  CMMotionRemover still makes every particle integrated. */
     void setForeignForcesOnSolute(bool enabled) { foreignForcesOnSolute = enabled; }
     bool getForeignForcesOnSolute() const { return foreignForcesOnSolute; }
+    /** The solute's own forces as a System of its particles alone: particles[k] is the Context's particle
+     *  that is its particle k (each once). With setForeignForcesOnSolute(true), the foreign forces are then
+     *  evaluated in a private Context over this System on the Reference platform instead of through the
+     *  Context, whose every force evaluation costs in proportion to all N particles and, on the CPU
+     *  platform, wake-ups of its thread pool (even with one thread). Meant for a small solute without
+     *  reciprocal-space forces (Ewald, PME), which would be slow on Reference. The System is copied. The caller vouches that its forces on the solute are the Context's foreign ones
+     *  (as openmm_mpc's solvate makes them); the first step that uses it checks that at the current
+     *  positions (every force within 1e-4 of the largest), and where they differ the integrator evaluates
+     *  the foreign forces through the Context instead, which usesSoluteContext() then reports. */
+    void setSoluteSystem(const OpenMM::System& system, const std::vector<int>& particles);
+    bool hasSoluteSystem() const { return soluteSystem != nullptr; }
+    /** The System given to setSoluteSystem (an exception where there is none). */
+    const OpenMM::System& getSoluteSystem() const;
+    const std::vector<int>& getSoluteSystemParticles() const { return soluteSystemParticles; }
+    /** The same System shared (for the platforms' kernels, which keep it while their private Context lives);
+     *  null where none was set. */
+    std::shared_ptr<const OpenMM::System> getSoluteSystemPointer() const { return soluteSystem; }
+    /** Whether the last step() call evaluated the foreign forces in the solute System's private Context. */
+    bool usesSoluteContext() const;
     /** Advance by ``steps`` MD steps; on return every particle's position and velocity are current. */
     void step(int steps);
     /** Diagnostics of the last step() call in the Context (all zero before): whether the streaming
@@ -95,6 +116,8 @@ private:
     bool hasKernel = false;
     double reachMargin = 0.01;
     bool momentumRemoval = false, debugChecks = false, foreignForcesOnSolute = false;
+    std::shared_ptr<const OpenMM::System> soluteSystem; ///< immutable once set: a Context may hold a reference
+    std::vector<int> soluteSystemParticles;
     OpenMM::Kernel kernel;
 };
 

@@ -1,7 +1,9 @@
 #include "MPCStreamingIntegrator.h"
 #include "internal/StreamingStepKernel.h"
 #include "openmm/OpenMMException.h"
+#include "openmm/serialization/XmlSerializer.h"
 #include "openmm/internal/ContextImpl.h"
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -25,6 +27,27 @@ void MPCStreamingIntegrator::setReachMargin(double margin) {
     reachMargin = margin;
 }
 
+void MPCStreamingIntegrator::setSoluteSystem(const System& system, const vector<int>& particles) {
+    if ((int) particles.size() != system.getNumParticles())
+        throw OpenMMException("MPCStreamingIntegrator: setSoluteSystem needs one Context particle per particle of the "
+                              "solute System");
+    vector<int> sorted = particles;
+    std::sort(sorted.begin(), sorted.end());
+    if (!sorted.empty() && (sorted[0] < 0 || std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()))
+        throw OpenMMException("MPCStreamingIntegrator: setSoluteSystem's particles must be distinct indices >= 0");
+    if (context != nullptr && !sorted.empty() && sorted.back() >= context->getSystem().getNumParticles())
+        throw OpenMMException("MPCStreamingIntegrator: setSoluteSystem's particles must be particles of the Context");
+    // A copy through the serializer: System owns its forces and cannot be copied otherwise.
+    soluteSystem.reset(XmlSerializer::clone<System>(system));
+    soluteSystemParticles = particles;
+}
+
+const System& MPCStreamingIntegrator::getSoluteSystem() const {
+    if (soluteSystem == nullptr)
+        throw OpenMMException("MPCStreamingIntegrator: no solute System was set");
+    return *soluteSystem;
+}
+
 void MPCStreamingIntegrator::initialize(ContextImpl& contextRef) {
     if (owner != nullptr && &contextRef.getOwner() != owner)
         throw OpenMMException("MPCStreamingIntegrator: this integrator is already bound to a context");
@@ -34,6 +57,9 @@ void MPCStreamingIntegrator::initialize(ContextImpl& contextRef) {
     for (int i = 0; i < system.getNumParticles(); i++)
         if (system.isVirtualSite(i))
             throw OpenMMException("MPCStreamingIntegrator: virtual sites are not supported");
+    for (int i : soluteSystemParticles)
+        if (i >= system.getNumParticles())
+            throw OpenMMException("MPCStreamingIntegrator: setSoluteSystem's particles must be particles of the Context");
     context = &contextRef;
     owner = &contextRef.getOwner();
     kernel = context->getPlatform().createKernel(IntegrateMPCStreamingStepKernel::Name(), contextRef);
@@ -83,3 +109,4 @@ int MPCStreamingIntegrator::getNumActiveParticles() const { return diagnostics()
 int MPCStreamingIntegrator::getNumForcedParticles() const { return diagnostics().numForced; }
 long long MPCStreamingIntegrator::getNumSelections() const { return diagnostics().numSelections; }
 long long MPCStreamingIntegrator::getNumViolations() const { return diagnostics().numViolations; }
+bool MPCStreamingIntegrator::usesSoluteContext() const { return diagnostics().soluteContext; }

@@ -2,7 +2,9 @@
 #include "MPCStreamingIntegrator.h"
 #include "openmm/OpenMMException.h"
 #include "openmm/serialization/SerializationNode.h"
+#include "openmm/System.h"
 #include <memory>
+#include <vector>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -12,7 +14,7 @@ MPCStreamingIntegratorProxy::MPCStreamingIntegratorProxy() : SerializationProxy(
 
 void MPCStreamingIntegratorProxy::serialize(const void* object, SerializationNode& node) const {
     const MPCStreamingIntegrator& integrator = *reinterpret_cast<const MPCStreamingIntegrator*>(object);
-    node.setIntProperty("version", 1);
+    node.setIntProperty("version", 2);
     node.setDoubleProperty("stepSize", integrator.getStepSize());
     node.setDoubleProperty("constraintTolerance", integrator.getConstraintTolerance());
     node.setIntProperty("integrationForceGroups", integrator.getIntegrationForceGroups());
@@ -20,10 +22,18 @@ void MPCStreamingIntegratorProxy::serialize(const void* object, SerializationNod
     node.setBoolProperty("momentumRemoval", integrator.getMomentumRemoval());
     node.setBoolProperty("debugChecks", integrator.getDebugChecks());
     node.setBoolProperty("foreignForcesOnSolute", integrator.getForeignForcesOnSolute());
+    if (integrator.hasSoluteSystem()) {
+        SerializationNode& solute = node.createChildNode("SoluteSystem");
+        solute.createChildNode("System", &integrator.getSoluteSystem());
+        SerializationNode& particles = solute.createChildNode("Particles");
+        for (int i : integrator.getSoluteSystemParticles())
+            particles.createChildNode("Particle").setIntProperty("index", i);
+    }
 }
 
 void* MPCStreamingIntegratorProxy::deserialize(const SerializationNode& node) const {
-    if (node.getIntProperty("version") != 1)
+    const int version = node.getIntProperty("version");
+    if (version < 1 || version > 2)
         throw OpenMMException("Unsupported version number");
     std::unique_ptr<MPCStreamingIntegrator> integrator(new MPCStreamingIntegrator(node.getDoubleProperty("stepSize")));
     integrator->setConstraintTolerance(node.getDoubleProperty("constraintTolerance"));
@@ -32,5 +42,14 @@ void* MPCStreamingIntegratorProxy::deserialize(const SerializationNode& node) co
     integrator->setMomentumRemoval(node.getBoolProperty("momentumRemoval"));
     integrator->setDebugChecks(node.getBoolProperty("debugChecks", false));
     integrator->setForeignForcesOnSolute(node.getBoolProperty("foreignForcesOnSolute", false));
+    if (version >= 2)
+        for (const SerializationNode& child : node.getChildren())
+            if (child.getName() == "SoluteSystem") {
+                std::unique_ptr<System> system(child.getChildNode("System").decodeObject<System>());
+                std::vector<int> particles;
+                for (const SerializationNode& particle : child.getChildNode("Particles").getChildren())
+                    particles.push_back(particle.getIntProperty("index"));
+                integrator->setSoluteSystem(*system, particles);
+            }
     return integrator.release();
 }

@@ -19,6 +19,7 @@ struct StreamingDiagnostics {
     int numForced = 0;
     long long numSelections = 0;
     long long numViolations = 0;
+    bool soluteContext = false;
 };
 
 class IntegrateMPCStreamingStepKernel : public OpenMM::KernelImpl {

@@ -3,6 +3,7 @@
 #include "internal/ImplUtilities.h"
 #include "internal/MPCCollisionForceImpl.h"
 #include "openmm/OpenMMException.h"
+#include "openmm/Platform.h"
 #include "openmm/internal/ContextImpl.h"
 #include <algorithm>
 #include <cmath>
@@ -22,7 +23,9 @@ void ReferenceStreamingStepKernel::initialize(const System& system, const MPCStr
     }
 }
 
-void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups, bool foreignOnSolute) {
+void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, const MPCStreamingIntegrator& integrator) {
+    const int groups = integrator.getIntegrationForceGroups();
+    const bool foreignOnSolute = integrator.getForeignForcesOnSolute();
     streaming = true;
     subsetForces.clear();
     regions.clear();
@@ -78,6 +81,7 @@ void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, int groups, bo
     isSolute.assign(masses.size(), 0);
     for (int i : solute)
         isSolute[i] = 1;
+    prepareSoluteContext(context, integrator);
     nonColliding.assign(masses.size(), 0);
     for (MPCCollisionForceImpl* collision : collisions)
         for (int i : collision->getOwner().getNonCollidingParticles())
@@ -184,8 +188,9 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
 
 void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps) {
     const int groups = integrator.getIntegrationForceGroups();
-    makePlan(context, groups, integrator.getForeignForcesOnSolute());
+    makePlan(context, integrator);
     stats.streaming = streaming;
+    stats.soluteContext = streaming && useSoluteContext;
     if (!streaming) {
         hasContinuation = false;
         stats.numActive = stats.numForced = (int) masses.size();
@@ -341,22 +346,19 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
         activePositions[j] = positions[forced[j]];
     // 0 + F1 + F2 ... in the Context's order, as OpenMM adds each force's array to a zeroed one.
     activeForces.assign(n, Vec3());
-    if (evaluateForeign) {
-        // The other forces (the solute's own) through the Context, with the plugin forces suspended; they
-        // act on the solute alone, which is current (forced); the inactive particles' stale positions
-        // they do not read.
-        for (SubsetForceImpl* force : subsetForces)
-            force->setSuspended(true);
-        try {
-            context.calcForcesAndEnergy(true, false, groupsForForeign);
+    if (evaluateForeign && useSoluteContext) {
+        // The solute's own forces from its private Context; they act on the solute alone.
+        foreignForcesOnSolute(context);
+        for (size_t j = 0; j < n; j++) {
+            const int slot = soluteSlot[forced[j]];
+            if (slot >= 0)
+                activeForces[j] = soluteForces[slot];
         }
-        catch (...) {
-            for (SubsetForceImpl* force : subsetForces)
-                force->setSuspended(false);
-            throw;
-        }
-        for (SubsetForceImpl* force : subsetForces)
-            force->setSuspended(false);
+    }
+    else if (evaluateForeign) {
+        // The other forces (the solute's own) through the Context; they act on the solute alone, which is
+        // current (forced); the inactive particles' stale positions they do not read.
+        foreignForcesThroughContext(context);
         const vector<Vec3>& foreign = *data.forces;
         for (size_t j = 0; j < n; j++)
             activeForces[j] = foreign[forced[j]];
@@ -367,6 +369,77 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
             activeForces[j] += forceScratch[j];
     }
     subsetChanged = false;
+}
+
+void ReferenceStreamingStepKernel::foreignForcesThroughContext(ContextImpl& context) {
+    for (SubsetForceImpl* force : subsetForces)
+        force->setSuspended(true);
+    try {
+        context.calcForcesAndEnergy(true, false, groupsForForeign);
+    }
+    catch (...) {
+        for (SubsetForceImpl* force : subsetForces)
+            force->setSuspended(false);
+        throw;
+    }
+    for (SubsetForceImpl* force : subsetForces)
+        force->setSuspended(false);
+}
+
+void ReferenceStreamingStepKernel::foreignForcesOnSolute(ContextImpl& context) {
+    const vector<Vec3>& positions = *data.positions;
+    for (size_t k = 0; k < soluteSystemParticles.size(); k++)
+        solutePositions[k] = positions[soluteSystemParticles[k]];
+    Vec3 a, b, c;
+    context.getPeriodicBoxVectors(a, b, c);
+    soluteContext->setPeriodicBoxVectors(a, b, c);
+    soluteContext->setPositions(solutePositions);
+    soluteForces = soluteContext->getState(State::Forces, false, groupsForForeign).getForces();
+}
+
+void ReferenceStreamingStepKernel::prepareSoluteContext(ContextImpl& context, const MPCStreamingIntegrator& integrator) {
+    useSoluteContext = false;
+    const std::shared_ptr<const System> wanted = integrator.getSoluteSystemPointer();
+    if (!evaluateForeign || wanted == nullptr)
+        return;
+    if (wanted != soluteSystem) {
+        soluteContext.reset();
+        soluteIntegrator.reset();
+        soluteSystem = wanted;
+        soluteSystemParticles = integrator.getSoluteSystemParticles();
+        soluteSlot.assign(masses.size(), -1);
+        soluteContextRefused = false;
+        for (size_t k = 0; k < soluteSystemParticles.size(); k++) {
+            soluteSlot[soluteSystemParticles[k]] = (int) k;
+            // A particle that is not always integrated would lose its forces between selections.
+            soluteContextRefused = soluteContextRefused || !isSolute[soluteSystemParticles[k]];
+        }
+        if (soluteContextRefused)
+            return;
+        // The Reference platform: a small solute's forces cost less than the CPU platform's thread-pool
+        // wake-ups, which even one thread needs at every evaluation.
+        soluteIntegrator.reset(new VerletIntegrator(integrator.getStepSize()));
+        soluteContext.reset(new Context(*soluteSystem, *soluteIntegrator, Platform::getPlatformByName("Reference")));
+        solutePositions.resize(soluteSystemParticles.size());
+        // The caller vouched that these are the Context's foreign forces: check it once, here.
+        foreignForcesThroughContext(context);
+        foreignForcesOnSolute(context);
+        const vector<Vec3>& viaContext = *data.forces;
+        double largest = 0.0, worst = 0.0;
+        for (size_t k = 0; k < soluteSystemParticles.size(); k++) {
+            const Vec3 force = viaContext[soluteSystemParticles[k]];
+            const Vec3 difference = force - soluteForces[k];
+            largest = std::max(largest, std::sqrt(force.dot(force)));
+            worst = std::max(worst, std::sqrt(difference.dot(difference)));
+        }
+        if (!(worst <= 1e-4 * largest)) {
+            soluteContextRefused = true;
+            soluteContext.reset();
+            soluteIntegrator.reset();
+            return;
+        }
+    }
+    useSoluteContext = !soluteContextRefused;
 }
 
 double ReferenceStreamingStepKernel::computeKineticEnergy(ContextImpl& context, const MPCStreamingIntegrator& integrator) {

@@ -7,7 +7,10 @@
 #include "internal/RegionWeight.h"
 #include "internal/StreamingStepKernel.h"
 #include "internal/SubsetForceImpl.h"
+#include "openmm/Context.h"
+#include "openmm/VerletIntegrator.h"
 #include "openmm/reference/ReferencePlatform.h"
+#include <memory>
 #include <vector>
 
 namespace OpenMMMPC {
@@ -27,7 +30,15 @@ public:
 private:
     /** What the Context's forces allow, read at the start of every step() call (a region may have changed). */
     /** The sets' rules from the System's forces; foreignOnSolute: forces other than the plugin's act on the solute only. */
-    void makePlan(OpenMM::ContextImpl& context, int groups, bool foreignOnSolute);
+    void makePlan(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator);
+    /** The foreign forces through the Context (the plugin forces suspended) into *data.forces. */
+    void foreignForcesThroughContext(OpenMM::ContextImpl& context);
+    /** The foreign forces in the solute System's private Context, at the Context's positions and box: in
+     *  soluteForces, one per solute System particle. */
+    void foreignForcesOnSolute(OpenMM::ContextImpl& context);
+    /** Makes the private Context of the integrator's solute System where it has one and the foreign forces
+     *  act on the solute alone; checks it once against the Context's forces. */
+    void prepareSoluteContext(OpenMM::ContextImpl& context, const MPCStreamingIntegrator& integrator);
     /** A step at which every particle must be current: a collision, or a thermostat pass that cannot run
      *  on the active particles alone. */
     bool isSyncStep(long long step) const;
@@ -71,6 +82,15 @@ private:
     std::vector<int> passMembers;             ///< the active particles a thermostat pass sees
     bool evaluateForeign = false;
     int groupsForForeign = 0;
+    /// The solute System's private Context (see MPCStreamingIntegrator::setSoluteSystem); useSoluteContext:
+    /// it evaluates the foreign forces; soluteContextRefused: its check failed for this System.
+    std::shared_ptr<const OpenMM::System> soluteSystem;
+    std::unique_ptr<OpenMM::VerletIntegrator> soluteIntegrator;
+    std::unique_ptr<OpenMM::Context> soluteContext;
+    std::vector<int> soluteSystemParticles; ///< the Context's particle of each solute System particle
+    std::vector<int> soluteSlot; ///< per Context particle, its index in the solute System, or -1
+    std::vector<OpenMM::Vec3> solutePositions, soluteForces;
+    bool useSoluteContext = false, soluteContextRefused = false;
     std::vector<RegionGeometry> regions; ///< where the forces act
     /** A region a particle must stay clear of beyond its reach: where forces act (``force``), and/or by
      *  ``passExtra`` nm more where a thermostat pass may touch its cell (negative: no pass). */
