@@ -8,6 +8,8 @@
 #include "BufferForce.h"
 #include "TestUtilities.h"
 #include "openmm/Context.h"
+#include "openmm/HarmonicBondForce.h"
+#include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
 #include "openmm/State.h"
 #include "openmm/VerletIntegrator.h"
@@ -114,6 +116,45 @@ static void testSerialization() {
     ASSERT_EQUAL(0.02, restored.getReachMargin());
     ASSERT(restored.getMomentumRemoval());
     ASSERT(!restored.getDebugChecks());
+    ASSERT(!restored.hasSoluteSystem());
+}
+
+static void testSoluteSystemSerialization() {
+    // The solute System (two bonded particles) and its Context particles survive the XML round trip;
+    // particles that are not one distinct index per particle are refused.
+    System solute;
+    solute.addParticle(39.948);
+    solute.addParticle(39.948);
+    HarmonicBondForce* bond = new HarmonicBondForce();
+    bond->addBond(0, 1, 0.38, 1000.0);
+    solute.addForce(bond);
+    MPCStreamingIntegrator integrator(0.004);
+    integrator.setForeignForcesOnSolute(true);
+    integrator.setSoluteSystem(solute, {7, 3});
+    std::stringstream buffer;
+    XmlSerializer::serialize<Integrator>(&integrator, "Integrator", buffer);
+    std::unique_ptr<Integrator> copy(XmlSerializer::deserialize<Integrator>(buffer));
+    MPCStreamingIntegrator& restored = dynamic_cast<MPCStreamingIntegrator&>(*copy);
+    ASSERT(restored.hasSoluteSystem() && restored.getForeignForcesOnSolute());
+    ASSERT_EQUAL(2, (int) restored.getSoluteSystemParticles().size());
+    ASSERT_EQUAL(7, restored.getSoluteSystemParticles()[0]);
+    ASSERT_EQUAL(3, restored.getSoluteSystemParticles()[1]);
+    ASSERT_EQUAL(1, restored.getSoluteSystem().getNumForces());
+    int i, j;
+    double length, k;
+    dynamic_cast<const HarmonicBondForce&>(restored.getSoluteSystem().getForce(0)).getBondParameters(0, i, j, length, k);
+    ASSERT_EQUAL(0.38, length);
+    ASSERT_EQUAL(1000.0, k);
+    for (const std::vector<int>& wrong : {std::vector<int>{1}, std::vector<int>{2, 2}, std::vector<int>{-1, 0}}) {
+        bool thrown = false;
+        try {
+            integrator.setSoluteSystem(solute, wrong);
+        }
+        catch (const OpenMMException&) {
+            thrown = true;
+        }
+        ASSERT(thrown);
+    }
 }
 
 int main() {
@@ -121,5 +162,6 @@ int main() {
         testEveryParticleForcedIsVerlet();
         testStreamingEqualsVerletToRounding();
         testSerialization();
+        testSoluteSystemSerialization();
     });
 }
