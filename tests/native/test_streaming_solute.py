@@ -171,3 +171,25 @@ def test_a_solute_with_reciprocal_space_keeps_its_forces_in_the_context():
     model = build_model(scene)
     assert model.solute_system is None
     assert not model.integrator().hasSoluteSystem()
+
+
+def test_a_restart_with_the_solute_context_in_a_new_context_is_bit_exact():
+    """A checkpoint at step 45 (between collisions) loaded into a new Context with a new integrator, whose
+    private solute Context is built (and checked against the Context) at its first step: the next 50
+    steps equal the uninterrupted run's bit for bit on Reference (the private Context holds no state, and
+    the check's force evaluation changes nothing the streaming uses)."""
+    model = build_model(solvated())
+    first_integrator = with_solute_system(model, momentum_removal=True)
+    context, _ = run(model, first_integrator, 45)
+    checkpoint = context.createCheckpoint()
+    first_integrator.step(50)
+    uninterrupted = state_arrays(context)
+    second_integrator = with_solute_system(model, momentum_removal=True)
+    restarted = openmm.Context(openmm.XmlSerializer.clone(model.system), second_integrator,
+                               openmm.Platform.getPlatformByName("Reference"))
+    restarted.loadCheckpoint(checkpoint)
+    second_integrator.step(50)
+    assert first_integrator.usesSoluteContext() and second_integrator.usesSoluteContext()
+    again = state_arrays(restarted)
+    np.testing.assert_array_equal(uninterrupted[0], again[0])
+    np.testing.assert_array_equal(uninterrupted[1], again[1])
