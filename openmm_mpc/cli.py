@@ -58,21 +58,24 @@ def _parser():
     run.add_argument("--resume", metavar="DIR", help="continue the run in DIR (its scene.toml and checkpoint) up to "
                                                     "--steps in total, writing the same outputs there")
 
-    match = add("match", "MPC parameters whose analytic D and eta equal the LJ fluid's")
+    match = add("match", "MPC parameters whose analytic (or, with --measured, measured) D and eta equal the LJ "
+                         "fluid's (exit 4 if the measured ones miss --measured-tolerance)")
     match.add_argument("--config", help="scene TOML giving density, temperature, mass, time step and box "
                                         "(default: the built-in default scene)")
     match.add_argument("--target-D", type=float, default=SEED_DIFFUSION, help="target D, nm^2/ps (default 0.0056)")
     match.add_argument("--target-eta", type=float, default=SEED_VISCOSITY_PA_S, help="target eta, Pa s (default 1.74e-4)")
-    match.add_argument("--min-particles-per-cell", type=float, default=5.0)
+    match.add_argument("--min-particles-per-cell", type=float, default=None,
+                       help="fewest mean particles per cell M (default 5; 3 with --measured); at most 20")
     match.add_argument("--tolerance", type=float, default=0.02, help="largest relative miss of D or eta (default 0.02)")
     match.add_argument("--free-cell-size", action="store_true",
                        help="do not require the cell size to divide the scene's box (the written scene's box is "
                             "then rounded to whole cells)")
     match.add_argument("--measured", action="store_true",
-                       help="match the measured D instead of the analytic one: correct the D target by pure-MPC "
-                            "runs until the measured D is within --measured-tolerance (one pure-MPC run per correction)")
+                       help="match the measured D and eta: search with the model of the measured D (kinetic + "
+                            "kT/(6 pi eta c a)), confirm by pure-MPC runs (eta by periodic forcing, D by Green-Kubo "
+                            "+ Yeh-Hummer), correct the model from each run; at most 3 runs of about half a minute")
     match.add_argument("--measured-tolerance", type=float, default=0.03,
-                       help="accepted relative miss of the measured D (default 0.03)")
+                       help="accepted relative miss of the measured D and of the measured eta (default 0.03)")
     match.add_argument("--json", action="store_true", help="print one JSON object")
     match.add_argument("--write-scene", metavar="FILE.toml", help="write the scene with the matched MPC parameters")
 

@@ -201,37 +201,6 @@ def test_cli_match_json_has_the_documented_keys(capsys, tmp_path):
     assert "particles per cell" in capsys.readouterr().err
 
 
-def stand_in_measurement(candidate):
-    """A 'measurement' of a candidate scene's MPC fluid with D = 1.2 × the analytic D (no run)."""
-    from openmm_mpc.transport.campaigns.calibration import MeasuredMPC
-
-    collision = candidate.collision
-    analytic = srd_transport(collision.cell_size, collision.collision_interval * candidate.run.time_step,
-                             collision.rotation_angle, N_ARGON * collision.cell_size**3, 39.948, 150)
-    return MeasuredMPC(1.2 * analytic.diffusion, 0.0, 1.2 * analytic.diffusion, analytic.kinematic_viscosity,
-                       0.0, 7.0, 1, 1)
-
-
-def test_measured_calibration_loop_converges_on_a_known_correction():
-    """A stand-in measurement with D_measured = 1.2 D_analytic: the loop must end with parameters whose
-    analytic D is target/1.2 (within the matcher's 2%) and a 'measured' D within the 3% tolerance."""
-    import openmm_mpc
-    from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured
-
-    scene = openmm_mpc.Scene.default()
-
-    target = 0.0054
-    # As the CLI calls it: the analytic match's own tolerance travels with the matching options.
-    matched, measured, history = match_mpc_to_measured(scene, target, 104.8, measured_tolerance=0.03,
-                                                       measure=stand_in_measurement, tolerance=0.02,
-                                                       box_lengths=scene.box.lengths)
-    assert abs(measured.diffusion / target - 1) <= 0.03
-    assert matched.diffusion == pytest.approx(target / 1.2, rel=0.05)
-    assert 2 <= len(history) <= 5
-    with pytest.raises(MatchingError, match="max_iterations"):
-        match_mpc_to_measured(scene, target, 104.8, measure=stand_in_measurement, max_iterations=1)
-
-
 def test_pure_mpc_measurement_where_the_kinetic_formula_holds():
     """λ/a = 0.5 (M = 10, Δt = 2 ps, α = 130°), where molecular chaos holds (validation: +2.5%):
     the measured D_PBC must be within the issue's 5% of the formula, plus 3 error bars."""
@@ -248,20 +217,6 @@ def test_pure_mpc_measurement_where_the_kinetic_formula_holds():
     assert measured.n_particles == 1250
     assert abs(measured.diffusion_periodic / analytic.diffusion - 1) < 0.05 + 3 * measured.diffusion_periodic_error / analytic.diffusion
     assert measured.diffusion_periodic_error < 0.02 * analytic.diffusion
-
-
-def test_cli_match_measured_reports_the_measured_d(monkeypatch, capsys):
-    """`match --measured --json` wires the options through (stand-in measurement: D = 1.2 D_analytic)."""
-    import json
-
-    from openmm_mpc.cli import main
-    from openmm_mpc.transport.campaigns import calibration
-
-    monkeypatch.setattr(calibration, "measure_pure_mpc", stand_in_measurement)
-    assert main(["match", "--measured", "--json", "--target-D", "0.0054"]) in (0, None)
-    data = json.loads(capsys.readouterr().out)
-    assert abs(data["D_nm2_per_ps"] / 0.0054 - 1) <= 0.03
-    assert data["D_analytic_nm2_per_ps"] == pytest.approx(data["D_nm2_per_ps"] / 1.2, rel=1e-12)
 
 
 def test_forced_amplitude_gives_back_the_decay_rate_of_the_kicked_mode():

@@ -3,8 +3,9 @@
 The kinetic D formula misses the collective contribution at small mean free path, so the analytic
 match gives an MPC fluid that diffuses faster than asked. Two measurements:
 
-1. ``match_mpc_to_measured`` from the default scene (a = 0.7 nm, fixed by the box): the D target is
-   corrected by the measured ratio until the measured D meets it or no analytic match exists.
+1. ``match_mpc_to_measured`` from the default scene (a = 0.7 nm, fixed by the box): since issue 14
+   item 3 the model-searched sets confirmed by measured D and η (the recorded
+   mpc_calibration.json is from the earlier loop that corrected only the D target).
 2. A scan over particles per cell M (cell size free): for each M the analytic match to
    (D_goal, η_target) for D_goal = 0.0056 and 0.0046, and the measured D and ν.
 
@@ -24,7 +25,8 @@ import openmm_mpc
 from openmm_mpc import PeriodicBox, SlabGeometry, SRDCollision
 from openmm_mpc.run.progress import Progress
 from openmm_mpc.transport import MatchingError, match_mpc_to_targets
-from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured, measure_pure_mpc
+from openmm_mpc.transport.campaigns.calibration import measure_pure_mpc
+from openmm_mpc.transport.campaigns.confirm import match_mpc_to_measured
 from openmm_mpc.transport.matching import SEED_DIFFUSION, SEED_VISCOSITY_PA_S
 
 from _common import parser_for, replacing, prepare_outputs

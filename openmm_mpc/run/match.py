@@ -2,26 +2,31 @@
 
 :func:`match_scene` is what ``python -m openmm_mpc match`` does: the cell size, collision
 interval and rotation angle whose D and η equal the targets at the scene's density,
-temperature, mass and time step (analytic D, or the D measured in pure-MPC runs).
+temperature, mass and time step: the SRD formulas, or (``--measured``) the D and η measured in
+pure-MPC runs.
 """
 
 import json
+import time
 
 from openmm import unit
 
+from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, require_positive
+
 from openmm_mpc.physics.collision import SRDCollision
+from openmm_mpc.run.equilibrate import NotConverged
 from openmm_mpc.run.output import log
 from openmm_mpc.run.progress import Progress
 from openmm_mpc.scene.scene import PeriodicBox
 from openmm_mpc.transport.matching import match_mpc_to_targets
 
-#: Most pure-MPC runs of ``match --measured`` (each corrects the D target once).
-MEASURED_CORRECTIONS = 5
+#: Most confirmation runs of ``match --measured`` (each measures D and η of one set and corrects the model).
+MEASURED_RUNS = 3
 
 
-def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_per_cell=5.0, tolerance=0.02,
+def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_per_cell=None, tolerance=0.02,
                        free_cell_size=False, measured=False, measured_tolerance=0.03):
-    """MPC parameters whose D and η equal the targets.
+    """MPC parameters whose D and η equal the targets: analytic, or measured.
 
     Parameters
     ----------
@@ -31,25 +36,32 @@ def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_
         Target self-diffusion coefficient D, nm²/ps.
     target_viscosity : float
         Target shear viscosity η, Pa s.
-    min_particles_per_cell : float
-        Fewest mean particles per cell accepted (default 5).
+    min_particles_per_cell : float or None
+        Fewest mean particles per cell accepted; None (default): 5 for the analytic match, 3 with
+        ``measured`` (where the model, not the formula, is trusted).
     tolerance : float
-        Largest relative miss of the analytic D or η (default 0.02).
+        Largest relative miss of the analytic D or η (default 0.02); not used with ``measured``.
     free_cell_size : bool
         Do not require the cell size to divide the box (default False).
     measured : bool
-        Match the D measured in pure-MPC runs instead of the analytic one (default False): the D
-        target is corrected run by run until the measured D is within ``measured_tolerance``.
+        Match the *measured* D and η (default False): search with the model of the measured D
+        (:mod:`openmm_mpc.transport.diffusion_model`), confirm by pure-MPC runs (η by periodic
+        forcing, D by Green–Kubo + Yeh–Hummer), correct the model from each run
+        (:func:`openmm_mpc.transport.campaigns.confirm.match_mpc_to_measured`); at most
+        :data:`MEASURED_RUNS` runs.
     measured_tolerance : float
-        Accepted relative miss of the measured D (default 0.03).
+        Accepted relative miss of each measured value (default 0.03).
 
     Returns
     -------
-    matched : MatchedMPC
+    matched : MatchedParameters
     data : dict
-        ``matched.to_json()``; with ``measured``, ``D_nm2_per_ps`` is the measured D, the analytic
-        one is ``D_analytic_nm2_per_ps``.
+        ``matched.to_json()``; with ``measured``, ``D_nm2_per_ps`` and ``eta_Pa_s`` are the measured
+        values (with ``D_measured_error``, ``eta_measured_error_Pa_s``, ``D_within_tolerance``,
+        ``eta_within_tolerance``), the model's are ``D_model_nm2_per_ps`` and ``eta_model_Pa_s``.
     """
+    if min_particles_per_cell is None:
+        min_particles_per_cell = 3.0 if measured else 5.0
     options = dict(box_lengths=None if free_cell_size else scene.box.lengths,
                    min_particles_per_cell=min_particles_per_cell, tolerance=tolerance)
     target_eta = target_viscosity * unit.pascal * unit.second
@@ -58,21 +70,37 @@ def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_
                                        scene.run.time_step, diffusion=target_diffusion, shear_viscosity=target_eta,
                                        **options)
         return matched, matched.to_json()
-    from openmm_mpc.transport.campaigns.calibration import match_mpc_to_measured
+    from openmm_mpc.transport.campaigns.confirm import NotMatched, match_mpc_to_measured
 
-    runs = Progress(MEASURED_CORRECTIONS, "match --measured: pure-MPC run", min_interval=0.0)
+    measured_tolerance = require_positive(measured_tolerance, "measured_tolerance")
+    runs = Progress(MEASURED_RUNS, "match --measured: confirmation run", min_interval=0.0)
 
     def progress(row):
-        runs.advance(note=f"D goal {row['D_goal_nm2_per_ps']:.5g}, {row['collision_interval_steps']} steps, alpha "
-                          f"{row['rotation_angle_deg']:.4g} deg -> measured D {row['D_measured_nm2_per_ps']:.5g} "
-                          "nm^2/ps")
-    matched, measured_mpc, _ = match_mpc_to_measured(scene, target_diffusion, target_eta,
-                                                     measured_tolerance=measured_tolerance, progress=progress,
-                                                     max_iterations=MEASURED_CORRECTIONS, **options)
+        runs.advance(note=f"a {row['cell_size_nm']:.4g} nm, {row['collision_interval_steps']} steps, alpha "
+                          f"{row['rotation_angle_deg']:.4g} deg -> measured D {row['D_measured_miss']:+.1%}, "
+                          f"eta {row['eta_measured_miss']:+.1%}")
+    start = time.perf_counter()
+    try:
+        matched, measured_mpc, history = match_mpc_to_measured(scene, target_diffusion, target_eta,
+                                                               measured_tolerance=measured_tolerance,
+                                                               progress=progress, max_iterations=MEASURED_RUNS,
+                                                               **options)
+    except NotMatched as error:
+        matched, measured_mpc, history = error.closest
+    d_miss = measured_mpc.diffusion / matched.target_diffusion - 1
+    eta_miss = measured_mpc.shear_viscosity / matched.target_shear_viscosity - 1
     data = matched.to_json()
-    data.update({"D_analytic_nm2_per_ps": data["D_nm2_per_ps"], "D_nm2_per_ps": float(measured_mpc.diffusion),
-                 "D_source": "measured (pure MPC, Green-Kubo + Yeh-Hummer)",
-                 "D_measured_error": measured_mpc.diffusion_periodic_error})
+    data.update({"D_model_nm2_per_ps": data["D_nm2_per_ps"], "eta_model_Pa_s": data["eta_Pa_s"],
+                 "D_nm2_per_ps": measured_mpc.diffusion, "D_measured_error": measured_mpc.diffusion_error,
+                 "D_within_tolerance": bool(abs(d_miss) <= measured_tolerance),
+                 "eta_Pa_s": measured_mpc.shear_viscosity * PASCAL_SECOND_PER_MD_VISCOSITY,
+                 "eta_measured_error_Pa_s": measured_mpc.shear_viscosity_error * PASCAL_SECOND_PER_MD_VISCOSITY,
+                 "eta_within_tolerance": bool(abs(eta_miss) <= measured_tolerance),
+                 "measured_tolerance": measured_tolerance,
+                 "D_source": "measured (pure MPC, Green-Kubo + Yeh-Hummer with the measured eta)",
+                 "eta_source": "measured (pure MPC, periodic forcing)",
+                 "relative_error": float(max(abs(d_miss), abs(eta_miss))),
+                 "confirmation_runs": len(history), "wall_seconds": time.perf_counter() - start})
     return matched, data
 
 
@@ -115,6 +143,12 @@ def match_scene(scene, target_diffusion, target_viscosity, as_json=False, write_
     -------
     dict
         What was printed.
+
+    Raises
+    ------
+    NotConverged
+        With ``measured``, after printing (and writing) the closest set, when its measured D or η
+        misses the targets by more than ``measured_tolerance``.
     """
     matched, data = matched_parameters(scene, target_diffusion, target_viscosity, **options)
     print_match(data, as_json)
@@ -123,4 +157,8 @@ def match_scene(scene, target_diffusion, target_viscosity, as_json=False, write_
         written.to_toml(write_scene)
         if written.box.lengths != scene.box.lengths:
             log(f"box rounded to whole cells: {list(written.box.lengths)} nm")
+    if options.get("measured") and not (data["D_within_tolerance"] and data["eta_within_tolerance"]):
+        raise NotConverged(f"measured_tolerance: the closest set (printed) misses the targets by "
+                           f"{data['relative_error']:.1%} (> {data['measured_tolerance']:.0%}) after "
+                           f"{data['confirmation_runs']} runs", data)
     return data

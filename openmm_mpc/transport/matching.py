@@ -1,4 +1,4 @@
-"""Choose MPC parameters (a, Δt_MPC, α) whose analytic D and η equal the LJ fluid's."""
+"""Choose MPC parameters (a, Δt_MPC, α) whose analytic, or modelled measured, D and η equal the LJ fluid's."""
 
 import dataclasses
 import math
@@ -10,6 +10,7 @@ from scipy.optimize import minimize_scalar
 from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md, viscosity_to_md
 from openmm_mpc.physics.collision import whole_cells
 from openmm_mpc.transport.analytic import srd_coefficient_arrays, srd_transport
+from openmm_mpc.transport.diffusion_model import collective_diffusion
 
 #: The seed's targets.
 SEED_DIFFUSION = 0.0056  # nm²/ps
@@ -37,6 +38,9 @@ class MatchedParameters:
     target_shear_viscosity: float
     temperature: float
     mass: float
+    kinetic_diffusion: float = None
+    radius_per_cell: float = None
+    viscosity_ratio: float = 1.0
 
     @property
     def relative_error(self):
@@ -52,7 +56,10 @@ class MatchedParameters:
                 "target_D_nm2_per_ps": self.target_diffusion,
                 "target_eta_Pa_s": self.target_shear_viscosity * PASCAL_SECOND_PER_MD_VISCOSITY,
                 "schmidt_number": self.schmidt_number, "mean_free_path_nm": self.mean_free_path,
-                "relative_error": float(self.relative_error), "temperature_K": self.temperature, "mass_amu": self.mass}
+                "relative_error": float(self.relative_error), "temperature_K": self.temperature, "mass_amu": self.mass,
+                **({} if self.radius_per_cell is None else
+                   {"D_kinetic_nm2_per_ps": self.kinetic_diffusion, "radius_per_cell": self.radius_per_cell,
+                    "viscosity_over_formula": self.viscosity_ratio})}
 
 
 def cell_sizes_dividing(box_lengths, smallest, largest):
@@ -69,8 +76,8 @@ def cell_sizes_dividing(box_lengths, smallest, largest):
 def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion=SEED_DIFFUSION,
                          shear_viscosity=SEED_VISCOSITY_PA_S * unit.pascal * unit.second, box_lengths=None,
                          min_particles_per_cell=5.0, max_particles_per_cell=20.0, tolerance=0.02,
-                         max_collision_interval=1000, fluctuations=True):
-    """Find (a, collision interval, α) whose analytic D and η best match the targets.
+                         max_collision_interval=1000, fluctuations=True, radius_per_cell=None, viscosity_ratio=1.0):
+    """Find (a, collision interval, α) whose analytic (or modelled measured) D and η best match the targets.
 
     Parameters
     ----------
@@ -92,6 +99,12 @@ def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion
         Allowed range of M = n a³ (default 5 to 20).
     tolerance : float
         Largest accepted relative deviation of D or η (default 0.02).
+    radius_per_cell : float or None
+        None (default): D is the kinetic SRD formula. A number c: D is the model of the measured D,
+        kinetic + k_B T/(6π η c a) (:mod:`openmm_mpc.transport.diffusion_model`), with η the modelled one.
+    viscosity_ratio : float
+        The modelled η is this times the SRD formula's (default 1: the formula), e.g. a measured
+        η over the formula's from a run of the fluid.
 
     Raises
     ------
@@ -118,11 +131,21 @@ def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion
                                 f"particles per cell divides every box edge {lengths} nm")
 
     kT = BOLTZMANN * T
+    viscosity_ratio = require_positive(viscosity_ratio, "viscosity_ratio")
+    if radius_per_cell is not None:
+        require_positive(radius_per_cell, "radius_per_cell")
+
+    def transport(a, collision_time, alpha):
+        """(D, kinetic D, η) of the model: η = ratio × formula; D kinetic, plus the collective part if c is given."""
+        M = n * a**3
+        nu_kin, nu_col, kinetic = srd_coefficient_arrays(a, collision_time, alpha, M, m, kT, fluctuations)
+        viscosity = viscosity_ratio * M * m / a**3 * (nu_kin + nu_col)
+        if radius_per_cell is None:
+            return kinetic, kinetic, viscosity
+        return kinetic + collective_diffusion(T, viscosity, a, radius_per_cell), kinetic, viscosity
 
     def relative_error(a, collision_time, alpha):
-        M = n * a**3
-        nu_kin, nu_col, diffusion = srd_coefficient_arrays(a, collision_time, alpha, M, m, kT, fluctuations)
-        viscosity = M * m / a**3 * (nu_kin + nu_col)
+        diffusion, _, viscosity = transport(a, collision_time, alpha)
         return np.maximum(np.abs(diffusion / D0 - 1), np.abs(viscosity / eta0 - 1))
 
     # Coarse search over (a, interval, α) on arrays, then a bounded refinement of α at the best.
@@ -146,8 +169,10 @@ def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion
     alpha = refined.x if refined.fun < best[0] else coarse_alpha
     value = float(relative_error(a, interval * dt, alpha))
     result = srd_transport(a, interval * dt, alpha, n * a**3, m, T, fluctuations)
-    matched = MatchedParameters(float(a), float(n * a**3), interval, interval * dt, float(alpha), result.diffusion,
-                                result.shear_viscosity, result.schmidt_number, result.mean_free_path, D0, eta0, T, m)
+    diffusion, kinetic, viscosity = (float(value) for value in transport(a, interval * dt, alpha))
+    matched = MatchedParameters(float(a), float(n * a**3), interval, interval * dt, float(alpha), diffusion, viscosity,
+                                viscosity / (n * m * diffusion), result.mean_free_path, D0, eta0, T, m, kinetic,
+                                radius_per_cell, viscosity_ratio)
     if value > tolerance:
         binding = ("max_particles_per_cell" if abs(a - largest) < 1e-9 * largest else
                    "min_particles_per_cell" if abs(a - smallest) < 1e-9 * smallest else
