@@ -30,30 +30,39 @@ def test_collective_term_is_the_stokes_einstein_diffusion():
 
 
 def test_model_limits():
-    """c → ∞ is the kinetic formula exactly; the collective part scales as 1/(η a); the default η is the formula's."""
+    """c → ∞ is the kinetic formula exactly; the root solves D = D_k + k_B T/(6π (η + ρ_m D) c a) to
+    rounding; for ν ≫ D it tends to the plain Stokes–Einstein term k_B T/(6π η c a) (within D/ν);
+    the default η is the formula's."""
     a, dt, alpha, M = 0.7, 0.3, np.radians(126.5), N_ARGON * 0.7**3
+    rho = M * 39.948 / a**3
     formula = srd_transport(a, dt, alpha, M, 39.948, 150.0)
     total, kinetic, collective = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, radius_per_cell=np.inf)
-    assert total == pytest.approx(formula.diffusion, rel=1e-12) and collective == 0.0
-    _, kinetic, collective = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0)
+    assert total == pytest.approx(formula.diffusion, rel=1e-12) and collective == pytest.approx(0.0, abs=1e-15)
+    total, kinetic, collective = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, radius_per_cell=0.7)
     assert kinetic == pytest.approx(formula.diffusion, rel=1e-12)
-    assert collective == pytest.approx(collective_diffusion(150.0, formula.shear_viscosity, a), rel=1e-12)
-    twice = measured_diffusion_model(2 * a, dt, alpha, M, 39.948, 150.0, shear_viscosity=2 * TARGET_ETA)[2]
-    once = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, shear_viscosity=TARGET_ETA)[2]
-    assert twice == pytest.approx(once / 4, rel=1e-12)
+    eta = formula.shear_viscosity
+    assert collective == pytest.approx(collective_diffusion(150.0, eta + rho * total, a, 0.7), rel=1e-10)
+    plain = collective_diffusion(150.0, eta, a, 0.7)
+    assert 0 < 1 - collective / plain < 1.5 * total / formula.kinematic_viscosity
+    viscous = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, shear_viscosity=1e4 * eta)[2]
+    assert viscous == pytest.approx(collective_diffusion(150.0, 1e4 * eta, a), rel=1e-4)
     with pytest.raises(ValueError, match="radius_per_cell"):
         collective_diffusion(150.0, TARGET_ETA, 0.7, 0.0)
 
 
 def test_fit_recovers_the_radius_factor():
     """D_measured built from the model with c = 0.62 on five sets: the fit returns 0.62 to rounding."""
-    a = np.array([0.53, 0.58, 0.63, 0.70, 0.99])
-    kinetic = np.array([0.0039, 0.0041, 0.0042, 0.0056, 0.0064])
+    M = np.array([3.0, 4.0, 5.0, 7.0, 20.0])
+    a = (M / N_ARGON) ** (1 / 3)
+    dt = np.array([0.12, 0.19, 0.27, 0.30, 0.71])
+    alpha = np.radians([115.0, 132.5, 152.0, 126.5, 175.0])
     eta = TARGET_ETA * np.array([0.94, 0.97, 1.0, 0.99, 1.02])
-    measured = kinetic + collective_diffusion(150.0, eta, a, 0.62)
-    assert fit_radius_per_cell(a, kinetic, measured, eta, 150.0) == pytest.approx(0.62, rel=1e-12)
+    measured, kinetic, _ = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, shear_viscosity=eta,
+                                                    radius_per_cell=0.62)
+    rho = N_ARGON * 39.948
+    assert fit_radius_per_cell(a, kinetic, measured, eta, 150.0, rho) == pytest.approx(0.62, rel=1e-10)
     with pytest.raises(ValueError, match="measured_diffusion"):
-        fit_radius_per_cell(a, kinetic, kinetic * 0.99, eta, 150.0)
+        fit_radius_per_cell(a, kinetic, kinetic * 0.99, eta, 150.0, rho)
 
 
 def test_model_search_meets_the_model_targets():

@@ -1,4 +1,4 @@
-"""Validation: the model of the measured MPC D (kinetic formula + k_B T/(6π η c a)) against runs (issue 14, item 3).
+"""Validation: the model of the measured MPC D (kinetic + k_B T/(6π (η + ρ_m D) c a)) against runs (issue 14, item 3).
 
 For parameter sets at the default scene's density and temperature with M = n a³ from 3 to 20 and
 several collision intervals and angles: η by periodic forcing and D by Green–Kubo + Yeh–Hummer (with
@@ -6,7 +6,8 @@ that η) in a pure-MPC cube of 10 cells (:func:`openmm_mpc.transport.campaigns.c
 The radius factor c is fitted to all sets (and, as a check, to all but each one in turn); the model
 D uses the measured η. The SRD formula's η is compared with the measured one.
 
-    python validation/mpc_diffusion_model.py   (about 6 minutes on one thread)
+    python validation/mpc_diffusion_model.py                 (1 hour on a loaded 2-core machine)
+    python validation/mpc_diffusion_model.py --from-results  (seconds: refit the stored measurements)
         → validation/results/mpc_diffusion_model.json
 """
 
@@ -51,19 +52,20 @@ def measure_sets(scene, collisions, sets=SETS):
                      "eta_measured_error_Pa_s": measured.shear_viscosity_error * PASCAL_SECOND_PER_MD_VISCOSITY,
                      "eta_measured_over_formula": measured.shear_viscosity / formula.shear_viscosity,
                      "box_length_nm": measured.box_length, "n_particles": measured.n_particles,
-                     "collisions": collisions, "wall_seconds": time.perf_counter() - start,
-                     "_eta_md": measured.shear_viscosity})
+                     "collisions": collisions, "wall_seconds": time.perf_counter() - start})
         runs.advance(note=f"M {M}: D {measured.diffusion:.5f}, eta/formula {rows[-1]['eta_measured_over_formula']:.3f}")
     return rows
 
 
-def model_rows(rows, temperature, mass):
+def model_rows(rows, temperature, mass, number_density):
     """Fit c to all rows and to all but each row; the model D of each row with its measured η."""
+    for row in rows:
+        row["_eta_md"] = row["eta_measured_Pa_s"] / PASCAL_SECOND_PER_MD_VISCOSITY
     columns = {key: np.array([row[key] for row in rows]) for key in
                ("cell_size_nm", "D_kinetic_nm2_per_ps", "D_measured_nm2_per_ps", "_eta_md")}
     fit = lambda keep: fit_radius_per_cell(columns["cell_size_nm"][keep], columns["D_kinetic_nm2_per_ps"][keep],
                                            columns["D_measured_nm2_per_ps"][keep], columns["_eta_md"][keep],
-                                           temperature)
+                                           temperature, number_density * mass)
     everything = np.ones(len(rows), bool)
     c_all = fit(everything)
     for index, row in enumerate(rows):
@@ -86,12 +88,21 @@ def model_rows(rows, temperature, mass):
 def main():
     parser = parser_for(__doc__, user_paths=False)
     parser.add_argument("--collisions", type=int, default=8000, help="sampled collisions per run (default 8000)")
+    parser.add_argument("--from-results", action="store_true",
+                        help="refit the model to the measurements stored in the results file (no runs)")
     args = parser.parse_args()
     prepare_outputs(args)
     scene = openmm_mpc.Scene.default()
+    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "mpc_diffusion_model.json")
     start = time.perf_counter()
-    rows = measure_sets(scene, args.collisions)
-    c_all = model_rows(rows, scene.state.temperature, scene.lennard_jones.mass)
+    if args.from_results:
+        with open(out) as stream:
+            stored = json.load(stream)
+        rows, measuring_seconds = stored["sets"], stored["wall_seconds"]
+    else:
+        rows = measure_sets(scene, args.collisions)
+        measuring_seconds = time.perf_counter() - start
+    c_all = model_rows(rows, scene.state.temperature, scene.lennard_jones.mass, scene.state.number_density)
     for row in rows:
         del row["_eta_md"]
     result = {"number_density_per_nm3": scene.state.number_density, "temperature_K": scene.state.temperature,
@@ -99,8 +110,7 @@ def main():
               "max_model_miss": max(abs(row["D_model_over_measured"] - 1) for row in rows),
               "max_left_out_miss": max(abs(row["D_model_left_out_over_measured"] - 1) for row in rows),
               "max_eta_formula_miss": max(abs(row["eta_measured_over_formula"] - 1) for row in rows),
-              "wall_seconds": time.perf_counter() - start, "sets": rows}
-    out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "mpc_diffusion_model.json")
+              "wall_seconds": measuring_seconds, "sets": rows}
     with replacing(out):
         with open(out, "w") as handle:
             json.dump(result, handle, indent=2)

@@ -58,7 +58,8 @@ def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_
     data : dict
         ``matched.to_json()``; with ``measured``, ``D_nm2_per_ps`` and ``eta_Pa_s`` are the measured
         values (with ``D_measured_error``, ``eta_measured_error_Pa_s``, ``D_within_tolerance``,
-        ``eta_within_tolerance``), the model's are ``D_model_nm2_per_ps`` and ``eta_model_Pa_s``.
+        ``eta_within_tolerance``), the model's are ``D_model_nm2_per_ps`` and ``eta_model_Pa_s``;
+        ``confirmation_history`` lists every run (parameters, model and measured values).
     """
     if min_particles_per_cell is None:
         min_particles_per_cell = 3.0 if measured else 5.0
@@ -100,7 +101,8 @@ def matched_parameters(scene, target_diffusion, target_viscosity, min_particles_
                  "D_source": "measured (pure MPC, Green-Kubo + Yeh-Hummer with the measured eta)",
                  "eta_source": "measured (pure MPC, periodic forcing)",
                  "relative_error": float(max(abs(d_miss), abs(eta_miss))),
-                 "confirmation_runs": len(history), "wall_seconds": time.perf_counter() - start})
+                 "confirmation_runs": len(history), "wall_seconds": time.perf_counter() - start,
+                 "confirmation_history": history})
     return matched, data
 
 
@@ -119,7 +121,10 @@ def print_match(data, as_json=False):
         print(json.dumps(data))
         return
     for key, value in data.items():
-        print(f"{key:28s} {value:.6g}" if isinstance(value, float) else f"{key:28s} {value}")
+        if isinstance(value, list):
+            print(f"{key:28s} {len(value)} rows (--json gives them)")
+        else:
+            print(f"{key:28s} {value:.6g}" if isinstance(value, float) else f"{key:28s} {value}")
 
 
 def match_scene(scene, target_diffusion, target_viscosity, as_json=False, write_scene=None, **options):

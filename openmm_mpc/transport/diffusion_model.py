@@ -2,14 +2,17 @@
 
 The kinetic (molecular-chaos) formula of docs/theory.md §6.1 leaves out the correlated motion of a
 particle with the fluid around it. At small mean free path (λ/a ≲ 0.1) that collective part is a
-fifth of the measured D, and it behaves like the Stokes–Einstein diffusion of a sphere of radius
-R = c a in the fluid of viscosity η (Ripoll et al., Phys. Rev. E 72, 016701 (2005), §IV):
+fifth to a third of the measured D. It is modelled as the Stokes–Einstein diffusion of a sphere of
+radius R = c a, with the viscosity that the tagged particle's velocity correlations decay by,
+ρ_m (ν + D) = η + ρ_m D (the ν + D of the hydrodynamic long-time tail):
 
-    D_measured = D_kinetic(a, Δt, α, M) + k_B T / (6 π η c a)
+    D = D_kinetic(a, Δt, α, M) + k_B T / (6 π (η + ρ_m D) c a)
 
-with D the infinite-system value (finite-size corrected) and η the fluid's measured shear viscosity.
-The radius factor c is fitted to measured D (:func:`fit_radius_per_cell`); docs/validation.md §1d
-gives the fit and the sets it is validated on.
+solved for D (a quadratic). D is the infinite-system value (finite-size corrected) and η the
+fluid's measured shear viscosity. Where ν ≫ D (Schmidt number ≫ 1, the liquid-like sets that match
+an LJ liquid) the collective term is k_B T/(6π η c a) to within D/ν. The radius factor c is fitted
+to measured D (:func:`fit_radius_per_cell`); docs/validation.md §1d gives the fit and the sets it
+is validated on.
 """
 
 import numpy as np
@@ -23,7 +26,7 @@ DEFAULT_RADIUS_PER_CELL = 0.7
 
 
 def collective_diffusion(temperature, shear_viscosity, cell_size, radius_per_cell=DEFAULT_RADIUS_PER_CELL):
-    """The collective part k_B T / (6 π η c a) of the measured D, nm²/ps.
+    """The Stokes–Einstein term k_B T / (6 π η c a), nm²/ps (pass η + ρ_m D for the model's collective part).
 
     Parameters
     ----------
@@ -43,9 +46,11 @@ def collective_diffusion(temperature, shear_viscosity, cell_size, radius_per_cel
 
 def measured_diffusion_model(cell_size, collision_time, rotation_angle, particles_per_cell, mass, temperature,
                              shear_viscosity=None, radius_per_cell=DEFAULT_RADIUS_PER_CELL, fluctuations=True):
-    """D_kinetic + k_B T / (6 π η c a): the modelled measured (infinite-system) D, nm²/ps.
+    """D = D_kinetic + k_B T / (6 π (η + ρ_m D) c a): the modelled measured (infinite-system) D, nm²/ps.
 
     All inputs are bare MD-unit floats or broadcasting NumPy arrays (the matcher's search grid).
+    With K = k_B T/(6π c a) the equation is ρ_m D² + (η − ρ_m D_k) D − (η D_k + K) = 0, whose
+    positive root is taken.
 
     Parameters
     ----------
@@ -56,7 +61,7 @@ def measured_diffusion_model(cell_size, collision_time, rotation_angle, particle
     rotation_angle : float or numpy.ndarray
         α, radians.
     particles_per_cell : float or numpy.ndarray
-        M (> 1).
+        M (> 1); the mass density is ρ_m = M m / a³.
     mass : float
         amu.
     temperature : float
@@ -76,17 +81,21 @@ def measured_diffusion_model(cell_size, collision_time, rotation_angle, particle
     kT = BOLTZMANN * temperature
     nu_kin, nu_col, kinetic = srd_coefficient_arrays(cell_size, collision_time, rotation_angle, particles_per_cell,
                                                      mass, kT, fluctuations)
+    mass_density = np.asarray(particles_per_cell) * mass / np.asarray(cell_size)**3
     if shear_viscosity is None:
-        shear_viscosity = np.asarray(particles_per_cell) * mass / np.asarray(cell_size)**3 * (nu_kin + nu_col)
-    collective = collective_diffusion(temperature, shear_viscosity, cell_size, radius_per_cell)
-    return kinetic + collective, kinetic, collective
+        shear_viscosity = mass_density * (nu_kin + nu_col)
+    stokes = collective_diffusion(temperature, 1.0, cell_size, radius_per_cell)  # K = k_B T / (6π c a)
+    linear = shear_viscosity - mass_density * kinetic
+    total = (-linear + np.sqrt(linear**2 + 4 * mass_density * (shear_viscosity * kinetic + stokes))) / (2 * mass_density)
+    return total, kinetic, total - kinetic
 
 
-def fit_radius_per_cell(cell_size, kinetic_diffusion, measured_diffusion, shear_viscosity, temperature):
-    """The radius factor c for which k_B T / (6 π η c a) best fits D_measured − D_kinetic.
+def fit_radius_per_cell(cell_size, kinetic_diffusion, measured_diffusion, shear_viscosity, temperature,
+                        mass_density):
+    """The radius factor c for which k_B T / (6 π (η + ρ_m D) c a) best fits D_measured − D_kinetic.
 
-    Least squares in the collective part e_i = D_measured,i − D_kinetic,i over x_i = k_B T/(6 π η_i a_i):
-    e_i ≈ x_i / c, so 1/c = Σ x_i e_i / Σ x_i².
+    Least squares in the collective part e_i = D_measured,i − D_kinetic,i over
+    x_i = k_B T/(6 π (η_i + ρ_m D_measured,i) a_i): e_i ≈ x_i / c, so 1/c = Σ x_i e_i / Σ x_i².
 
     Parameters
     ----------
@@ -95,16 +104,19 @@ def fit_radius_per_cell(cell_size, kinetic_diffusion, measured_diffusion, shear_
         system) and the measured η (amu/(nm ps)).
     temperature : float
         K.
+    mass_density : float or array_like
+        ρ_m = n m, amu/nm³.
 
     Raises
     ------
     ValueError
         When the measured D is not above the kinetic one on average (no collective part to fit).
     """
-    x = collective_diffusion(temperature, shear_viscosity, cell_size, 1.0)
-    excess = np.asarray(measured_diffusion, dtype=float) - np.asarray(kinetic_diffusion, dtype=float)
-    x = np.atleast_1d(x)
-    inverse = float(np.sum(x * np.atleast_1d(excess)) / np.sum(x * x))
+    measured = np.asarray(measured_diffusion, dtype=float)
+    x = np.atleast_1d(collective_diffusion(temperature, np.asarray(shear_viscosity) + np.asarray(mass_density) * measured,
+                                           cell_size, 1.0))
+    excess = np.atleast_1d(measured - np.asarray(kinetic_diffusion, dtype=float))
+    inverse = float(np.sum(x * excess) / np.sum(x * x))
     if not inverse > 0:
         raise ValueError(f"measured_diffusion: not above the kinetic D (mean excess {np.mean(excess):.3g} nm^2/ps); "
                          "no collective part to fit")

@@ -10,7 +10,7 @@ from scipy.optimize import minimize_scalar
 from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY, require_positive, to_md, viscosity_to_md
 from openmm_mpc.physics.collision import whole_cells
 from openmm_mpc.transport.analytic import srd_coefficient_arrays, srd_transport
-from openmm_mpc.transport.diffusion_model import collective_diffusion
+from openmm_mpc.transport.diffusion_model import measured_diffusion_model
 
 #: The seed's targets.
 SEED_DIFFUSION = 0.0056  # nm²/ps
@@ -101,7 +101,7 @@ def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion
         Largest accepted relative deviation of D or η (default 0.02).
     radius_per_cell : float or None
         None (default): D is the kinetic SRD formula. A number c: D is the model of the measured D,
-        kinetic + k_B T/(6π η c a) (:mod:`openmm_mpc.transport.diffusion_model`), with η the modelled one.
+        kinetic + k_B T/(6π (η + ρ_m D) c a) (:mod:`openmm_mpc.transport.diffusion_model`), with η the modelled one.
     viscosity_ratio : float
         The modelled η is this times the SRD formula's (default 1: the formula), e.g. a measured
         η over the formula's from a run of the fluid.
@@ -142,7 +142,9 @@ def match_mpc_to_targets(number_density, temperature, mass, time_step, diffusion
         viscosity = viscosity_ratio * M * m / a**3 * (nu_kin + nu_col)
         if radius_per_cell is None:
             return kinetic, kinetic, viscosity
-        return kinetic + collective_diffusion(T, viscosity, a, radius_per_cell), kinetic, viscosity
+        diffusion = measured_diffusion_model(a, collision_time, alpha, M, m, T, shear_viscosity=viscosity,
+                                             radius_per_cell=radius_per_cell, fluctuations=fluctuations)[0]
+        return diffusion, kinetic, viscosity
 
     def relative_error(a, collision_time, alpha):
         diffusion, _, viscosity = transport(a, collision_time, alpha)

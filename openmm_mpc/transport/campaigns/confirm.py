@@ -4,10 +4,10 @@ What a coupled flow feels is the *measured* transport of the MPC fluid, so ``mat
 accepts a parameter set only when its measured D (Green–Kubo + Yeh–Hummer) and its measured η
 (periodic forcing) are both within the tolerance of the targets. The search itself is analytic
 and cheap: η is the SRD formula times a ratio (1 to start), D is the kinetic formula plus the
-collective term k_B T/(6π η c a) (:mod:`openmm_mpc.transport.diffusion_model`). After each
+collective term k_B T/(6π (η + ρ_m D) c a) (:mod:`openmm_mpc.transport.diffusion_model`). After each
 confirmation run the model is corrected from it,
 
-    ratio ← η_measured / η_formula,      c ← k_B T / (6π η_measured a (D_measured − D_kinetic)),
+    ratio ← η_measured / η_formula,   c ← k_B T / (6π (η_measured + ρ_m D_measured) a (D_measured − D_kinetic)),
 
 and the search is repeated, until both measured values meet the targets or ``max_iterations``
 runs are spent; then the set closest to the targets is kept and the miss is raised.
@@ -152,7 +152,8 @@ def match_mpc_to_measured(scene, diffusion, shear_viscosity, measured_tolerance=
         ratio *= measured.shear_viscosity / matched.shear_viscosity
         try:
             radius_per_cell = fit_radius_per_cell(matched.cell_size, matched.kinetic_diffusion, measured.diffusion,
-                                                  measured.shear_viscosity, state.temperature)
+                                                  measured.shear_viscosity, state.temperature,
+                                                  state.number_density * mass)
         except ValueError:
             pass  # no collective part measured at this set: keep c
     miss, matched, measured = best
