@@ -5,11 +5,10 @@ accepts a parameter set only when its measured D (Green–Kubo + Yeh–Hummer) a
 (periodic forcing) are both within the tolerance of the targets. The search itself is analytic
 and cheap: η is the SRD formula times a ratio (1 to start), D is the kinetic formula plus the
 collective term k_B T/(6π (η + ρ_m D) c a) (:mod:`openmm_mpc.transport.diffusion_model`). After each
-confirmation run the model is corrected from it,
-
-    ratio ← η_measured / η_formula,   c ← k_B T / (6π (η_measured + ρ_m D_measured) a (D_measured − D_kinetic)),
-
-and the search is repeated, until both measured values meet the targets or ``max_iterations``
+confirmation run the model is corrected from all runs so far: the η ratio is the error-weighted
+mean of η_measured / η_formula, and c is fitted to their measured collective parts,
+D_measured − D_kinetic ≈ k_B T / (6π (η_measured + ρ_m D_measured) c a);
+then the search is repeated, until both measured values meet the targets or ``max_iterations``
 runs are spent; then the set closest to the targets is kept and the miss is raised.
 """
 
@@ -127,7 +126,7 @@ def match_mpc_to_measured(scene, diffusion, shear_viscosity, measured_tolerance=
     state, mass = scene.state, scene.lennard_jones.mass
     matching_options.setdefault("box_lengths", scene.box.lengths)
     matching_options["tolerance"] = np.inf
-    ratio, history, best = 1.0, [], None
+    ratio, history, runs, best = 1.0, [], [], None
     for iteration in range(max_iterations):
         matched = match_mpc_to_targets(state.number_density, state.temperature, mass, scene.run.time_step,
                                        diffusion=diffusion, shear_viscosity=shear_viscosity,
@@ -148,14 +147,22 @@ def match_mpc_to_measured(scene, diffusion, shear_viscosity, measured_tolerance=
             best = (miss, matched, measured)
         if miss <= measured_tolerance:
             return matched, measured, history
-        # Correct the model from this run: the η ratio, and c from the measured collective part.
-        ratio *= measured.shear_viscosity / matched.shear_viscosity
+        # Correct the model from the runs so far: c fitted to all of them, the η ratio their
+        # error-weighted mean (one run's η scatters by its error bar, 1-2%: one run alone would chase it).
+        runs.append((matched, measured))
+        ratios = np.array([run.shear_viscosity / (searched.shear_viscosity / searched.viscosity_ratio)
+                           for searched, run in runs])
+        weights = np.array([(run.shear_viscosity / run.shear_viscosity_error) ** 2 if run.shear_viscosity_error > 0
+                            else 1.0 for _, run in runs])
+        ratio = float(np.sum(weights * ratios) / np.sum(weights))
         try:
-            radius_per_cell = fit_radius_per_cell(matched.cell_size, matched.kinetic_diffusion, measured.diffusion,
-                                                  measured.shear_viscosity, state.temperature,
-                                                  state.number_density * mass)
+            radius_per_cell = fit_radius_per_cell([searched.cell_size for searched, _ in runs],
+                                                  [searched.kinetic_diffusion for searched, _ in runs],
+                                                  [run.diffusion for _, run in runs],
+                                                  [run.shear_viscosity for _, run in runs],
+                                                  state.temperature, state.number_density * mass)
         except ValueError:
-            pass  # no collective part measured at this set: keep c
+            pass  # no collective part measured at these sets: keep c
     miss, matched, measured = best
     raise NotMatched(f"measured_tolerance: after {max_iterations} runs the closest set misses the targets by "
                      f"{miss:.1%} (> {measured_tolerance:.0%}): a = {matched.cell_size:.4g} nm, "
