@@ -7,7 +7,8 @@
 2. The figure: measured D against measured η of every set run here and in
    ``mpc_diffusion_model.py`` (``validation/results/mpc_diffusion_model.json``), with the targets'
    ±3% box, and for several M the smallest D the calibrated model reaches at each η over Δt and α
-   (c from that file's fit, η = formula × the measured η/formula interpolated in M).
+   (c from that file's fit, η = formula × the measured η/formula of its sets with λ/a < 0.15,
+   interpolated in M).
 
     python validation/mpc_match_measured.py                 (a few minutes on one thread)
     python validation/mpc_match_measured.py --figure-only   (seconds: redraw from the stored results)
@@ -73,21 +74,23 @@ def draw(scene, matches, model):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axis = plt.subplots(figsize=(7.5, 5.5))
+    figure, axis = plt.subplots(figsize=(10.5, 5.5))
     D0, eta0 = SEED_DIFFUSION, SEED_VISCOSITY_PA_S
     axis.add_patch(matplotlib.patches.Rectangle((eta0 * (1 - TOLERANCE), D0 * (1 - TOLERANCE)), 2 * TOLERANCE * eta0,
                                                 2 * TOLERANCE * D0, color="0.85", zorder=0, label="targets ±3%"))
     axis.plot([eta0], [D0], "k+", markersize=12)
     sets = model["sets"]
-    ratios = np.array([row["eta_measured_over_formula"] for row in sets])
-    Ms = np.array([row["particles_per_cell"] for row in sets])
+    # The η ratio of the liquid-like sets only (λ/a < 0.15): the gas-like one has another η/formula.
+    liquid = [row for row in sets if row["mean_free_path_over_a"] < 0.15]
+    ratios = np.array([row["eta_measured_over_formula"] for row in liquid])
+    Ms = np.array([row["particles_per_cell"] for row in liquid])
     order = np.argsort(Ms)
     eta_grid = np.linspace(0.80, 1.25, 91) * eta0 / PA_S
     colours = plt.cm.viridis(np.linspace(0, 0.9, len(ENVELOPE_M)))
     for colour, M in zip(colours, ENVELOPE_M):
         ratio = float(np.interp(M, Ms[order], ratios[order]))
         smallest = smallest_model_diffusion(scene, M, model["radius_per_cell_fit"], ratio, eta_grid)
-        axis.plot(eta_grid * PA_S, smallest, color=colour, lw=1.2, label=f"model: smallest D at M = {M}")
+        axis.plot(eta_grid * PA_S, smallest, color=colour, lw=1.2, label=f"model: smallest D at M = {M} (reachable: above)")
     for row in sets:
         axis.errorbar(row["eta_measured_Pa_s"], row["D_measured_nm2_per_ps"], xerr=row["eta_measured_error_Pa_s"],
                       yerr=row["D_measured_error"], fmt="o", color="C3", ms=4, capsize=2)
@@ -112,7 +115,7 @@ def draw(scene, matches, model):
     axis.set_ylim(0.75 * D0, 1.35 * D0)
     axis.set_title(f"MPC fluid at n = {scene.state.number_density:.4g} nm⁻³, T = {scene.state.temperature:g} K: "
                    f"reachable D–η (c = {model['radius_per_cell_fit']:.3f})", fontsize=9)
-    axis.legend(fontsize=6, loc="upper left")
+    axis.legend(fontsize=6.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.tight_layout()
     with replacing(FIGURE):
         figure.savefig(FIGURE, dpi=150)
