@@ -23,6 +23,7 @@ the region's centre (it must stay in the atomistic core) and the mean kinetic te
 import json
 import os
 import sys
+import time
 
 import numpy as np
 from openmm import unit
@@ -63,15 +64,22 @@ def blocked(values):
     return float(np.mean(values)), float(means.std(ddof=1) / np.sqrt(BLOCKS))
 
 
-def com_diffusion(times, centers, fit=(10.0, 100.0)):
-    """D from the slope of the centre of mass's MSD between ``fit`` (ps), averaged over time origins."""
+def com_msd(times, centers, fit=(10.0, 100.0)):
+    """The centre of mass's MSD (nm²), averaged over time origins, at lags every 5 ps across ``fit`` (ps)."""
     dt = times[1] - times[0]
     lags = np.arange(int(round(fit[0] / dt)), int(round(fit[1] / dt)) + 1, max(1, int(round(5.0 / dt))))
     msd = np.array([np.mean(np.sum((centers[lag:] - centers[:-lag]) ** 2, axis=1)) for lag in lags])
-    return float(np.polyfit(lags * dt, msd, 1)[0] / 6.0)
+    return lags * dt, msd
+
+
+def com_diffusion(times, centers, fit=(10.0, 100.0)):
+    """D from the slope of the centre of mass's MSD between ``fit`` (ps), averaged over time origins."""
+    lags_ps, msd = com_msd(times, centers, fit)
+    return float(np.polyfit(lags_ps, msd, 1)[0] / 6.0)
 
 
 def run(kind, seed, ps, equilibration_ps, follow_interval=10):
+    started = time.perf_counter()
     model = build(kind, seed, follow_interval)
     simulation = model.create_simulation()
     scene = model.scene
@@ -114,6 +122,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     density = len(solvent) / np.prod(box)
     g = pair_counts / (len(temperatures) * len(polymer) * density * shells)
     d_pbc = com_diffusion(times, centers)
+    lags_ps, msd = com_msd(times, centers)
     d_blocks = [com_diffusion(block_times, block) for block_times, block in
                 zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))]
     correction = yeh_hummer_correction(scene.state.temperature, SEED_VISCOSITY_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY,
@@ -128,39 +137,101 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
             "mean_square_end_to_end_nm2": re2, "mean_square_end_to_end_error": re2_error,
             "end_to_end_histogram_per_nm": histogram.tolist(), "end_to_end_bin_edges_nm": np.linspace(0, 3, 31).tolist(),
             "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)),
+            "com_D_blocks_nm2_per_ps": (np.array(d_blocks) + correction).tolist(),
+            "com_msd_lags_ps": lags_ps.tolist(), "com_msd_nm2": msd.tolist(), "wall_s": time.perf_counter() - started,
             "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
             "g_r_nm": (0.5 * (edges[1:] + edges[:-1])).tolist(), "g": g.tolist(),
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None}
 
 
+def variant(result):
+    """The runs that pool into one number: the kind, and for the coupled box how often its region follows."""
+    return (result["kind"], result.get("follow_interval"))
+
+
+def label(key):
+    kind, follow_interval = key
+    return kind if kind == "atomistic" else f"{kind}, following every {follow_interval} steps"
+
+
+def combined(runs):
+    """Per variant (:func:`variant`): the mean centre-of-mass D (Yeh–Hummer corrected) over its runs,
+    weighted by their sampled time, with two errors, nm²/ps: the standard error from the spread of the
+    runs' D (independent runs: the error the verdict uses; None for a single run), and the standard
+    error from the spread of all the runs' 400 ps blocks (adjacent blocks share slow polymer motion)."""
+    pooled = {}
+    for key in sorted({variant(result) for result in runs}, key=str):
+        members = [result for result in runs if variant(result) == key]
+        d = np.array([result["com_D_corrected_nm2_per_ps"] for result in members])
+        weights = np.array([result["sampled_ps"] for result in members])
+        blocks = np.concatenate([result["com_D_blocks_nm2_per_ps"] for result in members
+                                 if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
+        pooled[label(key)] = {
+            "kind": key[0], "follow_interval": key[1], "runs": len(members), "seeds": [r["seed"] for r in members],
+            "sampled_ps": float(weights.sum()),
+            "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
+            "com_D_error_over_runs": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None,
+            "com_D_error_over_blocks": float(blocks.std(ddof=1) / np.sqrt(len(blocks))) if len(blocks) > 1 else None,
+            "blocks": int(np.isfinite(blocks).sum()),
+            "radius_of_gyration_nm": float(np.mean([r["radius_of_gyration_nm"] for r in members])),
+            "mean_square_end_to_end_nm2": float(np.mean([r["mean_square_end_to_end_nm2"] for r in members])),
+        }
+    return pooled
+
+
+def earlier_runs(path):
+    """The runs in an existing result file (none when it is not there)."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as stream:
+        return json.load(stream)["runs"]
+
+
 def main():
     parser = parser_for(__doc__)
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time of each run, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=50.0)
-    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[7],
+                        help="one independent run of each kind per seed (default 7)")
     parser.add_argument("--follow-interval", type=int, default=10,
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
     parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
     parser.add_argument("--reuse", action="store_true",
-                        help="take the runs of the kinds not in --kinds from the existing --out file")
+                        help="keep the runs already in the --out file and add these to them (a run of the same "
+                             "kind, seed and following replaces its earlier one); the file is written after every run")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
     args = parser.parse_args()
     prepare_outputs(args, args.out, args.figure)
-    runs = [run(kind, args.seed, args.ps, args.equilibration_ps, args.follow_interval) for kind in args.kinds]
-    if args.reuse:  # the other kinds' runs from the existing result file
-        with open(args.out) as stream:
-            runs += [earlier for earlier in json.load(stream)["runs"] if earlier["kind"] not in args.kinds]
-    for result in runs:
-        print(f"{result['kind']}: T {result['mean_temperature_K']:.2f} K, R_g {result['radius_of_gyration_nm']:.4f} "
-              f"+- {result['radius_of_gyration_error']:.4f} nm, <R_e^2> {result['mean_square_end_to_end_nm2']:.4f} "
-              f"+- {result['mean_square_end_to_end_error']:.4f} nm2, D_com {result['com_D_corrected_nm2_per_ps']:.5f} "
-              f"+- {result['com_D_error']:.5f} nm2/ps, farthest bead {result['farthest_bead_from_region_center_nm']}",
-              flush=True)
-    with replacing(args.out), open(args.out, "w") as stream:
-        json.dump({"runs": runs}, stream, indent=1)
+    runs = earlier_runs(args.out) if args.reuse else []
+    for seed in args.seeds:
+        for kind in args.kinds:
+            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval)
+            runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
+            runs.append(result)
+            report(result)
+            write(runs, args.out)
+    for name, pooled in combined(runs).items():
+        print(f"{name}: {pooled['runs']} runs, {pooled['sampled_ps']:.0f} ps: D_com "
+              f"{pooled['com_D_corrected_nm2_per_ps']:.5f} +- {pooled['com_D_error_over_runs']} (runs) "
+              f"+- {pooled['com_D_error_over_blocks']:.5f} ({pooled['blocks']} blocks) nm2/ps", flush=True)
     plot(runs, args.figure)
+
+
+def report(result):
+    print(f"{result['kind']} seed {result['seed']}: T {result['mean_temperature_K']:.2f} K, "
+          f"R_g {result['radius_of_gyration_nm']:.4f} +- {result['radius_of_gyration_error']:.4f} nm, "
+          f"<R_e^2> {result['mean_square_end_to_end_nm2']:.4f} +- {result['mean_square_end_to_end_error']:.4f} nm2, "
+          f"D_com {result['com_D_corrected_nm2_per_ps']:.5f} +- {result['com_D_error']:.5f} nm2/ps, "
+          f"farthest bead {result['farthest_bead_from_region_center_nm']}, wall {result.get('wall_s', 0):.0f} s",
+          flush=True)
+
+
+def write(runs, path):
+    with replacing(path), open(path + ".part", "w") as stream:
+        json.dump({"combined": combined(runs), "runs": runs}, stream, indent=1)
+    os.replace(path + ".part", path)
 
 
 def plot(runs, path):
@@ -170,10 +241,13 @@ def plot(runs, path):
     import matplotlib.pyplot as plt
 
     figure, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
-    for result, style in zip(runs, ("-", "--")):
-        edges = np.array(result["end_to_end_bin_edges_nm"])
-        left.step(edges[:-1], result["end_to_end_histogram_per_nm"], where="post", ls=style, label=result["kind"])
-        right.plot(result["g_r_nm"], result["g"], ls=style, label=result["kind"])
+    for key, style in zip(sorted({variant(result) for result in runs}, key=str), ("-", "--", ":", "-.")):
+        members = [result for result in runs if variant(result) == key]  # the mean over a variant's runs
+        edges = np.array(members[0]["end_to_end_bin_edges_nm"])
+        histogram = np.mean([result["end_to_end_histogram_per_nm"] for result in members], axis=0)
+        name = f"{label(key)} ({len(members)} runs)"
+        left.step(edges[:-1], histogram, where="post", ls=style, label=name)
+        right.plot(members[0]["g_r_nm"], np.mean([result["g"] for result in members], axis=0), ls=style, label=name)
     left.set_xlabel("end-to-end distance (nm)")
     left.set_ylabel("probability density (1/nm)")
     right.set_xlabel("r (nm)")
