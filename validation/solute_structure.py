@@ -78,6 +78,17 @@ def com_diffusion(times, centers, fit=(10.0, 100.0)):
     return float(np.polyfit(lags_ps, msd, 1)[0] / 6.0)
 
 
+def start_run(simulation, kind, scene, masses, steps):
+    """``steps`` MD steps of start; the atomistic box (no thermostat) is brought to T every 100 steps, then NVE."""
+    for _ in range(steps // 100):
+        simulation.step(100)
+        if kind == "atomistic":
+            state = simulation.context.getState(getVelocities=True)
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            ratio = scene.state.temperature / kinetic_temperature(velocities, masses)
+            simulation.context.setVelocities(velocities * np.sqrt(ratio))
+
+
 def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     started = time.perf_counter()
     model = build(kind, seed, follow_interval)
@@ -90,13 +101,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     masses = model.masses
     steps, start = int(round(ps / dt)), int(round(equilibration_ps / dt))
     simulation.reporters.append(StepProgress(start + steps, f"solute_structure {kind} seed {seed}"))
-    for _ in range(start // 100):
-        simulation.step(100)
-        if kind == "atomistic":  # no thermostat in the atomistic box: bring it to T, then NVE
-            state = simulation.context.getState(getVelocities=True)
-            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-            ratio = scene.state.temperature / kinetic_temperature(velocities, masses)
-            simulation.context.setVelocities(velocities * np.sqrt(ratio))
+    start_run(simulation, kind, scene, masses, start)
     gyration, end_to_end, centers, temperatures, farthest = [], [], [], [], 0.0
     pair_counts = np.zeros(G_BINS)
     edges = np.linspace(0.0, G_R_MAX, G_BINS + 1)
