@@ -29,10 +29,11 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 LAGS_PS = (1, 2, 5, 10, 20, 50, 100)
 
 
-def trajectory(kind, seed, ps, equilibration_ps, follow_interval):
+def trajectory(kind, seed, ps, equilibration_ps, follow_interval, streaming=True):
     """Unwrapped positions every 1 ps (frames × N × 3, nm), the polymer's indices, masses and the box."""
-    model = build(kind, seed, follow_interval)
+    model = build(kind, seed, follow_interval, streaming)
     simulation = model.create_simulation()
+    print(f"{kind}: {type(simulation.integrator).__name__}", flush=True)
     dt = model.scene.run.time_step
     box = np.asarray(model.scene.box.lengths)
     per_frame, start = int(round(1.0 / dt)), int(round(equilibration_ps / dt))
@@ -73,15 +74,18 @@ def main():
     parser.add_argument("--radii", type=float, nargs="+", default=[1.0, 1.5, 2.0],
                         help="neighbourhood radii, nm (default 1.0 1.5 2.0)")
     parser.add_argument("--cases", nargs="+", default=["coupled:10", "atomistic"],
-                        help="kinds, the coupled ones as coupled:FOLLOW_INTERVAL (default coupled:10 atomistic)")
+                        help="kinds, the coupled ones as coupled:FOLLOW_INTERVAL, or coupled:FOLLOW_INTERVAL:verlet for "
+                             "VerletIntegrator with a CMMotionRemover instead of the streaming integrator "
+                             "(default coupled:10 atomistic)")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_entrainment.json"))
     args = parser.parse_args()
     prepare_outputs(args, args.out)
     cases = []
     for case in args.cases:
-        kind, _, interval = case.partition(":")
+        kind, interval, integrator = (case.split(":") + ["", ""])[:3]
         started = time.perf_counter()
-        frames, polymer, masses, box = trajectory(kind, args.seed, args.ps, args.equilibration_ps, int(interval or 0))
+        frames, polymer, masses, box = trajectory(kind, args.seed, args.ps, args.equilibration_ps, int(interval or 0),
+                                                  streaming=integrator != "verlet")
         by_radius = {str(radius): entrainment(frames, polymer, masses, box, radius) for radius in args.radii}
         cases.append({"case": case, "seed": args.seed, "sampled_ps": args.ps, "lags_by_radius_nm": by_radius,
                       "wall_s": time.perf_counter() - started})

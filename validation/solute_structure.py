@@ -45,9 +45,10 @@ BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed, follow_interval=10):
+def build(kind, seed, follow_interval=10, streaming=True):
+    """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover."""
     system, topology, positions = bead_spring_polymer()
-    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU")
+    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled":
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
@@ -89,9 +90,9 @@ def start_run(simulation, kind, scene, masses, steps):
             simulation.context.setVelocities(velocities * np.sqrt(ratio))
 
 
-def run(kind, seed, ps, equilibration_ps, follow_interval=10):
+def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval)
+    model = build(kind, seed, follow_interval, streaming)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -136,6 +137,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     re2, re2_error = blocked(np.square(end_to_end))
     histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
+            "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
             "radius_of_gyration_nm": rg, "radius_of_gyration_error": rg_error,
@@ -151,13 +153,18 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
 
 
 def variant(result):
-    """The runs that pool into one number: the kind, and for the coupled box how often its region follows."""
-    return (result["kind"], result.get("follow_interval"))
+    """The runs that pool into one number: the kind, and for the coupled box how often its region
+    follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
+    if result["kind"] == "atomistic":
+        return ("atomistic", None, None)
+    return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"))
 
 
 def label(key):
-    kind, follow_interval = key
-    return kind if kind == "atomistic" else f"{kind}, following every {follow_interval} steps"
+    kind, follow_interval, integrator = key
+    if kind == "atomistic":
+        return kind
+    return f"{kind}, following every {follow_interval} steps" + (", Verlet" if integrator == "VerletIntegrator" else "")
 
 
 def combined(runs):
@@ -173,7 +180,7 @@ def combined(runs):
         blocks = np.concatenate([result["com_D_blocks_nm2_per_ps"] for result in members
                                  if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
         pooled[label(key)] = {
-            "kind": key[0], "follow_interval": key[1], "runs": len(members), "seeds": [r["seed"] for r in members],
+            "kind": key[0], "follow_interval": key[1], "integrator": key[2], "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
             "com_D_error_over_runs": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None,
@@ -201,26 +208,32 @@ def main():
                         help="one independent run of each kind per seed (default 7)")
     parser.add_argument("--follow-interval", type=int, default=10,
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
+    parser.add_argument("--verlet", action="store_true",
+                        help="coupled box: VerletIntegrator and a CMMotionRemover instead of the streaming integrator")
     parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
     parser.add_argument("--reuse", action="store_true",
                         help="keep the runs already in the --out file and add these to them (a run of the same "
                              "kind, seed and following replaces its earlier one); the file is written after every run")
+    parser.add_argument("--redraw", action="store_true",
+                        help="no runs: the combined numbers and the figure from the existing --out file")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
     args = parser.parse_args()
-    prepare_outputs(args, args.out, args.figure)
-    runs = earlier_runs(args.out) if args.reuse else []
-    for seed in args.seeds:
+    prepare_outputs(args, None if args.redraw else args.out, args.figure)
+    runs = earlier_runs(args.out) if args.reuse or args.redraw else []
+    if args.redraw:
+        write(runs, args.out)  # the combined numbers as this version computes them
+    for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
-            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval)
+            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
             write(runs, args.out)
     for name, pooled in combined(runs).items():
         print(f"{name}: {pooled['runs']} runs, {pooled['sampled_ps']:.0f} ps: D_com "
-              f"{pooled['com_D_corrected_nm2_per_ps']:.5f} +- {pooled['com_D_error_over_runs']} (runs) "
-              f"+- {pooled['com_D_error_over_blocks']:.5f} ({pooled['blocks']} blocks) nm2/ps", flush=True)
+              f"{pooled['com_D_corrected_nm2_per_ps']:.5f} +- {pooled['com_D_error_over_runs']} (over runs) "
+              f"+- {pooled['com_D_error_over_blocks']} (over {pooled['blocks']} blocks) nm2/ps", flush=True)
     plot(runs, args.figure)
 
 
@@ -245,7 +258,17 @@ def plot(runs, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
+    figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 3.6), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    pooled = combined(runs)
+    for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
+        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"])
+        d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
+        third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
+        error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
+        third.errorbar(position + 0.3, 1e3 * numbers["com_D_corrected_nm2_per_ps"], 1e3 * error, fmt="ks", capsize=3)
+    third.set_xticks(range(len(pooled)), [name.replace(", following", "\nfollowing") for name in pooled], fontsize=7)
+    third.set_ylabel("D_com + Yeh–Hummer (10⁻³ nm²/ps)")
+    third.set_xlim(-0.5, len(pooled) - 0.3)
     for key, style in zip(sorted({variant(result) for result in runs}, key=str), ("-", "--", ":", "-.")):
         members = [result for result in runs if variant(result) == key]  # the mean over a variant's runs
         edges = np.array(members[0]["end_to_end_bin_edges_nm"])
