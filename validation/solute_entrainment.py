@@ -39,13 +39,44 @@ def trajectory(kind, seed, ps, equilibration_ps, follow_interval, streaming=True
     per_frame, start = int(round(1.0 / dt)), int(round(equilibration_ps / dt))
     simulation.reporters.append(StepProgress(start + int(ps) * per_frame, f"solute_entrainment {kind}"))
     start_run(simulation, kind, model.scene, model.masses, start)
-    frames, last = [], None
+    frames, pushes, last = [], [], None
     for _ in range(int(ps)):
         simulation.step(per_frame)
         x = simulation.context.getState(getPositions=True).getPositions(asNumpy=True).value_in_unit(unit.nanometer)
         frames.append(x if last is None else frames[-1] + minimum_image(x - last, box))
+        pushes.append(buffer_net_force(model, x, box))
         last = x
-    return np.array(frames), model.solute_indices, model.masses, box
+    return np.array(frames), np.array(pushes), model.solute_indices, model.masses, box
+
+
+def buffer_net_force(model, x, box):
+    """The buffer force's net force on the solvent now (kJ/mol/nm, 3): the table's F(r) along r̂ from the
+    region's current centre, summed over the particles strictly inside the shell; zero without a buffer."""
+    geometry, table = model.scene.geometry, model.buffer_force
+    if table is None or not hasattr(geometry, "atomistic_radius"):
+        return np.zeros(3)
+    outward = minimum_image(x - np.asarray(geometry.center), box)
+    r = np.linalg.norm(outward, axis=1)
+    shell = (r > geometry.atomistic_radius) & (r < geometry.outer_radius)
+    return (table.force_on(r[shell]) / r[shell]) @ outward[shell]
+
+
+def buffer_push(frames, pushes, polymer, masses):
+    """Per lag τ (ps): the buffer's net force averaged over [t, t + τ] projected on the polymer's
+    displacement over the same window, ⟨F̄·Δp̂⟩ (kJ/mol/nm), and its correlation ⟨F̄·Δp⟩/√(⟨F̄²⟩⟨Δp²⟩)."""
+    centers = np.einsum("fpk,p->fk", frames[:, polymer], masses[polymer]) / masses[polymer].sum()
+    summed = np.vstack([np.zeros(3), np.cumsum(pushes, axis=0)])
+    rows = []
+    if not np.any(pushes):  # no buffer (the atomistic box)
+        return rows
+    for lag in (lag for lag in LAGS_PS if lag < len(frames)):
+        dp = centers[lag:] - centers[:-lag]
+        mean_force = (summed[lag + 1:] - summed[1:-lag]) / lag  # the forces sampled at the window's frames
+        along = np.sum(mean_force * dp, axis=1)
+        rows.append({"lag_ps": lag, "force_along_polymer_kJ_mol_nm": float(np.mean(along / np.linalg.norm(dp, axis=1))),
+                     "correlation": float(np.mean(along) / np.sqrt(np.mean(np.sum(mean_force**2, 1)) * np.mean(np.sum(dp**2, 1)))),
+                     "rms_force_kJ_mol_nm": float(np.sqrt(np.mean(np.sum(mean_force**2, 1))))})
+    return rows
 
 
 def entrainment(frames, polymer, masses, box, radius):
@@ -84,11 +115,14 @@ def main():
     for case in args.cases:
         kind, interval, integrator = (case.split(":") + ["", ""])[:3]
         started = time.perf_counter()
-        frames, polymer, masses, box = trajectory(kind, args.seed, args.ps, args.equilibration_ps, int(interval or 0),
+        frames, pushes, polymer, masses, box = trajectory(kind, args.seed, args.ps, args.equilibration_ps, int(interval or 0),
                                                   streaming=integrator != "verlet")
         by_radius = {str(radius): entrainment(frames, polymer, masses, box, radius) for radius in args.radii}
+        push = buffer_push(frames, pushes, polymer, masses)
         cases.append({"case": case, "seed": args.seed, "sampled_ps": args.ps, "lags_by_radius_nm": by_radius,
-                      "wall_s": time.perf_counter() - started})
+                      "buffer_push": push, "wall_s": time.perf_counter() - started})
+        print(f"{case} buffer push:", " ".join(f"tau {r['lag_ps']}: F.dp^ {r['force_along_polymer_kJ_mol_nm']:.1f} "
+              f"corr {r['correlation']:.3f} rms {r['rms_force_kJ_mol_nm']:.1f}" for r in push), flush=True)
         for radius, rows in by_radius.items():
             print(f"{case} r < {radius} nm:", " ".join(f"tau {r['lag_ps']}: E {r['entrainment']:.3f} "
                   f"Dp {r['polymer_D_apparent']:.5f} Ds {r['neighbourhood_D_apparent']:.5f}" for r in rows), flush=True)
