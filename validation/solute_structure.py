@@ -90,7 +90,7 @@ def start_run(simulation, kind, scene, masses, steps):
             simulation.context.setVelocities(velocities * np.sqrt(ratio))
 
 
-def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True):
+def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0)):
     started = time.perf_counter()
     model = build(kind, seed, follow_interval, streaming)
     simulation = model.create_simulation()
@@ -127,10 +127,10 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True):
     shells = 4.0 / 3.0 * np.pi * (edges[1:] ** 3 - edges[:-1] ** 3)
     density = len(solvent) / np.prod(box)
     g = pair_counts / (len(temperatures) * len(polymer) * density * shells)
-    d_pbc = com_diffusion(times, centers)
-    lags_ps, msd = com_msd(times, centers)
-    d_blocks = [com_diffusion(block_times, block) for block_times, block in
-                zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))]
+    d_pbc = com_diffusion(times, centers, fit)
+    lags_ps, msd = com_msd(times, centers, fit)
+    d_blocks = [com_diffusion(block_times, block, fit) for block_times, block in  # none where a block is short
+                zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))] if ps >= 2 * BLOCKS * fit[1] else []
     correction = yeh_hummer_correction(scene.state.temperature, SEED_VISCOSITY_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY,
                                        box[0])
     rg, rg_error = blocked(gyration)
@@ -143,7 +143,8 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True):
             "radius_of_gyration_nm": rg, "radius_of_gyration_error": rg_error,
             "mean_square_end_to_end_nm2": re2, "mean_square_end_to_end_error": re2_error,
             "end_to_end_histogram_per_nm": histogram.tolist(), "end_to_end_bin_edges_nm": np.linspace(0, 3, 31).tolist(),
-            "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)),
+            "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)) if d_blocks else None,
+            "com_D_fit_ps": list(fit),
             "com_D_blocks_nm2_per_ps": (np.array(d_blocks) + correction).tolist(),
             "com_msd_lags_ps": lags_ps.tolist(), "com_msd_nm2": msd.tolist(), "wall_s": time.perf_counter() - started,
             "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
@@ -164,7 +165,8 @@ def label(key):
     kind, follow_interval, integrator = key
     if kind == "atomistic":
         return kind
-    return f"{kind}, following every {follow_interval} steps" + (", Verlet" if integrator == "VerletIntegrator" else "")
+    where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
+    return f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
 
 
 def combined(runs):
@@ -210,6 +212,9 @@ def main():
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
     parser.add_argument("--verlet", action="store_true",
                         help="coupled box: VerletIntegrator and a CMMotionRemover instead of the streaming integrator")
+    parser.add_argument("--fit", type=float, nargs=2, default=[10.0, 100.0], metavar=("FROM", "TO"),
+                        help="lags (ps) over which the centre of mass's MSD is fitted (default 10 100); blocks "
+                             "of the run give an error only where they are at least twice TO long")
     parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
     parser.add_argument("--reuse", action="store_true",
                         help="keep the runs already in the --out file and add these to them (a run of the same "
@@ -225,7 +230,8 @@ def main():
         write(runs, args.out)  # the combined numbers as this version computes them
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
-            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet)
+            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
+                         tuple(args.fit))
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
@@ -241,7 +247,7 @@ def report(result):
     print(f"{result['kind']} seed {result['seed']}: T {result['mean_temperature_K']:.2f} K, "
           f"R_g {result['radius_of_gyration_nm']:.4f} +- {result['radius_of_gyration_error']:.4f} nm, "
           f"<R_e^2> {result['mean_square_end_to_end_nm2']:.4f} +- {result['mean_square_end_to_end_error']:.4f} nm2, "
-          f"D_com {result['com_D_corrected_nm2_per_ps']:.5f} +- {result['com_D_error']:.5f} nm2/ps, "
+          f"D_com {result['com_D_corrected_nm2_per_ps']:.5f} +- {result['com_D_error']} nm2/ps, "
           f"farthest bead {result['farthest_bead_from_region_center_nm']}, wall {result.get('wall_s', 0):.0f} s",
           flush=True)
 
