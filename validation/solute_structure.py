@@ -194,6 +194,24 @@ def combined(runs):
     return pooled
 
 
+def refitted(runs, fit):
+    """Per variant: the runs' D_com (Yeh–Hummer corrected, nm²/ps) refitted from their stored MSDs over
+    the lags ``fit`` (ps; within the lags each run stored), its mean and the standard error over runs."""
+    out = {}
+    for key in sorted({variant(result) for result in runs}, key=str):
+        d = []
+        for result in runs:
+            if variant(result) == key and "com_msd_nm2" in result:
+                lags, msd = np.array(result["com_msd_lags_ps"]), np.array(result["com_msd_nm2"])
+                inside = (lags >= fit[0] - 1e-9) & (lags <= fit[1] + 1e-9)
+                if inside.sum() >= 2:
+                    d.append(np.polyfit(lags[inside], msd[inside], 1)[0] / 6 + result["yeh_hummer_correction_nm2_per_ps"])
+        if d:
+            out[label(key)] = {"fit_ps": list(fit), "runs": len(d), "com_D_corrected_nm2_per_ps": float(np.mean(d)),
+                               "com_D_error_over_runs": float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None}
+    return out
+
+
 def earlier_runs(path):
     """The runs in an existing result file (none when it is not there)."""
     if not os.path.exists(path):
@@ -221,6 +239,8 @@ def main():
                              "kind, seed and following replaces its earlier one); the file is written after every run")
     parser.add_argument("--redraw", action="store_true",
                         help="no runs: the combined numbers and the figure from the existing --out file")
+    parser.add_argument("--refit", type=float, nargs=2, metavar=("FROM", "TO"),
+                        help="with --redraw: also each variant's D_com refitted over these lags (ps) from the stored MSDs")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
     args = parser.parse_args()
@@ -228,6 +248,9 @@ def main():
     runs = earlier_runs(args.out) if args.reuse or args.redraw else []
     if args.redraw:
         write(runs, args.out)  # the combined numbers as this version computes them
+        for name, numbers in refitted(runs, args.refit).items() if args.refit else ():
+            print(f"{name}: D_com over {args.refit[0]:g}-{args.refit[1]:g} ps lags, {numbers['runs']} runs: "
+                  f"{numbers['com_D_corrected_nm2_per_ps']:.5f} +- {numbers['com_D_error_over_runs']} nm2/ps")
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
