@@ -9,15 +9,22 @@ beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) 
 - ``atomistic``: the whole box atomistic (OpenMM NonbondedForce for the solvent), NVE after the
   velocities are rescaled to T every 100 steps during the start.
 
-Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``. Every 0.1 ps
-the polymer's radius of gyration, end-to-end distance and centre of mass are recorded; every 1 ps
-the polymer–solvent pair distances are histogrammed (g(r) normalised by the solvent's mean number
-density). D of the centre of mass is the slope of its MSD between 10 and 100 ps, plus the
-Yeh–Hummer term with the seed's η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Errors:
-standard error over 5 blocks. Every run also records how far the polymer's farthest bead got from
-the region's centre (it must stay in the atomistic core) and the mean kinetic temperature.
+Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``, once per seed of
+``--seeds`` (independent velocities and collisions). Every 0.1 ps the polymer's radius of gyration,
+end-to-end distance and centre of mass are recorded; every 1 ps the polymer–solvent pair distances
+are histogrammed (g(r) normalised by the solvent's mean number density). D of the centre of mass is
+the slope of its MSD between 10 and 100 ps (``--fit``), plus the Yeh–Hummer term with the seed's
+η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Each run's errors: standard error over 5
+blocks. The runs of a kind pool (``combined`` in the JSON) into the mean D with two errors: the
+spread of the runs' D (independent runs: the one to quote) and the spread of all their blocks (400 ps
+blocks fitted up to 100 ps are short, so their D scatter widely; adjacent ones share slow motion).
+Every run also records how far the polymer's farthest bead got from the region's centre (it must
+stay in the atomistic core), the mean kinetic temperature, its MSD and its wall time. ``--reuse``
+keeps the runs already in ``--out`` (the file is rewritten after every run, so a stopped series
+keeps what it finished); ``--redraw`` only pools and draws.
 
-    python validation/solute_structure.py   (about 15 minutes on 2 cores)
+    python validation/solute_structure.py   (seed 7, both boxes: about 20 minutes on 1 thread)
+    python validation/solute_structure.py --kinds atomistic --seeds 11 12 --reuse
 """
 
 import json
