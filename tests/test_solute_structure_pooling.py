@@ -1,0 +1,62 @@
+"""validation/solute_structure.py pools independent runs: the mean D_com and its error over runs.
+
+The script's runs take minutes; these tests feed its pooling made-up runs whose answers are known.
+"""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "validation"))
+solute_structure = pytest.importorskip("solute_structure")
+
+
+def made_up_run(kind, seed, d, follow_interval=10, integrator=None, blocks=None, ps=2000.0):
+    run = {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
+           "sampled_ps": ps, "com_D_corrected_nm2_per_ps": d, "radius_of_gyration_nm": 0.6,
+           "mean_square_end_to_end_nm2": 2.6, "yeh_hummer_correction_nm2_per_ps": 2.5e-4}
+    if integrator:
+        run["integrator"] = integrator
+    if blocks is not None:
+        run["com_D_blocks_nm2_per_ps"] = blocks
+    return run
+
+
+def test_runs_pool_into_their_mean_with_the_standard_error_of_their_spread():
+    d = [2.0e-3, 2.4e-3, 1.8e-3]
+    runs = [made_up_run("coupled", seed, value, blocks=[value] * 5) for seed, value in zip((1, 2, 3), d)]
+    runs.append(made_up_run("atomistic", 1, 1.3e-3))
+    pooled = solute_structure.combined(runs)
+    coupled = pooled["coupled, following every 10 steps"]
+    assert coupled["runs"] == 3
+    assert coupled["com_D_corrected_nm2_per_ps"] == pytest.approx(np.mean(d), rel=1e-12)  # equal lengths: plain mean
+    assert coupled["com_D_error_over_runs"] == pytest.approx(np.std(d, ddof=1) / np.sqrt(3), rel=1e-12)
+    # 15 blocks, five copies of each run's value: their standard error is the runs' spread over √15
+    assert coupled["com_D_error_over_blocks"] == pytest.approx(np.std(np.repeat(d, 5), ddof=1) / np.sqrt(15), rel=1e-12)
+    assert pooled["atomistic"]["com_D_error_over_runs"] is None  # one run has no spread
+
+
+def test_a_run_without_an_integrator_field_pools_with_the_streaming_runs_and_a_verlet_run_apart():
+    runs = [made_up_run("coupled", 7, 2.0e-3), made_up_run("coupled", 8, 3.0e-3, integrator="MPCStreamingIntegrator"),
+            made_up_run("coupled", 9, 5.0e-3, integrator="VerletIntegrator"),
+            made_up_run("coupled", 9, 1.0e-3, follow_interval=0)]
+    pooled = solute_structure.combined(runs)
+    assert pooled["coupled, following every 10 steps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(2.5e-3, rel=1e-12)
+    assert pooled["coupled, following every 10 steps, Verlet"]["runs"] == 1
+    assert pooled["coupled, region fixed"]["com_D_corrected_nm2_per_ps"] == pytest.approx(1.0e-3, rel=1e-12)
+
+
+def test_a_refit_over_stored_msds_gives_back_a_straight_line_slope():
+    lags = np.arange(10.0, 101.0, 5.0)
+    runs = []
+    for seed, d in ((1, 1.0e-3), (2, 1.4e-3)):
+        run = made_up_run("atomistic", seed, d + 2.5e-4)
+        run["com_msd_lags_ps"], run["com_msd_nm2"] = lags.tolist(), (6 * d * lags + 0.05).tolist()
+        runs.append(run)
+    numbers = solute_structure.refitted(runs, (10.0, 25.0))["atomistic"]
+    assert numbers["runs"] == 2
+    assert numbers["com_D_corrected_nm2_per_ps"] == pytest.approx(1.2e-3 + 2.5e-4, rel=1e-9)  # slope/6 + the correction
+    assert numbers["com_D_error_over_runs"] == pytest.approx(0.2e-3, rel=1e-9)  # std of (1.0, 1.4) over √2
