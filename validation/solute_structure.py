@@ -249,8 +249,10 @@ def main():
     parser.add_argument("--refit", type=float, nargs=2, metavar=("FROM", "TO"),
                         help="with --redraw: also each variant's D_com refitted over these lags (ps) from the stored MSDs")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
-    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
+    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"),
+                        help="the figure's path; none: no figure")
     args = parser.parse_args()
+    args.figure = None if args.figure == "none" else args.figure
     prepare_outputs(args, None if args.redraw else args.out, args.figure)
     runs = earlier_runs(args.out) if args.reuse or args.redraw else []
     if args.redraw:
@@ -270,7 +272,8 @@ def main():
         print(f"{name}: {pooled['runs']} runs, {pooled['sampled_ps']:.0f} ps: D_com "
               f"{pooled['com_D_corrected_nm2_per_ps']:.5f} +- {pooled['com_D_error_over_runs']} (over runs) "
               f"+- {pooled['com_D_error_over_blocks']} (over {pooled['blocks']} blocks) nm2/ps", flush=True)
-    plot(runs, args.figure)
+    if args.figure:
+        plot(runs, args.figure)
 
 
 def report(result):
