@@ -9,7 +9,8 @@ neighbourhood shares (hydrodynamic co-motion in a liquid: small and the same in 
 coupled box's flow around the polymer is right). Also ⟨Δp²⟩/(6τ), the polymer's apparent D at each
 lag, and ⟨Δs²⟩/(6τ) of the neighbourhood's mean.
 
-    python validation/solute_entrainment.py --ps 300   (about 5 minutes on 1 thread)
+    python validation/solute_entrainment.py --ps 400 --seed 21 --cases coupled:10 coupled:0 coupled:1000 atomistic
+    (10 minutes on 1 thread of the loaded 2-core machine; docs/validation.md §11)
 """
 
 import json
