@@ -9,20 +9,28 @@ beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) 
 - ``atomistic``: the whole box atomistic (OpenMM NonbondedForce for the solvent), NVE after the
   velocities are rescaled to T every 100 steps during the start.
 
-Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``. Every 0.1 ps
-the polymer's radius of gyration, end-to-end distance and centre of mass are recorded; every 1 ps
-the polymer–solvent pair distances are histogrammed (g(r) normalised by the solvent's mean number
-density). D of the centre of mass is the slope of its MSD between 10 and 100 ps, plus the
-Yeh–Hummer term with the seed's η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Errors:
-standard error over 5 blocks. Every run also records how far the polymer's farthest bead got from
-the region's centre (it must stay in the atomistic core) and the mean kinetic temperature.
+Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``, once per seed of
+``--seeds`` (independent velocities and collisions). Every 0.1 ps the polymer's radius of gyration,
+end-to-end distance and centre of mass are recorded; every 1 ps the polymer–solvent pair distances
+are histogrammed (g(r) normalised by the solvent's mean number density). D of the centre of mass is
+the slope of its MSD between 10 and 100 ps (``--fit``), plus the Yeh–Hummer term with the seed's
+η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Each run's errors: standard error over 5
+blocks. The runs of a kind pool (``combined`` in the JSON) into the mean D with two errors: the
+spread of the runs' D (independent runs: the one to quote) and the spread of all their blocks (400 ps
+blocks fitted up to 100 ps are short, so their D scatter widely; adjacent ones share slow motion).
+Every run also records how far the polymer's farthest bead got from the region's centre (it must
+stay in the atomistic core), the mean kinetic temperature, its MSD and its wall time. ``--reuse``
+keeps the runs already in ``--out`` (the file is rewritten after every run, so a stopped series
+keeps what it finished); ``--redraw`` only pools and draws.
 
-    python validation/solute_structure.py   (about 15 minutes on 2 cores)
+    python validation/solute_structure.py   (seed 7, both boxes: about 20 minutes on 1 thread)
+    python validation/solute_structure.py --kinds atomistic --seeds 11 12 --reuse
 """
 
 import json
 import os
 import sys
+import time
 
 import numpy as np
 from openmm import unit
@@ -44,9 +52,10 @@ BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed, follow_interval=10):
+def build(kind, seed, follow_interval=10, streaming=True):
+    """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover."""
     system, topology, positions = bead_spring_polymer()
-    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU")
+    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled":
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
@@ -63,16 +72,34 @@ def blocked(values):
     return float(np.mean(values)), float(means.std(ddof=1) / np.sqrt(BLOCKS))
 
 
-def com_diffusion(times, centers, fit=(10.0, 100.0)):
-    """D from the slope of the centre of mass's MSD between ``fit`` (ps), averaged over time origins."""
+def com_msd(times, centers, fit=(10.0, 100.0)):
+    """The centre of mass's MSD (nm²), averaged over time origins, at lags every 5 ps across ``fit`` (ps)."""
     dt = times[1] - times[0]
     lags = np.arange(int(round(fit[0] / dt)), int(round(fit[1] / dt)) + 1, max(1, int(round(5.0 / dt))))
     msd = np.array([np.mean(np.sum((centers[lag:] - centers[:-lag]) ** 2, axis=1)) for lag in lags])
-    return float(np.polyfit(lags * dt, msd, 1)[0] / 6.0)
+    return lags * dt, msd
 
 
-def run(kind, seed, ps, equilibration_ps, follow_interval=10):
-    model = build(kind, seed, follow_interval)
+def com_diffusion(times, centers, fit=(10.0, 100.0)):
+    """D from the slope of the centre of mass's MSD between ``fit`` (ps), averaged over time origins."""
+    lags_ps, msd = com_msd(times, centers, fit)
+    return float(np.polyfit(lags_ps, msd, 1)[0] / 6.0)
+
+
+def start_run(simulation, kind, scene, masses, steps):
+    """``steps`` MD steps of start; the atomistic box (no thermostat) is brought to T every 100 steps, then NVE."""
+    for _ in range(steps // 100):
+        simulation.step(100)
+        if kind == "atomistic":
+            state = simulation.context.getState(getVelocities=True)
+            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+            ratio = scene.state.temperature / kinetic_temperature(velocities, masses)
+            simulation.context.setVelocities(velocities * np.sqrt(ratio))
+
+
+def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0)):
+    started = time.perf_counter()
+    model = build(kind, seed, follow_interval, streaming)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -82,13 +109,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     masses = model.masses
     steps, start = int(round(ps / dt)), int(round(equilibration_ps / dt))
     simulation.reporters.append(StepProgress(start + steps, f"solute_structure {kind} seed {seed}"))
-    for _ in range(start // 100):
-        simulation.step(100)
-        if kind == "atomistic":  # no thermostat in the atomistic box: bring it to T, then NVE
-            state = simulation.context.getState(getVelocities=True)
-            velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
-            ratio = scene.state.temperature / kinetic_temperature(velocities, masses)
-            simulation.context.setVelocities(velocities * np.sqrt(ratio))
+    start_run(simulation, kind, scene, masses, start)
     gyration, end_to_end, centers, temperatures, farthest = [], [], [], [], 0.0
     pair_counts = np.zeros(G_BINS)
     edges = np.linspace(0.0, G_R_MAX, G_BINS + 1)
@@ -113,54 +134,161 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10):
     shells = 4.0 / 3.0 * np.pi * (edges[1:] ** 3 - edges[:-1] ** 3)
     density = len(solvent) / np.prod(box)
     g = pair_counts / (len(temperatures) * len(polymer) * density * shells)
-    d_pbc = com_diffusion(times, centers)
-    d_blocks = [com_diffusion(block_times, block) for block_times, block in
-                zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))]
+    d_pbc = com_diffusion(times, centers, fit)
+    lags_ps, msd = com_msd(times, centers, fit)
+    d_blocks = [com_diffusion(block_times, block, fit) for block_times, block in  # none where a block is short
+                zip(np.array_split(times, BLOCKS), np.array_split(centers, BLOCKS))] if ps >= 2 * BLOCKS * fit[1] else []
     correction = yeh_hummer_correction(scene.state.temperature, SEED_VISCOSITY_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY,
                                        box[0])
     rg, rg_error = blocked(gyration)
     re2, re2_error = blocked(np.square(end_to_end))
     histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
+            "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
             "radius_of_gyration_nm": rg, "radius_of_gyration_error": rg_error,
             "mean_square_end_to_end_nm2": re2, "mean_square_end_to_end_error": re2_error,
             "end_to_end_histogram_per_nm": histogram.tolist(), "end_to_end_bin_edges_nm": np.linspace(0, 3, 31).tolist(),
-            "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)),
+            "com_D_pbc_nm2_per_ps": d_pbc, "com_D_error": float(np.std(d_blocks, ddof=1) / np.sqrt(BLOCKS)) if d_blocks else None,
+            "com_D_fit_ps": list(fit),
+            "com_D_blocks_nm2_per_ps": (np.array(d_blocks) + correction).tolist(),
+            "com_msd_lags_ps": lags_ps.tolist(), "com_msd_nm2": msd.tolist(), "wall_s": time.perf_counter() - started,
             "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
             "g_r_nm": (0.5 * (edges[1:] + edges[:-1])).tolist(), "g": g.tolist(),
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None}
 
 
+def variant(result):
+    """The runs that pool into one number: the kind, and for the coupled box how often its region
+    follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
+    if result["kind"] == "atomistic":
+        return ("atomistic", None, None)
+    return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"))
+
+
+def label(key):
+    kind, follow_interval, integrator = key
+    if kind == "atomistic":
+        return kind
+    where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
+    return f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
+
+
+def combined(runs):
+    """Per variant (:func:`variant`): the mean centre-of-mass D (Yeh–Hummer corrected) over its runs,
+    weighted by their sampled time, with two errors, nm²/ps: the standard error from the spread of the
+    runs' D (independent runs: the error the verdict uses; None for a single run), and the standard
+    error from the spread of all the runs' 400 ps blocks (adjacent blocks share slow polymer motion)."""
+    pooled = {}
+    for key in sorted({variant(result) for result in runs}, key=str):
+        members = [result for result in runs if variant(result) == key]
+        d = np.array([result["com_D_corrected_nm2_per_ps"] for result in members])
+        weights = np.array([result["sampled_ps"] for result in members])
+        blocks = np.concatenate([result["com_D_blocks_nm2_per_ps"] for result in members
+                                 if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
+        pooled[label(key)] = {
+            "kind": key[0], "follow_interval": key[1], "integrator": key[2], "runs": len(members), "seeds": [r["seed"] for r in members],
+            "sampled_ps": float(weights.sum()),
+            "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
+            "com_D_error_over_runs": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None,
+            "com_D_error_over_blocks": float(blocks.std(ddof=1) / np.sqrt(len(blocks))) if len(blocks) > 1 else None,
+            "blocks": int(np.isfinite(blocks).sum()),
+            "radius_of_gyration_nm": float(np.mean([r["radius_of_gyration_nm"] for r in members])),
+            "mean_square_end_to_end_nm2": float(np.mean([r["mean_square_end_to_end_nm2"] for r in members])),
+        }
+    return pooled
+
+
+def refitted(runs, fit):
+    """Per variant: the runs' D_com (Yeh–Hummer corrected, nm²/ps) refitted from their stored MSDs over
+    the lags ``fit`` (ps; within the lags each run stored), its mean and the standard error over runs."""
+    out = {}
+    for key in sorted({variant(result) for result in runs}, key=str):
+        d = []
+        for result in runs:
+            if variant(result) == key and "com_msd_nm2" in result:
+                lags, msd = np.array(result["com_msd_lags_ps"]), np.array(result["com_msd_nm2"])
+                inside = (lags >= fit[0] - 1e-9) & (lags <= fit[1] + 1e-9)
+                if inside.sum() >= 2:
+                    d.append(np.polyfit(lags[inside], msd[inside], 1)[0] / 6 + result["yeh_hummer_correction_nm2_per_ps"])
+        if d:
+            out[label(key)] = {"fit_ps": list(fit), "runs": len(d), "com_D_corrected_nm2_per_ps": float(np.mean(d)),
+                               "com_D_error_over_runs": float(np.std(d, ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None}
+    return out
+
+
+def earlier_runs(path):
+    """The runs in an existing result file (none when it is not there)."""
+    if not os.path.exists(path):
+        return []
+    with open(path) as stream:
+        return json.load(stream)["runs"]
+
+
 def main():
     parser = parser_for(__doc__)
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time of each run, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=50.0)
-    parser.add_argument("--seed", type=int, default=7)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[7],
+                        help="one independent run of each kind per seed (default 7)")
     parser.add_argument("--follow-interval", type=int, default=10,
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
+    parser.add_argument("--verlet", action="store_true",
+                        help="coupled box: VerletIntegrator and a CMMotionRemover instead of the streaming integrator")
+    parser.add_argument("--fit", type=float, nargs=2, default=[10.0, 100.0], metavar=("FROM", "TO"),
+                        help="lags (ps) over which the centre of mass's MSD is fitted (default 10 100); blocks "
+                             "of the run give an error only where they are at least twice TO long")
     parser.add_argument("--kinds", nargs="+", default=["coupled", "atomistic"], choices=["coupled", "atomistic"])
     parser.add_argument("--reuse", action="store_true",
-                        help="take the runs of the kinds not in --kinds from the existing --out file")
+                        help="keep the runs already in the --out file and add these to them (a run of the same "
+                             "kind, seed and following replaces its earlier one); the file is written after every run")
+    parser.add_argument("--redraw", action="store_true",
+                        help="no runs: the combined numbers and the figure from the existing --out file")
+    parser.add_argument("--refit", type=float, nargs=2, metavar=("FROM", "TO"),
+                        help="with --redraw: also each variant's D_com refitted over these lags (ps) from the stored MSDs")
     parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_structure.json"))
-    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"))
+    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_structure.png"),
+                        help="the figure's path; none: no figure")
     args = parser.parse_args()
-    prepare_outputs(args, args.out, args.figure)
-    runs = [run(kind, args.seed, args.ps, args.equilibration_ps, args.follow_interval) for kind in args.kinds]
-    if args.reuse:  # the other kinds' runs from the existing result file
-        with open(args.out) as stream:
-            runs += [earlier for earlier in json.load(stream)["runs"] if earlier["kind"] not in args.kinds]
-    for result in runs:
-        print(f"{result['kind']}: T {result['mean_temperature_K']:.2f} K, R_g {result['radius_of_gyration_nm']:.4f} "
-              f"+- {result['radius_of_gyration_error']:.4f} nm, <R_e^2> {result['mean_square_end_to_end_nm2']:.4f} "
-              f"+- {result['mean_square_end_to_end_error']:.4f} nm2, D_com {result['com_D_corrected_nm2_per_ps']:.5f} "
-              f"+- {result['com_D_error']:.5f} nm2/ps, farthest bead {result['farthest_bead_from_region_center_nm']}",
-              flush=True)
-    with replacing(args.out), open(args.out, "w") as stream:
-        json.dump({"runs": runs}, stream, indent=1)
-    plot(runs, args.figure)
+    args.figure = None if args.figure == "none" else args.figure
+    prepare_outputs(args, None if args.redraw else args.out, args.figure)
+    runs = earlier_runs(args.out) if args.reuse or args.redraw else []
+    if args.redraw:
+        write(runs, args.out)  # the combined numbers as this version computes them
+        for name, numbers in refitted(runs, args.refit).items() if args.refit else ():
+            print(f"{name}: D_com over {args.refit[0]:g}-{args.refit[1]:g} ps lags, {numbers['runs']} runs: "
+                  f"{numbers['com_D_corrected_nm2_per_ps']:.5f} +- {numbers['com_D_error_over_runs']} nm2/ps")
+    for seed in [] if args.redraw else args.seeds:
+        for kind in args.kinds:
+            result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
+                         tuple(args.fit))
+            runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
+            runs.append(result)
+            report(result)
+            write(runs, args.out)
+    for name, pooled in combined(runs).items():
+        print(f"{name}: {pooled['runs']} runs, {pooled['sampled_ps']:.0f} ps: D_com "
+              f"{pooled['com_D_corrected_nm2_per_ps']:.5f} +- {pooled['com_D_error_over_runs']} (over runs) "
+              f"+- {pooled['com_D_error_over_blocks']} (over {pooled['blocks']} blocks) nm2/ps", flush=True)
+    if args.figure:
+        plot(runs, args.figure)
+
+
+def report(result):
+    print(f"{result['kind']} seed {result['seed']}: T {result['mean_temperature_K']:.2f} K, "
+          f"R_g {result['radius_of_gyration_nm']:.4f} +- {result['radius_of_gyration_error']:.4f} nm, "
+          f"<R_e^2> {result['mean_square_end_to_end_nm2']:.4f} +- {result['mean_square_end_to_end_error']:.4f} nm2, "
+          f"D_com {result['com_D_corrected_nm2_per_ps']:.5f} +- {result['com_D_error']} nm2/ps, "
+          f"farthest bead {result['farthest_bead_from_region_center_nm']}, wall {result.get('wall_s', 0):.0f} s",
+          flush=True)
+
+
+def write(runs, path):
+    with replacing(path), open(path + ".part", "w") as stream:
+        json.dump({"combined": combined(runs), "runs": runs}, stream, indent=1)
+    os.replace(path + ".part", path)
 
 
 def plot(runs, path):
@@ -169,11 +297,24 @@ def plot(runs, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, (left, right) = plt.subplots(1, 2, figsize=(9, 3.6))
-    for result, style in zip(runs, ("-", "--")):
-        edges = np.array(result["end_to_end_bin_edges_nm"])
-        left.step(edges[:-1], result["end_to_end_histogram_per_nm"], where="post", ls=style, label=result["kind"])
-        right.plot(result["g_r_nm"], result["g"], ls=style, label=result["kind"])
+    figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 3.6), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    pooled = combined(runs)
+    for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
+        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"])
+        d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
+        third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
+        error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
+        third.errorbar(position + 0.3, 1e3 * numbers["com_D_corrected_nm2_per_ps"], 1e3 * error, fmt="ks", capsize=3)
+    third.set_xticks(range(len(pooled)), [name.replace(", following", "\nfollowing") for name in pooled], fontsize=7)
+    third.set_ylabel("D_com + Yeh–Hummer (10⁻³ nm²/ps)")
+    third.set_xlim(-0.5, len(pooled) - 0.3)
+    for key, style in zip(sorted({variant(result) for result in runs}, key=str), ("-", "--", ":", "-.")):
+        members = [result for result in runs if variant(result) == key]  # the mean over a variant's runs
+        edges = np.array(members[0]["end_to_end_bin_edges_nm"])
+        histogram = np.mean([result["end_to_end_histogram_per_nm"] for result in members], axis=0)
+        name = f"{label(key)} ({len(members)} runs)"
+        left.step(edges[:-1], histogram, where="post", ls=style, label=name)
+        right.plot(members[0]["g_r_nm"], np.mean([result["g"] for result in members], axis=0), ls=style, label=name)
     left.set_xlabel("end-to-end distance (nm)")
     left.set_ylabel("probability density (1/nm)")
     right.set_xlabel("r (nm)")
