@@ -8,7 +8,8 @@ viscosity η:
 - the LJ fluid measured (Green–Kubo η, D from the VACF plus the Yeh–Hummer term), with error bars:
   at the default state point (``lj_transport.json``) and at the triple point
   (``lj_transport_triple_point.json``, the estimator's check against the literature, not a
-  candidate state point);
+  candidate state point); and at each point of the state-point search (``lj_transport_rho*_T*.json``,
+  docs/validation.md §2d), error bars the standard error over its independent runs;
 - the MPC fluid: each parameter set's SRD-formula point (open) joined to its measured point
   (filled): η by periodic forcing (``mpc_viscosity.json``, precise) or by the transverse current
   (``mpc_calibration.json``, ±10–20%), D measured with the Yeh–Hummer term; the default scene's set
@@ -20,6 +21,7 @@ A file that is missing is skipped with a line saying so.
     python validation/d_eta_plane.py   (seconds) → docs/figures/d_eta_plane.png
 """
 
+import glob
 import json
 import os
 
@@ -63,6 +65,12 @@ def lj_points():
                        f"{len(triple['runs'])} runs): estimator check, not a candidate",
                        triple["D_corrected_nm2_per_ps"], triple["D_corrected_error"], triple["eta_Pa_s"],
                        triple["eta_error_Pa_s"]))
+    for name in sorted(glob.glob(os.path.join(RESULTS, "lj_transport_rho*_T*.json"))):  # the state-point search
+        with open(name) as stream:
+            point = json.load(stream)
+        points.append((f"LJ, ρ* = {point['reduced']['rho']:.3f}, T* = {point['reduced']['T']:.3f} "
+                       f"({len(point['runs'])} runs, N = {point['n_particles']:,})", point["D_corrected_nm2_per_ps"],
+                       point["D_corrected_error"], point["eta_Pa_s"], point["eta_error_Pa_s"]))
     return points
 
 
