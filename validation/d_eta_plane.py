@@ -37,6 +37,7 @@ from _common import parser_for, prepare_outputs, replacing
 HERE = os.path.dirname(os.path.abspath(__file__))
 RESULTS = os.path.join(HERE, "results")
 TOLERANCE = 0.03  # the issue's "within 3%" of each target
+LJ_COLORS = ("C0", "C1", "C4", "C5", "C6", "C7", "C8", "C9")  # C2 and C3 are the MPC measurements'
 
 
 def _load(name):
@@ -120,7 +121,8 @@ def draw(axis, lj, mpc, zoom):
         2 * TOLERANCE * target_eta, color="gold", alpha=0.35, lw=0, label="targets ± 3%"))
     axis.plot(target_d, target_eta, "k*", ms=13, mfc="gold", label="targets (seed): D = 0.0056, η = 1.74")
     for index, (label, d, d_err, eta, eta_err) in enumerate(lj):
-        axis.errorbar(d, eta * 1e4, xerr=d_err, yerr=eta_err * 1e4, fmt="s", ms=6, color=f"C{index}", capsize=3,
+        axis.errorbar(d, eta * 1e4, xerr=d_err, yerr=eta_err * 1e4, fmt="s", ms=6,
+                      color=LJ_COLORS[index % len(LJ_COLORS)], capsize=3,
                       label=label)
     for kind, marker, color in (("periodic forcing", "o", "C3"), ("transverse current", "D", "C2")):
         first, count = True, 0
@@ -166,8 +168,8 @@ def main():
     figure, axes = plt.subplots(1, 2, figsize=(13, 6.0))
     draw(axes[0], lj, mpc, zoom=False)
     draw(axes[1], lj, mpc, zoom=True)
-    figure.suptitle("D–η plane: missing are the LJ state-point search and an MPC set matched by measurement "
-                    "(issue 14, items 2–3)", fontsize=8)
+    figure.suptitle("D–η plane: missing is an MPC set matched by measurement (issue 14, item 3); "
+                    "the LJ squares at N = 2,048 are the state-point search (item 2)", fontsize=8)
     figure.tight_layout(rect=(0, 0.17, 1, 0.96))
     path = os.path.join(HERE, "..", "docs", "figures", "d_eta_plane.png")
     with replacing(path):
