@@ -186,7 +186,6 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
 }
 
 void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps) {
-    const int groups = integrator.getIntegrationForceGroups();
     makePlan(context, integrator);
     stats.streaming = streaming;
     stats.soluteContext = streaming && useSoluteContext;
