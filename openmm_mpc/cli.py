@@ -73,7 +73,7 @@ def _parser():
     match.add_argument("--measured", action="store_true",
                        help="match the measured D and eta: search with the model of the measured D (kinetic + "
                             "kT/(6 pi eta c a)), confirm by pure-MPC runs (eta by periodic forcing, D by Green-Kubo "
-                            "+ Yeh-Hummer), correct the model from each run; at most 3 runs of about half a minute")
+                            "+ Yeh-Hummer), correct the model from each run; at most 3 runs, each 2-3 minutes on one thread")
     match.add_argument("--measured-tolerance", type=float, default=0.03,
                        help="accepted relative miss of the measured D and of the measured eta (default 0.03)")
     match.add_argument("--json", action="store_true", help="print one JSON object")
