@@ -5,7 +5,8 @@ same polymer in a fully atomistic box, interleaved.
 
 Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent,
 the solvated polymer with the region fixed (follow_interval 0), following every 10 steps (the
-default) and following every step, the polymer in a smaller sphere (R = 1.4 nm), and the polymer in
+example's), every 50 steps and every step, the polymer in a smaller sphere (R = 1.4 nm, following
+every 10 and every 50 steps), and the polymer in
 the same box fully atomistic (the solvent's LJ an OpenMM NonbondedForce); f is the fraction of
 particles with w > 0 at the start.
 """
@@ -40,13 +41,14 @@ def main():
     scene = polymer_scene(args.steps).replace(backend="native")
     system, topology, positions = bead_spring_polymer()
     cases = {"no solute": lambda: openmm_mpc.build_model(scene)}
-    for interval in (0, 10, 1):
+    for interval in (0, 10, 50, 1):
         cases[f"polymer, follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
             system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
     small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,
                                                 geometry=openmm_mpc.SphereGeometry(1.4, 0.7))
-    cases["polymer, sphere R = 1.4 nm (no table)"] = lambda: openmm_mpc.solvate(
-        system, topology, positions, scene=small, sigma=SIGMA, epsilon=EPSILON, follow_interval=10)
+    for interval in (10, 50):
+        cases[f"polymer, sphere R = 1.4 nm (no table), follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
+            system, topology, positions, scene=small, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
     atomistic = scene.replace(buffer_force_table=None)
     cases["polymer, fully atomistic box"] = lambda: openmm_mpc.solvate(
         system, topology, positions, scene=atomistic, geometry=openmm_mpc.SlabGeometry(scene.box.lengths[0], 0.0),
@@ -59,7 +61,7 @@ def main():
     base = np.median(times["no solute"])
     atomistic_time = np.median(times["polymer, fully atomistic box"])
     for name, values in times.items():
-        print(f"{name:40s} f = {fractions[name]:.3f}  {np.median(values):7.3f} ms/step  "
+        print(f"{name:62s} f = {fractions[name]:.3f}  {np.median(values):7.3f} ms/step  "
               f"({np.median(values) / base:.2f} x no solute, {atomistic_time / np.median(values):.2f} x faster than "
               f"fully atomistic)")
 

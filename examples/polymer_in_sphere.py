@@ -8,7 +8,11 @@ The polymer is built here as a plain OpenMM System: 10 argon-like beads joined b
 Kremer–Grest model). ``openmm_mpc.solvate`` puts it at the centre of a sphere of atomistic LJ
 solvent (radius 2.0 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
 polymer atomistic (w = 1) wherever it goes; the sphere's centre follows the polymer's centre of
-mass every 10 steps, and the MPC fluid fills the rest of the 7.0 nm box (three quarters of it).
+mass every 50 steps (0.5 ps), and the MPC fluid fills the rest of the 7.0 nm box (three quarters of
+it). A 10-bead centre of mass drifts far less than a bead in 50 steps, and each move costs about a
+millisecond (a full State and a fresh streaming selection), so following every 50 rather than every
+10 steps saves about 0.05 ms a step; the lag each interval gives is measured in
+docs/validation.md §9 and the cost in §11.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
 1.32 nm from the sphere's centre in 200 ps (20,000 steps); with the LJ cutoff (0.85 nm) on top, the
@@ -104,7 +108,7 @@ def main(argv=None):
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(args.steps)
     model = openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
-                               follow_interval=10)
+                               follow_interval=50)
     if args.write_toml:
         os.makedirs(args.write_toml, exist_ok=True)
         solute = model.scene.solute.write(os.path.join(args.write_toml, "polymer.xml"),
