@@ -3,10 +3,10 @@
     python examples/coupled_slab.py
 
 What the output looks like: a StateDataReporter line every 500 steps (temperature near the scene's
-150 K), then one line per fourth profile bin, ``x = … nm   n = … nm^-3   T = … K``, from x near 0
-to near 11.2 nm. This scene has no buffer force (the shipped table belongs to the default 2.1 nm
-slab, not this 2.8 nm one), so the density is not flat: below the target 20.35 nm^-3 in and next
-to the slab, above it in the MPC region, while T stays near 150 K everywhere. That is the
+154 K), then one line per fourth profile bin, ``x = … nm   n = … nm^-3   T = … K``, from x near 0
+to near 11.4 nm. This scene has no buffer force (the shipped table belongs to the default 2.1 nm
+slab, not this 2.8 nm one), so the density is not flat: below the target 20.10 nm^-3 in and next
+to the slab, above it in the MPC region, while T stays near 154 K everywhere. That is the
 depletion the buffer force fixes: iterate one for this scene with ``openmm-mpc equilibrate``, or
 run ``openmm-mpc run`` (the default slab with its shipped table) to see a flat profile.
 """

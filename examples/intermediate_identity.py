@@ -7,7 +7,7 @@ predicted hydrodynamic tail (validation/vacf_tails.py does this with enough stat
 
     python examples/intermediate_identity.py
 
-What the output looks like: the kinetic temperature from C(0) beside its 150 K target (close to
+What the output looks like: the kinetic temperature from C(0) beside its 154 K target (close to
 it); D and ν in nm^2/ps, each with its error (this short run gives errors of tens of percent);
 then C/C0 at lags of 1, 3, 6 and 10 ps with its error, beside the predicted hydrodynamic tail (positive, decaying
 with the lag); at the longest lags this short run's C/C0 is mostly noise, which is why

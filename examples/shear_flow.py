@@ -1,6 +1,6 @@
 """A cosine body force across the LJ slab of the default scene: the flow builds up as the target η says.
 
-The default scene with its buffer-force table and ``BodyForce(A, "cosine")``: every 0.3 ps (at each
+The default scene with its buffer-force table and ``BodyForce(A, "cosine")``: every 0.28 ps (at each
 collision) every particle's v_y is kicked by A τ cos(2π x / L_x). A homogeneous fluid of viscosity η
 settles at the amplitude U = A ρ L_x² / (4π² η) after a few decay times L_x² / (4π² ν) ≈ 25 ps; this
 short run (100 ps) prints the amplitude 2⟨v_y cos kx⟩ every 20 ps beside the homogeneous build-up
@@ -10,8 +10,8 @@ U (1 − e^{−ν k² t}) of the target η. validation/interface_shear.py measur
 
 What the output looks like: five lines "t = 20 ps: U = 0.0xx nm/ps (homogeneous target fluid 0.0xx)"
 whose two numbers agree within about ±0.01 nm/ps: two standard deviations of the amplitude's thermal
-noise √(k_B T/m) √(2/N) = 0.0047 nm/ps in 2,793 particles (one run here: 0.0185 against 0.0196 at
-20 ps, 0.0261 against 0.0347 at 100 ps).
+noise √(k_B T/m) √(2/N) = 0.0044 nm/ps in 3,288 particles (one run of the earlier default scene, ρ* = 0.8 and
+150 K: 0.0185 against 0.0196 at 20 ps, 0.0261 against 0.0347 at 100 ps).
 """
 
 import numpy as np

@@ -14,7 +14,7 @@ from openmm_mpc._units import BOLTZMANN, PASCAL_SECOND_PER_MD_VISCOSITY
 from openmm_mpc.transport import MatchingError, match_mpc_to_targets, srd_transport
 from openmm_mpc.transport.diffusion_model import collective_diffusion, fit_radius_per_cell, measured_diffusion_model
 
-N_ARGON = 0.8 / 0.34**3  # the default scene's ρ* = 0.8 at σ = 0.34 nm, nm⁻³
+N_ARGON = 0.8 / 0.34**3  # ρ* = 0.8 at σ = 0.34 nm (the state point of docs/validation.md §1d), nm⁻³
 TARGET_D, TARGET_ETA_PA_S = 0.0056, 1.74e-4
 TARGET_ETA = TARGET_ETA_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY
 
@@ -66,9 +66,9 @@ def test_fit_recovers_the_radius_factor():
 
 
 def test_model_search_meets_the_model_targets():
-    """With the model (c = 0.7) the free-cell search at the default state reaches both targets within
-    its 2%, and the D it reports is the model's; on the default box (only a = 0.7 nm divides it) the
-    model cannot get within 2% (its best miss is D about 3% high), and the error says so."""
+    """With the model (c = 0.7) the free-cell search at ρ* = 0.8, 150 K reaches both targets within
+    its 2%, and the D it reports is the model's; on the 11.2 × 3.5 × 3.5 nm box (only a = 0.7 nm divides
+    it) the model cannot get within 2% (its best miss is D about 3% high), and the error says so."""
     matched = match_mpc_to_targets(N_ARGON, 150, 39.948, 0.01, diffusion=TARGET_D, shear_viscosity=TARGET_ETA,
                                    min_particles_per_cell=3.0, radius_per_cell=0.7)
     assert matched.relative_error <= 0.02
@@ -82,6 +82,16 @@ def test_model_search_meets_the_model_targets():
                              box_lengths=(11.2, 3.5, 3.5), min_particles_per_cell=3.0, radius_per_cell=0.7)
 
 
+def earlier_default_scene():
+    """The scene the search was designed on (docs/validation.md §1d, the default until issue 14):
+    ρ* = 0.8, 150 K in an 11.2 × 3.5 × 3.5 nm box, which only a = 0.7 nm divides with 3–20 particles per cell."""
+    import openmm_mpc
+
+    collision = openmm_mpc.SRDCollision(0.7, 30, 126.5 * unit.degree, openmm_mpc.MBSThermostat(150.0, buffer_cells=True))
+    return openmm_mpc.Scene.default().replace(state=openmm_mpc.StatePoint(150.0, N_ARGON),
+                                              box=openmm_mpc.PeriodicBox(11.2, 3.5, 3.5), collision=collision)
+
+
 def stand_in(radius_per_cell, viscosity_ratio, calls=None):
     """A 'measurement' following the model with the given true c and η / η_formula (no run)."""
     from openmm_mpc.transport.campaigns.confirm import MeasuredTransport
@@ -90,8 +100,9 @@ def stand_in(radius_per_cell, viscosity_ratio, calls=None):
         collision = candidate.collision
         a, dt, alpha = collision.cell_size, collision.collision_interval * candidate.run.time_step, collision.rotation_angle
         M = candidate.state.number_density * a**3
-        eta = viscosity_ratio * srd_transport(a, dt, alpha, M, 39.948, 150.0).shear_viscosity
-        diffusion = measured_diffusion_model(a, dt, alpha, M, 39.948, 150.0, shear_viscosity=eta,
+        temperature = candidate.state.temperature
+        eta = viscosity_ratio * srd_transport(a, dt, alpha, M, 39.948, temperature).shear_viscosity
+        diffusion = measured_diffusion_model(a, dt, alpha, M, 39.948, temperature, shear_viscosity=eta,
                                              radius_per_cell=radius_per_cell)[0]
         if calls is not None:
             calls.append(candidate)
@@ -103,10 +114,9 @@ def test_measured_search_corrects_the_model_from_its_runs():
     """True c = 0.60 and η = 0.95 η_formula, the search starting from c = 0.7 and η_formula: the first
     run misses (η −5%); the second search uses exactly c = 0.60 and the ratio 0.95 learned from it
     and lands within 3% on both (the model is then exact, so within the matcher's grid)."""
-    import openmm_mpc
     from openmm_mpc.transport.campaigns.confirm import match_mpc_to_measured
 
-    scene = openmm_mpc.Scene.default()
+    scene = earlier_default_scene()
     calls = []
     matched, measured, history = match_mpc_to_measured(scene, TARGET_D, TARGET_ETA, measure=stand_in(0.6, 0.95, calls),
                                                        box_lengths=None, min_particles_per_cell=3.0)
@@ -122,12 +132,12 @@ def test_measured_search_corrects_the_model_from_its_runs():
 
 
 def test_measured_search_keeps_the_closest_set_when_out_of_reach():
-    """On the default box only a = 0.7 nm divides it; with the true c = 0.6 (a larger collective D) no
-    (Δt, α) gets both within 3%: the search raises NotMatched holding the run of smallest miss."""
-    import openmm_mpc
+    """On the 11.2 × 3.5 × 3.5 nm box only a = 0.7 nm divides it; with the true c = 0.6 (a larger
+    collective D) no (Δt, α) gets both within 3%: the search raises NotMatched holding the run of
+    smallest miss."""
     from openmm_mpc.transport.campaigns.confirm import NotMatched, match_mpc_to_measured
 
-    scene = openmm_mpc.Scene.default()
+    scene = earlier_default_scene()
     with pytest.raises(NotMatched, match="measured_tolerance") as raised:
         match_mpc_to_measured(scene, TARGET_D, TARGET_ETA, measure=stand_in(0.6, 1.0), min_particles_per_cell=3.0)
     matched, measured, history = raised.value.closest
@@ -155,7 +165,9 @@ def test_cli_match_measured(monkeypatch, capsys, tmp_path):
     assert Scene.from_toml(out).collision.collision_interval == data["collision_interval_steps"]
 
     monkeypatch.setattr(confirm, "measure_mpc_transport", stand_in(0.6, 1.0))
-    assert main(["match", "--measured"]) == 4
+    earlier = tmp_path / "earlier_default.toml"
+    earlier_default_scene().to_toml(str(earlier))
+    assert main(["match", "--measured", "--config", str(earlier)]) == 4
     captured = capsys.readouterr()
     assert "D_within_tolerance" in captured.out
     error_lines = [line for line in captured.err.splitlines() if line.startswith("openmm-mpc: error")]

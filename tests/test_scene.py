@@ -99,11 +99,14 @@ def test_default_scene_matches_the_brief():
     scene = Scene.default()
     assert 2000 <= scene.n_particles <= 4000
     sigma = scene.lennard_jones.sigma
-    assert scene.state.number_density * sigma**3 == pytest.approx(0.8)
-    assert scene.state.temperature == 150.0
+    # The LJ state point of the measured targets (docs/validation.md §2d).
+    assert scene.state.number_density * sigma**3 == pytest.approx(0.79)
+    assert scene.state.temperature == 154.0 == scene.collision.thermostat.temperature
     assert scene.geometry.buffer_width >= scene.lennard_jones.cutoff
     assert scene.geometry.center == pytest.approx(scene.box.lengths[0] / 2)
-    assert scene.n_particles / np.prod(scene.cells_per_edge) == pytest.approx(7.0, abs=0.1)
+    # The matched MPC set (§3d): a = 0.632 nm, so M = n a³ = 5.07, and whole cells along every edge.
+    assert scene.n_particles / np.prod(scene.cells_per_edge) == pytest.approx(5.07, abs=0.01)
+    assert np.allclose(np.array(scene.box.lengths) / scene.collision.cell_size, scene.cells_per_edge, rtol=1e-12)
 
 
 def test_replace_changes_run_settings_and_revalidates():
@@ -117,8 +120,10 @@ def test_replace_changes_run_settings_and_revalidates():
 def test_atomistic_cell_thermostat_survives_toml(tmp_path):
     from openmm_mpc import MBSThermostat, SRDCollision
 
-    scene = Scene.default().replace(collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
-                                                           MBSThermostat(150.0, buffer_cells=True, atomistic_cells=True)))
+    default = Scene.default()
+    collision = default.collision
+    scene = default.replace(collision=SRDCollision(collision.cell_size, collision.collision_interval, collision.rotation_angle,
+                                                   MBSThermostat(154.0, buffer_cells=True, atomistic_cells=True)))
     path = tmp_path / "scene.toml"
     scene.to_toml(str(path))
     assert "[collision.thermostat]" in path.read_text() and "atomistic_cells = true" in path.read_text()

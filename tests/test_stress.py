@@ -56,6 +56,6 @@ def test_the_kinetic_tensor_is_the_mass_weighted_velocity_product():
 
 def test_a_scene_without_mpc_takes_a_box_of_any_edge_and_one_with_mpc_does_not():
     scene = Scene.default().replace(box=PeriodicBox(5.0, 5.0, 5.0), geometry=SlabGeometry(5.0, 0.0))
-    assert not scene.has_mpc and scene.n_particles == round(20.354 * 125)
+    assert not scene.has_mpc and scene.n_particles == round(scene.state.number_density * 125)
     with pytest.raises(ValueError, match="cell_size: box x = 5.0 nm is not a whole number of MPC cells"):
         Scene.default().replace(box=PeriodicBox(5.0, 5.0, 5.0))

@@ -296,23 +296,26 @@ class Scene:
 
     @classmethod
     def default(cls):
-        """Argon-like LJ at ρ* = 0.8, T = 150 K, with an LJ slab in the middle of an MPC box.
+        """Argon-like LJ at ρ* = 0.79, T = 154 K, with an LJ slab in the middle of an MPC box.
 
-        Box 11.2 × 3.5 × 3.5 nm (16 × 5 × 5 cells of a = 0.70 nm, 2,793 particles, 6.98 per
-        cell); LJ slab 2.1 nm wide with 1.4 nm buffers (>= r_c = 0.85 nm) on each side; MPC
-        with Δt_MPC = 0.30 ps (30 steps of 0.01 ps) and α = 126.5°, the M = 7 solution of the SRD
-        formulas (docs/theory.md §6.2) for the targets D = 0.0056 nm²/ps and η = 1.74e-4 Pa s;
-        MBS thermostat at T, also in the buffer cells that do not collide (it removes the heat of
-        force interpolation where it is made), and on the buffer cells twice more between
-        collisions, every 0.1 ps. What each of these choices does to the profiles is measured in
-        docs/validation.md §3b and §3c.
+        σ, ε and m of :meth:`LennardJones.argon`; the state point is the one at which the measured
+        LJ D and η are on the targets D = 0.0056 nm²/ps and η = 1.74e-4 Pa s (docs/validation.md
+        §2d). Box 11.376 × 3.792 × 3.792 nm (18 × 6 × 6 cells of a = 0.632 nm, 3,288 particles,
+        5.07 per cell); LJ slab 2.1 nm wide with 1.4 nm buffers (>= r_c = 0.85 nm) on each side;
+        MPC with Δt_MPC = 0.28 ps (28 steps of 0.01 ps) and α = 160.8°, the set that
+        ``openmm-mpc match --measured --free-cell-size`` finds for the same targets, confirmed by
+        pure-MPC runs (docs/validation.md §3d); MBS thermostat at T, also in the buffer cells that
+        do not collide (it removes the heat of force interpolation where it is made), and on the
+        buffer cells twice more between collisions, about every 0.1 ps. What each of these choices
+        does to the profiles is measured in docs/validation.md §3b–§3d.
         """
         lj = LennardJones.argon()
-        temperature = 150.0
-        return cls(lennard_jones=lj, state=StatePoint(temperature, 0.8 / lj.sigma**3),
-                   box=PeriodicBox(11.2, 3.5, 3.5),
+        temperature = 154.0
+        cell_size = 0.632
+        return cls(lennard_jones=lj, state=StatePoint(temperature, 0.79 / lj.sigma**3),
+                   box=PeriodicBox(18 * cell_size, 6 * cell_size, 6 * cell_size),
                    geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
-                   collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
+                   collision=SRDCollision(cell_size, 28, 160.8 * unit.degree,
                                           MBSThermostat(temperature, buffer_cells=True, passes_between_collisions=2)),
                    identity=PositionIdentity(), run=RunSettings(), execution=ExecutionSettings())
 
