@@ -21,6 +21,15 @@ def make_scene(box=(4.9, 2.1, 2.1), atomistic_width=0.7, buffer_width=0.9, therm
     return scene.replace(**settings) if settings else scene
 
 
+def default_fluid_in_box(box, cell_size=0.7, **changes):
+    """``Scene.default()`` in another box, with the MPC cell size set to one that divides it (0.7 nm
+    for the region tests' 4.2 and 5.6 nm cubes; the default's own 0.632 nm does not): the default
+    fluid and state point for tests of geometry and regions, not of its transport. ``changes`` as
+    in ``Scene.replace``."""
+    default = Scene.default()
+    return default.replace(box=box, collision=default.collision.replace(cell_size=cell_size), **changes)
+
+
 @pytest.fixture
 def small_scene():
     return make_scene()

@@ -36,7 +36,7 @@ def test_a_constant_body_force_is_refused_where_the_buffer_removes_the_momentum(
     with pytest.raises(ValueError, match="^body_force.profile: a constant acceleration in a scene with a buffer"):
         openmm_mpc.Scene.default().replace(body_force=BodyForce(1e-3))
     scene = openmm_mpc.Scene.default().replace(body_force=BodyForce(1e-3, "cosine"))
-    assert scene.body_force.kick_interval(scene) == scene.collision.collision_interval == 30
+    assert scene.body_force.kick_interval(scene) == scene.collision.collision_interval == 28
 
 
 def test_body_force_round_trips_through_toml(tmp_path):
@@ -62,11 +62,11 @@ def test_the_kick_is_the_impulse_of_the_acceleration_over_its_interval():
 
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_constant_acceleration_gives_the_pure_mpc_box_n_m_a_of_momentum_per_unit_time(backend):
-    """A pure-MPC box (4 cells, 447 particles) under a = 0.01 nm/ps², kicked every collision (0.3 ps)
+    """A pure-MPC box (4 cells, 325 particles) under a = 0.01 nm/ps², kicked every collision (0.28 ps)
     for 40 collisions. Nothing else changes the total momentum (collisions and the MBS thermostat
     conserve it cell by cell, free streaming does not touch it), so P_y must be N m a t, with t the
     kicks' total time, to the rounding of N double-precision velocities (relative 1e-9, a million times
-    the rounding of a sum of 447 terms) and P_x, P_z must stay at their start (zero, to rounding)."""
+    the rounding of a sum of 325 terms) and P_x, P_z must stay at their start (zero, to rounding)."""
     scene = pure_mpc_cube(openmm_mpc.Scene.default(), 4, backend=backend)
     scene = scene.replace(body_force=BodyForce(0.01))
     model = build_model(scene)
@@ -77,7 +77,7 @@ def test_constant_acceleration_gives_the_pure_mpc_box_n_m_a_of_momentum_per_unit
     velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)
     momentum = (model.masses[:, None] * velocities.value_in_unit(unit.nanometer / unit.picosecond)).sum(0)
     elapsed = model.body_force_reporter.kicks * interval * scene.run.time_step
-    assert model.body_force_reporter.kicks == 40 and elapsed == pytest.approx(12.0)
+    assert model.body_force_reporter.kicks == 40 and elapsed == pytest.approx(40 * 0.28)
     expected = model.masses.sum() * 0.01 * elapsed
     assert momentum[1] == pytest.approx(expected, rel=1e-9)
     assert np.all(np.abs(momentum[[0, 2]]) < 1e-9 * expected)
@@ -147,12 +147,16 @@ def test_kick_reporter_takes_only_a_body_force():
 def test_cosine_kicks_keep_the_streaming_integrator_of_the_coupled_scene():
     """The default coupled scene with a cosine drive: the streaming integrator must still stream (a
     kick is not a force it does not know), and select its sets as often as without the drive, give or
-    take the first kick (kicks fall on collision steps, where it selects anyway); and after 10 kicks of A τ = 0.01 nm/ps from the start
+    take the first kick (kicks fall on collision steps, where it selects anyway; compared with the
+    thermostat passes off, since a pass reselects when it changes an active particle, which depends
+    on the trajectory: with them, 28 steps per collision, the drive gave 19 selections against 16 and,
+    at 30 steps, 12 against 13); and after 10 kicks of A τ = 0.01 nm/ps from the start
     the flow amplitude must have grown by A τ Σ_{j<10} λ^j (λ = e^{−ν k² τ}, the target ν), within
-    3√2 times the amplitude's thermal noise √(kT/m)·√(2/N) (0.0047 nm/ps: the start's and the end's)
+    3√2 times the amplitude's thermal noise √(kT/m)·√(2/N) (0.0044 nm/ps: the start's and the end's)
     plus 5% (ν of the LJ slab and the MPC fluid differ by a few percent from the target)."""
-    scene = openmm_mpc.Scene.default().replace(body_force=BodyForce(0.01 / 0.3, "cosine"), platform="CPU",
-                                               threads=1)
+    default = openmm_mpc.Scene.default()
+    tau = default.collision.collision_interval * default.run.time_step
+    scene = default.replace(body_force=BodyForce(0.01 / tau, "cosine"), platform="CPU", threads=1)
     model = build_model(scene)
     simulation = model.create_simulation()
     assert model.streaming
@@ -169,12 +173,17 @@ def test_cosine_kicks_keep_the_streaming_integrator_of_the_coupled_scene():
     integrator = native.as_native(simulation.integrator)
     assert integrator.usesStreaming() and integrator.getNumActiveParticles() < model.n_particles
     assert model.body_force_reporter.kicks == 10
-    undriven = build_model(scene.replace(body_force=None)).create_simulation()
-    undriven.step(300)
-    assert integrator.getNumSelections() <= native.as_native(undriven.integrator).getNumSelections() + 1
+    no_passes = scene.replace(collision=scene.collision.replace(
+        thermostat=scene.collision.thermostat.replace(passes_between_collisions=0)))
+    selections = []
+    for body_force in (scene.body_force, None):
+        run = build_model(no_passes.replace(body_force=body_force)).create_simulation()
+        run.step(300)
+        selections.append(native.as_native(run.integrator).getNumSelections())
+    assert selections[0] <= selections[1] + 1, selections
     target_nu = SEED_VISCOSITY_PA_S / PASCAL_SECOND_PER_MD_VISCOSITY / (
         scene.state.number_density * scene.lennard_jones.mass)
-    decay = np.exp(-target_nu * wave_number**2 * 0.3)
+    decay = np.exp(-target_nu * wave_number**2 * tau)
     expected = 0.01 * np.sum(decay ** np.arange(10)) + start * decay**10
     noise = np.sqrt(scene.kT / scene.lennard_jones.mass) * np.sqrt(2.0 / model.n_particles)
     assert abs(amplitude() - expected) < 3 * np.sqrt(2) * noise + 0.05 * expected

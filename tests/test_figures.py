@@ -11,12 +11,13 @@ from openmm_mpc.run.progress import Progress, duration_text
 
 
 def test_the_default_scenes_regions_are_the_slab_its_buffers_and_the_mpc_rest():
-    """Slab 2.1 nm about x = 5.6 nm, buffers 1.4 nm: LJ [4.55, 6.65], buffers [3.15, 4.55] and [6.65, 8.05]."""
+    """Slab 2.1 nm about the box's middle, x = 5.688 nm (18 cells of 0.632 nm), buffers 1.4 nm: LJ
+    [4.638, 6.738], buffers [3.238, 4.638] and [6.738, 8.138]."""
     spans = figures.region_spans(Scene.default())
     assert [kind for _, _, kind in spans] == ["mpc", "buffer", "lj", "buffer", "mpc"]
     edges = [start for start, _, _ in spans[1:]]
-    assert np.allclose(edges, [3.15, 4.55, 6.65, 8.05], atol=11.2 / 1200)
-    assert spans[0][0] == 0.0 and spans[-1][1] == pytest.approx(11.2)
+    assert np.allclose(edges, [3.238, 4.638, 6.738, 8.138], atol=11.376 / 1200)
+    assert spans[0][0] == 0.0 and spans[-1][1] == pytest.approx(11.376)
 
 
 def test_the_profile_figure_says_the_run_length_and_samples(tmp_path):

@@ -6,14 +6,14 @@ import pytest
 from openmm import unit
 
 from openmm_mpc import PeriodicBox, Scene, SlabGeometry, SphereGeometry, build_model
-from conftest import make_scene
+from conftest import default_fluid_in_box, make_scene
 from openmm_mpc.run.region import RegionFollower, RegionSchedule, RegionTableWarning, interpolate_geometry
 
-BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm, 1,508 particles
+BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm (conftest.default_fluid_in_box), 1,489 particles of the default fluid
 
 
 def reference(geometry=SphereGeometry(0.5, 0.5)):
-    model = build_model(Scene.default().replace(box=BOX, geometry=geometry, backend="reference", platform="CPU",
+    model = build_model(default_fluid_in_box(BOX, geometry=geometry, backend="reference", platform="CPU",
                                                 seed=4))
     return model, model.create_simulation()
 
@@ -42,7 +42,7 @@ def test_after_set_region_the_driver_and_the_lj_force_hold_w_of_the_new_geometry
 
 
 def test_the_reference_buffer_force_acts_in_the_new_shell_only():
-    model = build_model(Scene.default().replace(box=BOX, geometry=SphereGeometry(0.5, 0.5), backend="reference"))
+    model = build_model(default_fluid_in_box(BOX, geometry=SphereGeometry(0.5, 0.5), backend="reference"))
     model.buffer_force.force.setForceGroup(1)  # to read the buffer force alone
     simulation = model.create_simulation()
     model.buffer_force.set_table([0.0, 2.1], [40.0, 40.0], simulation.context)

@@ -5,15 +5,16 @@ import mdtraj
 import numpy as np
 import pytest
 
+from conftest import default_fluid_in_box
 from openmm_mpc import PeriodicBox, Scene, SphereGeometry
 from openmm_mpc.run.workflow import run_scene
 from openmm_mpc.scene.region_change import FollowAtoms, GeometrySchedule
 
-BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm, 1,508 particles
+BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm (conftest.default_fluid_in_box), 1,489 particles of the default fluid
 
 
 def sphere_scene(region_change, steps=60):
-    return Scene.default().replace(box=BOX, geometry=SphereGeometry(0.5, 0.5), region_change=region_change,
+    return default_fluid_in_box(BOX, geometry=SphereGeometry(0.5, 0.5), region_change=region_change,
                                    backend="reference", platform="Reference", seed=5, steps=steps, report_interval=10)
 
 
@@ -31,7 +32,7 @@ def test_a_region_change_goes_through_toml_unchanged(tmp_path, change):
 
 @pytest.mark.parametrize("change, message", [
     (GeometrySchedule(SphereGeometry(1.8, 0.5), duration=1.0), "region_change.target: atomistic_radius"),
-    (FollowAtoms(atoms=[2000]), "region_change.atoms: indices must be below the scene's 1508 particles"),
+    (FollowAtoms(atoms=[2000]), "region_change.atoms: indices must be below the scene's 1489 particles"),
 ])
 def test_a_change_the_running_model_cannot_take_is_refused_naming_it(change, message):
     with pytest.raises(ValueError, match=message):

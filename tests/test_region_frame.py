@@ -5,15 +5,16 @@ import numpy as np
 import pytest
 from openmm import unit
 
+from conftest import default_fluid_in_box
 from openmm_mpc import PeriodicBox, Scene, SlabGeometry, SphereGeometry, build_model
 from openmm_mpc.analysis.reporters import ProfileReporter
 from openmm_mpc.run.checkpoint import load_checkpoint, save_checkpoint
 
-BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm
+BOX = PeriodicBox(4.2, 4.2, 4.2)  # 6³ cells of 0.7 nm (conftest.default_fluid_in_box), 1,489 particles of the default fluid
 
 
 def model_and_simulation(geometry, backend="reference"):
-    model = build_model(Scene.default().replace(box=BOX, geometry=geometry, backend=backend, platform="Reference",
+    model = build_model(default_fluid_in_box(BOX, geometry=geometry, backend=backend, platform="Reference",
                                                 seed=4))
     return model, model.create_simulation()
 

@@ -108,7 +108,8 @@ def test_the_run_directory_is_portable_and_records_what_ran(tmp_path):
     """Defect 8: the default scene with its shipped table, backend "auto": scene.toml names the
     table copied beside it (the same bytes) and the backend that ran ("native"); the directory,
     moved elsewhere, resumes there; the native run reports its collisions (before: null): the native
-    force collides at the start of the step after each multiple of 30, so 1 by step 60, 2 by 90."""
+    force collides at the start of the step after each multiple of the interval (28 steps), so 2 by
+    step 60, 3 by 90."""
     scene = Scene.default_with_buffer_force().replace(steps=60, report_interval=30, backend="auto")
     out = tmp_path / "run"
     summary = run_scene(scene, str(out))
@@ -116,11 +117,12 @@ def test_the_run_directory_is_portable_and_records_what_ran(tmp_path):
     assert recorded["buffer"]["table"] == TABLE_FILE and recorded["execution"]["backend"] == "native"
     with open(scene.buffer_force_table, "rb") as stream:
         assert (out / TABLE_FILE).read_bytes() == stream.read()
-    assert summary["backend"] == "native" and summary["collision_count"] == 1
+    interval = scene.collision.collision_interval
+    assert summary["backend"] == "native" and summary["collision_count"] == (60 - 1) // interval
     moved = tmp_path / "elsewhere"
     shutil.move(str(out), str(moved))
     resumed = run_scene(Scene.from_toml(str(moved / "scene.toml")).replace(steps=90), str(moved), resume=True)
-    assert resumed["steps"] == 90 and resumed["collision_count"] == 2 and len(frame_times(moved)) == 3
+    assert resumed["steps"] == 90 and resumed["collision_count"] == (90 - 1) // interval and len(frame_times(moved)) == 3
 
 
 def test_the_log_csv_holds_the_progress_lines(tmp_path):

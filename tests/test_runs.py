@@ -12,7 +12,7 @@ import openmm
 import pytest
 from openmm import unit
 
-from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, build_model
+from openmm_mpc import ConstantIdentity, ProfileReporter, RandomWalkIdentity, Scene, build_model
 from openmm_mpc._units import BOLTZMANN
 from openmm_mpc.cli import main
 from openmm_mpc.backends.reference.collision import collide
@@ -199,19 +199,22 @@ def test_cli_runs_default_scene_and_writes_every_output(tmp_path):
     assert summary["momentum_drift_thermal_momenta"] < 1e-6
     # The profiles are means over the samples from step 40 on (9 of them): they hold every particle,
     # and the reported deviation is the largest one of that profile.
+    default = Scene.default()
     density = np.array(summary["density_profile"]["number_density_nm3"])
-    bin_volume = 11.2 / density.size * 3.5 * 3.5
-    assert summary["profile_samples"] == 9 and np.sum(density) * bin_volume == pytest.approx(2793, rel=1e-12)
-    assert summary["max_density_deviation_fraction"] == pytest.approx(np.max(np.abs(density / (0.8 / 0.34**3) - 1)), rel=1e-12)
-    # The energies are the final state's, and its kinetic temperature is 150 K to within 10%: six
-    # collisions of the MBS thermostat hold the MPC region (56% of the particles) at 150 K, and the
-    # rest (lattice melt, buffer heating) moves it by a few per cent in 2 ps (measured: 156 K); the
-    # equipartition noise of 2,793 particles is 1.5%. A kinetic energy in wrong units or off by 2 fails.
+    bin_volume = default.box.x / density.size * default.box.y * default.box.z
+    assert summary["profile_samples"] == 9 and np.sum(density) * bin_volume == pytest.approx(default.n_particles, rel=1e-12)
+    assert summary["max_density_deviation_fraction"] == pytest.approx(
+        np.max(np.abs(density / default.state.number_density - 1)), rel=1e-12)
+    # The energies are the final state's, and its kinetic temperature is the set T to within 10%: the
+    # collisions of the MBS thermostat hold the MPC region (56% of the particles) at T, and the
+    # rest (lattice melt, buffer heating) moves it by a few per cent in 2 ps (measured at the earlier
+    # default, 150 K: 156 K); the equipartition noise of 3,288 particles is 1.4%. A kinetic energy in
+    # wrong units or off by 2 fails.
     state = openmm.XmlSerializer.deserialize((out / "final_state.xml").read_text())
     assert summary["kinetic_energy_kJ_per_mol"] == state.getKineticEnergy().value_in_unit(unit.kilojoule_per_mole)
     assert summary["potential_energy_kJ_per_mol"] == state.getPotentialEnergy().value_in_unit(unit.kilojoule_per_mole)
     temperature = summary["kinetic_energy_kJ_per_mol"] / (1.5 * summary["n_particles"] * BOLTZMANN)
-    assert temperature == pytest.approx(150.0, rel=0.1)
+    assert temperature == pytest.approx(default.state.temperature, rel=0.1)
     # A dense LJ liquid is bound (≈ −5 ε per particle at ρ* = 0.8): the weighted LJ energy is negative.
     assert summary["potential_energy_kJ_per_mol"] < 0
     for name in ("profiles.png", "scene.toml", "final_state.xml", "trajectory.h5"):
@@ -229,12 +232,14 @@ def test_pure_mpc_with_one_step_per_collision_equals_md_steps():
     import openmm_mpc
     from openmm_mpc.model import collision_step_scene
 
-    scene = openmm_mpc.Scene.default().replace(box=openmm_mpc.PeriodicBox(2.8, 2.8, 2.8), geometry=openmm_mpc.SlabGeometry(0.0, 0.0),
-                                               identity=openmm_mpc.ConstantIdentity(0.0), steps=300)
+    # 4³ cells of 0.632 nm, 10 collisions of 28 steps.
+    scene = openmm_mpc.Scene.default().replace(box=openmm_mpc.PeriodicBox(2.528, 2.528, 2.528),
+                                               geometry=openmm_mpc.SlabGeometry(0.0, 0.0),
+                                               identity=openmm_mpc.ConstantIdentity(0.0), steps=280)
     fast = collision_step_scene(scene)
-    assert fast.run.time_step == pytest.approx(0.3) and fast.collision.collision_interval == 1 and fast.run.steps == 10
+    assert fast.run.time_step == pytest.approx(0.28) and fast.collision.collision_interval == 1 and fast.run.steps == 10
     states = []
-    for each, steps in ((scene, 300), (fast, 10)):
+    for each, steps in ((scene, 280), (fast, 10)):
         simulation = openmm_mpc.build_model(each).create_simulation()
         simulation.step(steps)
         state = simulation.context.getState(getPositions=True, getVelocities=True)
@@ -246,4 +251,4 @@ def test_pure_mpc_with_one_step_per_collision_equals_md_steps():
     with pytest.raises(ValueError, match="pure-MPC"):
         collision_step_scene(openmm_mpc.Scene.default())
     with pytest.raises(ValueError, match="run.steps"):
-        collision_step_scene(scene.replace(steps=301))
+        collision_step_scene(scene.replace(steps=281))

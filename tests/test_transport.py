@@ -174,13 +174,28 @@ def test_infeasible_targets_raise_and_name_the_constraint():
 
 
 def test_default_scene_uses_the_matched_parameters():
+    """The default's MPC set is the one ``match --measured --free-cell-size`` confirmed at its state
+    point (docs/validation.md §3d). Without runs, the model of the measured D with the c = 0.681 fitted
+    to the eight validation sets of §1d (within 0.9% of each measured D) and the SRD η formula (within
+    1.5% of the measured η for M >= 5 at λ/a <= 0.13) must put it within the search's 2% of both
+    targets; and its cells divide the box."""
     from openmm_mpc import Scene
+    from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY
+    from openmm_mpc.transport.diffusion_model import measured_diffusion_model
+
     scene = Scene.default()
-    matched = match_mpc_to_targets(scene.state.number_density, scene.state.temperature, scene.lennard_jones.mass,
-                                   scene.run.time_step, box_lengths=scene.box.lengths)
-    assert matched.cell_size == pytest.approx(scene.collision.cell_size, rel=1e-12)
-    assert matched.collision_interval == scene.collision.collision_interval
-    assert np.degrees(matched.rotation_angle) == pytest.approx(np.degrees(scene.collision.rotation_angle), abs=0.05)
+    collision = scene.collision
+    per_cell = scene.n_particles / np.prod(scene.cells_per_edge)
+    interval = collision.collision_interval * scene.run.time_step
+    formula = srd_transport(collision.cell_size, interval, collision.rotation_angle, per_cell,
+                            scene.lennard_jones.mass, scene.state.temperature)
+    diffusion = measured_diffusion_model(collision.cell_size, interval, collision.rotation_angle, per_cell,
+                                         scene.lennard_jones.mass, scene.state.temperature,
+                                         shear_viscosity=formula.shear_viscosity, radius_per_cell=0.681)[0]
+    assert abs(diffusion / 0.0056 - 1) < 0.02
+    assert abs(formula.shear_viscosity * PASCAL_SECOND_PER_MD_VISCOSITY / 1.74e-4 - 1) < 0.02
+    assert 3.0 <= per_cell <= 20.0
+    assert np.allclose(np.array(scene.box.lengths) / collision.cell_size, scene.cells_per_edge, rtol=1e-12)
 
 
 def test_cli_match_json_has_the_documented_keys(capsys, tmp_path):
@@ -260,11 +275,12 @@ def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(t
     """``transport --fluid mpc`` adds the periodic-forcing η of the default scene's MPC fluid, in both
     units, prints the JSON it writes, and returns 0.
 
-    Tolerance of ν: 4,000 collisions gave 0.1260 ± 0.0011 = 0.978 of the formula's 0.1288
-    (docs/validation.md §1c). Here 300 collisions: the flow mode U cos(kz) (k = 2π/7 nm) has thermal
-    noise √(2 k_B T/(m N)) = 0.0030 nm/ps per snapshot (N = 6981) and relaxes in 1/(ν k²) = 9.9 ps, so
-    the mean over 90 ps has an error of 0.0030 √(2 · 9.9/90) = 0.0014 nm/ps, 7.8% of U ≈ 0.018 nm/ps
-    (flow fraction 0.1), and ν ∝ 1/U to within AΔt/U ≈ 3%. Allowed: the 3% offset plus 3 × 7.8%."""
+    Tolerance of ν: the confirmation run of this MPC set (6,000 collisions, docs/validation.md §3d)
+    measured η 2.5% below the target, where the formula is 1.4% above it: 0.96 of the formula's
+    0.1323 nm²/ps. Here 300 collisions: the flow mode U cos(kz) (k = 2π/6.32 nm) has thermal
+    noise √(2 k_B T/(m N)) = 0.0036 nm/ps per snapshot (N = 5074) and relaxes in 1/(ν k²) = 7.6 ps, so
+    the mean over 84 ps has an error of 0.0036 √(2 · 7.6/84) = 0.0015 nm/ps, 8.5% of U ≈ 0.018 nm/ps
+    (flow fraction 0.1), and ν ∝ 1/U to within AΔt/U ≈ 3%. Allowed: the 4% offset plus 3 × 8.5%."""
     import json
 
     from openmm_mpc.cli import main
@@ -275,9 +291,9 @@ def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(t
     written = json.loads(out.read_text())
     assert json.loads(capsys.readouterr().out) == written
     forced = written["periodic_forcing"]
-    assert forced["collisions"] == 300 and forced["n_particles"] == 6981
+    assert forced["collisions"] == 300 and forced["n_particles"] == 5074  # 10³ cells of 0.632 nm at 20.10 nm⁻³
     assert forced["eta_Pa_s"] == pytest.approx(forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY,
                                                rel=1e-12)
-    analytic = srd_transport(0.7, 0.3, 126.5 * unit.degree, 6981 / 7.0**3 * 0.7**3, 39.948, 150)
-    assert analytic.kinematic_viscosity == pytest.approx(0.1288, rel=1e-3)
-    assert abs(forced["nu_nm2_per_ps"] / analytic.kinematic_viscosity - 1) < 0.03 + 3 * 0.078
+    analytic = srd_transport(0.632, 0.28, 160.8 * unit.degree, 5074 / 1000, 39.948, 154)
+    assert analytic.kinematic_viscosity == pytest.approx(0.1323, rel=1e-3)
+    assert abs(forced["nu_nm2_per_ps"] / analytic.kinematic_viscosity - 1) < 0.04 + 3 * 0.085

@@ -13,12 +13,14 @@ native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
     pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
 
-BOX = PeriodicBox(5.6, 5.6, 5.6)  # 8³ cells of 0.7 nm, 3,575 particles of the default fluid
+from conftest import default_fluid_in_box  # noqa: E402
+
+BOX = PeriodicBox(5.6, 5.6, 5.6)  # 8³ cells of 0.7 nm (conftest.default_fluid_in_box), 3,530 particles of the default fluid
 
 
 def sphere_scene(geometry=SphereGeometry(0.7, 0.7), seed=3):
     """The default fluid, collision and MBS thermostat with an atomistic sphere, native on CPU."""
-    return Scene.default().replace(box=BOX, geometry=geometry, backend="native", platform="CPU", seed=seed)
+    return default_fluid_in_box(BOX, geometry=geometry, backend="native", platform="CPU", seed=seed)
 
 
 def forces(simulation):
@@ -87,11 +89,11 @@ def growth_report_temperatures(duration, seed, report=5.0):
 def test_a_sphere_grown_to_twice_its_radius_over_50_ps_keeps_t_within_2_percent_at_every_report():
     # Measured (validation/region_growth.py, docs/validation.md §8, seeds 1-3): the mean T over a
     # 5 ps report fluctuates by 0.3-0.5% with or without the growth, and the growth runs stay within
-    # 0.93% of 150 K (seed 1: 0.80%); 2% is at least 4 standard deviations of a report (10 reports
+    # 0.93% of the set T (150 K then; seed 1: 0.80%); 2% is at least 4 standard deviations of a report (10 reports
     # fail by chance with p < 1e-3), while a growth 100 times faster (0.5 ps) heats a report by 8%.
     temperatures, model = growth_report_temperatures(50.0, seed=1)
     assert temperatures.size == 10
-    assert np.all(np.abs(temperatures / 150.0 - 1.0) < 0.02), temperatures
+    assert np.all(np.abs(temperatures / model.scene.state.temperature - 1.0) < 0.02), temperatures
     assert model.scene.geometry.atomistic_radius == 1.4  # the schedule reached its target ...
     assert region_of(model.lj_force)[1] == 1.4  # ... in the forces too
 

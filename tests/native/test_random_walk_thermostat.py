@@ -5,9 +5,11 @@ heats the default fluid by about 90 K/ps between thermostat events (validation/r
 In per-particle mode every cell with 0 < w_cm < 1 counts as a buffer cell, so ``buffer_cells=True``
 with a pass at every MD step between collisions rescales nearly every cell at every step.
 
-Numbers behind the tolerances (4.2 nm box, 1,508 particles, measured with the same script): with a
-pass every step the mean T over 30 ps is 150.49 ± 0.09 K (+0.33%; the spread of 0.3 ps means is
-0.85 K), without passes 171 K (+14%). The test samples 15 ps (50 collision periods), so the error
+Numbers behind the tolerances (4.2 nm box, 1,508 particles, measured with the same script at the
+earlier default, 150 K, 30 steps per collision): with a pass every step the mean T over 30 ps is
+150.49 ± 0.09 K (+0.33%; the spread of 0.3 ps means is 0.85 K), without passes 171 K (+14%). With
+the default fluid now (154 K, 28 steps, α = 160.8°, in 0.7 nm cells: 1,489 particles) this test's
+own samples gave 154.75 K (+0.49%, halves 0.1 K apart) and 172.6 K (+12%). The test samples 15 ps (50 collision periods), so the error
 of its mean is about 0.85 K / √50 = 0.12 K, and the band is the issue's target, 1% (1.5 K): the
 measured offset plus eight errors. The unthermostatted walk must leave the band by far (> 5%),
 so the band tells the two apart.
@@ -24,16 +26,16 @@ if not native.is_available():
 import openmm_mpc  # noqa: E402
 from openmm_mpc import PeriodicBox, RandomWalkIdentity, SlabGeometry  # noqa: E402
 from openmm_mpc._units import kinetic_temperature  # noqa: E402
+from conftest import default_fluid_in_box  # noqa: E402
 
 VELOCITY = unit.nanometer / unit.picosecond
 WALK = RandomWalkIdentity(0.1, update_interval=10)
 
 
 def walk_scene(passes):
-    scene = openmm_mpc.Scene.default()
+    scene = default_fluid_in_box(PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0))  # 6³ cells of 0.7 nm
     thermostat = scene.collision.thermostat.replace(buffer_cells=True, passes_between_collisions=passes)
-    return scene.replace(box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0), identity=WALK,
-                         collision=scene.collision.replace(thermostat=thermostat), seed=5,
+    return scene.replace(identity=WALK, collision=scene.collision.replace(thermostat=thermostat), seed=5,
                          execution=scene.execution.replace(threads=1))
 
 
