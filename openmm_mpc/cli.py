@@ -112,6 +112,9 @@ def _parser():
                                 "cells (default 2000; 0 skips it)")
     transport.add_argument("--backend", choices=BACKENDS)
     transport.add_argument("--out", help="write the result JSON here")
+    transport.add_argument("--beside", metavar="RESULT.json",
+                           help="an earlier transport result (the other fluid, say): print its measured D and eta in "
+                                "a table beside this run's")
     return parser
 
 
@@ -161,7 +164,7 @@ def transport(args):
     check_platform(scene.execution.platform)
     return measure_scene_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,
                                    equilibration=args.equilibration, max_lag_ps=args.max_lag, n_blocks=args.blocks,
-                                   forcing_collisions=args.forcing_collisions, out=args.out)
+                                   forcing_collisions=args.forcing_collisions, out=args.out, beside=args.beside)
 
 
 COMMANDS = {"run": run, "match": match, "equilibrate": equilibrate, "transport": transport}

@@ -286,11 +286,25 @@ def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(t
     from openmm_mpc.cli import main
 
     out = tmp_path / "transport.json"
+    # An LJ result to print beside it (--beside): only the keys the summary reads.
+    lj = {"fluid": "lj", "D_corrected_nm2_per_ps": 0.00557, "D_vacf_error": 0.00002, "eta_Pa_s": 1.70e-4,
+          "eta_error_Pa_s": 0.05e-4, "eta_method": "green_kubo_stress", "temperature_K": 154.2}
+    (tmp_path / "lj.json").write_text(json.dumps(lj))
     assert main(["transport", "--fluid", "mpc", "--frames", "60", "--frame-interval", "30", "--equilibration", "30",
-                 "--forcing-collisions", "300", "--blocks", "2", "--out", str(out)]) == 0
+                 "--forcing-collisions", "300", "--blocks", "2", "--out", str(out), "--beside",
+                 str(tmp_path / "lj.json")]) == 0
+    captured = capsys.readouterr()
     written = json.loads(out.read_text())
-    assert json.loads(capsys.readouterr().out) == written
+    assert json.loads(captured.out) == written
     forced = written["periodic_forcing"]
+    # The measured pair: D with the Yeh–Hummer term, η by periodic forcing, and the misses of the targets.
+    measured = written["measured"]
+    assert measured["D_nm2_per_ps"] == written["D_corrected_nm2_per_ps"] and measured["eta_Pa_s"] == forced["eta_Pa_s"]
+    assert measured["eta_vs_target"] == pytest.approx(forced["eta_Pa_s"] / 1.74e-4 - 1, rel=1e-12)
+    rows = [line.split() for line in captured.err.splitlines() if line.split()[:1] in (["lj"], ["mpc"])]
+    assert [row[0] for row in rows] == ["lj", "mpc"]
+    assert rows[0][1:4] == ["0.005570", "±", "0.000020"] and rows[0][4] == "-0.5%" and rows[0][5] == "1.700"
+    assert float(rows[1][1]) == pytest.approx(measured["D_nm2_per_ps"], abs=5e-7)
     assert forced["collisions"] == 300 and forced["n_particles"] == 5074  # 10³ cells of 0.632 nm at 20.10 nm⁻³
     assert forced["eta_Pa_s"] == pytest.approx(forced["eta_amu_per_nm_ps"] * PASCAL_SECOND_PER_MD_VISCOSITY,
                                                rel=1e-12)
