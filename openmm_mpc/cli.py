@@ -103,7 +103,9 @@ def _parser():
     transport.add_argument("--config", help="scene TOML (default: the built-in default scene)")
     transport.add_argument("--fluid", choices=FLUIDS, default="mpc", help="which fluid to measure (default mpc)")
     transport.add_argument("--frames", type=int, default=3000, help="frames sampled, >= 10 per block (default 3000)")
-    transport.add_argument("--frame-interval", type=int, default=20, help="MD steps between frames (default 20)")
+    transport.add_argument("--frame-interval", type=int,
+                           help="MD steps between frames (default: the collision interval for mpc, where the VACF's "
+                                "trapezoid is exact; 20 otherwise)")
     transport.add_argument("--equilibration", type=int, default=1000, help="MD steps before sampling")
     transport.add_argument("--max-lag", type=float, help="Green-Kubo integration limit, ps (default: a fifth of a block)")
     transport.add_argument("--blocks", type=int, default=5)

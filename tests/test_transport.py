@@ -290,7 +290,7 @@ def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(t
     lj = {"fluid": "lj", "D_corrected_nm2_per_ps": 0.00557, "D_vacf_error": 0.00002, "eta_Pa_s": 1.70e-4,
           "eta_error_Pa_s": 0.05e-4, "eta_method": "green_kubo_stress", "temperature_K": 154.2}
     (tmp_path / "lj.json").write_text(json.dumps(lj))
-    assert main(["transport", "--fluid", "mpc", "--frames", "60", "--frame-interval", "30", "--equilibration", "30",
+    assert main(["transport", "--fluid", "mpc", "--frames", "60", "--frame-interval", "28", "--equilibration", "30",
                  "--forcing-collisions", "300", "--blocks", "2", "--out", str(out), "--beside",
                  str(tmp_path / "lj.json")]) == 0
     captured = capsys.readouterr()
@@ -311,3 +311,26 @@ def test_cli_transport_of_the_mpc_fluid_reports_the_periodic_forcing_viscosity(t
     analytic = srd_transport(0.632, 0.28, 160.8 * unit.degree, 5074 / 1000, 39.948, 154)
     assert analytic.kinematic_viscosity == pytest.approx(0.1323, rel=1e-3)
     assert abs(forced["nu_nm2_per_ps"] / analytic.kinematic_viscosity - 1) < 0.04 + 3 * 0.085
+
+
+def test_transport_frames_the_mpc_fluid_at_its_collision_interval(monkeypatch, capsys):
+    """Without --frame-interval the MPC fluid is sampled once per collision (its velocity is constant
+    in between, so the VACF's trapezoid is exact; at 20 of 28 steps the VACF's D was 11% above the
+    MSD's, docs/validation.md §3d); the LJ fluid every 20 steps; an explicit value is kept."""
+    from openmm_mpc import Scene
+    from openmm_mpc.run import transport
+
+    calls = []
+
+    def fake(scene, fluid, frame_interval, **options):
+        calls.append((fluid, frame_interval))
+        return {"fluid": fluid, "D_corrected_nm2_per_ps": 0.0056, "D_vacf_error": 1e-5, "eta_Pa_s": 1.74e-4,
+                "eta_error_Pa_s": 1e-6, "eta_method": "green_kubo_stress", "temperature_K": 154.0}
+
+    monkeypatch.setattr(transport, "measure_transport", fake)
+    scene = Scene.default()
+    transport.measure_scene_transport(scene, "mpc")
+    transport.measure_scene_transport(scene, "lj")
+    transport.measure_scene_transport(scene, "mpc", frame_interval=7)
+    assert calls == [("mpc", scene.collision.collision_interval), ("lj", 20), ("mpc", 7)]
+    capsys.readouterr()

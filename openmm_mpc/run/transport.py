@@ -55,7 +55,7 @@ def summary_lines(summaries):
     return lines
 
 
-def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, equilibration=1000, max_lag_ps=None,
+def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=None, equilibration=1000, max_lag_ps=None,
                             n_blocks=5, forcing_collisions=2000, out=None, beside=None):
     """Measure D and η of one fluid of ``scene``, print the result as JSON and optionally save it.
 
@@ -66,8 +66,11 @@ def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, 
         "lj", "mpc" or "coupled" (default "mpc").
     frames : int
         Frames sampled (default 3000).
-    frame_interval : int
-        MD steps between frames (default 20).
+    frame_interval : int or None
+        MD steps between frames; None (default): the collision interval for ``mpc`` (the velocity is
+        constant between collisions, so the VACF's trapezoid over collision times is exact; at 20 steps
+        with 28-step collisions the VACF's D came out 11% above the MSD's, docs/validation.md §3d), 20
+        otherwise.
     equilibration : int
         MD steps before sampling (default 1000).
     max_lag_ps : float or None
@@ -89,6 +92,8 @@ def measure_scene_transport(scene, fluid="mpc", frames=3000, frame_interval=20, 
         The result of :func:`openmm_mpc.transport.campaigns.measure.measure_transport`, with
         ``periodic_forcing`` when measured and ``measured`` (:func:`measured_summary`).
     """
+    if frame_interval is None:
+        frame_interval = scene.collision.collision_interval if fluid == "mpc" else 20
     check_transport_options(frames, frame_interval, equilibration, max_lag_ps, n_blocks, forcing_collisions)
     earlier = []
     if beside is not None:

@@ -325,7 +325,7 @@ class Scene:
 
         The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
         equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; how flat it keeps the
-        density and temperature is measured in docs/validation.md §3b and §3c.
+        density and temperature is measured in docs/validation.md §3d.
         It belongs to this geometry, box and state point: iterate a new one for another scene.
         This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
         """
