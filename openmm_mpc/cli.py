@@ -103,7 +103,9 @@ def _parser():
     transport.add_argument("--config", help="scene TOML (default: the built-in default scene)")
     transport.add_argument("--fluid", choices=FLUIDS, default="mpc", help="which fluid to measure (default mpc)")
     transport.add_argument("--frames", type=int, default=3000, help="frames sampled, >= 10 per block (default 3000)")
-    transport.add_argument("--frame-interval", type=int, default=20, help="MD steps between frames (default 20)")
+    transport.add_argument("--frame-interval", type=int,
+                           help="MD steps between frames (default: the collision interval for mpc, where the VACF's "
+                                "trapezoid is exact; 20 otherwise)")
     transport.add_argument("--equilibration", type=int, default=1000, help="MD steps before sampling")
     transport.add_argument("--max-lag", type=float, help="Green-Kubo integration limit, ps (default: a fifth of a block)")
     transport.add_argument("--blocks", type=int, default=5)
@@ -112,6 +114,9 @@ def _parser():
                                 "cells (default 2000; 0 skips it)")
     transport.add_argument("--backend", choices=BACKENDS)
     transport.add_argument("--out", help="write the result JSON here")
+    transport.add_argument("--beside", metavar="RESULT.json",
+                           help="an earlier transport result (the other fluid, say): print its measured D and eta in "
+                                "a table beside this run's")
     return parser
 
 
@@ -161,7 +166,7 @@ def transport(args):
     check_platform(scene.execution.platform)
     return measure_scene_transport(scene, args.fluid, frames=args.frames, frame_interval=args.frame_interval,
                                    equilibration=args.equilibration, max_lag_ps=args.max_lag, n_blocks=args.blocks,
-                                   forcing_collisions=args.forcing_collisions, out=args.out)
+                                   forcing_collisions=args.forcing_collisions, out=args.out, beside=args.beside)
 
 
 COMMANDS = {"run": run, "match": match, "equilibrate": equilibrate, "transport": transport}
