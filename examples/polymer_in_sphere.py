@@ -87,16 +87,11 @@ BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "p
 
 
 def polymer_scene(steps):
-    """Argon-like solvent at ρ* = 0.8, 150 K with its SRD-formula MPC parameters (a = 0.7 nm, 30 steps,
-    α = 126.5°; the default scene's until issue 14, for which the table was iterated) in a 7.0 nm box
+    """Argon-like solvent at ρ* = 0.8, 150 K with its SRD-formula MPC parameters
+    (:meth:`~openmm_mpc.Scene.formula_matched`, for which the table was iterated) in a 7.0 nm box
     (10³ cells, 6,981 particles) with an atomistic sphere of 2.0 nm and a 0.7 nm buffer, and its buffer force."""
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
-    lj = openmm_mpc.LennardJones.argon()
-    temperature = 150.0
-    collision = openmm_mpc.SRDCollision(0.7, 30, 126.5 * unit.degree, openmm_mpc.MBSThermostat(
-        temperature, buffer_cells=True, passes_between_collisions=2))
-    return openmm_mpc.Scene.default().replace(
-        state=openmm_mpc.StatePoint(temperature, 0.8 / lj.sigma**3), collision=collision,
+    return openmm_mpc.Scene.formula_matched().replace(
         box=box, geometry=openmm_mpc.SphereGeometry(2.0 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
         buffer_force_table=BUFFER_FORCE_TABLE)
 

@@ -320,6 +320,30 @@ class Scene:
                    identity=PositionIdentity(), run=RunSettings(), execution=ExecutionSettings())
 
     @classmethod
+    def formula_matched(cls):
+        """The default scene as it was before the measured match: ρ* = 0.8, T = 150 K, SRD-formula MPC.
+
+        Argon-like LJ (:meth:`LennardJones.argon`) at ρ* = 0.8 and 150 K in an 11.2 × 3.5 × 3.5 nm box
+        (16 × 5 × 5 cells of a = 0.70 nm, 2,793 particles), the same slab as :meth:`default`, and the
+        MPC set that the SRD formulas give for the targets at M = 7 (30 steps, α = 126.5°) with the
+        same thermostat at 150 K. Its measured D and η miss the targets (docs/validation.md §1d, §2);
+        it is kept because the validation runs before issue 14 and the polymer example's buffer-force
+        table were made with this fluid, and because its 0.7 nm cells divide boxes of 0.7 nm multiples.
+
+        Examples
+        --------
+        >>> Scene.formula_matched().collision.cell_size
+        0.7
+        """
+        lj = LennardJones.argon()
+        temperature = 150.0
+        return cls.default().replace(
+            state=StatePoint(temperature, 0.8 / lj.sigma**3), box=PeriodicBox(11.2, 3.5, 3.5),
+            geometry=SlabGeometry(atomistic_width=2.1, buffer_width=1.4),
+            collision=SRDCollision(0.7, 30, 126.5 * unit.degree,
+                                   MBSThermostat(temperature, buffer_cells=True, passes_between_collisions=2)))
+
+    @classmethod
     def default_with_buffer_force(cls):
         """The default scene with the buffer-force table iterated for it, shipped with the package.
 
