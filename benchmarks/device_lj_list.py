@@ -3,7 +3,7 @@
     python benchmarks/device_lj_list.py [--platform OpenCL|CUDA] [--precision single] [--evaluations 20]
 
 On the 70 × 4.9 × 4.9 nm box of benchmarks/small_fraction.py (34,300 particles of
-``Scene.default()`` after a short warm-up) with slabs whose w > 0 part is f = 0.1, 0.25 and 0.5 of
+``Scene.formula_matched()`` after a short warm-up) with slabs whose w > 0 part is f = 0.1, 0.25 and 0.5 of
 the box, each force alone in a Context on the platform, time per force evaluation (median of
 ``--evaluations``, each a ``getState(getForces=True)``, so the forces' download is in every figure
 alike) of:
@@ -67,7 +67,7 @@ def main():
     parser.add_argument("--evaluations", type=benchtools.positive_int, default=20)
     args = parser.parse_args()
     properties = {"Precision": args.precision}
-    default = openmm_mpc.Scene.default()
+    default = openmm_mpc.Scene.formula_matched()
     box = (70.0, 4.9, 4.9)
     base = default.replace(box=PeriodicBox(*box), backend="native")
     # A liquid's positions: the fully atomistic box after a short warm-up on the CPU platform.

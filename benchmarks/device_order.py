@@ -44,7 +44,7 @@ def main():
     parser.add_argument("--repeats", type=benchtools.positive_int, default=5)
     parser.add_argument("--steps", type=benchtools.positive_int, default=5, help="collisions per timed block")
     args = parser.parse_args()
-    default = openmm_mpc.Scene.default()
+    default = openmm_mpc.Scene.formula_matched()
     box = (args.edge,) * 3
     geometry = SlabGeometry(0.25 * args.edge - 2 * default.geometry.buffer_width, default.geometry.buffer_width)
     scene = default.replace(box=PeriodicBox(*box), geometry=geometry, backend="native")

@@ -45,7 +45,7 @@ def cases(args):
     boxes = [("slab32k", (70.0, 4.9, 4.9))] + ([("million", (140.0, 18.9, 18.9))] if args.million else [])
     for name, box in boxes:
         geometry = SlabGeometry(0.25 * box[0] - 2 * buffer_width, buffer_width)
-        out.append((name, openmm_mpc.Scene.default().replace(box=PeriodicBox(*box), geometry=geometry, backend="native")))
+        out.append((name, openmm_mpc.Scene.formula_matched().replace(box=PeriodicBox(*box), geometry=geometry, backend="native")))
     return out
 
 
@@ -106,7 +106,7 @@ def main():
     parser.add_argument("--million", action="store_true", help="also the 1.02-million-particle box")
     parser.add_argument("--cpu", action="store_true", help="also time the coupled box on the CPU platform")
     args = parser.parse_args()
-    log = benchtools.TemperatureLog(openmm_mpc.Scene.default().state.temperature)
+    log = benchtools.TemperatureLog(openmm_mpc.Scene.formula_matched().state.temperature)
     for name, scene in cases(args):
         measure(name, scene, args, log)
     log.check()

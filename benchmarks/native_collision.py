@@ -2,7 +2,7 @@
 
     python benchmarks/native_collision.py [--repeats 7] [--quick]
 
-The scenes are ``openmm_mpc.Scene.default()`` with only the box and the slab changed
+The scenes are ``openmm_mpc.Scene.formula_matched()`` with only the box and the slab changed
 (``scene.replace``): default density (ρ* = 0.8, 6.98 particles per 0.7 nm cell), the default collision
 (126.5°, MBS thermostat at 150 K with buffer cells), a slab whose w > 0 region (atomistic part plus
 the default 1.4 nm buffers) is a quarter of the box (P = 1 − w(x_cm); 3/4 of the box is MPC); boxes
@@ -33,7 +33,7 @@ SEED = 2024
 
 
 def scene_for(lengths):
-    default = openmm_mpc.Scene.default()
+    default = openmm_mpc.Scene.formula_matched()
     buffer_width = default.geometry.buffer_width
     return default.replace(box=PeriodicBox(*lengths), backend="native",
                            geometry=SlabGeometry(0.25 * lengths[0] - 2 * buffer_width, buffer_width))

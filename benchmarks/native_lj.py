@@ -2,7 +2,7 @@
 
     python benchmarks/native_lj.py [--box-x 14.0] [--cross 10.5] [--threads 2] [--repeats 5] [--steps 90] [--quick]
 
-Every system comes from ``openmm_mpc.Scene.default()`` with only the box and the slab changed
+Every system comes from ``openmm_mpc.Scene.formula_matched()`` with only the box and the slab changed
 (``scene.replace``): argon-like LJ at ρ* = 0.8, T = 150 K, r_c = 2.5 σ, the default force cap
 (0.8 σ), MPC cells of 0.7 nm with the default collision (30 steps, 126.5°, MBS thermostat with its
 buffer-cell passes), 1.4 nm buffers, dt = 0.01 ps, native backend, CPU platform. The box is
@@ -56,7 +56,7 @@ def main():
     args = parser.parse_args()
     if args.quick:
         args.cross, args.repeats = 3.5, 3
-    default = openmm_mpc.Scene.default()
+    default = openmm_mpc.Scene.formula_matched()
     length = args.box_x
     buffer_width = default.geometry.buffer_width
     scene = plain = default.replace(box=PeriodicBox(length, args.cross, args.cross), backend="native",

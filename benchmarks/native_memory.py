@@ -2,7 +2,7 @@
 
     python benchmarks/native_memory.py [--n 128000 1000000] [--quick]
 
-Each N runs in a fresh subprocess: ``openmm_mpc.Scene.default()`` with only the box and the slab
+Each N runs in a fresh subprocess: ``openmm_mpc.Scene.formula_matched()`` with only the box and the slab
 changed (``scene.replace``): a cubic box of the whole number of 0.7 nm cells nearest to holding N
 particles at the default density (so N is approximate), a slab whose w > 0 region (atomistic part plus the
 default 1.4 nm buffers) is a quarter of the box; the native model (WeightedLJForce + BufferForce +
@@ -25,7 +25,7 @@ CHILD = r"""
 import json, resource, sys
 import benchtools, openmm_mpc
 from openmm_mpc import PeriodicBox, SlabGeometry
-default = openmm_mpc.Scene.default()
+default = openmm_mpc.Scene.formula_matched()
 a, buffer_width = default.collision.cell_size, default.geometry.buffer_width
 edge = a * max(1, round((int(sys.argv[1]) / default.state.number_density) ** (1 / 3) / a))
 scene = default.replace(box=PeriodicBox(edge, edge, edge), backend="native",

@@ -1,6 +1,6 @@
 """What a scene does not need, it does not pay for: pure-LJ and pure-MPC scenes against their baselines.
 
-Both scenes are ``openmm_mpc.Scene.default()`` with a cubic box of edge ``--box`` and only the
+Both scenes are ``openmm_mpc.Scene.formula_matched()`` with a cubic box of edge ``--box`` and only the
 slab (and, for pure MPC, the identity) changed with ``scene.replace``.
 
 - **Pure LJ** (the slab covers the box, w ≡ 1): the scene's Simulation (``build_model(...).
@@ -44,7 +44,7 @@ def main():
     lj_steps, collisions = (200, 30) if args.quick else (500, 100)
     if args.quick:
         args.repeats = 3
-    base = openmm_mpc.Scene.default().replace(box=PeriodicBox(args.box, args.box, args.box),
+    base = openmm_mpc.Scene.formula_matched().replace(box=PeriodicBox(args.box, args.box, args.box),
                                               geometry=SlabGeometry(args.box, 0.0))
     properties = {"Threads": str(args.threads)}
     temperature = base.state.temperature

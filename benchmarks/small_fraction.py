@@ -2,7 +2,7 @@
 
     python benchmarks/small_fraction.py [--quick] [--large] [--threads 2] [--steps 90] [--repeats 3]
 
-Every system is ``openmm_mpc.Scene.default()`` (argon-like LJ at ρ* = 0.8, T = 150 K, MPC cells of
+Every system is ``openmm_mpc.Scene.formula_matched()`` (argon-like LJ at ρ* = 0.8, T = 150 K, MPC cells of
 0.7 nm, collisions every 30 steps of 0.01 ps with the MBS thermostat and its passes, 1.4 nm buffers,
 native backend, CPU platform) with the box and the region changed (``scene.replace``):
 
@@ -79,7 +79,7 @@ def without_lj(model, threads, streaming):
 
 
 def measure_box(kind, box, args, log):
-    default = openmm_mpc.Scene.default()
+    default = openmm_mpc.Scene.formula_matched()
     buffer_width = default.geometry.buffer_width
     base = default.replace(box=PeriodicBox(*box), backend="native")
     fractions = SLAB_FRACTIONS if kind == "slab" else SPHERE_FRACTIONS
@@ -143,7 +143,7 @@ def main():
     args = parser.parse_args()
     if args.quick:
         args.steps, args.warmup, args.rounds, args.large = 60, 600, 3, False
-    log = benchtools.TemperatureLog(openmm_mpc.Scene.default().state.temperature)
+    log = benchtools.TemperatureLog(openmm_mpc.Scene.formula_matched().state.temperature)
     for scale in (1, 2) if args.large else (1,):
         for kind, box in BOXES:
             measure_box(kind, tuple(scale * edge for edge in box), args, log)

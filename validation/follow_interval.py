@@ -37,7 +37,7 @@ def positions_now(simulation):
 
 def follow(interval, group_size, steps, seed):
     """Lag statistics (nm) of a sphere following the ``group_size`` particles nearest its centre every ``interval`` steps."""
-    scene = Scene.default().replace(box=PeriodicBox(*BOX), geometry=SphereGeometry(0.7, 0.7), backend="native",
+    scene = Scene.formula_matched().replace(box=PeriodicBox(*BOX), geometry=SphereGeometry(0.7, 0.7), backend="native",
                                     platform="CPU", seed=seed)
     model = build_model(scene)
     simulation = model.create_simulation()

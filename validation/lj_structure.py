@@ -3,7 +3,7 @@
 Three runs of the default state point (ρ* = 0.8, T = 150 K) in the default 11.2 × 3.5 × 3.5 nm
 box, 2,793 particles, native backend:
 
-1. the coupled default scene (``Scene.default()``) without a buffer force (zero table), MBS
+1. the coupled default scene (``Scene.formula_matched()``) without a buffer force (zero table), MBS
    thermostat, equilibrated from the lattice start and then sampled;
 2. the same simulation continued with a buffer force: by default the thermodynamic-force iteration
    of ``openmm-mpc equilibrate`` is run here (the table it measured flattest is used and written
@@ -217,7 +217,7 @@ def main():
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     started = time.perf_counter()
 
-    coupled_scene = openmm_mpc.Scene.default().replace(backend="native", seed=args.seed)
+    coupled_scene = openmm_mpc.Scene.formula_matched().replace(backend="native", seed=args.seed)
     geometry = coupled_scene.geometry
     layer = slab_centers(geometry, args.half_width)
     if args.coupled_from:

@@ -35,7 +35,7 @@ TARGET_ETA = SEED_VISCOSITY_PA_S * unit.pascal * unit.second
 
 
 def calibration_from_default():
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     history = []
     try:
         match_mpc_to_measured(scene, SEED_DIFFUSION, TARGET_ETA, progress=history.append)
@@ -46,7 +46,7 @@ def calibration_from_default():
 
 
 def scan_particles_per_cell(values=(5.0, 7.0, 10.0), goals=(SEED_DIFFUSION, 0.0046)):
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     density = scene.state.number_density
     rows, runs = [], Progress(len(values) * len(goals), "mpc_calibration scan: run")
     for particles_per_cell in values:

@@ -92,7 +92,7 @@ def main():
                         help="refit the model to the measurements stored in the results file (no runs)")
     args = parser.parse_args()
     prepare_outputs(args)
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", "mpc_diffusion_model.json")
     start = time.perf_counter()
     if args.from_results:

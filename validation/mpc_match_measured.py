@@ -126,7 +126,7 @@ def main():
     parser.add_argument("--figure-only", action="store_true", help="redraw the figure from the stored results")
     args = parser.parse_args()
     prepare_outputs(args)
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     if args.figure_only:
         with open(RESULTS) as stream:
             matches = json.load(stream)

@@ -49,7 +49,7 @@ def current_samples(system, samples, harmonics, box_length=7.0):
     streamed one step per collision and sampled at every collision, the others sampled every 0.1 ps."""
     from vacf_tails import SYSTEMS
 
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     if system == "mpc":
         fast = pure_mpc_cube(scene, int(round(box_length / scene.collision.cell_size)))
         stride, equilibration = 1, 50

@@ -97,7 +97,7 @@ def main():
         return
     prepare_outputs(args, args.out, args.figure)
 
-    scene = pure_mpc_cube(openmm_mpc.Scene.default(), args.cells)
+    scene = pure_mpc_cube(openmm_mpc.Scene.formula_matched(), args.cells)
     dt = scene.run.time_step  # one collision per step
     model = build_model(scene)
     simulation = model.create_simulation()

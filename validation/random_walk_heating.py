@@ -50,7 +50,7 @@ MIN_STRETCH = 2  # samples between two thermostat events needed for a heating ra
 
 def case_scene(identity, passes, seed, threads=None):
     """The 4.2 nm pure-identity box of the default fluid with ``passes`` thermostat passes per collision period."""
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     collision = scene.collision.replace(thermostat=scene.collision.thermostat.replace(passes_between_collisions=passes))
     scene = scene.replace(box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0), identity=identity,
                           collision=collision, seed=seed)

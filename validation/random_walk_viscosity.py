@@ -59,7 +59,7 @@ class AmplitudeProbe:
 
 def forced_scene(system, box, passes, flow_fraction, nu_guess, seed=None, threads=None):
     """The pure-identity cube with ``passes`` thermostat passes and the cosine body force; returns (scene, A)."""
-    scene = openmm_mpc.Scene.default()
+    scene = openmm_mpc.Scene.formula_matched()
     thermostat = scene.collision.thermostat.replace(buffer_cells=True, passes_between_collisions=passes)
     scene = scene.replace(box=PeriodicBox(box, box, box), geometry=SlabGeometry(0.0, 0.0), identity=SYSTEMS[system],
                           collision=scene.collision.replace(thermostat=thermostat))

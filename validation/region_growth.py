@@ -28,7 +28,7 @@ TEMPERATURE = 150.0
 
 def report_temperatures(duration, grow_over, seed, report):
     """Mean T (K) of each ``report`` ps over ``duration`` ps, the region growing over ``grow_over`` ps (None: static)."""
-    scene = Scene.default().replace(box=PeriodicBox(5.6, 5.6, 5.6), geometry=SphereGeometry(0.7, 0.7),
+    scene = Scene.formula_matched().replace(box=PeriodicBox(5.6, 5.6, 5.6), geometry=SphereGeometry(0.7, 0.7),
                                     backend="native", platform="CPU", seed=seed)
     model = build_model(scene)
     simulation = model.create_simulation()

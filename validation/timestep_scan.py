@@ -69,7 +69,7 @@ def main():
     prepare_outputs(args, args.out)
     results = []
     for dt in args.time_steps:
-        base = openmm_mpc.Scene.default()
+        base = openmm_mpc.Scene.formula_matched()
         interval = int(round(0.3 / dt))
         if abs(interval * dt - 0.3) > 1e-9:
             raise ValueError(f"time_steps: {dt} ps does not divide the 0.30 ps collision time")

@@ -64,7 +64,7 @@ N_BLOCKS = 10
 
 def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None,
                seed=None):
-    scene = openmm_mpc.Scene.default().replace(box=PeriodicBox(box_length, box_length, box_length),
+    scene = openmm_mpc.Scene.formula_matched().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
     if threads is not None:
         scene = scene.replace(execution=scene.execution.replace(threads=threads))
