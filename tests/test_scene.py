@@ -109,6 +109,18 @@ def test_default_scene_matches_the_brief():
     assert np.allclose(np.array(scene.box.lengths) / scene.collision.cell_size, scene.cells_per_edge, rtol=1e-12)
 
 
+def test_formula_matched_scene_is_the_earlier_default():
+    scene = Scene.formula_matched()
+    # ρ* = 0.8 in 11.2 × 3.5 × 3.5 nm: n V = 0.8 / σ³ × 137.2 nm³ = 2,793 particles, 16 × 5 × 5 cells of 0.7 nm.
+    assert scene.state.number_density * scene.lennard_jones.sigma**3 == pytest.approx(0.8)
+    assert scene.n_particles == 2793 and tuple(scene.cells_per_edge) == (16, 5, 5)
+    assert scene.state.temperature == 150.0 == scene.collision.thermostat.temperature
+    assert scene.collision.collision_interval == 30
+    assert scene.collision.rotation_angle == pytest.approx(np.radians(126.5))
+    # The slab re-placed in its own box, not left at the default box's middle.
+    assert scene.geometry.center == pytest.approx(5.6)
+
+
 def test_replace_changes_run_settings_and_revalidates():
     scene = make_scene()
     changed = scene.replace(steps=10, seed=5)
