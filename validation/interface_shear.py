@@ -17,8 +17,9 @@ Compared with (all from stored measurements, none typed in here):
 
 - the homogeneous fluid of the target η = 1.74e-4 Pa s, U = A ρ L²/(4π² η) times the before-kick
   factor x/(eˣ − 1), x = ν k² τ (:func:`~openmm_mpc.transport.campaigns.shear.forced_amplitude`);
-- the MPC fluid alone (η by periodic forcing, mpc_viscosity.json) and the LJ fluid alone (Green–Kubo,
-  lj_transport.json), each as a homogeneous fluid;
+- the MPC fluid alone (η by periodic forcing, ``--mpc-viscosity``: the default scene's match,
+  mpc_match_default_rho0.79_T154.json) and the LJ fluid alone (Green–Kubo, ``--lj-transport``:
+  lj_transport_rho0.79_T154.json), each as a homogeneous fluid;
 - the composite fluid of those two η joined through the buffer (η(x) = w η_LJ + (1 − w) η_MPC),
   solved for its steady profile (:func:`~openmm_mpc.transport.campaigns.shear.steady_shear_profile`):
   what the measured η mismatch would look like, the same with η_LJ at ±1 of its error bars, and a
@@ -88,17 +89,22 @@ def blocked(values, n_blocks=N_BLOCKS):
     return blocks.mean(0), blocks.std(0, ddof=1) / np.sqrt(n_blocks), blocks
 
 
-def stored_viscosities(mass_density):
-    """{fluid: (η, error)} in amu/(nm ps) from the stored measurements: the target, MPC (periodic
-    forcing, matched set, weighted over its boxes) and LJ (Green–Kubo, default state point)."""
-    with open(os.path.join(HERE, "results", "mpc_viscosity.json")) as stream:
-        matched = {entry["set"]: entry for entry in json.load(stream)}["matched"]
-    nu = np.array([v["nu_nm2_per_ps"] for v in matched["viscosity"]])
-    weights = np.array([v["nu_error"] ** -2 for v in matched["viscosity"]])
-    with open(os.path.join(HERE, "results", "lj_transport.json")) as stream:
+def stored_viscosities(mass_density, lj_path, mpc_path):
+    """{fluid: (η, error)} in amu/(nm ps) from stored measurements: the target, the MPC fluid's η
+    by periodic forcing (``mpc_path``: a ``match --measured`` JSON, or the older mpc_viscosity.json
+    whose matched set is weighted over its boxes) and the LJ fluid's by Green–Kubo (``lj_path``)."""
+    with open(mpc_path) as stream:
+        stored = json.load(stream)
+    if isinstance(stored, dict):  # match --measured: the confirmed set's periodic-forcing η
+        mpc = (stored["eta_Pa_s"] / PA_S, stored["eta_measured_error_Pa_s"] / PA_S)
+    else:
+        matched = {entry["set"]: entry for entry in stored}["matched"]
+        nu = np.array([v["nu_nm2_per_ps"] for v in matched["viscosity"]])
+        weights = np.array([v["nu_error"] ** -2 for v in matched["viscosity"]])
+        mpc = (float(np.sum(weights * nu) / weights.sum()) * mass_density, float(weights.sum() ** -0.5) * mass_density)
+    with open(lj_path) as stream:
         lj = json.load(stream)
-    return {"target": (SEED_VISCOSITY_PA_S / PA_S, 0.0),
-            "mpc": (float(np.sum(weights * nu) / weights.sum()) * mass_density, float(weights.sum() ** -0.5) * mass_density),
+    return {"target": (SEED_VISCOSITY_PA_S / PA_S, 0.0), "mpc": mpc,
             "lj": (lj["eta_Pa_s"] / PA_S, lj["eta_error_Pa_s"] / PA_S)}
 
 
@@ -168,8 +174,32 @@ def fit_viscosities(scene, result, tau, points=GRID_POINTS):
             "_curve_fitted": _fitted_curve(two.x)[::STORED].tolist()}
 
 
-def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
-    viscosities = stored_viscosities(scene.state.number_density * scene.lennard_jones.mass)
+def reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error):
+    """What the stored viscosities predict, against the measured amplitude: the homogeneous
+    amplitudes, the composite profile and its departure from a cosine (the mismatch signature)."""
+    k = 2.0 * np.pi / scene.box.x
+    grid, curves = predictions(scene, acceleration, tau, viscosities)
+    rho = scene.state.number_density * scene.lennard_jones.mass
+    predicted = {name: float(forced_amplitude(acceleration, viscosities[name][0] / rho, k, tau))
+                 for name in ("target", "mpc", "lj")}
+    composite_bins = np.interp(centres, grid, curves["composite"], period=scene.box.x)
+    composite_cosine = 2 * np.mean(composite_bins * np.cos(k * centres)) * np.cos(k * centres)
+    half_amplitude = 2 * np.mean(curves["half"] * np.cos(k * grid))
+    return {"predicted_amplitude_nm_per_ps": predicted,
+            "amplitude_over_target": float(amplitude / predicted["target"]),
+            "amplitude_over_target_error": float(amplitude_error / predicted["target"]),
+            "eta_amu_per_nm_ps": {name: list(value) for name, value in viscosities.items()},
+            "composite_max_deviation_over_amplitude": float(np.max(np.abs(composite_bins - composite_cosine))
+                                                             / abs(predicted["target"])),
+            "composite_amplitude_over_target": float(2 * np.mean(curves["composite"] * np.cos(k * grid))
+                                                     / predicted["target"]),
+            "half_lj_eta_amplitude_over_target": float(half_amplitude / predicted["target"]),
+            "half_lj_eta_max_deviation_over_amplitude": float(np.max(np.abs(
+                curves["half"] - half_amplitude * np.cos(k * grid))) / abs(predicted["target"])),
+            "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
+
+
+def analyse(scene, probe, acceleration, tau, wall, sampled_ps, viscosities):
     amplitude, amplitude_error, _ = blocked(probe.amplitudes)
     sine, sine_error, _ = blocked(probe.sine)
     profiles = np.array(probe.profiles)  # frames × (sums, counts) × bins
@@ -183,38 +213,18 @@ def analyse(scene, probe, acceleration, tau, wall, sampled_ps):
     chi2 = float(np.sum(((profile - cosine) / profile_error) ** 2))
     w = weight_at(scene, centres)
     buffer = (w > 0) & (w < 1)
-    grid, curves = predictions(scene, acceleration, tau, viscosities)
-    rho = scene.state.number_density * scene.lennard_jones.mass
-    predicted = {name: float(forced_amplitude(acceleration, viscosities[name][0] / rho, k, tau))
-                 for name in ("target", "mpc", "lj")}
-    # What the composite's departure from its own best cosine is, in the bins: the mismatch signature.
-    composite_bins = np.interp(centres, grid, curves["composite"], period=scene.box.x)
-    composite_cosine = 2 * np.mean(composite_bins * np.cos(k * centres)) * np.cos(k * centres)
     temperature, temperature_error, _ = blocked(probe.temperatures)
     result = {"scene": "Scene.default_with_buffer_force() + BodyForce(cosine)", "n_particles": scene.n_particles,
               "acceleration_nm_per_ps2": acceleration, "kick_interval_ps": tau, "sampled_ps": sampled_ps,
               "kicks_sampled": len(probe.amplitudes), "n_blocks": N_BLOCKS, "wall_seconds": wall,
               "amplitude_nm_per_ps": float(amplitude), "amplitude_error": float(amplitude_error),
               "sine_amplitude_nm_per_ps": float(sine), "sine_amplitude_error": float(sine_error),
-              "predicted_amplitude_nm_per_ps": predicted,
-              "amplitude_over_target": float(amplitude / predicted["target"]),
-              "amplitude_over_target_error": float(amplitude_error / predicted["target"]),
-              "eta_amu_per_nm_ps": {name: list(value) for name, value in viscosities.items()},
               "profile_chi2": chi2, "profile_bins": probe.bins,
               "max_buffer_deviation_over_error": float(np.max(np.abs(profile - cosine)[buffer] / profile_error[buffer])),
               "max_buffer_deviation_over_amplitude": float(np.max(np.abs(profile - cosine)[buffer]) / abs(amplitude)),
-              "composite_max_deviation_over_amplitude": float(np.max(np.abs(composite_bins - composite_cosine))
-                                                               / abs(predicted["target"])),
-              "composite_amplitude_over_target": float(2 * np.mean(curves["composite"] * np.cos(k * grid))
-                                                       / predicted["target"]),
-              "half_lj_eta_amplitude_over_target": float(2 * np.mean(curves["half"] * np.cos(k * grid))
-                                                         / predicted["target"]),
-              "half_lj_eta_max_deviation_over_amplitude": float(np.max(np.abs(
-                  curves["half"] - 2 * np.mean(curves["half"] * np.cos(k * grid)) * np.cos(k * grid)))
-                  / abs(predicted["target"])),
               "temperature_xz_K": float(temperature), "temperature_xz_error": float(temperature_error),
-              "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist(),
-              "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
+              "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist()}
+    result.update(reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error))
     result.update(fit_viscosities(scene, result, tau))
     return result
 
@@ -287,6 +297,10 @@ def main():
     parser.add_argument("--out", default=os.path.join(HERE, "results", "interface_shear.json"))
     parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "interface_shear.png"))
     parser.add_argument("--redraw", action="store_true", help="draw --figure from the stored --out and run nothing")
+    parser.add_argument("--lj-transport", default=os.path.join(HERE, "results", "lj_transport_rho0.79_T154.json"),
+                        help="the LJ fluid's stored Green–Kubo η (default: the default scene's state point, §2d)")
+    parser.add_argument("--mpc-viscosity", default=os.path.join(HERE, "results", "mpc_match_default_rho0.79_T154.json"),
+                        help="the MPC fluid's stored periodic-forcing η (default: the default scene's match, §3d)")
     parser.add_argument("--reanalyse", action="store_true",
                         help="recompute the fit of the viscosities from the profile stored in --out, rewrite it "
                              "and --figure, and run nothing")
@@ -298,6 +312,11 @@ def main():
         with open(args.out) as stream:
             result = json.load(stream)
         if args.reanalyse:
+            viscosities = stored_viscosities(base.state.number_density * base.lennard_jones.mass,
+                                             args.lj_transport, args.mpc_viscosity)
+            result.update(reference_terms(base, result["acceleration_nm_per_ps2"], result["kick_interval_ps"],
+                                          viscosities, np.asarray(result["_x"]), result["amplitude_nm_per_ps"],
+                                          result["amplitude_error"]))
             result.update(fit_viscosities(base, result, result["kick_interval_ps"]))
             with replacing(args.out), open(args.out, "w") as stream:
                 json.dump(result, stream, indent=1)
@@ -321,7 +340,8 @@ def main():
     wall = time.perf_counter()
     simulation.step(steps)
     wall = time.perf_counter() - wall
-    result = analyse(scene, probe, acceleration, tau, wall, steps * scene.run.time_step)
+    viscosities = stored_viscosities(rho, args.lj_transport, args.mpc_viscosity)
+    result = analyse(scene, probe, acceleration, tau, wall, steps * scene.run.time_step, viscosities)
     result.update(transient_ps=transient * scene.run.time_step, seed=scene.run.seed, threads=args.threads)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with replacing(args.out), open(args.out, "w") as stream:
