@@ -52,11 +52,17 @@ BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed, follow_interval=10, streaming=True):
-    """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover."""
+def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False):
+    """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover;
+    ``remove_net_force``: the following region's buffer force without a net push
+    (``FollowAtoms(remove_buffer_net_force=True)``)."""
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled":
+        if remove_net_force and follow_interval:  # the solute's particles come first in the model
+            scene = scene.replace(region_change=openmm_mpc.FollowAtoms(range(system.getNumParticles()), follow_interval,
+                                                            remove_buffer_net_force=True))
+            follow_interval = 0  # solvate keeps the scene's region_change
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
     box = scene.box.lengths[0]
@@ -97,9 +103,9 @@ def start_run(simulation, kind, scene, masses, steps):
             simulation.context.setVelocities(velocities * np.sqrt(ratio))
 
 
-def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0)):
+def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval, streaming)
+    model = build(kind, seed, follow_interval, streaming, remove_net_force)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -144,6 +150,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
     re2, re2_error = blocked(np.square(end_to_end))
     histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
+            "buffer_net_force_removed": bool(remove_net_force and kind == "coupled" and follow_interval),
             "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
@@ -164,16 +171,18 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None)
-    return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"))
+        return ("atomistic", None, None, False)
+    return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
+            result.get("buffer_net_force_removed", False))
 
 
 def label(key):
-    kind, follow_interval, integrator = key
+    kind, follow_interval, integrator, net_force_removed = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
-    return f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
+    return (f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
+            + (", buffer net force removed" if net_force_removed else ""))
 
 
 def combined(runs):
@@ -189,7 +198,8 @@ def combined(runs):
         blocks = np.concatenate([result["com_D_blocks_nm2_per_ps"] for result in members
                                  if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
         pooled[label(key)] = {
-            "kind": key[0], "follow_interval": key[1], "integrator": key[2], "runs": len(members), "seeds": [r["seed"] for r in members],
+            "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
+            "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
             "com_D_error_over_runs": float(d.std(ddof=1) / np.sqrt(len(d))) if len(d) > 1 else None,
@@ -237,6 +247,9 @@ def main():
                         help="coupled box: MD steps between moves of the region onto the polymer; 0: it stays (default 10)")
     parser.add_argument("--verlet", action="store_true",
                         help="coupled box: VerletIntegrator and a CMMotionRemover instead of the streaming integrator")
+    parser.add_argument("--remove-buffer-net-force", action="store_true",
+                        help="coupled box, region following: the buffer force without a net push "
+                             "(FollowAtoms(remove_buffer_net_force=True); its runs pool apart)")
     parser.add_argument("--fit", type=float, nargs=2, default=[10.0, 100.0], metavar=("FROM", "TO"),
                         help="lags (ps) over which the centre of mass's MSD is fitted (default 10 100); blocks "
                              "of the run give an error only where they are at least twice TO long")
@@ -263,7 +276,7 @@ def main():
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
-                         tuple(args.fit))
+                         tuple(args.fit), args.remove_buffer_net_force)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
@@ -300,7 +313,7 @@ def plot(runs, path):
     figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 3.6), gridspec_kw={"width_ratios": [1, 1, 0.8]})
     pooled = combined(runs)
     for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
-        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"])
+        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"])
         d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0

@@ -18,13 +18,13 @@ In TOML::
     atomistic_radius_nm = 1.4
     buffer_width_nm = 0.7
 
-or ``kind = "follow"`` with ``atoms = [0, 1, 2]`` and ``interval``.
+or ``kind = "follow"`` with ``atoms = [0, 1, 2]``, ``interval`` and ``remove_buffer_net_force``.
 """
 
 import numbers
 
 from openmm_mpc.physics.geometry import GEOMETRIES, geometry_from_dict
-from openmm_mpc.scene.spec import MISSING, PICOSECOND, Part, component, integer, quantity, tagged_from_dict
+from openmm_mpc.scene.spec import MISSING, PICOSECOND, Part, component, flag, integer, quantity, tagged_from_dict
 
 
 def _geometry(value, name):
@@ -67,6 +67,8 @@ class GeometrySchedule(Part):
     duration: float = quantity(PICOSECOND, low=0.0, low_open=True, doc="Time over which the region changes")
     start: float = quantity(PICOSECOND, 0.0, low=0.0, doc="Time at which the change begins")
     interval: int = integer(10, doc="MD steps between updates of the region")
+    #: A schedule is not tied to particles: the buffer's net force goes to the whole box's momentum removal.
+    remove_buffer_net_force = False
 
     def check_scene(self, scene):
         """ValueError or TypeError naming ``region_change.target`` unless the scene's running model can take it."""
@@ -88,7 +90,7 @@ class FollowAtoms(Part):
     Examples
     --------
     >>> FollowAtoms(atoms=range(3), interval=5).to_dict()
-    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5}
+    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5, 'remove_buffer_net_force': False}
     """
 
     tag = ("kind", "follow")
@@ -96,6 +98,9 @@ class FollowAtoms(Part):
     atoms: tuple = component(_atom_indices, list, tuple, MISSING, type_text="sequence of int",
                              doc="Indices of the particles whose centre of mass the region follows")
     interval: int = integer(1, doc="MD steps between moves of the region")
+    remove_buffer_net_force: bool = flag(False, doc="Subtract the buffer force's mean over the shell from each "
+                                               "particle in it at every step, so that the moving buffer gives "
+                                               "the solvent no net push (native backend; docs/validation.md §11)")
 
     def check_scene(self, scene):
         """ValueError naming ``region_change.atoms`` unless every index is a particle of the scene."""

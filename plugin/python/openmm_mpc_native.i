@@ -147,6 +147,8 @@ public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const;
+    void setRemoveNetForce(bool remove);
+    bool getRemoveNetForce() const;
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
     void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     bool usesSphereGeometry() const;

@@ -206,15 +206,18 @@ def weighted_lj_force(lennard_jones, skin, geometry=None, weights=None, num_thre
     return force
 
 
-def buffer_force(table, geometry):
+def buffer_force(table, geometry, remove_net_force=False):
     """Tabulated F (kJ/mol/nm) on n+1 equally spaced nodes, applied where 0 < w < 1.
 
     A slab: F_x(x) over [0, Lx] (h = Lx / n from the Context's box); a particle's energy is
     −∫₀^x F of the linear interpolant (x wrapped into [0, Lx)). A sphere: F(r) along r̂ over
     [0, L_min/2] (h = L_min / 2n); the energy is −∫₀^q F with q = r clamped to the shell.
+    With ``remove_net_force`` (default False) the mean force over the layer's particles is
+    subtracted from each of them at every evaluation (no net push; the energy stays the table's).
     """
     _require()
     force = _native.BufferForce(np.ascontiguousarray(table, dtype=float), 0.0, 0.0, 0.0)
+    force.setRemoveNetForce(bool(remove_net_force))
     _set_region(force, geometry)
     force.setName("BufferForce")
     return force

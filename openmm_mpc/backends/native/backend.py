@@ -8,9 +8,9 @@ from openmm_mpc.buffer.table import BufferForceTable
 class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
-    def __init__(self, geometry, box_lengths, n_bins=None):
+    def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False):
         super().__init__(geometry, box_lengths, n_bins)
-        self.force = buffer_force(self.table, geometry)
+        self.force = buffer_force(self.table, geometry, remove_net_force)
 
     def _apply(self, table, context):
         set_buffer_table(self.force, table, context)
@@ -83,4 +83,6 @@ class NativeBackend:
             force.updateParametersInContext(context)
 
     def buffer_force(self, scene, n_particles=None):
-        return NativeBufferForce(scene.geometry, scene.box.lengths)
+        change = scene.region_change
+        return NativeBufferForce(scene.geometry, scene.box.lengths,
+                                 remove_net_force=change is not None and change.remove_buffer_net_force)

@@ -17,12 +17,20 @@ namespace OpenMMMPC {
  * Sphere (setSphereGeometry): F(r) along the outward normal on [0, L_min/2], r the minimum-image
  * distance to the centre; U(r) = -integral_0^q F with q = r clamped to the shell [R, R + b], so that
  * U is continuous everywhere and constant (no force) outside the shell.
+ * With setRemoveNetForce(true) the layer's mean force is subtracted from each of its particles at
+ * every evaluation, so that the force gives the fluid no net impulse where it acts (a region that
+ * moves with a solute otherwise pushes the solvent after it, and only the whole box's momentum
+ * removal takes the push back); the force is then no longer the gradient of the energy above, which
+ * stays the table's. Call updateParametersInContext after changing it in a Context.
  */
 class BufferForce : public OpenMM::Force, public RegionSource {
 public:
     BufferForce(const std::vector<double>& table, double center, double atomisticWidth, double bufferWidth);
     void setTable(const std::vector<double>& table);
     const std::vector<double>& getTable() const { return table; }
+    /** Subtract the hybrid layer's mean force from each of its particles (default false). */
+    void setRemoveNetForce(bool remove) { removeNetForce = remove; }
+    bool getRemoveNetForce() const { return removeNetForce; }
     /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
     /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
@@ -32,6 +40,7 @@ protected:
     OpenMM::ForceImpl* createImpl() const;
 private:
     std::vector<double> table;
+    bool removeNetForce = false;
 };
 
 } // namespace OpenMMMPC

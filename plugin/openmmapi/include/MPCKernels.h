@@ -56,8 +56,9 @@ class CalcBufferForceKernel : public CalcDeviceForceKernel {
 public:
     static std::string Name() { return "CalcBufferForce"; }
     CalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform) : CalcDeviceForceKernel(name, platform) {}
-    /** The table (at least two values) and the region; called again when either changes. */
-    virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) = 0;
+    /** The table (at least two values), the region, and whether the layer's mean force is subtracted
+     *  from each of its particles; called again when any changes. */
+    virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce) = 0;
 };
 
 /**

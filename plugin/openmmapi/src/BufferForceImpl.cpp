@@ -16,9 +16,10 @@ void BufferForceImpl::initialize(ContextImpl& context) {
 
 void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
     geometry = geometryOf(owner);
+    removeNetForce = owner.getRemoveNetForce();
     copyTable();
     if (onDevice)
-        deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry);
+        deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry, removeNetForce);
 }
 
 std::string BufferForceImpl::describeKernel() const {
@@ -59,6 +60,8 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
                 for (int k = 0; k < 3; k++)
                     forces[i][k] = radial * d[k] / r;
         }
+        if (removeNetForce)
+            subtractMeanForce(positions, box, forces);
         return energy;
     }
     const double h = lx / intervals;
@@ -71,7 +74,29 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
         x -= lx * std::floor(x / lx);
         energy += interpolate(x, h, forces[i][0]);
     }
+    if (removeNetForce)
+        subtractMeanForce(positions, box, forces);
     return energy;
+}
+
+void BufferForceImpl::subtractMeanForce(const vector<Vec3>& positions, const double* box, vector<Vec3>& forces) const {
+    Vec3 net;
+    int inLayer = 0;
+    for (size_t i = 0; i < positions.size(); i++) {
+        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+        if (geometry.inBuffer(r, box)) {
+            net += forces[i];
+            inLayer++;
+        }
+    }
+    if (inLayer == 0)
+        return;
+    const Vec3 mean = net / inLayer;
+    for (size_t i = 0; i < positions.size(); i++) {
+        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+        if (geometry.inBuffer(r, box))
+            forces[i] -= mean;
+    }
 }
 
 double BufferForceImpl::interpolate(double q, double h, double& force) const {

@@ -14,6 +14,8 @@ void BufferForceProxy::serialize(const void* object, SerializationNode& node) co
     writeCommon(force, node);
     writeRegion(force, node);
     writeArray(node, "Table", force.getTable());
+    if (force.getRemoveNetForce()) // written only when set, so files of earlier versions read alike
+        node.setBoolProperty("removeNetForce", true);
 }
 
 void* BufferForceProxy::deserialize(const SerializationNode& node) const {
@@ -22,6 +24,7 @@ void* BufferForceProxy::deserialize(const SerializationNode& node) const {
                                                        node.getDoubleProperty("atomisticWidth"),
                                                        node.getDoubleProperty("bufferWidth")));
     readRegion(*force, node);
+    force->setRemoveNetForce(node.getBoolProperty("removeNetForce", false));
     readCommon(*force, node);
     return force.release();
 }

@@ -14,7 +14,7 @@ class CommonCalcBufferForceKernel : public CalcBufferForceKernel {
 public:
     CommonCalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform, OpenMM::ComputeContext& cc)
         : CalcBufferForceKernel(name, platform), cc(cc) {}
-    void setParameters(const std::vector<double>& table, const RegionGeometry& geometry) override;
+    void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce) override;
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override;
     std::string describe() const override;
 private:
@@ -23,9 +23,11 @@ private:
     bool doubleArithmetic = false;
     int intervals = 0;
     RegionGeometry geometry;
+    bool removeNetForce = false;
     OpenMM::ComputeArray table, cumulative;
-    OpenMM::ComputeKernel kernel;
-    bool argsAdded = false;
+    OpenMM::ComputeArray layerSum; ///< the layer's summed fixed-point force (x, y, z) and its particle count
+    OpenMM::ComputeKernel kernel, meanKernel;
+    bool argsAdded = false, meanArgsAdded = false;
 };
 
 } // namespace OpenMMMPC

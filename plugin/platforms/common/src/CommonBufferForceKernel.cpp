@@ -13,7 +13,8 @@ using namespace OpenMM;
 using namespace OpenMMMPC;
 using std::vector;
 
-void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, const RegionGeometry& region) {
+void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, const RegionGeometry& region,
+                                                bool removeNet) {
     if (values.size() < 2)
         throw OpenMMException("BufferForce: the table needs at least 2 values");
     ContextSelector selector(cc);
@@ -27,8 +28,11 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
         defines["PADDED_NUM_ATOMS"] = std::to_string(cc.getPaddedNumAtoms());
         if (cc.getUseMixedPrecision())
             defines["MPC_MIXED_POSITIONS"] = "1";
-        kernel = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::bufferForce, defines)
-                     ->createKernel("mpcBufferForce");
+        ComputeProgram program = cc.compileProgram(CommonMPCKernelSources::region + CommonMPCKernelSources::bufferForce,
+                                                   defines);
+        kernel = program->createKernel("mpcBufferForce");
+        meanKernel = program->createKernel("mpcBufferRemoveMean");
+        layerSum.initialize<long long>(cc, 4, "mpcBufferLayerSum");
         cc.addForce(new ComputeForceInfo()); // no per-particle parameters: OpenMM may reorder atoms freely
     }
     if (values.size() != table.getSize())
@@ -47,6 +51,7 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
     }
     intervals = (int) values.size() - 1;
     geometry = region;
+    removeNetForce = removeNet;
 }
 
 double CommonCalcBufferForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
@@ -70,9 +75,20 @@ void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy)
     Args(kernel, !argsAdded)(cc.getNumAtoms())(cc.getPosq())(posqCorrection)(cc.getLongForceBuffer())(cc.getEnergyBuffer())
         (table)(cumulative)(intervals)((T) h)((int) geometry.sphere)((T) geometry.center[0])((T) geometry.center[1])
         ((T) geometry.center[2])((T) geometry.inner)((T) geometry.bufferWidth)((T) box[0])((T) box[1])((T) box[2])
-        ((int) includeForces)((int) includeEnergy);
+        ((int) includeForces)((int) includeEnergy)((int) (removeNetForce && includeForces))(layerSum);
     argsAdded = true;
+    if (removeNetForce && includeForces)
+        cc.clearBuffer(layerSum);
     kernel->execute(cc.getNumAtoms());
+    if (!(removeNetForce && includeForces))
+        return;
+    // The layer's mean force off each of its particles: the sum is in fixed point, so it does not
+    // depend on the order the work items added to it.
+    Args(meanKernel, !meanArgsAdded)(cc.getNumAtoms())(cc.getPosq())(posqCorrection)(cc.getLongForceBuffer())(layerSum)
+        ((int) geometry.sphere)((T) geometry.center[0])((T) geometry.center[1])((T) geometry.center[2])
+        ((T) geometry.inner)((T) geometry.bufferWidth)((T) box[0])((T) box[1])((T) box[2]);
+    meanArgsAdded = true;
+    meanKernel->execute(cc.getNumAtoms());
 }
 
 std::string CommonCalcBufferForceKernel::describe() const {

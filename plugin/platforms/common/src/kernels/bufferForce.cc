@@ -19,11 +19,24 @@ DEVICE creal bufferInterpolate(creal q, creal h, int intervals, GLOBAL const cre
     return -h * (cumulative[node] + t * f0 + (creal) 0.5 * t * t * (f1 - f0));
 }
 
+/** Whether r lies strictly inside the hybrid layer (the sphere's shell, or a slab's buffer). */
+DEVICE bool inBufferLayer(const creal* r, int sphere, creal cx, creal cy, creal cz, creal inner, creal bufferWidth,
+                          creal boxX, creal boxY, creal boxZ) {
+    if (sphere) {
+        const creal d[3] = {minimumImage(r[0] - cx, boxX), minimumImage(r[1] - cy, boxY), minimumImage(r[2] - cz, boxZ)};
+        const creal distance = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        return distance > inner && distance < inner + bufferWidth;
+    }
+    const creal depth = fabs(minimumImage(r[0] - cx, boxX)) - inner;
+    return depth > (creal) 0 && depth < bufferWidth;
+}
+
 KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection,
                            GLOBAL mm_long* RESTRICT forceBuffers, GLOBAL mixed* RESTRICT energyBuffer,
                            GLOBAL const creal* RESTRICT table, GLOBAL const creal* RESTRICT cumulative, int intervals,
                            creal h, int sphere, creal cx, creal cy, creal cz, creal inner, creal bufferWidth,
-                           creal boxX, creal boxY, creal boxZ, int includeForces, int includeEnergy) {
+                           creal boxX, creal boxY, creal boxZ, int includeForces, int includeEnergy,
+                           int sumLayer, GLOBAL mm_ulong* RESTRICT layerSum) {
     const creal toFixed = (creal) 4294967296.0; // OpenMM's fixed-point force scale, 2^32
     mixed energy = 0;
     for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
@@ -53,7 +66,30 @@ KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOB
             for (int k = 0; k < 3; k++)
                 if (f[k] != (creal) 0)
                     forceBuffers[i + k * PADDED_NUM_ATOMS] += (mm_long) (f[k] * toFixed);
+        if (sumLayer && inBufferLayer(r, sphere, cx, cy, cz, inner, bufferWidth, boxX, boxY, boxZ)) {
+            for (int k = 0; k < 3; k++)
+                ATOMIC_ADD(&layerSum[k], (mm_ulong) ((mm_long) (f[k] * toFixed)));
+            ATOMIC_ADD(&layerSum[3], (mm_ulong) 1);
+        }
     }
     if (includeEnergy)
         energyBuffer[GLOBAL_ID] += energy;
+}
+
+/** The layer's mean force (from mpcBufferForce's fixed-point sums) subtracted from each of its particles. */
+KERNEL void mpcBufferRemoveMean(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOBAL const real4* RESTRICT posqCorrection,
+                                GLOBAL mm_long* RESTRICT forceBuffers, GLOBAL const mm_long* RESTRICT layerSum, int sphere,
+                                creal cx, creal cy, creal cz, creal inner, creal bufferWidth, creal boxX, creal boxY,
+                                creal boxZ) {
+    const mm_long count = layerSum[3];
+    if (count == 0)
+        return;
+    const mm_long mean[3] = {layerSum[0] / count, layerSum[1] / count, layerSum[2] / count};
+    for (int i = GLOBAL_ID; i < numAtoms; i += GLOBAL_SIZE) {
+        creal r[3];
+        loadPosition(posq, posqCorrection, i, r);
+        if (inBufferLayer(r, sphere, cx, cy, cz, inner, bufferWidth, boxX, boxY, boxZ))
+            for (int k = 0; k < 3; k++)
+                forceBuffers[i + k * PADDED_NUM_ATOMS] -= mean[k];
+    }
 }
