@@ -211,6 +211,11 @@ class Scene:
         return self.identity.has_buffer(self.geometry)
 
     @property
+    def removes_buffer_net_force(self):
+        """Whether the buffer force gives no net push: its region follows particles and asks for it."""
+        return self.region_change is not None and self.region_change.remove_buffer_net_force
+
+    @property
     def weights_fixed(self):
         """Whether w never changes during the run."""
         return self.identity.weights_fixed(self.geometry, self.box.lengths)

@@ -83,6 +83,4 @@ class NativeBackend:
             force.updateParametersInContext(context)
 
     def buffer_force(self, scene, n_particles=None):
-        change = scene.region_change
-        return NativeBufferForce(scene.geometry, scene.box.lengths,
-                                 remove_net_force=change is not None and change.remove_buffer_net_force)
+        return NativeBufferForce(scene.geometry, scene.box.lengths, remove_net_force=scene.removes_buffer_net_force)

@@ -59,8 +59,7 @@ class ReferenceBackend:
 
     def buffer_force(self, scene, n_particles=None):
         """The buffer force on ``n_particles`` (default: the scene's; more with a solute)."""
-        change = scene.region_change
-        if change is not None and change.remove_buffer_net_force:
+        if scene.removes_buffer_net_force:
             # A CustomCompoundBondForce acts on each particle alone: it cannot see the layer's sum.
             raise ValueError("region_change.remove_buffer_net_force: needs the native backend (the reference "
                              "backend's buffer force is a per-particle custom force); use backend='native'")
