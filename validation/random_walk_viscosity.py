@@ -33,7 +33,8 @@ from openmm_mpc.transport.campaigns.shear import kinematic_viscosity_from_forced
 
 from _common import parser_for, prepare_outputs, replacing
 
-SYSTEMS = {"random_walk": RandomWalkIdentity(0.1, update_interval=10), "w0.5": ConstantIdentity(0.5)}
+SYSTEMS = {"random_walk": RandomWalkIdentity(0.1, update_interval=10), "w0.25": ConstantIdentity(0.25),
+           "w0.5": ConstantIdentity(0.5), "w0.75": ConstantIdentity(0.75)}
 N_BLOCKS = 10
 
 
