@@ -43,6 +43,7 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
     const double lx = box[0];
     const int intervals = (int) table.size() - 1;
     double energy = 0.0;
+    vector<int> layer; // the particles the force acts on, for removeNetForce
     if (geometry.sphere) { // F(r) r-hat in the shell; outside it r is clamped to the shell's edges
         const double h = 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals;
         const double outer = geometry.inner + geometry.bufferWidth;
@@ -56,12 +57,14 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
                 continue; // no force here, and the clamped energy is not wanted
             double radial;
             energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
-            if (r > geometry.inner && r < outer)
+            if (r > geometry.inner && r < outer) {
                 for (int k = 0; k < 3; k++)
                     forces[i][k] = radial * d[k] / r;
+                if (removeNetForce)
+                    layer.push_back((int) i);
+            }
         }
-        if (removeNetForce)
-            subtractMeanForce(positions, box, forces);
+        subtractMeanForce(layer, forces);
         return energy;
     }
     const double h = lx / intervals;
@@ -73,30 +76,22 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
         double x = r[0];
         x -= lx * std::floor(x / lx);
         energy += interpolate(x, h, forces[i][0]);
+        if (removeNetForce)
+            layer.push_back((int) i);
     }
-    if (removeNetForce)
-        subtractMeanForce(positions, box, forces);
+    subtractMeanForce(layer, forces);
     return energy;
 }
 
-void BufferForceImpl::subtractMeanForce(const vector<Vec3>& positions, const double* box, vector<Vec3>& forces) const {
-    Vec3 net;
-    int inLayer = 0;
-    for (size_t i = 0; i < positions.size(); i++) {
-        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
-        if (geometry.inBuffer(r, box)) {
-            net += forces[i];
-            inLayer++;
-        }
-    }
-    if (inLayer == 0)
+void BufferForceImpl::subtractMeanForce(const vector<int>& layer, vector<Vec3>& forces) const {
+    if (layer.empty())
         return;
-    const Vec3 mean = net / inLayer;
-    for (size_t i = 0; i < positions.size(); i++) {
-        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
-        if (geometry.inBuffer(r, box))
-            forces[i] -= mean;
-    }
+    Vec3 net;
+    for (int i : layer)
+        net += forces[i];
+    const Vec3 mean = net / (double) layer.size();
+    for (int i : layer)
+        forces[i] -= mean;
 }
 
 double BufferForceImpl::interpolate(double q, double h, double& force) const {

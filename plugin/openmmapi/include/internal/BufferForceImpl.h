@@ -34,9 +34,8 @@ private:
     /** Forces (sized as positions, overwritten) and, with includeEnergy, the energy of the given particles. */
     double evaluate(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
                     std::vector<OpenMM::Vec3>& forces, bool includeEnergy) const;
-    /** Subtract the mean of the forces on the hybrid layer's particles from each of them (no net impulse). */
-    void subtractMeanForce(const std::vector<OpenMM::Vec3>& positions, const double* box,
-                           std::vector<OpenMM::Vec3>& forces) const;
+    /** Subtract the mean of the forces on the layer's particles (indices) from each of them (no net impulse). */
+    void subtractMeanForce(const std::vector<int>& layer, std::vector<OpenMM::Vec3>& forces) const;
     void copyTable();
     /** U and F_r of the interpolant at coordinate q on nodes h apart. */
     double interpolate(double q, double h, double& force) const;
