@@ -25,11 +25,16 @@ Compared with (all from stored measurements, none typed in here):
   what the measured η mismatch would look like, the same with η_LJ at ±1 of its error bars, and a
   hypothetical η_LJ = η_MPC / 2 for a mismatch large enough to see;
 - fitted: the η of the slab and of the MPC fluid that the measured profile implies, the composite
-  least-squares fitted to it (:func:`fit_viscosities`).
+  least-squares fitted to it (:func:`fit_viscosities`);
+- with ``--buffer-viscosity``: the composite with the measured η(w) of constant-w fluids in the
+  buffers (random_walk_viscosity.py runs), no parameter fitted; ``chi2_of_profile_against`` gives
+  the measured bins' χ² against it, the homogeneous target and the w-weighted composite.
 
     python validation/interface_shear.py [--sample-ps 6000] [--flow-fraction 0.2]   (about 20 min, 1 thread)
     python validation/interface_shear.py --redraw                                   (the figure from the JSON)
     python validation/interface_shear.py --reanalyse           (the fit of the viscosities from the stored profile)
+    python validation/interface_shear.py --reanalyse --out results/interface_shear_matched.json \
+        --buffer-viscosity results/random_walk_viscosity_w0.{1,25,5,75,9}_default_passes2.json
 """
 
 import json
@@ -108,6 +113,23 @@ def stored_viscosities(mass_density, lj_path, mpc_path):
             "lj": (lj["eta_Pa_s"] / PA_S, lj["eta_error_Pa_s"] / PA_S)}
 
 
+def buffer_viscosities(paths, mass_density):
+    """[(w, η, error)] in amu/(nm ps) of constant-w fluids from stored periodic-forcing runs
+    (random_walk_viscosity.py JSON, ``ConstantIdentity`` systems), sorted by w."""
+    points = []
+    for path in paths:
+        with open(path) as stream:
+            stored = json.load(stream)
+        if stored["identity"].get("mode") != "constant":
+            raise SystemExit(f"--buffer-viscosity: {path} is not a constant-w fluid ({stored['identity']})")
+        if not 0.0 < stored["identity"]["weight"] < 1.0:
+            raise SystemExit(f"--buffer-viscosity: {path} has w = {stored['identity']['weight']}; the bulk fluids "
+                             "(w = 0, 1) come from --mpc-viscosity and --lj-transport")
+        rho = stored.get("mass_density_amu_per_nm3", mass_density)
+        points.append((float(stored["identity"]["weight"]), stored["nu_nm2_per_ps"] * rho, stored["nu_error"] * rho))
+    return sorted(points)
+
+
 def weight_at(scene, x):
     """The switching weight w at the positions ``x`` along the box's x axis (nm)."""
     positions = np.zeros((len(x), 3))
@@ -138,6 +160,12 @@ def predictions(scene, acceleration, tau, viscosities, points=GRID_POINTS):
                          ("half", 0.5 * viscosities["mpc"][0])):
         eta = w * eta_lj + (1 - w) * viscosities["mpc"][0]
         curves[name] = steady_shear_profile(grid, eta, rho, acceleration, length) * target_factor
+    if viscosities.get("buffer"):
+        # η(w) measured: piecewise linear through the MPC fluid (w = 0), the constant-w fluids, the LJ fluid (w = 1).
+        weights = [0.0] + [point[0] for point in viscosities["buffer"]] + [1.0]
+        etas = [viscosities["mpc"][0]] + [point[1] for point in viscosities["buffer"]] + [lj]
+        curves["composite_measured_buffer"] = steady_shear_profile(grid, np.interp(w, weights, etas), rho,
+                                                                   acceleration, length) * target_factor
     return grid, curves
 
 
@@ -174,7 +202,8 @@ def fit_viscosities(scene, result, tau, points=GRID_POINTS):
             "_curve_fitted": _fitted_curve(two.x)[::STORED].tolist()}
 
 
-def reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error):
+def reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error, profile=None,
+                    error=None):
     """What the stored viscosities predict, against the measured amplitude: the homogeneous
     amplitudes, the composite profile and its departure from a cosine (the mismatch signature)."""
     k = 2.0 * np.pi / scene.box.x
@@ -185,6 +214,9 @@ def reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, a
     composite_bins = np.interp(centres, grid, curves["composite"], period=scene.box.x)
     composite_cosine = 2 * np.mean(composite_bins * np.cos(k * centres)) * np.cos(k * centres)
     half_amplitude = 2 * np.mean(curves["half"] * np.cos(k * grid))
+    # χ² of the measured bins against each computed profile as it stands (amplitude and shape).
+    chi2 = {name: float(np.sum(((np.interp(centres, grid, curves[name], period=scene.box.x) - profile) / error) ** 2))
+            for name in ("target", "composite", "composite_measured_buffer") if name in curves and profile is not None}
     return {"predicted_amplitude_nm_per_ps": predicted,
             "amplitude_over_target": float(amplitude / predicted["target"]),
             "amplitude_over_target_error": float(amplitude_error / predicted["target"]),
@@ -194,6 +226,7 @@ def reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, a
             "composite_amplitude_over_target": float(2 * np.mean(curves["composite"] * np.cos(k * grid))
                                                      / predicted["target"]),
             "half_lj_eta_amplitude_over_target": float(half_amplitude / predicted["target"]),
+            "chi2_of_profile_against": chi2,
             "half_lj_eta_max_deviation_over_amplitude": float(np.max(np.abs(
                 curves["half"] - half_amplitude * np.cos(k * grid))) / abs(predicted["target"])),
             "_grid": grid[::STORED].tolist(), **{f"_curve_{name}": curve[::STORED].tolist() for name, curve in curves.items()}}
@@ -224,7 +257,8 @@ def analyse(scene, probe, acceleration, tau, wall, sampled_ps, viscosities):
               "max_buffer_deviation_over_amplitude": float(np.max(np.abs(profile - cosine)[buffer]) / abs(amplitude)),
               "temperature_xz_K": float(temperature), "temperature_xz_error": float(temperature_error),
               "_x": centres.tolist(), "_profile": profile.tolist(), "_profile_error": profile_error.tolist()}
-    result.update(reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error))
+    result.update(reference_terms(scene, acceleration, tau, viscosities, centres, amplitude, amplitude_error,
+                                  profile, profile_error))
     result.update(fit_viscosities(scene, result, tau))
     return result
 
@@ -250,8 +284,11 @@ def plot(result, scene, path):
               "lj": ("C1--", f"LJ alone, η = ({eta['lj'][0] * PA_S * 1e4:.2f} ± {eta['lj'][1] * PA_S * 1e4:.2f})e-4 "
                              "(Green–Kubo)"),
               "composite": ("C3:", "LJ η in the slab, MPC η outside, w-weighted in the buffers (computed)"),
+              "composite_measured_buffer": ("C5-", "the same with the measured η(w) of constant-w fluids (computed)"),
               "half": ("C4-.", "hypothetical: η_LJ = η_MPC / 2 (computed)")}
     for name, (style, label) in styles.items():
+        if name not in curves:
+            continue
         top.plot(grid, curves[name], style, lw=1.2, label=label)
     if "fitted" in curves:
         top.plot(grid, curves["fitted"], "C2-", lw=1.0, alpha=0.8,
@@ -270,6 +307,7 @@ def plot(result, scene, path):
     for name, style, width, label in (("composite", "C3:", 1.2, "composite − its best cosine (the mismatch signature)"),
                                       ("composite_lj_low", "C3-", 0.5, None), ("composite_lj_high", "C3-", 0.5, None),
                                       ("half", "C4-.", 1.0, "η_LJ = η_MPC / 2 − its best cosine"),
+                                      ("composite_measured_buffer", "C5-", 1.2, "measured η(w) − its best cosine"),
                                       ("fitted", "C2-", 1.0, "the fit − its best cosine")):
         if name not in curves:
             continue
@@ -301,6 +339,9 @@ def main():
                         help="the LJ fluid's stored Green–Kubo η (default: the default scene's state point, §2d)")
     parser.add_argument("--mpc-viscosity", default=os.path.join(HERE, "results", "mpc_match_default_rho0.79_T154.json"),
                         help="the MPC fluid's stored periodic-forcing η (default: the default scene's match, §3d)")
+    parser.add_argument("--buffer-viscosity", nargs="+", default=[], metavar="JSON",
+                        help="stored periodic-forcing runs of constant-w fluids (random_walk_viscosity.py): the "
+                             "composite profile with this measured η(w) in the buffers is computed too")
     parser.add_argument("--reanalyse", action="store_true",
                         help="recompute the fit of the viscosities from the profile stored in --out, rewrite it "
                              "and --figure, and run nothing")
@@ -312,11 +353,13 @@ def main():
         with open(args.out) as stream:
             result = json.load(stream)
         if args.reanalyse:
-            viscosities = stored_viscosities(base.state.number_density * base.lennard_jones.mass,
-                                             args.lj_transport, args.mpc_viscosity)
+            rho = base.state.number_density * base.lennard_jones.mass
+            viscosities = stored_viscosities(rho, args.lj_transport, args.mpc_viscosity)
+            viscosities["buffer"] = buffer_viscosities(args.buffer_viscosity, rho)
             result.update(reference_terms(base, result["acceleration_nm_per_ps2"], result["kick_interval_ps"],
                                           viscosities, np.asarray(result["_x"]), result["amplitude_nm_per_ps"],
-                                          result["amplitude_error"]))
+                                          result["amplitude_error"], np.asarray(result["_profile"]),
+                                          np.asarray(result["_profile_error"])))
             result.update(fit_viscosities(base, result, result["kick_interval_ps"]))
             with replacing(args.out), open(args.out, "w") as stream:
                 json.dump(result, stream, indent=1)
@@ -341,6 +384,7 @@ def main():
     simulation.step(steps)
     wall = time.perf_counter() - wall
     viscosities = stored_viscosities(rho, args.lj_transport, args.mpc_viscosity)
+    viscosities["buffer"] = buffer_viscosities(args.buffer_viscosity, rho)
     result = analyse(scene, probe, acceleration, tau, wall, steps * scene.run.time_step, viscosities)
     result.update(transient_ps=transient * scene.run.time_step, seed=scene.run.seed, threads=args.threads)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
