@@ -14,7 +14,7 @@ INC := $(addprefix -I,$(addsuffix /include,$(PARTS))) -isystem $(OPENMM)/include
 SOURCES := $(foreach part,$(PARTS),$(wildcard $(part)/src/*.cpp))
 HEADERS := $(foreach part,$(PARTS),$(wildcard $(part)/include/*.h $(part)/include/internal/*.h $(part)/src/*.h))
 OBJECTS := $(patsubst $(PLUGIN)/%.cpp,$(BUILD)/%.o,$(SOURCES))
-TESTS := TestMPCCollisionForce TestBufferForce TestWeightedLJForce TestSerialization TestSphereGeometry TestStreamingIntegrator
+TESTS := TestMPCCollisionForce TestBufferForce TestBufferNetForce TestWeightedLJForce TestSerialization TestSphereGeometry TestStreamingIntegrator
 LIBS := -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
 
 all: $(addprefix $(BUILD)/,$(TESTS))
@@ -27,6 +27,8 @@ $(BUILD)/%.o: $(PLUGIN)/%.cpp $(HEADERS)
 $(BUILD)/Test%: Test%.cpp TestUtilities.h $(OBJECTS)
 	$(CXX) $(CXXFLAGS) $(INC) $< $(OBJECTS) -o $@ $(LIBS)
 
+$(BUILD)/TestBufferNetForce: BufferNetForceChecks.h # shared with opencl/TestOpenCLBufferForce.cpp
+
 test: all
 	@for t in $(TESTS); do ./$(BUILD)/$$t || exit 1; done
 	$(MAKE) -C lj test OPENMM=$(OPENMM) PYTHON=$(PYTHON)
@@ -36,5 +38,8 @@ clean:
 	rm -rf $(BUILD)
 	$(MAKE) -C lj clean
 	$(MAKE) -C opencl clean
+
+# kept between builds (make would delete them as intermediates of the pattern rules, and rebuild them all)
+.SECONDARY: $(OBJECTS)
 
 .PHONY: all test clean

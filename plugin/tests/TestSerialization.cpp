@@ -8,6 +8,7 @@
 #include "openmm/serialization/XmlSerializer.h"
 #include <memory>
 #include <sstream>
+#include <string>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -101,6 +102,20 @@ void testBufferForce() {
     ASSERT_EQUAL(force.getBufferWidth(), copy->getBufferWidth());
     ASSERT_EQUAL(force.getForceGroup(), copy->getForceGroup());
     ASSERT_EQUAL(force.getName(), copy->getName());
+    ASSERT_EQUAL(false, copy->getRemoveNetForce());
+    force.setRemoveNetForce(true);
+    ASSERT_EQUAL(true, roundTrip(force)->getRemoveNetForce());
+}
+
+void testRemoveNetForceIsWrittenOnlyWhenSet() {
+    // Off, the XML has no removeNetForce: files written before the option existed read as off.
+    BufferForce force({1.0, 2.0}, 3.0, 2.0, 1.0);
+    std::stringstream off, on;
+    XmlSerializer::serialize<Force>(&force, "Force", off);
+    ASSERT(off.str().find("removeNetForce") == std::string::npos);
+    force.setRemoveNetForce(true);
+    XmlSerializer::serialize<Force>(&force, "Force", on);
+    ASSERT(on.str().find("removeNetForce") != std::string::npos);
 }
 
 void testWeightedLJForce() {
@@ -138,6 +153,7 @@ int main() {
     return runTests("TestSerialization", [] {
         testMPCCollisionForce();
         testBufferForce();
+        testRemoveNetForceIsWrittenOnlyWhenSet();
         testSerializationOfTheSphere();
         testWeightedLJForce();
     });

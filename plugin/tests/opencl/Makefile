@@ -34,8 +34,9 @@ $(BUILD)/CommonMPCKernelSources.cpp: $(KERNELS) $(PLUGIN)/platforms/device_build
 	@mkdir -p $(BUILD)
 	$(PYTHON) $(PLUGIN)/platforms/device_build.py $(BUILD) > /dev/null
 
-$(BUILD)/TestOpenCLBufferForce: TestOpenCLBufferForce.cpp $(SOURCES) $(BUILD)/CommonMPCKernelSources.cpp
-	$(CXX) $(CXXFLAGS) $(INC) $^ -o $@ $(LIBS)
+$(BUILD)/TestOpenCLBufferForce: TestOpenCLBufferForce.cpp $(SOURCES) $(BUILD)/CommonMPCKernelSources.cpp \
+                                ../BufferNetForceChecks.h ../TestUtilities.h
+	$(CXX) $(CXXFLAGS) $(INC) $(filter %.cpp,$^) -o $@ $(LIBS)
 
 clean:
 	rm -rf $(BUILD)

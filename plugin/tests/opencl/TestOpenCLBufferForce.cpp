@@ -6,7 +6,11 @@
 // max|F| (the fixed point's 2.3e-10 absolute on |F| ~ 10..100) and the energy within 1e-9 relative;
 // single precision (forces and energy summed in float) 1e-5 relative; mixed: the energy as double,
 // the forces 1e-6 of max|F| (getState returns mixed precision's forces converted to float: 6e-8).
+// With the net force removed the device's forces also lose the fixed-point mean's truncation: within
+// three 2^-32 units of the host's (7e-10), inside the same tolerances. setRemoveNetForce on its own,
+// in each precision, is checked as on the host (../BufferNetForceChecks.h, which states its tolerances).
 
+#include "../BufferNetForceChecks.h"
 #include "BufferForce.h"
 #include "CommonBufferForceKernel.h"
 #include "internal/ImplUtilities.h"
@@ -89,6 +93,54 @@ void compare(const std::string& name, BufferForce& reference, const std::vector<
     }
 }
 
+/** BufferNetForceChecks.h on the device, in each precision, on positions kept off the layer's surfaces. */
+void checkNetForceRemoval(const std::string& name, const BufferForce& prototype) {
+    const Vec3 box(BOX[0], BOX[1], BOX[2]);
+    const std::vector<Vec3> positions = netforce::positionsOffTheSurfaces(prototype, box, 3000, 1e-3, 11);
+    for (const char* precision : {"double", "single", "mixed"}) {
+        const std::string mode = precision;
+        // OpenMM's 2^-32 fixed point; the forces come back as floats in single and mixed precision,
+        // and in double precision as doubles that hold the fixed-point values exactly (|F| < 2^21)
+        const netforce::ForceArithmetic arithmetic = {std::ldexp(1.0, -32), mode == "double" ? 0.0 : std::ldexp(1.0, -24)};
+        System system = makeSystem((int) positions.size());
+        BufferForce* force = new BufferForce(prototype);
+        system.addForce(force);
+        VerletIntegrator integrator(0.001);
+        Context context(system, integrator, Platform::getPlatformByName("OpenCL"), {{"Precision", precision}});
+        context.setPositions(positions);
+        const std::string what = name + ", " + mode + ", net force removed";
+        try {
+            const netforce::Removal removal = netforce::checkRemoval(context, *force, arithmetic);
+            char line[240];
+            std::snprintf(line, sizeof(line), "%s: n = %d, |F_net| = %.3g, max|sum F| = %.1e <= %.1e, "
+                          "max|F - (F0 - F_net/n)| = %.1e <= %.1e", what.c_str(), removal.layerSize, removal.netForce,
+                          removal.worstSum, removal.sumTolerance, removal.worstShift, removal.shiftTolerance);
+            check(true, line);
+        }
+        catch (const std::exception& error) {
+            check(false, what + ": " + error.what());
+        }
+    }
+}
+
+/** No particle in the layer: the device's mean kernel must leave every force at zero (no division by 0). */
+void checkEmptyLayer() {
+    System system = makeSystem(2);
+    BufferForce* force = new BufferForce({1.0, 2.0, 3.0}, 2.5, 1.2, 0.8); // the layer: |x - 2.5| in (0.6, 1.4)
+    system.addForce(force);
+    VerletIntegrator integrator(0.001);
+    Context context(system, integrator, Platform::getPlatformByName("OpenCL"), {{"Precision", "double"}});
+    context.setPositions({Vec3(2.5, 1, 1), Vec3(5.5, 2, 2)}); // the core and the far side
+    std::string failure;
+    try {
+        netforce::checkEmptyLayer(context, *force);
+    }
+    catch (const std::exception& error) {
+        failure = std::string(": ") + error.what();
+    }
+    check(failure.empty(), "empty layer, net force removed: all forces exactly zero" + failure);
+}
+
 } // namespace
 
 int main() {
@@ -118,6 +170,13 @@ int main() {
     BufferForce sphere(table, 0.0, 0.0, 0.0);
     sphere.setSphereGeometry(3.0, 2.0, 2.2, 0.9, 0.6);
     compare("sphere", sphere, positions);
+    slab.setRemoveNetForce(true);
+    compare("slab, net force removed", slab, positions);
+    sphere.setRemoveNetForce(true);
+    compare("sphere, net force removed", sphere, positions);
+    checkNetForceRemoval("slab", slab);
+    checkNetForceRemoval("sphere", sphere);
+    checkEmptyLayer();
     std::printf("\n%s\n", failures == 0 ? "ALL OPENCL KERNEL TESTS PASSED" : "OPENCL KERNEL TESTS FAILED");
     return failures == 0 ? 0 : 1;
 }
