@@ -15,12 +15,13 @@
 //     Device: the kernel sums the n fixed-point forces S exactly and subtracts the truncated quotient
 //     S / n from each, which leaves S mod n units, at most n - 1; each returned float rounds once
 //     (|F_i - mean| <= 2F). Host: its double sum of n terms errs by at most (n - 1) u n F, the mean's
-//     two roundings (1/n, then the product) and the n subtractions add about 2 n u F, and this
-//     test's own sum of n terms of at most 2F adds 2 n^2 u F: 3 n^2 u F + 4 n u F <= 4 n^2 u F.
+//     two roundings (1/n, then the product) move n x mean by 2 u |F_net| <= 2 n u F, the n
+//     subtractions round by 2 u F each, and this test's own sum of n terms of at most 2F errs by
+//     (n - 1) u 2 n F: 3 n^2 u F + 4 n u F <= 4 n^2 u F.
 //   Each layer particle against F_i - F_net / n:  q + 5 r F + (2 n + 6) u F.
-//     The device's quotient truncates (under one unit); the returned floats of F_i, of F_i - mean and
-//     the float sum's error over n round by at most r F, 2 r F and r F; the host's mean and this
-//     test's mean each err by at most (n + 1) u F, and the two subtractions by 2 u F each.
+//     The device's quotient truncates (under one unit); the returned floats of F_i and of F_i - mean
+//     round by at most r F and 2 r F, and this test's mean of the n returned floats by r F; the host's
+//     mean and this test's mean each err by at most (n + 1) u F, the two subtractions by 2 u F each.
 // Particles outside the layer feel nothing (exactly zero, with or without removal), the energy is the
 // table's (the same evaluation, bit for bit), and switching the flag off again restores the forces
 // without removal exactly. Positions are kept 1e-3 nm from the layer's surfaces, so that which
