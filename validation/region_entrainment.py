@@ -1,0 +1,136 @@
+"""Validation (issue 15, the polymer's excess D): does a region that moves drag the fluid inside it?
+
+The solvent of examples/polymer_in_sphere.py without the polymer (the earlier default fluid in a
+7.0 nm box, an atomistic sphere of 2.0 nm with a 0.7 nm buffer and its buffer-force table, native
+backend, streaming integrator). After 20 ps with the region still, its centre moves along x at a
+constant ``--speed`` v (a :class:`~openmm_mpc.run.region_path.RegionPath`, updated every
+``--interval`` steps, as a region following a solute is). Every 0.1 ps the mean v_x is taken of
+the particles in the atomistic core (r < R), in the buffer shell and outside, r measured from the
+region's current centre.
+
+If the moving region carried its core fluid along, the core's mean v_x would be κ v with κ > 0, and
+a region that follows a solute would push the solute on along its own motion (an excess D of about
+1/(1 − κ)). Each seed is run at +v and at −v from the same start: κ = (u₊ − u₋) / (2 v), in which
+the start's own drift, the same in both, cancels. The error is the spread of κ over the seeds.
+
+    python validation/region_entrainment.py --seeds 1 2 3 4 --speed 0.05 [--remove-buffer-net-force] [--table-scale S]
+    (about 90 s per run on one thread; two runs per seed)
+"""
+
+import json
+import os
+import sys
+import time
+
+import numpy as np
+from openmm import unit
+
+import openmm_mpc
+from openmm_mpc.run.region_path import RegionPath
+
+from _common import parser_for, prepare_outputs, replacing
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, "..", "examples"))
+from polymer_in_sphere import polymer_scene  # noqa: E402
+
+SAMPLE_INTERVAL = 10  # MD steps between samples (0.1 ps)
+
+
+class ZoneVelocities:
+    """Reporter: the mean v_x of the core (r < R), shell (R ≤ r < R + W) and outside, about the region's centre now."""
+
+    def __init__(self, model):
+        self.model = model
+        self.box = np.asarray(model.scene.box.lengths, dtype=float)
+        self.rows = []
+
+    def describeNextReport(self, simulation):
+        return {"steps": SAMPLE_INTERVAL - simulation.currentStep % SAMPLE_INTERVAL, "periodic": False,
+                "include": ["positions", "velocities"]}
+
+    def report(self, simulation, state):
+        geometry = self.model.scene.geometry
+        positions = state.getPositions(asNumpy=True).value_in_unit(unit.nanometer)
+        velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
+        offset = positions - np.asarray(geometry.center)
+        offset -= self.box * np.round(offset / self.box)
+        r = np.linalg.norm(offset, axis=1)
+        core = r < geometry.atomistic_radius
+        shell = ~core & (r < geometry.atomistic_radius + geometry.buffer_width)
+        outside = ~core & ~shell
+        self.rows.append([velocities[zone, 0].mean() for zone in (core, shell, outside)])
+
+
+def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0):
+    """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
+    ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
+    and collisions'; the density is then not flat)."""
+    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
+    model = openmm_mpc.build_model(scene)
+    simulation = model.create_simulation()
+    if table_scale != 1.0:
+        table = model.buffer_force
+        table.set_table(table.grid, table_scale * table.table, simulation.context)
+    if remove_net_force:
+        model.buffer_force.force.setRemoveNetForce(True)
+        model.buffer_force.force.updateParametersInContext(simulation.context)
+    simulation.step(int(round(20.0 / scene.run.time_step)))
+    start = np.asarray(model.scene.geometry.center, dtype=float)
+    start_time = simulation.currentStep * scene.run.time_step
+
+    def center_at(time):
+        return tuple(start + np.array([speed * (time.value_in_unit(unit.picosecond) - start_time), 0.0, 0.0]))
+
+    RegionPath(model, center_at, interval=interval).attach(simulation)
+    probe = ZoneVelocities(model)
+    simulation.reporters.append(probe)
+    wall = time.perf_counter()
+    simulation.step(int(round(ps / scene.run.time_step)))
+    return np.mean(probe.rows, axis=0), time.perf_counter() - wall
+
+
+def main():
+    parser = parser_for(__doc__, progress=False)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3, 4])
+    parser.add_argument("--speed", type=float, default=0.05, help="the region's speed along x, nm/ps (default 0.05)")
+    parser.add_argument("--ps", type=float, default=400.0, help="time the region moves, ps (default 400)")
+    parser.add_argument("--interval", type=int, default=10, help="MD steps between moves (default 10)")
+    parser.add_argument("--remove-buffer-net-force", action="store_true",
+                        help="the buffer force without a net push (BufferForce.setRemoveNetForce)")
+    parser.add_argument("--table-scale", type=float, default=1.0,
+                        help="multiply the buffer-force table (default 1; 0: none, what the moving weights and "
+                             "collision region do alone)")
+    parser.add_argument("--out", default=None,
+                        help="JSON (default: results/region_entrainment[_net_force_removed][_tableS].json)")
+    args = parser.parse_args()
+    if not args.speed > 0:
+        raise SystemExit(f"--speed: must be > 0 nm/ps, got {args.speed}")
+    if not args.table_scale >= 0:
+        raise SystemExit(f"--table-scale: must be >= 0, got {args.table_scale}")
+    suffix = ("_net_force_removed" if args.remove_buffer_net_force else "") + (
+        "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}")
+    out = args.out or os.path.join(HERE, "results", f"region_entrainment{suffix}.json")
+    prepare_outputs(args, out)
+    runs = []
+    for seed in args.seeds:
+        (forward, wall_forward), (backward, wall_backward) = (
+            run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale)
+            for sign in (1, -1))
+        runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
+                     "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
+                     "wall_seconds": wall_forward + wall_backward})
+        print(f"seed {seed}: kappa core/shell/outside = {runs[-1]['kappa']}", file=sys.stderr)
+    kappa = np.array([entry["kappa"] for entry in runs])
+    error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
+    result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
+              "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
+              "zones": ["core", "shell", "outside"],
+              "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(), "runs": runs}
+    with replacing(out), open(out, "w") as stream:
+        json.dump(result, stream, indent=1)
+    print(json.dumps({key: value for key, value in result.items() if key != "runs"}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
