@@ -96,6 +96,17 @@ def _parser():
                              help="each update ramps to zero over this distance from the buffer edges, nm (default 0.2)")
     equilibrate.add_argument("--compressibility", type=float,
                              help="kappa_T of the fluid, nm^3 mol/kJ (default: the ideal gas's 1/(n kT))")
+    equilibrate.add_argument("--bin-width", type=float,
+                             help="width of the profile's bins, nm (default: the scene's, about sigma/2; sigma/8 "
+                                  "resolves a density alternation of period sigma)")
+    equilibrate.add_argument("--long-wavelength-compressibility", type=float,
+                             help="kappa_L, nm^3 mol/kJ: the gain of the profile smoothed over --long-wavelength "
+                                  "(default: the same gain as the rest)")
+    equilibrate.add_argument("--long-wavelength", type=float, default=0.3,
+                             help="smoothing of the long-wavelength part, nm (default 0.3)")
+    equilibrate.add_argument("--taper", choices=("force", "potential"), default="force",
+                             help="what the edge taper multiplies: the force of each update (default) or its "
+                                  "potential (also corrects a uniform deficit across a buffer)")
     equilibrate.add_argument("--backend", choices=BACKENDS)
     equilibrate.add_argument("--seed", type=int)
 
@@ -156,7 +167,10 @@ def equilibrate(args):
     return equilibrate_buffer_force(scene, args.out, iterations=args.iterations,
                                     equilibration_steps=args.equilibration_steps, sampling_steps=args.sampling_steps,
                                     tolerance=args.tolerance, relaxation=args.relaxation, smoothing=args.smoothing,
-                                    edge_taper=args.edge_taper, compressibility=args.compressibility)
+                                    edge_taper=args.edge_taper, compressibility=args.compressibility,
+                                    bin_width=args.bin_width, taper=args.taper,
+                                    long_wavelength_compressibility=args.long_wavelength_compressibility,
+                                    long_wavelength=args.long_wavelength)
 
 
 def transport(args):

@@ -6,6 +6,21 @@ centre before it is differentiated, the force kept only inside the buffers, and
 c = relaxation / (n0² κ_T). A density excess ∇ρ pushes particles down the gradient with the
 force that balances the pressure gradient ∇p = ∇ρ / (n κ_T) of a fluid of compressibility κ_T.
 
+With ``taper="potential"`` the taper acts on the potential of the update instead of its force:
+ΔV = t c (ρ − n0), ΔF = −∂ΔV. Inside the buffer this is the same update, and near its edges it adds
+−c (ρ − n0) ∂t, so a uniform excess or deficit across a buffer (which has no gradient for the force
+form to act on) is corrected too; the potential difference across each buffer is kept.
+
+A liquid answers a potential of wavenumber k with δρ/ρ = −S(k) ΔV/k_BT: weakly at long wavelength
+(S(0) ≈ 0.05 for the LJ liquid), strongly near the first peak of S(k) (2–3 at k ≈ 2π/σ). One gain
+c is either too weak for the first or too strong for the second. With
+``long_wavelength_compressibility`` κ_L the part of the profile smoothed over ``long_wavelength``
+L (≫ σ) gets the gain c_L = relaxation/(n0² κ_L) instead of c: the update acts on
+c (ρ_s − n0) + (c_L − c)(ρ_L − n0), ρ_s and ρ_L the profile smoothed over ``smoothing`` and L.
+
+The profile the iteration acts on is binned at ``bin_width`` (:func:`run_iteration`). Bins of σ/2
+cannot see a density alternation of period σ: its central difference vanishes, whatever the smoothing.
+
 For a sphere the same rule acts on the radial force, F_r^(k+1)(r) = F_r^k(r) − c ∂_r ρ^k(r), with
 ρ(r) binned in the reporter's shells of equal volume (so each bin's density is its count over one
 and the same volume), smoothed with a Gaussian in r and differentiated in r on the non-uniform
@@ -127,6 +142,8 @@ class IterationResult:
     density: np.ndarray
     density_error: np.ndarray
     force: np.ndarray
+    #: Centres of the profile's bins, nm (the coordinate of ``density``).
+    bin_centers: np.ndarray = None
 
 
 class ThermodynamicForceIteration:
@@ -157,10 +174,20 @@ class ThermodynamicForceIteration:
     backtrack_factor : float
         When a profile is worse than this factor times the best one so far, the iteration returns to
         the best force and halves the relaxation (the step overshot); default 1.5.
+    long_wavelength_compressibility : Quantity or float or None
+        κ_L, nm³ mol/kJ: the gain of the profile's long-wavelength part (smoothed over
+        ``long_wavelength``) is relaxation/(n0² κ_L); None (default): the same gain as the rest.
+    long_wavelength : Quantity or float
+        Standard deviation of the smoothing that makes the long-wavelength part, nm; default 0.3 nm
+        (it passes less than 1e-6 of a structure of period σ = 0.34 nm).
+    taper : {"force", "potential"}
+        What the edge taper t multiplies: "force" (default), ΔF = −t c ∂ρ; "potential", ΔV = t c (ρ − n0)
+        and ΔF = −∂ΔV, which also removes a uniform excess or deficit across a buffer and keeps the
+        potential difference across it (needs ``edge_taper`` > 0).
     """
 
     def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02, edge_taper=0.2,
-                 backtrack_factor=1.5):
+                 backtrack_factor=1.5, long_wavelength_compressibility=None, long_wavelength=0.3, taper="force"):
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
@@ -183,10 +210,24 @@ class ThermodynamicForceIteration:
             raise ValueError(f"backtrack_factor: must be > 1, got {backtrack_factor}")
         self.backtrack_factor = float(backtrack_factor)
         self.prefactor = self.relaxation / (self.n0**2 * self.compressibility)
+        self.long_wavelength = require_positive(to_md(long_wavelength, unit.nanometer, "long_wavelength"),
+                                                "long_wavelength", " nm")
+        #: c_L of the long-wavelength part (None: the same as ``prefactor``).
+        self.long_wavelength_prefactor = None if long_wavelength_compressibility is None else (
+            self.relaxation / (self.n0**2 * require_positive(to_md(
+                long_wavelength_compressibility, unit.nanometer**3 * unit.mole / unit.kilojoule,
+                "long_wavelength_compressibility"), "long_wavelength_compressibility")))
         self.grid = model.buffer_force.grid
         self.edge_taper = to_md(edge_taper, unit.nanometer, "edge_taper")
         if self.edge_taper < 0:
             raise ValueError(f"edge_taper: must be >= 0 nm, got {self.edge_taper}")
+        if taper not in ("force", "potential"):
+            raise ValueError(f"taper: must be 'force' or 'potential', got {taper!r}")
+        if taper == "potential" and self.edge_taper == 0:
+            raise ValueError("edge_taper: must be > 0 nm with taper='potential' (a potential step at the buffer "
+                             "edge is an infinite force)")
+        #: What the edge taper multiplies: "force" or "potential".
+        self.taper_mode = taper
         geometry = scene.geometry
         #: The table's coordinate, "x" (slab) or "r" (sphere): the profile key and the CSV header.
         self.coordinate = geometry.coordinate_name
@@ -210,14 +251,18 @@ class ThermodynamicForceIteration:
         if periodic:
             bin_width = x[1] - x[0]
             density = mirror_symmetric(profile["number_density_nm3"], x, geometry.center, box_x)
-            smooth = gaussian_filter1d(density, self.smoothing / bin_width, mode="wrap")
+
+            def smoothed(width):
+                return gaussian_filter1d(density, width / bin_width, mode="wrap")
         else:
-            smooth = smooth_nonuniform(profile["number_density_nm3"], x, self.smoothing)
+            def smoothed(width):
+                return smooth_nonuniform(profile["number_density_nm3"], x, width)
+        smooth = smoothed(self.smoothing)
         deviation = np.abs(smooth / self.n0 - 1)
         buffer_bins = geometry.in_buffer(geometry.points_at(x), scene.box.lengths)
         result = IterationResult(len(self.history), float(deviation.max()),
                                  float(deviation[buffer_bins].max()) if buffer_bins.any() else 0.0,
-                                 smooth, profile["number_density_error"], self.force.copy())
+                                 smooth, profile["number_density_error"], self.force.copy(), np.asarray(x))
         best = self.best if self.history else None
         self.history.append(result)
         if result.max_density_deviation <= self.tolerance:
@@ -227,19 +272,32 @@ class ThermodynamicForceIteration:
             # the best force and halve the step size.
             self.relaxation *= 0.5
             self.prefactor *= 0.5
+            if self.long_wavelength_prefactor is not None:
+                self.long_wavelength_prefactor *= 0.5
             self.force = best.force.copy()
         else:
             in_buffer = geometry.in_buffer(geometry.points_at(self.grid), scene.box.lengths)
-            if periodic:
-                gradient = (np.roll(smooth, -1) - np.roll(smooth, 1)) / (2 * bin_width)
-                step = np.interp(self.grid, x, gradient, period=box_x)
+            # The update's potential on the profile's bins, kJ/mol: c (ρ_s − n0) (+ (c_L − c)(ρ_L − n0)).
+            potential = self.prefactor * (smooth - self.n0)
+            if self.long_wavelength_prefactor is not None:
+                potential += (self.long_wavelength_prefactor - self.prefactor) * (
+                    smoothed(self.long_wavelength) - self.n0)
+            if self.taper_mode == "potential":
+                # ΔV = t × potential on the table's grid (zero at both buffer edges), ΔF = −∂ΔV.
+                on_grid = np.interp(self.grid, x, potential, period=box_x if periodic else None)
+                increment = -np.gradient(self.taper * on_grid, self.grid)
             else:
-                # Second-order differences on the non-uniform shell centres (one-sided at the ends).
-                step = np.interp(self.grid, x, np.gradient(smooth, x))
-            # The taper scales the increment, not the accumulated force: tapering the sum at every
-            # iteration would make F = −t s / (1 − t) the fixed point in the taper zones, i.e. leave
-            # a density gradient s there for good.
-            self.force = np.where(in_buffer, self.force - self.taper * self.prefactor * step, 0.0)
+                if periodic:
+                    gradient = (np.roll(potential, -1) - np.roll(potential, 1)) / (2 * bin_width)
+                    step = np.interp(self.grid, x, gradient, period=box_x)
+                else:
+                    # Second-order differences on the non-uniform shell centres (one-sided at the ends).
+                    step = np.interp(self.grid, x, np.gradient(potential, x))
+                # The taper scales the increment, not the accumulated force: tapering the sum at every
+                # iteration would make F = −t s / (1 − t) the fixed point in the taper zones, i.e. leave
+                # a density gradient s there for good.
+                increment = -self.taper * step
+            self.force = np.where(in_buffer, self.force + increment, 0.0)
         self.model.buffer_force.set_table(self.grid, self.force, context)
         return result
 
@@ -254,18 +312,23 @@ class ThermodynamicForceIteration:
 
 
 def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sampling_steps=2000, sample_interval=20,
-                  progress=None, **options):
+                  progress=None, bin_width=None, **options):
     """Iterate the buffer force in ``simulation`` until flat or ``iterations`` are done; returns the iteration.
 
     Each iteration runs ``equilibration_steps`` with the current force, then samples the profile
-    every ``sample_interval`` steps for ``sampling_steps``, then updates the force.
+    every ``sample_interval`` steps for ``sampling_steps``, then updates the force. ``bin_width``
+    (Quantity or float, nm) sets the profile's bins; None (default): the scene's (about σ/2). The
+    other keywords go to :class:`ThermodynamicForceIteration`.
     """
     from openmm_mpc.analysis.reporters import ProfileReporter
 
+    scene = model.scene
+    n_bins = None if bin_width is None else scene.geometry.profile_bin_count(
+        scene.box.lengths, require_positive(to_md(bin_width, unit.nanometer, "bin_width"), "bin_width", " nm"))
     iteration = ThermodynamicForceIteration(model, **options)
     for index in range(iterations):
         simulation.step(equilibration_steps)
-        reporter = ProfileReporter(model, sample_interval)
+        reporter = ProfileReporter(model, sample_interval, n_bins=n_bins)
         simulation.reporters.append(reporter)
         simulation.step(sampling_steps)
         simulation.reporters.remove(reporter)

@@ -39,7 +39,8 @@ class NotConverged(RuntimeError):
 
 
 def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
-                              edge_taper, compressibility):
+                              edge_taper, compressibility, bin_width=None, taper="force",
+                              long_wavelength_compressibility=None, long_wavelength=0.3):
     """ValueError naming the first option out of its range (the options of :func:`equilibrate_buffer_force`)."""
     require_int(iterations, "iterations", minimum=1)
     require_int(equilibration_steps, "equilibration_steps", minimum=0)
@@ -54,6 +55,17 @@ def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, t
             raise ValueError(f"{name}: must be >= 0 nm, got {value}")
     if compressibility is not None and not compressibility > 0:
         raise ValueError(f"compressibility: must be > 0 nm^3 mol/kJ, got {compressibility}")
+    if long_wavelength_compressibility is not None and not long_wavelength_compressibility > 0:
+        raise ValueError("long_wavelength_compressibility: must be > 0 nm^3 mol/kJ, got "
+                         f"{long_wavelength_compressibility}")
+    if not long_wavelength > 0:
+        raise ValueError(f"long_wavelength: must be > 0 nm, got {long_wavelength}")
+    if bin_width is not None and not bin_width > 0:
+        raise ValueError(f"bin_width: must be > 0 nm, got {bin_width}")
+    if taper not in ("force", "potential"):
+        raise ValueError(f"taper: must be 'force' or 'potential', got {taper!r}")
+    if taper == "potential" and not edge_taper > 0:
+        raise ValueError("edge_taper: must be > 0 nm with taper='potential'")
 
 
 def iteration_record(iteration, model, tolerance, relaxation):
@@ -73,7 +85,8 @@ def iteration_record(iteration, model, tolerance, relaxation):
         "converged": iteration.converged, "tolerance": tolerance, "relaxation": relaxation,
         "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
-        f"profile_{iteration.coordinate}_nm": ProfileReporter(model, 1).bin_centers,
+        "long_wavelength_prefactor": iteration.long_wavelength_prefactor, "taper": iteration.taper_mode,
+        f"profile_{iteration.coordinate}_nm": profile_bin_centers(iteration, model),
         f"force_{iteration.coordinate}_nm": iteration.grid,
         "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
                         "max_density_deviation_in_buffer": item.max_density_deviation_in_buffer,
@@ -82,8 +95,17 @@ def iteration_record(iteration, model, tolerance, relaxation):
                        for item in iteration.history]}
 
 
+def profile_bin_centers(iteration, model):
+    """Centres of the bins of the iteration's profiles, nm (the scene's bins before any iteration)."""
+    if iteration.history and iteration.history[0].bin_centers is not None:
+        return iteration.history[0].bin_centers
+    return ProfileReporter(model, 1).bin_centers
+
+
 def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500, sampling_steps=6000,
-                             tolerance=0.02, relaxation=1.0, smoothing=0.2, edge_taper=0.2, compressibility=None):
+                             tolerance=0.02, relaxation=1.0, smoothing=0.2, edge_taper=0.2, compressibility=None,
+                             bin_width=None, taper="force", long_wavelength_compressibility=None,
+                             long_wavelength=0.3):
     """Iterate the buffer force of ``scene`` to a flat density and write the table into ``out``.
 
     Parameters
@@ -109,6 +131,16 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
         Each update ramps to zero over this distance from the buffer edges, nm (default 0.2).
     compressibility : float or None
         κ_T of the fluid, nm³ mol/kJ; None (default): the ideal gas's 1/(n k_B T).
+    bin_width : float or None
+        Width of the profile's bins, nm; None (default): the scene's (about σ/2). Bins of σ/2 do not
+        see a density alternation of period σ (its central difference vanishes); σ/8 does.
+    taper : {"force", "potential"}
+        What the edge taper multiplies (:class:`ThermodynamicForceIteration`); default "force".
+    long_wavelength_compressibility : float or None
+        κ_L, nm³ mol/kJ, the gain of the profile's part smoothed over ``long_wavelength``; None
+        (default): the same gain as the rest.
+    long_wavelength : float
+        Smoothing of that part, nm (default 0.3).
 
     Returns
     -------
@@ -124,7 +156,8 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
         table under :data:`UNCONVERGED_TABLE_FILE` are written; no scene.toml).
     """
     check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
-                              edge_taper, compressibility)
+                              edge_taper, compressibility, bin_width, taper, long_wavelength_compressibility,
+                              long_wavelength)
     os.makedirs(out, exist_ok=True)
     model = build_model(scene)
     simulation = model.create_simulation()
@@ -134,7 +167,9 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
                               sampling_steps=sampling_steps, sample_interval=SAMPLE_INTERVAL,
                               progress=lambda line: progress.advance(note=line.partition(": ")[2]),
                               relaxation=relaxation, tolerance=tolerance, compressibility=compressibility,
-                              smoothing=smoothing, edge_taper=edge_taper)
+                              smoothing=smoothing, edge_taper=edge_taper, bin_width=bin_width, taper=taper,
+                              long_wavelength_compressibility=long_wavelength_compressibility,
+                              long_wavelength=long_wavelength)
     # The force measured flattest (the last one when converged): later iterations only add noise.
     best = iteration.best
     write_json(os.path.join(out, "iterations.json"), iteration_record(iteration, model, tolerance, relaxation))

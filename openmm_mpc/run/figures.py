@@ -129,10 +129,11 @@ def plot_iterations(path, iteration, model):
         Gives the scene and the profile bins.
     """
     plt = _pyplot()
-    from openmm_mpc.analysis.reporters import ProfileReporter
+
+    from openmm_mpc.run.equilibrate import profile_bin_centers
 
     scene = model.scene
-    x = ProfileReporter(model, 1).bin_centers
+    x = profile_bin_centers(iteration, model)
     spans = region_spans(scene)
     figure, axes = plt.subplots(2, 1, figsize=(7, 7), sharex=True)
     colors = plt.cm.viridis(np.linspace(0, 1, len(iteration.history)))

@@ -1,0 +1,126 @@
+"""Options of the buffer-force iteration: the taper on the update's potential, the separate gain of
+the long-wavelength part of the profile, and the profile's own bins."""
+
+import numpy as np
+import openmm
+import pytest
+
+from openmm_mpc import build_model
+from openmm_mpc.buffer.iteration import ThermodynamicForceIteration, run_iteration
+from openmm_mpc.physics.geometry import points_along_x
+from conftest import make_scene
+
+#: Bins of the prescribed profiles, nm.
+BIN = 0.05
+
+
+class FakeProfiles:
+    """Stands in for a ProfileReporter with a prescribed density profile."""
+
+    def __init__(self, x, density):
+        self.x, self.density = x, density
+
+    def profiles(self):
+        return {"x_nm": self.x, "number_density_nm3": self.density, "number_density_error": np.zeros_like(self.x)}
+
+
+def iteration_in_wide_buffer(**options):
+    """A 9.8 nm box with a 1.4 nm slab and 1.4 nm buffers, its iteration (tolerance 1e-6, relaxation 0.5,
+    ``options`` on top), a Reference context and the bin centres (0.05 nm)."""
+    scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
+    model = build_model(scene)
+    iteration = ThermodynamicForceIteration(model, **{"smoothing": 0.05, "tolerance": 1e-6, "relaxation": 0.5,
+                                                      **options})
+    context = openmm.Context(model.system, openmm.VerletIntegrator(0.001),
+                             openmm.Platform.getPlatformByName("Reference"))
+    return scene, iteration, context, (np.arange(196) + 0.5) * BIN
+
+
+def test_potential_taper_makes_a_well_for_a_uniform_deficit_and_keeps_the_potential_difference():
+    """A density 1% low everywhere has no gradient: the force-tapered update leaves F = 0. Tapering the
+    potential instead gives ΔV = −t c d (d = 0.01 n0), i.e. ΔF = c d ∂t: ±c d / edge_taper in the two
+    ramps of each buffer (pointing into the buffer: a well that draws particles in), 0 where t = 1, and
+    almost no net ∫ΔF dx over a buffer (the slab–MPC potential difference is kept): the central
+    difference at the grid node on each edge, outside the buffer and so dropped, carries at most
+    ΔV(h)/2 = ramp h / 2 of it (h the grid spacing). Checked 0.02 nm clear of the ramps' kinks, where
+    the grid's central difference is exact for a linear t (rtol 1e-9)."""
+    scene, force_mode, context, x = iteration_in_wide_buffer()
+    n0 = scene.state.number_density
+    deficit = 0.01 * n0
+    force_mode.update(FakeProfiles(x, np.full(x.size, n0 - deficit)), context)
+    assert np.all(force_mode.force == 0.0)
+    taper = 0.2
+    _, potential_mode, context, _ = iteration_in_wide_buffer(taper="potential", edge_taper=taper)
+    potential_mode.update(FakeProfiles(x, np.full(x.size, n0 - deficit)), context)
+    grid, force = potential_mode.grid, potential_mode.force
+    depth = np.abs(grid - scene.geometry.center) - 0.7  # from the slab's edge into the buffer, nm
+    ramp = potential_mode.prefactor * deficit / taper
+    inner_ramp = (depth > 0.02) & (depth < taper - 0.02)
+    outer_ramp = (depth > 1.4 - taper + 0.02) & (depth < 1.4 - 0.02)
+    outward = np.sign(grid - scene.geometry.center)
+    np.testing.assert_allclose(force[inner_ramp], ramp * outward[inner_ramp], rtol=1e-9)
+    np.testing.assert_allclose(force[outer_ramp], -ramp * outward[outer_ramp], rtol=1e-9)
+    assert np.all(np.abs(force[(depth > taper + 0.02) & (depth < 1.4 - taper - 0.02)]) < 1e-9 * ramp)
+    left = grid < scene.geometry.center
+    spacing = grid[1] - grid[0]
+    assert abs(force[left].sum() * spacing) <= ramp * spacing  # two edges, ramp h / 2 each
+    assert abs(force[left].sum() * spacing) < 0.05 * ramp * taper  # against the well's depth
+
+
+def test_potential_taper_needs_a_ramp():
+    scene = make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4)
+    model = build_model(scene)
+    with pytest.raises(ValueError, match="edge_taper"):
+        ThermodynamicForceIteration(model, taper="potential", edge_taper=0.0)
+    with pytest.raises(ValueError, match="taper"):
+        ThermodynamicForceIteration(model, taper="density")
+    with pytest.raises(ValueError, match="long_wavelength_compressibility"):
+        ThermodynamicForceIteration(model, long_wavelength_compressibility=-1.0)
+
+
+def test_long_wavelength_gain_acts_on_a_ramp_and_not_on_a_ripple_of_period_sigma():
+    """κ_L = κ/3 makes the long-wavelength gain c_L = 3 c. A density ramp (slope ±2 nm⁻⁴ between 1 and
+    3 nm from the centre) is long-wavelength: inside the buffer, 0.5 nm clear of the ramp's kinks (more
+    than the 4 × 0.1 nm reach of the long smoothing), the increment is 3 times that with one gain
+    (rtol 1e-9). A ripple of period σ = 0.34 nm is not: after the 0.1 nm smoothing its long part is
+    exp(−(2π 0.1/0.34)²/2) = 0.18 of it and with the default 0.3 nm below 1e-6, so the increment with
+    κ_L differs from that without by less than 2 × 1e-3 of its largest value (the truncated
+    Gaussian's leakage, exp(−8) ≈ 3e-4, times c_L/c − 1 = 2)."""
+    scene, single, context, x = iteration_in_wide_buffer(edge_taper=0.1)
+    kappa = single.compressibility
+    _, split, split_context, _ = iteration_in_wide_buffer(edge_taper=0.1, long_wavelength=0.1,
+                                                          long_wavelength_compressibility=kappa / 3)
+    assert split.long_wavelength_prefactor == pytest.approx(3 * split.prefactor, rel=1e-12)
+    n0, distance = scene.state.number_density, np.abs(x - scene.geometry.center)
+    ramp = n0 + 2.0 * np.clip(3.0 - distance, 0.0, 2.0)
+    single.update(FakeProfiles(x, ramp), context)
+    split.update(FakeProfiles(x, ramp), split_context)
+    grid_distance = np.abs(single.grid - scene.geometry.center)
+    clear = (grid_distance > 1.5) & (grid_distance < 1.95)
+    assert np.all(single.force[clear] != 0.0)
+    np.testing.assert_allclose(split.force[clear], 3 * single.force[clear], rtol=1e-9)
+
+    ripple = n0 * (1 + 0.02 * np.cos(2 * np.pi * distance / 0.34))
+    _, single, context, _ = iteration_in_wide_buffer(edge_taper=0.1)
+    _, split, split_context, _ = iteration_in_wide_buffer(edge_taper=0.1, long_wavelength_compressibility=kappa / 3)
+    single.update(FakeProfiles(x, ripple), context)
+    split.update(FakeProfiles(x, ripple), split_context)
+    scale = np.abs(single.force).max()
+    assert scale > 0
+    assert np.abs(split.force - single.force).max() < 2e-3 * scale
+
+
+def test_run_iteration_profiles_in_the_bins_it_is_given():
+    """``bin_width`` = 0.0875 nm in the 4.9 nm box: round(4.9 / 0.0875) = 56 bins, not the scene's
+    round(4.9 / 0.17) = 29 (σ/2); the iteration's profile and its recorded centres have that many."""
+    scene = make_scene()
+    model = build_model(scene)
+    simulation = model.create_simulation()
+    iteration = run_iteration(model, simulation, iterations=1, equilibration_steps=0, sampling_steps=40,
+                              sample_interval=20, bin_width=0.0875, tolerance=1e-6)
+    result = iteration.history[0]
+    assert scene.profile_bin_count == 29
+    assert result.density.size == 56 and result.bin_centers.size == 56
+    np.testing.assert_allclose(np.diff(result.bin_centers), 4.9 / 56, rtol=1e-12)
+    assert np.all(np.isin(np.flatnonzero(iteration.force), np.flatnonzero(
+        scene.geometry.in_buffer(points_along_x(iteration.grid), scene.box.lengths))))
