@@ -15,7 +15,9 @@ slab's x; shells of equal volume in a sphere's r). The table is, by ``--table``:
 
 The run is cut into ``--blocks`` blocks (each a new ProfileReporter); the profile is the mean over
 blocks and the error of each bin is the standard error over blocks (blocks of 100 ps or more are
-much longer than the density's correlation time). Pass: max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
+much longer than the density's correlation time). With ``--subdivide N`` each bin is sampled as N
+equal sub-bins (σ/8 with N = 4: a structure of period σ is resolved) and the JSON gets those too;
+the bins of the result are their groups of N (the same bins, the same numbers). Pass: max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
 
     python validation/profiles.py --box-factor 4 --ps 2000   (about 12 minutes on 2 cores)
     python validation/profiles.py --config validation/scenes/sphere.toml --table TABLE.csv --ps 5000
@@ -77,6 +79,8 @@ def main():
     parser.add_argument("--ps", type=float, default=2000.0, help="sampled time, ps (default 2000)")
     parser.add_argument("--equilibration-ps", type=float, default=200.0, help="time before sampling (default 200)")
     parser.add_argument("--blocks", type=int, default=10)
+    parser.add_argument("--subdivide", type=int, default=1,
+                        help="sample each bin as this many equal sub-bins, also written to the JSON (default 1)")
     parser.add_argument("--atomistic-thermostat", action="store_true",
                         help="also thermostat the LJ region's cells (MBSThermostat(atomistic_cells=True))")
     parser.add_argument("--out", help="JSON path (default validation/results/profiles_x{factor}_{table}.json)")
@@ -100,19 +104,30 @@ def main():
     start = time.perf_counter()
     simulation.step(int(round(args.equilibration_ps / dt)))
     block_steps = int(round(args.ps / dt / args.blocks))
-    densities, temperatures = [], []
+    if args.subdivide < 1:
+        raise SystemExit("--subdivide: must be >= 1")
+    n_bins = scene.profile_bin_count
+    densities, temperatures, fine_densities, fine_temperatures = [], [], [], []
     for block in range(args.blocks):
-        profile = ProfileReporter(model, 100)
+        profile = ProfileReporter(model, 100, n_bins=n_bins * args.subdivide)
         simulation.reporters.append(profile)
         simulation.step(block_steps)
         simulation.reporters.remove(profile)
         profiles = profile.profiles()
-        densities.append(profiles["number_density_nm3"])
-        temperatures.append(profiles["temperature_K"])
+        fine_densities.append(profiles["number_density_nm3"])
+        fine_temperatures.append(profiles["temperature_K"])
+        # Sub-bins of equal volume: a bin's density is their mean, its temperature their count-weighted mean.
+        density = profiles["number_density_nm3"].reshape(n_bins, args.subdivide)
+        densities.append(density.mean(1))
+        if args.subdivide == 1:
+            temperatures.append(profiles["temperature_K"])
+        else:
+            sub_temperature = profiles["temperature_K"].reshape(n_bins, args.subdivide)
+            temperatures.append(np.where(density > 0, density * sub_temperature, 0.0).sum(1) / density.sum(1))
         print(f"block {block + 1}/{args.blocks}: max |rho/rho0 - 1| "
               f"{np.max(np.abs(np.mean(densities, 0) / scene.state.number_density - 1)):.4f} so far, "
               f"{time.perf_counter() - start:.0f} s", flush=True)
-    x = profile.bin_centers
+    x = ProfileReporter(model, 1, n_bins=n_bins).bin_centers
     densities, temperatures = np.array(densities), np.array(temperatures)
     n0, t0 = scene.state.number_density, scene.state.temperature
     density, density_error = densities.mean(0), densities.std(0, ddof=1) / np.sqrt(args.blocks)
@@ -122,7 +137,7 @@ def main():
         "box_factor": args.box_factor, "config": args.config, "geometry": scene.geometry.to_dict(),
         "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
         "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
-        "bin_volume_nm3": float(profile.bin_volume), "wall_seconds": time.perf_counter() - start,
+        "wall_seconds": time.perf_counter() - start,
         "max_abs_density_deviation": float(np.max(np.abs(density / n0 - 1))),
         "max_abs_temperature_deviation": float(np.max(np.abs(temperature / t0 - 1))),
         "median_density_error_relative": float(np.median(density_error / n0)),
@@ -133,7 +148,13 @@ def main():
         "coordinate": scene.geometry.coordinate_name, f"{scene.geometry.coordinate_name}_nm": x.tolist(),
         "density_nm3": density.tolist(), "density_error_nm3": density_error.tolist(),
         "temperature_K": temperature.tolist(), "temperature_error_K": temperature_error.tolist(),
+        "bin_volume_nm3": float(profile.bin_volume) * args.subdivide, "subdivide": args.subdivide,
     }
+    if args.subdivide > 1:
+        result.update({f"sub_bin_{scene.geometry.coordinate_name}_nm": profile.bin_centers.tolist(),
+                       "sub_bin_density_nm3": np.mean(fine_densities, 0).tolist(),
+                       "sub_bin_density_error_nm3": (np.std(fine_densities, 0, ddof=1) / np.sqrt(args.blocks)).tolist(),
+                       "sub_bin_temperature_K": np.mean(fine_temperatures, 0).tolist()})
     result["passed"] = bool(result["max_abs_density_deviation"] <= TOLERANCE
                             and result["max_abs_temperature_deviation"] <= TOLERANCE)
     with replacing(out), open(out, "w") as stream:
@@ -154,6 +175,10 @@ def plot(result, scene, path):
                                      (axes[1], "temperature", scene.state.temperature, "T / T0")):
         values = np.array(result[f"{key}_nm3" if key == "density" else "temperature_K"])
         errors = np.array(result[f"{key}_error_nm3" if key == "density" else "temperature_error_K"])
+        if key == "density" and "sub_bin_density_nm3" in result:
+            axis.plot(result[f"sub_bin_{result['coordinate']}_nm"], np.array(result["sub_bin_density_nm3"]) / target,
+                      color="C1", lw=0.6, label=f"{result['subdivide']} sub-bins per bin")
+            axis.legend(loc="lower left", fontsize=7)
         axis.errorbar(x, values / target, yerr=errors / target, fmt=".", ms=3, lw=0.8)
         axis.axhspan(1 - TOLERANCE, 1 + TOLERANCE, color="0.9", zorder=0)
         axis.set_ylabel(label)
