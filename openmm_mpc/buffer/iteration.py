@@ -12,7 +12,7 @@ With ``taper="potential"`` the taper acts on the potential of the update instead
 form to act on) is corrected too; the potential difference across each buffer is kept.
 
 A liquid answers a potential of wavenumber k with δρ/ρ = −S(k) ΔV/k_BT: weakly at long wavelength
-(S(0) ≈ 0.05 for the LJ liquid), strongly near the first peak of S(k) (2–3 at k ≈ 2π/σ). One gain
+(S(0) = n k_BT κ_T ≪ 1 for the LJ liquid), strongly near the first peak of S(k) (2–3 at k ≈ 2π/σ). One gain
 c is either too weak for the first or too strong for the second. With
 ``long_wavelength_compressibility`` κ_L the part of the profile smoothed over ``long_wavelength``
 L (≫ σ) gets the gain c_L = relaxation/(n0² κ_L) instead of c: the update acts on
