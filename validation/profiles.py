@@ -17,7 +17,8 @@ The run is cut into ``--blocks`` blocks (each a new ProfileReporter); the profil
 blocks and the error of each bin is the standard error over blocks (blocks of 100 ps or more are
 much longer than the density's correlation time). With ``--subdivide N`` each bin is sampled as N
 equal sub-bins (σ/8 with N = 4: a structure of period σ is resolved) and the JSON gets those too;
-the bins of the result are their groups of N (the same bins, the same numbers). Pass: max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
+the bins of the result are their groups of N (the same bins, the same numbers). Pass:
+max |ρ/ρ0 − 1| ≤ 2% and max |T/T0 − 1| ≤ 2%.
 
     python validation/profiles.py --box-factor 4 --ps 2000   (about 12 minutes on 2 cores)
     python validation/profiles.py --config validation/scenes/sphere.toml --table TABLE.csv --ps 5000
