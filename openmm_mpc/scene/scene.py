@@ -353,8 +353,9 @@ class Scene:
         """The default scene with the buffer-force table iterated for it, shipped with the package.
 
         The table (``openmm_mpc/data/default_buffer_force.csv``) was iterated with ``openmm-mpc
-        equilibrate --smoothing 0.1 --edge-taper 0.1`` on :meth:`default`; how flat it keeps the
-        density and temperature is measured in docs/validation.md §3d.
+        equilibrate`` on :meth:`default`, last on profiles in σ/8 bins (``--bin-width 0.0425
+        --smoothing 0.04 --taper potential --long-wavelength-compressibility 0.013``); how flat it
+        keeps the density and temperature is measured in docs/validation.md §3d.
         It belongs to this geometry, box and state point: iterate a new one for another scene.
         This is the scene ``openmm-mpc run`` uses when no ``--config`` is given.
         """
