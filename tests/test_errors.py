@@ -44,6 +44,10 @@ def test_a_copy_of_the_shipped_table_under_another_name_is_refused_for_another_s
     (["run", "--config", "{tmp}/syntax.toml"], "config: {tmp}/syntax.toml is not valid TOML"),
     (["equilibrate", "--sampling-steps", "0", "--out", "{tmp}/eq"], "sampling_steps: "),
     (["equilibrate", "--iterations", "0", "--out", "{tmp}/eq"], "iterations: "),
+    (["equilibrate", "--bin-width", "0", "--out", "{tmp}/eq"], "bin_width: "),
+    (["equilibrate", "--taper", "potential", "--edge-taper", "0", "--out", "{tmp}/eq"], "edge_taper: "),
+    (["equilibrate", "--long-wavelength-compressibility", "-1", "--out", "{tmp}/eq"], "long_wavelength_compressibility: "),
+    (["equilibrate", "--long-wavelength", "0", "--out", "{tmp}/eq"], "long_wavelength: "),
     (["transport", "--frames", "0"], "frames: "),
     (["transport", "--out", "{tmp}"], "out: "),
 ])
