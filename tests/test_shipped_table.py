@@ -41,9 +41,9 @@ def test_shipped_table_keeps_the_density_flat_where_without_it_the_buffer_emptie
     slab 0.86–0.89, MPC region 1.16–1.17 ρ0. Asserted: buffer < 0.85 ρ0 and MPC region > 1.08 ρ0.
 
     With the table, each region must be within 6% of ρ0: the table's own flatness (1.4% in σ/2 bins
-    over 5 ns, docs/validation.md §3d; 2–3% for the tables before) plus twice the spread of this 5-ps average over seeds (four seeds: largest deviation
-    3.7%, standard deviation ≈ 2%), which is dominated by the slow density modes the lattice start
-    excites. A table scaled by 0.75 leaves about a quarter of the depletion and fails (measured:
+    over 5 ns, docs/validation.md §3d; 2–3% for the tables before) plus twice the spread of this
+    5-ps average over seeds (four seeds: largest deviation 3.7%, standard deviation ≈ 2%), which is
+    dominated by the slow density modes the lattice start excites. A table scaled by 0.75 leaves about a quarter of the depletion and fails (measured:
     buffer 0.936 ρ0)."""
     table = tmp_path / "default_buffer_force.csv"
     shutil.copy(DEFAULT_BUFFER_FORCE_TABLE, table)
