@@ -14,6 +14,7 @@ a region that follows a solute would push the solute on along its own motion (an
 the start's own drift, the same in both, cancels. The error is the spread of κ over the seeds.
 
     python validation/region_entrainment.py --seeds 1 2 3 4 --speed 0.05 [--remove-buffer-net-force] [--table-scale S]
+    python validation/region_entrainment.py --config validation/scenes/polymer_sphere_wide.toml --out F.json
     (about 90 s per run on one thread; two runs per seed)
 """
 
@@ -62,11 +63,12 @@ class ZoneVelocities:
         self.rows.append([velocities[zone, 0].mean() for zone in (core, shell, outside)])
 
 
-def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0):
+def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None):
     """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
     ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
     and collisions'; the density is then not flat)."""
-    scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
+    base = polymer_scene(1) if config is None else openmm_mpc.Scene.from_toml(config)
+    scene = base.replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     if table_scale != 1.0:
@@ -101,6 +103,8 @@ def main():
     parser.add_argument("--table-scale", type=float, default=1.0,
                         help="multiply the buffer-force table (default 1; 0: none, what the moving weights and "
                              "collision region do alone)")
+    parser.add_argument("--config", default=None,
+                        help="a sphere scene TOML with its table instead of the example's solvent")
     parser.add_argument("--out", default=None,
                         help="JSON (default: results/region_entrainment[_net_force_removed][_tableS].json)")
     args = parser.parse_args()
@@ -115,7 +119,8 @@ def main():
     runs = []
     for seed in args.seeds:
         (forward, wall_forward), (backward, wall_backward) = (
-            run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale)
+            run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale,
+                args.config)
             for sign in (1, -1))
         runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
                      "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
@@ -125,7 +130,7 @@ def main():
     error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
     result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
-              "zones": ["core", "shell", "outside"],
+              "config": args.config, "zones": ["core", "shell", "outside"],
               "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(), "runs": runs}
     with replacing(out), open(out, "w") as stream:
         json.dump(result, stream, indent=1)

@@ -48,16 +48,24 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "examples"))
 from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
 
+#: The buffer width of the example's sphere, nm: runs that name no other pool with it.
+EXAMPLE_SHELL_NM = 0.7
 BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False):
+def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None):
     """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover;
     ``remove_net_force``: the following region's buffer force without a net push
-    (``FollowAtoms(remove_buffer_net_force=True)``)."""
+    (``FollowAtoms(remove_buffer_net_force=True)``); ``shell_scene``: a scene TOML whose sphere and
+    buffer-force table the coupled box takes instead of the example's (same box and fluid)."""
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
+    if kind == "coupled" and shell_scene is not None:
+        other = openmm_mpc.Scene.from_toml(shell_scene)
+        if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
+            raise SystemExit(f"--shell-scene: {shell_scene} must have the example's box, state and collision rule")
+        scene = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
     if kind == "coupled":
         if remove_net_force and follow_interval:  # the solute's particles come first in the model
             scene = scene.replace(region_change=openmm_mpc.FollowAtoms(range(system.getNumParticles()), follow_interval,
@@ -103,9 +111,10 @@ def start_run(simulation, kind, scene, masses, steps):
             simulation.context.setVelocities(velocities * np.sqrt(ratio))
 
 
-def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False):
+def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False,
+        shell_scene=None):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval, streaming, remove_net_force)
+    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -164,25 +173,27 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
             "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
             "g_r_nm": (0.5 * (edges[1:] + edges[:-1])).tolist(), "g": g.tolist(),
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
-            "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None}
+            "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None,
+            "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None}
 
 
 def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False)
+        return ("atomistic", None, None, False, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
-            result.get("buffer_net_force_removed", False))
+            result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM)
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed = key
+    kind, follow_interval, integrator, net_force_removed, shell = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
     return (f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
-            + (", buffer net force removed" if net_force_removed else ""))
+            + (", buffer net force removed" if net_force_removed else "")
+            + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else ""))
 
 
 def combined(runs):
@@ -199,6 +210,7 @@ def combined(runs):
                                  if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
+            "buffer_width_nm": key[4],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
@@ -250,6 +262,9 @@ def main():
     parser.add_argument("--remove-buffer-net-force", action="store_true",
                         help="coupled box, region following: the buffer force without a net push "
                              "(FollowAtoms(remove_buffer_net_force=True); its runs pool apart)")
+    parser.add_argument("--shell-scene", default=None, metavar="TOML",
+                        help="coupled box: the sphere and buffer-force table of this scene (same box and fluid as "
+                             "the example's; e.g. validation/scenes/polymer_sphere_wide.toml); its runs pool apart")
     parser.add_argument("--fit", type=float, nargs=2, default=[10.0, 100.0], metavar=("FROM", "TO"),
                         help="lags (ps) over which the centre of mass's MSD is fitted (default 10 100); blocks "
                              "of the run give an error only where they are at least twice TO long")
@@ -276,7 +291,7 @@ def main():
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
-                         tuple(args.fit), args.remove_buffer_net_force)
+                         tuple(args.fit), args.remove_buffer_net_force, args.shell_scene)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
