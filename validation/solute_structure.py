@@ -325,18 +325,20 @@ def plot(runs, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 3.6), gridspec_kw={"width_ratios": [1, 1, 0.8]})
+    figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 4.4), gridspec_kw={"width_ratios": [1, 1, 1]})
     pooled = combined(runs)
     for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
-        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"])
+        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"],
+               numbers["buffer_width_nm"])
         d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
         third.errorbar(position + 0.3, 1e3 * numbers["com_D_corrected_nm2_per_ps"], 1e3 * error, fmt="ks", capsize=3)
-    third.set_xticks(range(len(pooled)), [name.replace(", following", "\nfollowing") for name in pooled], fontsize=7)
+    third.set_xticks(range(len(pooled)), [short_label(name) for name in pooled], fontsize=6.5)
     third.set_ylabel("D_com + Yeh–Hummer (10⁻³ nm²/ps)")
     third.set_xlim(-0.5, len(pooled) - 0.3)
-    for key, style in zip(sorted({variant(result) for result in runs}, key=str), ("-", "--", ":", "-.")):
+    styles = ("-", "--", ":", "-.", (0, (5, 1)), (0, (1, 3)))
+    for key, style in zip(sorted({variant(result) for result in runs}, key=str), styles):
         members = [result for result in runs if variant(result) == key]  # the mean over a variant's runs
         edges = np.array(members[0]["end_to_end_bin_edges_nm"])
         histogram = np.mean([result["end_to_end_histogram_per_nm"] for result in members], axis=0)
@@ -347,11 +349,18 @@ def plot(runs, path):
     left.set_ylabel("probability density (1/nm)")
     right.set_xlabel("r (nm)")
     right.set_ylabel("g(r), polymer bead – solvent")
-    for axis in (left, right):
-        axis.legend(fontsize=8)
-    figure.tight_layout()
+    handles, labels = left.get_legend_handles_labels()  # one legend under the panels
+    figure.legend(handles, labels, loc="lower center", ncol=2, fontsize=7, frameon=False)
+    figure.tight_layout(rect=(0, 0.14, 1, 1))
     with replacing(path):
         figure.savefig(path, dpi=110)
+
+
+def short_label(name):
+    """A variant's label broken into short lines for a tick."""
+    return (name.replace("coupled, following every ", "coupled,\nfollowing ").replace(" steps", "")
+            .replace(", buffer net force removed", ",\nno net force").replace(", region fixed", ",\nregion fixed")
+            .replace(" nm shell", " nm\nshell"))
 
 
 if __name__ == "__main__":
