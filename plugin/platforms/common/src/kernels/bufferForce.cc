@@ -44,13 +44,15 @@ KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOB
         loadPosition(posq, posqCorrection, i, r);
         creal f[3] = {0, 0, 0};
         creal radial;
+        bool inLayer = true; // the test of inBufferLayer, from the distances this branch needs anyway
         if (sphere) {
             const creal d[3] = {minimumImage(r[0] - cx, boxX), minimumImage(r[1] - cy, boxY), minimumImage(r[2] - cz, boxZ)};
             const creal distance = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             const creal outer = inner + bufferWidth;
             const creal clamped = fmin(fmax(distance, inner), outer);
             energy += (mixed) bufferInterpolate(clamped, h, intervals, table, cumulative, &radial);
-            if (distance > inner && distance < outer)
+            inLayer = distance > inner && distance < outer;
+            if (inLayer)
                 for (int k = 0; k < 3; k++)
                     f[k] = radial * d[k] / distance;
         }
@@ -66,7 +68,7 @@ KERNEL void mpcBufferForce(int numAtoms, GLOBAL const real4* RESTRICT posq, GLOB
             for (int k = 0; k < 3; k++)
                 if (f[k] != (creal) 0)
                     forceBuffers[i + k * PADDED_NUM_ATOMS] += (mm_long) (f[k] * toFixed);
-        if (sumLayer && inBufferLayer(r, sphere, cx, cy, cz, inner, bufferWidth, boxX, boxY, boxZ)) {
+        if (sumLayer && inLayer) {
             for (int k = 0; k < 3; k++)
                 ATOMIC_ADD(&layerSum[k], (mm_ulong) ((mm_long) (f[k] * toFixed)));
             ATOMIC_ADD(&layerSum[3], (mm_ulong) 1);
