@@ -1,6 +1,8 @@
 """Validation: the hydrodynamic t^(−3/2) tail of the VACF survives intermediate identities (the seed's test).
 
-Systems, each a cubic periodic box at the default state point (ρ* = 0.8, 150 K, argon), native backend:
+Systems, each a cubic periodic box of one fluid (``--scene``: ``formula_matched``, ρ* = 0.8, 150 K,
+0.7 nm cells, the fluid of the runs before issue 14; or ``default``, the default scene's measured
+match, ρ* = 0.79, 154 K, 0.632 nm cells), argon, native backend:
 
 - ``mpc``: every particle w = 0 (pure MPC with the matched parameters);
 - ``w0.25``, ``w0.5``, ``w0.75``: every particle a constant intermediate identity (LJ forces scaled
@@ -16,6 +18,9 @@ measured D and ν:
 - periodic box: the same from the discrete transverse modes without k = 0,
   (2/(3N)) Σ_{k≠0} e^{−(D+ν)k²t}; for t ≪ L²/(D+ν) it is the continuum form minus 2/(3N).
 
+The fit window (``--fit-window``, default 5–12 ps) is fixed on the command line before a run and
+recorded in its JSON; the VACF is kept to ``--max-lag-ps`` (default 15 ps, at least the window's end).
+
 Acceptance (issue 5): exponent fitted in a stated window −1.5 ± 0.2, amplitude within 30% of the
 prediction. The exponent is fitted to C(t) + 2/(3N), which removes the one finite-box term that is
 known exactly (total momentum is conserved, so the k = 0 mode is missing); the raw fit is reported
@@ -24,6 +29,8 @@ noisy tail has negative points), with the block errors; the block spread of the 
 
     python validation/vacf_tails.py [--systems ...] [--sample-ps 1000] [--box 7.0]   (about 35 min)
     python validation/vacf_tails.py --quick                                          (about 4 min)
+    python validation/vacf_tails.py --scene default --systems random_walk --box 13.904 --fit-window 8 20 \
+        --max-lag-ps 25 --thermostat-passes 27 --sample-ps 500 --seed S        (the issue-14 runs)
     python validation/vacf_tails.py --redraw results/A.json [B.json ...] --figure F.png  (seconds: no run)
 
 The exponent is :func:`openmm_mpc.transport.tails.fit_tail`'s: where the tail changes sign in the
@@ -59,12 +66,13 @@ SYSTEMS = {
 SAMPLE_STEPS = 10  # 0.1 ps between samples
 MAX_LAG_PS = 15.0
 FIT_WINDOW_PS = (5.0, 12.0)  # after the kinetic and cage decay of the LJ-like systems (measured), before box sound echoes
+SCENES = {"formula_matched": openmm_mpc.Scene.formula_matched, "default": openmm_mpc.Scene.default}
 N_BLOCKS = 10
 
 
 def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None,
-               seed=None):
-    scene = openmm_mpc.Scene.formula_matched().replace(box=PeriodicBox(box_length, box_length, box_length),
+               seed=None, scene_name="formula_matched", fit_window=FIT_WINDOW_PS, max_lag_ps=MAX_LAG_PS):
+    scene = SCENES[scene_name]().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
     if threads is not None:
         scene = scene.replace(execution=scene.execution.replace(threads=threads))
@@ -82,7 +90,7 @@ def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermost
         equilibrate_temperature(model, simulation, equilibration)  # NVE: no thermostat, rescale to T first
     else:
         simulation.step(equilibration)
-    max_lag = int(round(MAX_LAG_PS / (SAMPLE_STEPS * dt)))
+    max_lag = int(round(max_lag_ps / (SAMPLE_STEPS * dt)))
     samples = int(round(sample_ps / (SAMPLE_STEPS * dt)))
     block = samples // N_BLOCKS
     start = simulation.currentStep
@@ -97,10 +105,12 @@ def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermost
         done = simulation.currentStep - start
         progress(f"{name}: {done * dt:.0f}/{sample_ps:.0f} ps, {time.perf_counter() - wall:.0f} s")
     wall = time.perf_counter() - wall
-    return analyse(name, scene, model, vacf, current, wall)
+    result = analyse(name, scene, model, vacf, current, wall, fit_window)
+    result["scene"] = scene_name
+    return result
 
 
-def analyse(name, scene, model, vacf, current, wall):
+def analyse(name, scene, model, vacf, current, wall, fit_window=FIT_WINDOW_PS):
     dt = scene.run.time_step
     times = vacf.lag_times(dt)
     normalized, error = vacf.normalized()
@@ -110,7 +120,7 @@ def analyse(name, scene, model, vacf, current, wall):
     box = scene.box.lengths
     number_density = n_particles / np.prod(box)
     temperature = vacf.vacf()[0] * scene.lennard_jones.mass / BOLTZMANN
-    window = (times >= FIT_WINDOW_PS[0]) & (times <= FIT_WINDOW_PS[1])
+    window = (times >= fit_window[0]) & (times <= fit_window[1])
     continuum = continuum_tail(times[1:], diffusion.value, nu.value, number_density)
     lattice = periodic_box_tail(times[1:], diffusion.value, nu.value, box, n_particles)
     offset = 2.0 / (3.0 * n_particles)
@@ -119,15 +129,15 @@ def analyse(name, scene, model, vacf, current, wall):
               "time_origins": vacf.n_samples, "sample_interval_ps": SAMPLE_STEPS * dt, "n_blocks": N_BLOCKS,
               "wall_seconds": wall, "temperature_K": float(temperature),
               "D_nm2_per_ps": diffusion.value, "D_error": diffusion.error,
-              "nu_nm2_per_ps": nu.value, "nu_error": nu.error, "fit_window_ps": list(FIT_WINDOW_PS),
+              "nu_nm2_per_ps": nu.value, "nu_error": nu.error, "fit_window_ps": list(fit_window),
               "k0_offset": offset}
     blocks = vacf.block_vacfs()
-    fit = fit_tail(times, normalized + offset, error, FIT_WINDOW_PS)
-    raw = fit_tail(times, normalized, error, FIT_WINDOW_PS)
+    fit = fit_tail(times, normalized + offset, error, fit_window)
+    raw = fit_tail(times, normalized, error, fit_window)
     # Block spread: each block fitted with the block-to-block scatter as its per-point error; blocks
     # without a fit (their tail changes sign) are counted, not averaged in.
     block_error = error * np.sqrt(blocks.shape[0])
-    block_fits = [fit_tail(times, block / block[0] + offset, block_error, FIT_WINDOW_PS) for block in blocks]
+    block_fits = [fit_tail(times, block / block[0] + offset, block_error, fit_window) for block in blocks]
     block_exponents = [block_fit.exponent for block_fit in block_fits if block_fit.ok]
     spread = (float(np.std(block_exponents, ddof=1) / np.sqrt(len(block_exponents)))
               if fit.ok and len(block_exponents) >= 3 else None)
@@ -147,6 +157,7 @@ def analyse(name, scene, model, vacf, current, wall):
                    "amplitude_over_continuum_prediction_k0_corrected": amplitude_continuum,
                    "exponent_pass": bool(fit.ok and abs(fit.exponent + 1.5) <= 0.2),
                    "amplitude_pass": bool(abs(amplitude - 1) <= 0.3),
+                   "_blocks": (blocks / blocks[:, :1]).tolist(),  # each block normalised, for pooling runs
                    "_t": times.tolist(), "_c": normalized.tolist(), "_err": error.tolist(),
                    "_continuum": [float("nan")] + continuum.tolist(), "_lattice": [float("nan")] + lattice.tolist()})
     return result
@@ -167,7 +178,14 @@ def plot(entries, path, suptitle=None):
 def main():
     parser = parser_for(__doc__)
     parser.add_argument("--systems", nargs="+", default=list(SYSTEMS), choices=list(SYSTEMS))
-    parser.add_argument("--box", type=float, default=7.0, help="cubic box edge, nm (a multiple of the 0.7 nm cell)")
+    parser.add_argument("--scene", choices=list(SCENES), default="formula_matched",
+                        help="the fluid (default: formula_matched, the fluid of the runs before issue 14)")
+    parser.add_argument("--box", type=float, default=7.0,
+                        help="cubic box edge, nm (a multiple of the scene's cell: 0.7 nm, or 0.632 nm for default)")
+    parser.add_argument("--fit-window", type=float, nargs=2, default=list(FIT_WINDOW_PS), metavar=("START", "END"),
+                        help="the exponent's fit window in ps, fixed before the run (default: 5 12)")
+    parser.add_argument("--max-lag-ps", type=float, default=MAX_LAG_PS,
+                        help="longest VACF lag kept, ps (default: 15; at least the fit window's end)")
     parser.add_argument("--sample-ps", type=float, default=600.0, help="sampled time per system, ps")
     parser.add_argument("--equilibration-ps", type=float, default=20.0)
     parser.add_argument("--quick", action="store_true", help="300 ps per system, for a look (large error bars)")
@@ -193,6 +211,10 @@ def main():
             raise SystemExit(str(error)) from None
         plot(entries, args.figure, "stored results: " + ", ".join(os.path.basename(path) for path in args.redraw))
         return
+    start, end = args.fit_window
+    if not 0 < start < end <= args.max_lag_ps:
+        raise SystemExit(f"--fit-window: needs 0 < START < END <= --max-lag-ps ({args.max_lag_ps:g}); "
+                         f"got {start:g} {end:g}")
     curves = os.path.splitext(args.out)[0] + "_curves.npz"
     prepare_outputs(args, args.out, args.figure, curves)
     sample_ps = 300.0 if args.quick else args.sample_ps
@@ -201,7 +223,7 @@ def main():
         print(message, file=sys.stderr, flush=True)
 
     results = [run_system(name, args.box, sample_ps, args.equilibration_ps, progress, args.thermostat_passes,
-                          args.threads, args.seed)
+                          args.threads, args.seed, args.scene, (start, end), args.max_lag_ps)
                for name in args.systems]
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     plot([as_entry(result) for result in results], args.figure)
