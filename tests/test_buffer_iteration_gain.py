@@ -78,6 +78,25 @@ def test_potential_taper_needs_a_ramp():
         ThermodynamicForceIteration(model, long_wavelength_compressibility=-1.0)
 
 
+@pytest.mark.parametrize("option, value", [("relaxation", 0.0), ("smoothing", 0.0), ("tolerance", -0.1),
+                                           ("edge_taper", -0.1), ("compressibility", -1.0), ("taper", "density"),
+                                           ("long_wavelength", 0.0)])
+def test_equilibrate_refuses_an_option_with_the_iterations_own_message(option, value):
+    """One rule, one place: ``openmm-mpc equilibrate`` checks before it builds anything, with the very
+    check (and message) the iteration applies."""
+    from openmm_mpc.run.equilibrate import check_equilibrate_options
+
+    model = build_model(make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4))
+    options = {"tolerance": 0.02, "relaxation": 0.5, "smoothing": 0.2, "edge_taper": 0.2, "compressibility": None,
+               "taper": "force", "long_wavelength": 0.3, option: value}
+    with pytest.raises(ValueError) as from_iteration:
+        ThermodynamicForceIteration(model, **options)
+    with pytest.raises(ValueError) as from_equilibrate:
+        check_equilibrate_options(1, 0, 100, **options)
+    assert str(from_equilibrate.value) == str(from_iteration.value)
+    assert str(from_iteration.value).startswith(f"{option}: must be")
+
+
 def test_long_wavelength_gain_acts_on_a_ramp_and_not_on_a_ripple_of_period_sigma():
     """κ_L = κ/3 makes the long-wavelength gain c_L = 3 c. A density ramp (slope ±2 nm⁻⁴ between 1 and
     3 nm from the centre) is long-wavelength: inside the buffer, 0.5 nm clear of the ramp's kinks (more

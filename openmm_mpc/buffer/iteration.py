@@ -146,6 +146,67 @@ class IterationResult:
     bin_centers: np.ndarray = None
 
 
+@dataclasses.dataclass(frozen=True)
+class IterationSettings:
+    """The iteration's gains and shapes, checked here once, in MD units (nm, nm³ mol/kJ).
+
+    Fields, units and defaults are those of :class:`ThermodynamicForceIteration`, which builds one;
+    ``openmm-mpc equilibrate`` builds one too, to refuse a bad option before it builds a model.
+    Quantities are converted; ``compressibility`` None stays None (the iteration takes the ideal
+    gas's, which depends on the scene).
+
+    Examples
+    --------
+    >>> IterationSettings(relaxation=0.3).relaxation
+    0.3
+    """
+
+    compressibility: object = None
+    relaxation: float = 0.5
+    smoothing: object = 0.2
+    tolerance: float = 0.02
+    edge_taper: object = 0.2
+    backtrack_factor: float = 1.5
+    long_wavelength_compressibility: object = None
+    long_wavelength: object = 0.3
+    taper: str = "force"
+
+    def __post_init__(self):
+        per_pressure = unit.nanometer**3 * unit.mole / unit.kilojoule
+        for name in ("compressibility", "long_wavelength_compressibility"):
+            value = getattr(self, name)
+            if value is not None:
+                object.__setattr__(self, name, require_positive(to_md(value, per_pressure, name), name,
+                                                                " nm^3 mol/kJ"))
+        for name in ("smoothing", "long_wavelength"):
+            object.__setattr__(self, name, require_positive(to_md(getattr(self, name), unit.nanometer, name), name,
+                                                            " nm"))
+        if not 0.0 < self.relaxation <= 1.0:
+            raise ValueError(f"relaxation: must be in (0, 1], got {self.relaxation}")
+        if not self.tolerance > 0:
+            raise ValueError(f"tolerance: must be > 0, got {self.tolerance}")
+        if not self.backtrack_factor > 1.0:
+            raise ValueError(f"backtrack_factor: must be > 1, got {self.backtrack_factor}")
+        edge_taper = to_md(self.edge_taper, unit.nanometer, "edge_taper")
+        if not edge_taper >= 0:
+            raise ValueError(f"edge_taper: must be >= 0 nm, got {edge_taper}")
+        if self.taper not in ("force", "potential"):
+            raise ValueError(f"taper: must be 'force' or 'potential', got {self.taper!r}")
+        if self.taper == "potential" and edge_taper == 0:
+            raise ValueError("edge_taper: must be > 0 nm with taper='potential' (a potential step at the buffer "
+                             "edge is an infinite force)")
+        object.__setattr__(self, "relaxation", float(self.relaxation))
+        object.__setattr__(self, "tolerance", float(self.tolerance))
+        object.__setattr__(self, "backtrack_factor", float(self.backtrack_factor))
+        object.__setattr__(self, "edge_taper", float(edge_taper))
+
+
+def profile_bin_width(bin_width):
+    """``bin_width`` in nm, checked (> 0), or None for the scene's own bins."""
+    return None if bin_width is None else require_positive(to_md(bin_width, unit.nanometer, "bin_width"),
+                                                           "bin_width", " nm")
+
+
 class ThermodynamicForceIteration:
     """Iterates the buffer force of a running coupled simulation until the density is flat.
 
@@ -194,40 +255,25 @@ class ThermodynamicForceIteration:
         if not isinstance(scene.geometry, (SlabGeometry, SphereGeometry)):
             raise ValueError(f"model: the iteration works along a slab's x or a sphere's r; a "
                              f"{type(scene.geometry).__name__} is not supported")
+        settings = IterationSettings(compressibility, relaxation, smoothing, tolerance, edge_taper, backtrack_factor,
+                                     long_wavelength_compressibility, long_wavelength, taper)
         self.model = model
         self.n0 = scene.state.number_density
         kT = BOLTZMANN * scene.state.temperature
-        self.compressibility = (1.0 / (self.n0 * kT) if compressibility is None else require_positive(
-            to_md(compressibility, unit.nanometer**3 * unit.mole / unit.kilojoule, "compressibility"), "compressibility"))
-        if not 0.0 < relaxation <= 1.0:
-            raise ValueError(f"relaxation: must be in (0, 1], got {relaxation}")
-        self.relaxation = float(relaxation)
-        self.smoothing = require_positive(to_md(smoothing, unit.nanometer, "smoothing"), "smoothing", " nm")
-        if not tolerance > 0:
-            raise ValueError(f"tolerance: must be > 0, got {tolerance}")
-        self.tolerance = float(tolerance)
-        if not backtrack_factor > 1.0:
-            raise ValueError(f"backtrack_factor: must be > 1, got {backtrack_factor}")
-        self.backtrack_factor = float(backtrack_factor)
+        self.compressibility = 1.0 / (self.n0 * kT) if settings.compressibility is None else settings.compressibility
+        self.relaxation = settings.relaxation
+        self.smoothing = settings.smoothing
+        self.tolerance = settings.tolerance
+        self.backtrack_factor = settings.backtrack_factor
         self.prefactor = self.relaxation / (self.n0**2 * self.compressibility)
-        self.long_wavelength = require_positive(to_md(long_wavelength, unit.nanometer, "long_wavelength"),
-                                                "long_wavelength", " nm")
+        self.long_wavelength = settings.long_wavelength
         #: c_L of the long-wavelength part (None: the same as ``prefactor``).
-        self.long_wavelength_prefactor = None if long_wavelength_compressibility is None else (
-            self.relaxation / (self.n0**2 * require_positive(to_md(
-                long_wavelength_compressibility, unit.nanometer**3 * unit.mole / unit.kilojoule,
-                "long_wavelength_compressibility"), "long_wavelength_compressibility")))
+        self.long_wavelength_prefactor = None if settings.long_wavelength_compressibility is None else (
+            self.relaxation / (self.n0**2 * settings.long_wavelength_compressibility))
         self.grid = model.buffer_force.grid
-        self.edge_taper = to_md(edge_taper, unit.nanometer, "edge_taper")
-        if self.edge_taper < 0:
-            raise ValueError(f"edge_taper: must be >= 0 nm, got {self.edge_taper}")
-        if taper not in ("force", "potential"):
-            raise ValueError(f"taper: must be 'force' or 'potential', got {taper!r}")
-        if taper == "potential" and self.edge_taper == 0:
-            raise ValueError("edge_taper: must be > 0 nm with taper='potential' (a potential step at the buffer "
-                             "edge is an infinite force)")
+        self.edge_taper = settings.edge_taper
         #: What the edge taper multiplies: "force" or "potential".
-        self.taper_mode = taper
+        self.taper_mode = settings.taper
         geometry = scene.geometry
         #: The table's coordinate, "x" (slab) or "r" (sphere): the profile key and the CSV header.
         self.coordinate = geometry.coordinate_name
@@ -323,8 +369,8 @@ def run_iteration(model, simulation, iterations=10, equilibration_steps=500, sam
     from openmm_mpc.analysis.reporters import ProfileReporter
 
     scene = model.scene
-    n_bins = None if bin_width is None else scene.geometry.profile_bin_count(
-        scene.box.lengths, require_positive(to_md(bin_width, unit.nanometer, "bin_width"), "bin_width", " nm"))
+    bin_width = profile_bin_width(bin_width)
+    n_bins = None if bin_width is None else scene.geometry.profile_bin_count(scene.box.lengths, bin_width)
     iteration = ThermodynamicForceIteration(model, **options)
     for index in range(iterations):
         simulation.step(equilibration_steps)

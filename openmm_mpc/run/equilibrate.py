@@ -16,7 +16,7 @@ import numpy as np
 
 from openmm_mpc._units import require_int
 from openmm_mpc.analysis.reporters import ProfileReporter
-from openmm_mpc.buffer.iteration import run_iteration, write_table
+from openmm_mpc.buffer.iteration import IterationSettings, profile_bin_width, run_iteration, write_table
 from openmm_mpc.model import build_model
 from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.run.figures import plot_iterations
@@ -41,31 +41,16 @@ class NotConverged(RuntimeError):
 def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
                               edge_taper, compressibility, bin_width=None, taper="force",
                               long_wavelength_compressibility=None, long_wavelength=0.3):
-    """ValueError naming the first option out of its range (the options of :func:`equilibrate_buffer_force`)."""
+    """ValueError naming the first option out of its range (the options of :func:`equilibrate_buffer_force`),
+    before anything is built; the iteration's own options are checked by :class:`IterationSettings`."""
     require_int(iterations, "iterations", minimum=1)
     require_int(equilibration_steps, "equilibration_steps", minimum=0)
     require_int(sampling_steps, "sampling_steps", minimum=SAMPLE_INTERVAL,
                 what=f" (the profile is sampled every {SAMPLE_INTERVAL} steps)")
-    if not tolerance > 0:
-        raise ValueError(f"tolerance: must be > 0, got {tolerance}")
-    if not 0 < relaxation <= 1:
-        raise ValueError(f"relaxation: must be in (0, 1], got {relaxation}")
-    for name, value in (("smoothing", smoothing), ("edge_taper", edge_taper)):
-        if not value >= 0:
-            raise ValueError(f"{name}: must be >= 0 nm, got {value}")
-    if compressibility is not None and not compressibility > 0:
-        raise ValueError(f"compressibility: must be > 0 nm^3 mol/kJ, got {compressibility}")
-    if long_wavelength_compressibility is not None and not long_wavelength_compressibility > 0:
-        raise ValueError("long_wavelength_compressibility: must be > 0 nm^3 mol/kJ, got "
-                         f"{long_wavelength_compressibility}")
-    if not long_wavelength > 0:
-        raise ValueError(f"long_wavelength: must be > 0 nm, got {long_wavelength}")
-    if bin_width is not None and not bin_width > 0:
-        raise ValueError(f"bin_width: must be > 0 nm, got {bin_width}")
-    if taper not in ("force", "potential"):
-        raise ValueError(f"taper: must be 'force' or 'potential', got {taper!r}")
-    if taper == "potential" and not edge_taper > 0:
-        raise ValueError("edge_taper: must be > 0 nm with taper='potential'")
+    IterationSettings(compressibility=compressibility, relaxation=relaxation, smoothing=smoothing, tolerance=tolerance,
+                      edge_taper=edge_taper, long_wavelength_compressibility=long_wavelength_compressibility,
+                      long_wavelength=long_wavelength, taper=taper)
+    profile_bin_width(bin_width)
 
 
 def iteration_record(iteration, model, tolerance, relaxation):
