@@ -59,7 +59,8 @@ def refit(entry):
 
 def _title(entry, fit):
     block = entry.get("exponent_error_blocks")
-    error_kind = "blocks" if fit.ok and block is not None and np.isfinite(block) else "fit"
+    error_kind = (entry.get("exponent_error_kind", "blocks") if fit.ok and block is not None and np.isfinite(block)
+                  else "fit")
     label = fit.label(block if error_kind == "blocks" else None)
     if fit.ok:
         label += f" [{error_kind}]"
