@@ -22,6 +22,10 @@ it; the measured ratio is printed against that. The cell rescaling conserves eac
 so it removes the heat without removing momentum transport (the VACF tail: validation/vacf_tails.py).
 
     python validation/random_walk_heating.py [--threads 1]   (about 1 minute)
+
+``--scene default`` runs the default scene's fluid instead (ρ* = 0.79, 154 K, 28-step collisions,
+a 4.424 nm box of 7 cells of 0.632 nm) for the random walk without passes and with 27 (every step),
+into ``results/random_walk_heating_default.json``.
 """
 
 import json
@@ -45,14 +49,22 @@ CASES = {"constant w = 0.5": (ConstantIdentity(0.5), 0),
          "random walk, step 0.1, 14 passes (every 2 steps)": (WALK, 14),
          "random walk, step 0.1, 29 passes (every step)": (WALK, 29),
          "constant w = 0.5, 29 passes (every step)": (ConstantIdentity(0.5), 29)}
+#: The cases on the default scene's fluid (its collision period is 28 steps: 27 passes is every step).
+DEFAULT_CASES = {"random walk, step 0.1 every 10 steps": (WALK, 0),
+                 "random walk, step 0.1, 27 passes (every step)": (WALK, 27)}
+SCENES = {"formula_matched": (openmm_mpc.Scene.formula_matched, 6, CASES),
+          "default": (openmm_mpc.Scene.default, 7, DEFAULT_CASES)}  # scene, box edge in cells, cases
 MIN_STRETCH = 2  # samples between two thermostat events needed for a heating rate (2: a finite difference)
 
 
-def case_scene(identity, passes, seed, threads=None):
-    """The 4.2 nm pure-identity box of the default fluid with ``passes`` thermostat passes per collision period."""
-    scene = openmm_mpc.Scene.formula_matched()
+def case_scene(identity, passes, seed, threads=None, scene_name="formula_matched"):
+    """The pure-identity cube of the scene's fluid (4.2 nm for formula_matched, 4.424 nm for default) with
+    ``passes`` thermostat passes per collision period."""
+    make, cells, _ = SCENES[scene_name]
+    scene = make()
     collision = scene.collision.replace(thermostat=scene.collision.thermostat.replace(passes_between_collisions=passes))
-    scene = scene.replace(box=PeriodicBox(4.2, 4.2, 4.2), geometry=SlabGeometry(0.0, 0.0), identity=identity,
+    edge = round(cells * scene.collision.cell_size, 6)
+    scene = scene.replace(box=PeriodicBox(edge, edge, edge), geometry=SlabGeometry(0.0, 0.0), identity=identity,
                           collision=collision, seed=seed)
     return scene if threads is None else scene.replace(execution=scene.execution.replace(threads=threads))
 
@@ -76,9 +88,9 @@ def heating_between_events(by_step, time_step, events):
     return float(np.mean(slopes)), float(np.std(slopes, ddof=1) / np.sqrt(len(slopes)))
 
 
-def heating(name, identity, passes, intervals, seed, threads=None):
+def heating(name, identity, passes, intervals, seed, threads=None, scene_name="formula_matched"):
     """T at every MD step of ``intervals`` collision periods after 30 ps, and what the module docstring lists."""
-    scene = case_scene(identity, passes, seed, threads)
+    scene = case_scene(identity, passes, seed, threads, scene_name)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     interval = scene.collision.collision_interval
@@ -111,25 +123,33 @@ def main():
     parser = parser_for(__doc__)
     parser.add_argument("--intervals", type=int, default=100, help="collision periods sampled per case (0.3 ps each)")
     parser.add_argument("--seed", type=int, default=5)
+    parser.add_argument("--scene", choices=list(SCENES), default="formula_matched",
+                        help="the fluid (default: formula_matched, the fluid of the runs before issue 14)")
     parser.add_argument("--threads", type=int, default=None, help="threads of the CPU platform (default: OpenMM's)")
-    parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
-                                                      "random_walk_heating.json"))
+    parser.add_argument("--out", default=None,
+                        help="JSON (default: results/random_walk_heating.json, _default before .json for --scene default)")
     args = parser.parse_args()
+    if args.out is None:
+        args.out = os.path.join(os.path.dirname(os.path.abspath(__file__)), "results",
+                                "random_walk_heating" + ("_default" if args.scene == "default" else "") + ".json")
+    cases = SCENES[args.scene][2]
     prepare_outputs(args, args.out)
     results = {}
-    for name, (identity, passes) in CASES.items():
-        results[name] = row = heating(name, identity, passes, args.intervals, args.seed, args.threads)
+    for name, (identity, passes) in cases.items():
+        results[name] = row = heating(name, identity, passes, args.intervals, args.seed, args.threads, args.scene)
         rate = ("no stretch without a thermostat event" if row["heating_K_per_ps"] is None else
                 f"{row['heating_K_per_ps']:.1f} +- {row['heating_error_K_per_ps']:.1f} K/ps")
         print(f"{name}: T after collision {row['T_after_collision_K']:.1f} K, mean {row['T_mean_K']:.2f} "
               f"+- {row['T_mean_error_K']:.2f} K ({row['T_mean_departure_percent']:+.2f}%), drift over "
               f"{row['run_ps']:.0f} ps {row['drift_over_run_K']:+.2f} +- {row['drift_error_K']:.2f} K, "
               f"heating between thermostat events {rate}", flush=True)
-    fast, slow = (results[name]["heating_K_per_ps"] for name in list(CASES)[1:3])
-    results["rate_ratio_step_0.1_over_0.05"] = fast / slow
+    if cases is CASES:
+        fast, slow = (results[name]["heating_K_per_ps"] for name in list(CASES)[1:3])
+        results["rate_ratio_step_0.1_over_0.05"] = fast / slow
+        print(f"rate ratio (step 0.1 / step 0.05): {fast / slow:.2f} (4 if the heating went as the diffusion of w, "
+              "2 if linear in the step)")
     with replacing(args.out), open(args.out, "w") as stream:
         json.dump(results, stream, indent=1)
-    print(f"rate ratio (step 0.1 / step 0.05): {fast / slow:.2f} (4 if the heating went as the diffusion of w, 2 if linear in the step)")
 
 
 if __name__ == "__main__":
