@@ -15,7 +15,15 @@ the start's own drift, the same in both, cancels. The error is the spread of κ 
 
     python validation/region_entrainment.py --seeds 1 2 3 4 --speed 0.05 [--remove-buffer-net-force] [--table-scale S]
     python validation/region_entrainment.py --config validation/scenes/polymer_sphere_wide.toml --out F.json
-    (about 90 s per run on one thread; two runs per seed)
+    python validation/region_entrainment.py --remove-buffer-net-force --lag-time 0.35 --out F.json
+    (about 90 s per run on one thread, about 3 times that with --lag-time; two runs per seed)
+
+``--lag-time τ`` tries a correction (a prototype, not a part of the package): the potential
+U_i = τ v·F(r_i) on every particle, F(r) = F(r) r̂ the buffer-force table about the region's centre
+and v the region's velocity. It is the one-parameter form, linear in v, that a lag of the fluid's
+pressure behind its changing identity would call for (δp ∝ v·∇p, which the static table does not
+balance); its sign and size are measured here, not derived. It is evaluated for every particle (a
+``CustomCompoundBondForce`` of one-particle bonds), hence the cost.
 """
 
 import json
@@ -24,6 +32,7 @@ import sys
 import time
 
 import numpy as np
+import openmm
 from openmm import unit
 
 import openmm_mpc
@@ -39,12 +48,15 @@ SAMPLE_INTERVAL = 10  # MD steps between samples (0.1 ps)
 
 
 class ZoneVelocities:
-    """Reporter: the mean v_x of the core (r < R), shell (R ≤ r < R + W) and outside, about the region's centre now."""
+    """Reporter: the mean v_x of the core (r < R), shell (R ≤ r < R + W) and outside, about the region's
+    centre now; and the core's density over n0, minus 1, and the shell's asymmetry along x,
+    (n(x > 0) − n(x < 0)) / n of its particles, x measured from the centre."""
 
     def __init__(self, model):
         self.model = model
         self.box = np.asarray(model.scene.box.lengths, dtype=float)
         self.rows = []
+        self.density_rows = []
 
     def describeNextReport(self, simulation):
         return {"steps": SAMPLE_INTERVAL - simulation.currentStep % SAMPLE_INTERVAL, "periodic": False,
@@ -61,15 +73,53 @@ class ZoneVelocities:
         shell = ~core & (r < geometry.atomistic_radius + geometry.buffer_width)
         outside = ~core & ~shell
         self.rows.append([velocities[zone, 0].mean() for zone in (core, shell, outside)])
+        core_volume = 4.0 / 3.0 * np.pi * geometry.atomistic_radius**3
+        self.density_rows.append([core.sum() / core_volume / self.model.scene.state.number_density - 1.0,
+                                  np.sign(offset[shell, 0]).mean()])
 
 
-def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None):
+class LagPotential:
+    """The ``--lag-time`` prototype: U_i = τ v·F(r_i) on every particle, F the table about the region's
+    centre; a reporter that moves its centre with the region every ``interval`` steps."""
+
+    PARAMETERS = ("lag_cx", "lag_cy", "lag_cz")
+
+    def __init__(self, model, lag_time, velocity, interval):
+        box = model.scene.box.lengths[0]
+        images = "; ".join(f"d{axis} = {axis}1 - lag_c{axis} - {box}*floor(({axis}1 - lag_c{axis})/{box} + 0.5)"
+                           for axis in "xyz")  # the minimum image of a cubic box
+        expression = ("lag_time*table(r)*(lag_vx*dx + lag_vy*dy + lag_vz*dz)/r; r = sqrt(dx*dx + dy*dy + dz*dz) + 1e-9; "
+                      + images)
+        self.force = openmm.CustomCompoundBondForce(1, expression)
+        table = model.buffer_force
+        self.force.addTabulatedFunction("table", openmm.Continuous1DFunction(
+            [float(value) for value in table.table], float(table.grid[0]), float(table.grid[-1])))
+        for name, value in (("lag_time", lag_time), ("lag_vx", velocity[0]), ("lag_vy", velocity[1]),
+                            ("lag_vz", velocity[2])):
+            self.force.addGlobalParameter(name, value)
+        for name, value in zip(self.PARAMETERS, model.scene.geometry.center):
+            self.force.addGlobalParameter(name, value)
+        for index in range(model.system.getNumParticles()):
+            self.force.addBond([index], [])
+        model.system.addForce(self.force)
+        self.model, self.interval = model, interval
+
+    def describeNextReport(self, simulation):
+        return {"steps": self.interval - simulation.currentStep % self.interval, "periodic": False, "include": []}
+
+    def report(self, simulation, state):
+        for name, value in zip(self.PARAMETERS, self.model.scene.geometry.center):
+            simulation.context.setParameter(name, value)
+
+
+def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0):
     """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
     ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
-    and collisions'; the density is then not flat)."""
+    and collisions'; the density is then not flat); ``lag_time`` (ps) adds :class:`LagPotential`."""
     base = polymer_scene(1) if config is None else openmm_mpc.Scene.from_toml(config)
     scene = base.replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
     model = openmm_mpc.build_model(scene)
+    lag = LagPotential(model, lag_time, (speed, 0.0, 0.0), interval) if lag_time else None
     simulation = model.create_simulation()
     if table_scale != 1.0:
         table = model.buffer_force
@@ -85,11 +135,13 @@ def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=Non
         return tuple(start + np.array([speed * (time.value_in_unit(unit.picosecond) - start_time), 0.0, 0.0]))
 
     RegionPath(model, center_at, interval=interval).attach(simulation)
+    if lag is not None:  # after the path, so that it reads the centre just moved
+        simulation.reporters.append(lag)
     probe = ZoneVelocities(model)
     simulation.reporters.append(probe)
     wall = time.perf_counter()
     simulation.step(int(round(ps / scene.run.time_step)))
-    return np.mean(probe.rows, axis=0), time.perf_counter() - wall
+    return np.mean(probe.rows, axis=0), np.mean(probe.density_rows, axis=0), time.perf_counter() - wall
 
 
 def main():
@@ -103,6 +155,8 @@ def main():
     parser.add_argument("--table-scale", type=float, default=1.0,
                         help="multiply the buffer-force table (default 1; 0: none, what the moving weights and "
                              "collision region do alone)")
+    parser.add_argument("--lag-time", type=float, default=0.0,
+                        help="ps, either sign: add the correction prototype U = τ v·F(r) (default 0: none)")
     parser.add_argument("--config", default=None,
                         help="a sphere scene TOML with its table instead of the example's solvent")
     parser.add_argument("--out", default=None,
@@ -110,28 +164,42 @@ def main():
     args = parser.parse_args()
     if not args.speed > 0:
         raise SystemExit(f"--speed: must be > 0 nm/ps, got {args.speed}")
+    if not np.isfinite(args.lag_time):
+        raise SystemExit(f"--lag-time: must be a finite number of ps, got {args.lag_time}")
     if not args.table_scale >= 0:
         raise SystemExit(f"--table-scale: must be >= 0, got {args.table_scale}")
     suffix = ("_net_force_removed" if args.remove_buffer_net_force else "") + (
-        "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}")
+        "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}") + (
+        f"_lag{args.lag_time:g}" if args.lag_time else "")
     out = args.out or os.path.join(HERE, "results", f"region_entrainment{suffix}.json")
     prepare_outputs(args, out)
     runs = []
     for seed in args.seeds:
-        (forward, wall_forward), (backward, wall_backward) = (
+        (forward, density_forward, wall_forward), (backward, density_backward, wall_backward) = (
             run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale,
-                args.config)
+                args.config, args.lag_time)
             for sign in (1, -1))
         runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
                      "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
+                     # the core's excess density (both directions); the shell's asymmetry towards the motion
+                     "core_density_excess": float((density_forward[0] + density_backward[0]) / 2),
+                     "shell_asymmetry_along_motion": float((density_forward[1] - density_backward[1]) / 2),
                      "wall_seconds": wall_forward + wall_backward})
-        print(f"seed {seed}: kappa core/shell/outside = {runs[-1]['kappa']}", file=sys.stderr)
+        print(f"seed {seed}: kappa core/shell/outside = {runs[-1]['kappa']}, core density excess "
+              f"{runs[-1]['core_density_excess']:+.4f}, shell asymmetry {runs[-1]['shell_asymmetry_along_motion']:+.4f}",
+              file=sys.stderr)
     kappa = np.array([entry["kappa"] for entry in runs])
     error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
     result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
+              "lag_time_ps": args.lag_time,
               "config": args.config, "zones": ["core", "shell", "outside"],
-              "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(), "runs": runs}
+              "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(),
+              **{key: float(np.mean([entry[key] for entry in runs])) for key in
+                 ("core_density_excess", "shell_asymmetry_along_motion")},
+              **{key + "_error": float(np.std([entry[key] for entry in runs], ddof=1) / np.sqrt(len(runs)))
+                 if len(runs) > 1 else None for key in ("core_density_excess", "shell_asymmetry_along_motion")},
+              "runs": runs}
     with replacing(out), open(out, "w") as stream:
         json.dump(result, stream, indent=1)
     print(json.dumps({key: value for key, value in result.items() if key != "runs"}, indent=1))
