@@ -95,9 +95,15 @@ class VelocityAutocorrelationReporter(PeriodicReporter):
             available = int(np.searchsorted(self.lags, self.n_samples, side="right"))
             # Lag ℓ pairs this frame with the one stored ℓ samples ago, at slot (slot − ℓ) mod (L + 1).
             slots = (slot - self.lags[:available]) % (self.max_lag + 1)
-            # One dot product per lag on the stored frame itself: gathering the frames first would
-            # copy (number of lags) · N · 3 floats per sample.
-            products = np.array([np.vdot(self._ring[stored], velocities) for stored in slots])
+            if 2 * self.lags.size > self.max_lag + 1:
+                # Most frames are needed: one matrix-vector product over the whole ring, a single
+                # BLAS call (a call per lag cost 1.6-5.6x as much for 251 lags of 54,000 particles,
+                # most of it in BLAS thread hand-offs).
+                products = (self._ring.reshape(self._ring.shape[0], -1) @ velocities.ravel())[slots]
+            else:
+                # One dot product per lag on the stored frame itself: gathering the frames first
+                # would copy (number of lags) · N · 3 floats per sample.
+                products = np.array([np.vdot(self._ring[stored], velocities) for stored in slots])
             self._sums[block, :available] += products / (3 * velocities.shape[0])
             self._counts[block, :available] += 1
         self.n_samples += 1
