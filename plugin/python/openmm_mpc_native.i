@@ -149,6 +149,9 @@ public:
     const std::vector<double>& getTable() const;
     void setRemoveNetForce(bool remove);
     bool getRemoveNetForce() const;
+    void setMotionCorrection(double time, double velocityX, double velocityY, double velocityZ);
+    double getMotionCorrectionTime() const;
+    std::vector<double> getRegionVelocity() const;
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
     void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     bool usesSphereGeometry() const;

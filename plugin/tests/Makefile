@@ -14,7 +14,7 @@ INC := $(addprefix -I,$(addsuffix /include,$(PARTS))) -isystem $(OPENMM)/include
 SOURCES := $(foreach part,$(PARTS),$(wildcard $(part)/src/*.cpp))
 HEADERS := $(foreach part,$(PARTS),$(wildcard $(part)/include/*.h $(part)/include/internal/*.h $(part)/src/*.h))
 OBJECTS := $(patsubst $(PLUGIN)/%.cpp,$(BUILD)/%.o,$(SOURCES))
-TESTS := TestMPCCollisionForce TestBufferForce TestBufferNetForce TestWeightedLJForce TestSerialization TestSphereGeometry TestStreamingIntegrator
+TESTS := TestMPCCollisionForce TestBufferForce TestBufferNetForce TestBufferMotionCorrection TestWeightedLJForce TestSerialization TestSphereGeometry TestStreamingIntegrator
 LIBS := -L$(OPENMM)/lib -lOpenMM -Wl,-rpath,$(OPENMM)/lib
 
 all: $(addprefix $(BUILD)/,$(TESTS))

@@ -118,6 +118,18 @@ void testRemoveNetForceIsWrittenOnlyWhenSet() {
     ASSERT(on.str().find("removeNetForce") != std::string::npos);
 }
 
+void testMotionCorrectionIsWrittenOnlyWhenSet() {
+    BufferForce force({1.0, 2.0}, 3.0, 2.0, 1.0);
+    std::stringstream off;
+    XmlSerializer::serialize<Force>(&force, "Force", off);
+    ASSERT(off.str().find("motionCorrectionTime") == std::string::npos);
+    force.setMotionCorrection(0.35, 0.01, -0.02, 0.03);
+    std::unique_ptr<BufferForce> copy = roundTrip(force);
+    ASSERT_EQUAL(0.35, copy->getMotionCorrectionTime());
+    for (int k = 0; k < 3; k++)
+        ASSERT_EQUAL(force.getRegionVelocity()[k], copy->getRegionVelocity()[k]);
+}
+
 void testWeightedLJForce() {
     WeightedLJForce force(0.34, 0.99774, 0.85, 0.05);
     force.setCapDistance(0.21);
@@ -154,6 +166,7 @@ int main() {
         testMPCCollisionForce();
         testBufferForce();
         testRemoveNetForceIsWrittenOnlyWhenSet();
+        testMotionCorrectionIsWrittenOnlyWhenSet();
         testSerializationOfTheSphere();
         testWeightedLJForce();
     });

@@ -21,7 +21,11 @@ namespace OpenMMMPC {
  * every evaluation, so that the force gives the fluid no net impulse where it acts (a region that
  * moves with a solute otherwise pushes the solvent after it, and only the whole box's momentum
  * removal takes the push back); the force is then no longer the gradient of the energy above, which
- * stays the table's. Call updateParametersInContext after changing it in a Context.
+ * stays the table's.
+ * With a motion-correction time tau != 0 and a region velocity v (setMotionCorrection), particles in
+ * the layer also get U = tau v.F, F the table's vector field (F(r) r-hat; F_x(x) x-hat for a slab),
+ * and its force -grad U: a correction, linear in v, to the drag a moving region exerts on the fluid
+ * it passes (docs/theory.md). Call updateParametersInContext after changing any of these in a Context.
  */
 class BufferForce : public OpenMM::Force, public RegionSource {
 public:
@@ -31,6 +35,10 @@ public:
     /** Subtract the hybrid layer's mean force from each of its particles (default false). */
     void setRemoveNetForce(bool remove) { removeNetForce = remove; }
     bool getRemoveNetForce() const { return removeNetForce; }
+    /** tau (ps; 0, the default, is none) and the region's velocity v (nm/ps) of the motion correction. */
+    void setMotionCorrection(double time, double velocityX, double velocityY, double velocityZ);
+    double getMotionCorrectionTime() const { return motionCorrectionTime; }
+    std::vector<double> getRegionVelocity() const { return {regionVelocity[0], regionVelocity[1], regionVelocity[2]}; }
     /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
     /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
@@ -41,6 +49,8 @@ protected:
 private:
     std::vector<double> table;
     bool removeNetForce = false;
+    double motionCorrectionTime = 0.0;
+    double regionVelocity[3] = {0.0, 0.0, 0.0};
 };
 
 } // namespace OpenMMMPC

@@ -56,9 +56,10 @@ class CalcBufferForceKernel : public CalcDeviceForceKernel {
 public:
     static std::string Name() { return "CalcBufferForce"; }
     CalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform) : CalcDeviceForceKernel(name, platform) {}
-    /** The table (at least two values), the region, and whether the layer's mean force is subtracted
-     *  from each of its particles; called again when any changes. */
-    virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce) = 0;
+    /** The table (at least two values), the region, whether the layer's mean force is subtracted
+     *  from each of its particles, and the motion correction; called again when any changes. */
+    virtual void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce,
+                               const MotionCorrection& correction) = 0;
 };
 
 /**

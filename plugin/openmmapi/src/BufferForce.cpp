@@ -1,6 +1,7 @@
 #include "BufferForce.h"
 #include "internal/BufferForceImpl.h"
 #include "openmm/OpenMMException.h"
+#include <cmath>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -17,6 +18,15 @@ void BufferForce::setTable(const vector<double>& table) {
     if (table.size() < 2)
         throw OpenMMException("BufferForce: the table needs at least 2 values");
     this->table = table;
+}
+
+void BufferForce::setMotionCorrection(double time, double velocityX, double velocityY, double velocityZ) {
+    if (!std::isfinite(time) || !std::isfinite(velocityX) || !std::isfinite(velocityY) || !std::isfinite(velocityZ))
+        throw OpenMMException("BufferForce: the motion correction's time and velocity must be finite");
+    motionCorrectionTime = time;
+    regionVelocity[0] = velocityX;
+    regionVelocity[1] = velocityY;
+    regionVelocity[2] = velocityZ;
 }
 
 ForceImpl* BufferForce::createImpl() const {

@@ -17,9 +17,14 @@ void BufferForceImpl::initialize(ContextImpl& context) {
 void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
     geometry = geometryOf(owner);
     removeNetForce = owner.getRemoveNetForce();
+    correction = MotionCorrection();
+    correction.time = owner.getMotionCorrectionTime();
+    const vector<double> velocity = owner.getRegionVelocity();
+    for (int k = 0; k < 3; k++)
+        correction.velocity[k] = velocity[k];
     copyTable();
     if (onDevice)
-        deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry, removeNetForce);
+        deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry, removeNetForce, correction);
 }
 
 std::string BufferForceImpl::describeKernel() const {
@@ -44,6 +49,8 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
     const int intervals = (int) table.size() - 1;
     double energy = 0.0;
     vector<int> layer; // the particles the force acts on, for removeNetForce
+    const bool corrected = correction.active();
+    const double tau = correction.time, *v = correction.velocity;
     if (geometry.sphere) { // F(r) r-hat in the shell; outside it r is clamped to the shell's edges
         const double h = 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals;
         const double outer = geometry.inner + geometry.bufferWidth;
@@ -55,11 +62,17 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
             const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             if (!includeEnergy && !(r > geometry.inner && r < outer))
                 continue; // no force here, and the clamped energy is not wanted
-            double radial;
-            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
+            double radial, slope;
+            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial, slope);
             if (r > geometry.inner && r < outer) {
                 for (int k = 0; k < 3; k++)
                     forces[i][k] = radial * d[k] / r;
+                if (corrected) { // U = tau F(r) (v.r-hat); -grad U = -tau [F' u r-hat + (F/r)(v - u r-hat)]
+                    const double u = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / r;
+                    energy += tau * radial * u;
+                    for (int k = 0; k < 3; k++)
+                        forces[i][k] -= tau * (slope * u * d[k] / r + radial / r * (v[k] - u * d[k] / r));
+                }
                 if (removeNetForce)
                     layer.push_back((int) i);
             }
@@ -75,7 +88,12 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
             continue;
         double x = r[0];
         x -= lx * std::floor(x / lx);
-        energy += interpolate(x, h, forces[i][0]);
+        double slope;
+        energy += interpolate(x, h, forces[i][0], slope);
+        if (corrected) { // U = tau v_x F_x(x)
+            energy += tau * v[0] * forces[i][0];
+            forces[i][0] -= tau * v[0] * slope;
+        }
         if (removeNetForce)
             layer.push_back((int) i);
     }
@@ -95,12 +113,18 @@ void BufferForceImpl::subtractMeanForce(const vector<int>& layer, vector<Vec3>& 
 }
 
 double BufferForceImpl::interpolate(double q, double h, double& force) const {
+    double slope;
+    return interpolate(q, h, force, slope);
+}
+
+double BufferForceImpl::interpolate(double q, double h, double& force, double& slope) const {
     const int intervals = (int) table.size() - 1;
     double scaled = q / h;
     int node = std::min(std::max((int) std::floor(scaled), 0), intervals - 1);
     double t = scaled - node;
     double f0 = table[node], f1 = table[node + 1];
     force = f0 + t * (f1 - f0);
+    slope = (f1 - f0) / h;
     return -h * (cumulative[node] + t * f0 + 0.5 * t * t * (f1 - f0));
 }
 

@@ -16,6 +16,12 @@ void BufferForceProxy::serialize(const void* object, SerializationNode& node) co
     writeArray(node, "Table", force.getTable());
     if (force.getRemoveNetForce()) // written only when set, so files of earlier versions read alike
         node.setBoolProperty("removeNetForce", true);
+    if (force.getMotionCorrectionTime() != 0.0) { // likewise
+        const std::vector<double> v = force.getRegionVelocity();
+        node.setDoubleProperty("motionCorrectionTime", force.getMotionCorrectionTime());
+        node.setDoubleProperty("regionVelocityX", v[0]).setDoubleProperty("regionVelocityY", v[1])
+            .setDoubleProperty("regionVelocityZ", v[2]);
+    }
 }
 
 void* BufferForceProxy::deserialize(const SerializationNode& node) const {
@@ -25,6 +31,9 @@ void* BufferForceProxy::deserialize(const SerializationNode& node) const {
                                                        node.getDoubleProperty("bufferWidth")));
     readRegion(*force, node);
     force->setRemoveNetForce(node.getBoolProperty("removeNetForce", false));
+    force->setMotionCorrection(node.getDoubleProperty("motionCorrectionTime", 0.0),
+                               node.getDoubleProperty("regionVelocityX", 0.0), node.getDoubleProperty("regionVelocityY", 0.0),
+                               node.getDoubleProperty("regionVelocityZ", 0.0));
     readCommon(*force, node);
     return force.release();
 }

@@ -170,6 +170,12 @@ int main() {
     BufferForce sphere(table, 0.0, 0.0, 0.0);
     sphere.setSphereGeometry(3.0, 2.0, 2.2, 0.9, 0.6);
     compare("sphere", sphere, positions);
+    slab.setMotionCorrection(0.4, 0.05, -0.02, 0.03);
+    compare("slab, motion correction", slab, positions);
+    sphere.setMotionCorrection(0.4, 0.05, -0.02, 0.03);
+    compare("sphere, motion correction", sphere, positions);
+    slab.setMotionCorrection(0.0, 0.0, 0.0, 0.0);
+    sphere.setMotionCorrection(0.0, 0.0, 0.0, 0.0);
     slab.setRemoveNetForce(true);
     compare("slab, net force removed", slab, positions);
     sphere.setRemoveNetForce(true);

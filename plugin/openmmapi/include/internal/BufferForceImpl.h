@@ -37,11 +37,13 @@ private:
     /** Subtract the mean of the forces on the layer's particles (indices) from each of them (no net impulse). */
     void subtractMeanForce(const std::vector<int>& layer, std::vector<OpenMM::Vec3>& forces) const;
     void copyTable();
-    /** U and F_r of the interpolant at coordinate q on nodes h apart. */
+    /** U and F_r of the interpolant at coordinate q on nodes h apart; slope: dF/dq there. */
     double interpolate(double q, double h, double& force) const;
+    double interpolate(double q, double h, double& force, double& slope) const;
     const BufferForce& owner;
     RegionGeometry geometry;
     bool removeNetForce = false;
+    MotionCorrection correction;
     std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
 };
 

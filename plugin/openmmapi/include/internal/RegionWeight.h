@@ -8,6 +8,13 @@
 
 namespace OpenMMMPC {
 
+/** The buffer force's motion correction U = time * velocity . F (BufferForce::setMotionCorrection). */
+struct MotionCorrection {
+    double time = 0.0;                   ///< ps; 0: none
+    double velocity[3] = {0.0, 0.0, 0.0}; ///< the region's, nm/ps
+    bool active() const { return time != 0.0 && (velocity[0] != 0.0 || velocity[1] != 0.0 || velocity[2] != 0.0); }
+};
+
 struct RegionGeometry {
     bool sphere = false;
     double center[3] = {0.0, 0.0, 0.0}; ///< a slab uses center[0] (its mid-plane's x)

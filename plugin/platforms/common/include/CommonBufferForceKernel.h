@@ -14,7 +14,8 @@ class CommonCalcBufferForceKernel : public CalcBufferForceKernel {
 public:
     CommonCalcBufferForceKernel(const std::string& name, const OpenMM::Platform& platform, OpenMM::ComputeContext& cc)
         : CalcBufferForceKernel(name, platform), cc(cc) {}
-    void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce) override;
+    void setParameters(const std::vector<double>& table, const RegionGeometry& geometry, bool removeNetForce,
+                       const MotionCorrection& correction) override;
     double execute(OpenMM::ContextImpl& context, bool includeForces, bool includeEnergy) override;
     std::string describe() const override;
 private:
@@ -24,6 +25,7 @@ private:
     int intervals = 0;
     RegionGeometry geometry;
     bool removeNetForce = false;
+    MotionCorrection correction;
     OpenMM::ComputeArray table, cumulative;
     OpenMM::ComputeArray layerSum; ///< the layer's summed fixed-point force (x, y, z) and its particle count
     OpenMM::ComputeKernel kernel, meanKernel;

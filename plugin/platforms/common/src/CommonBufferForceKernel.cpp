@@ -14,7 +14,7 @@ using namespace OpenMMMPC;
 using std::vector;
 
 void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, const RegionGeometry& region,
-                                                bool removeNet) {
+                                                bool removeNet, const MotionCorrection& motion) {
     if (values.size() < 2)
         throw OpenMMException("BufferForce: the table needs at least 2 values");
     ContextSelector selector(cc);
@@ -52,6 +52,7 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
     intervals = (int) values.size() - 1;
     geometry = region;
     removeNetForce = removeNet;
+    correction = motion;
 }
 
 double CommonCalcBufferForceKernel::execute(ContextImpl& context, bool includeForces, bool includeEnergy) {
@@ -75,7 +76,9 @@ void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy)
     Args(kernel, !argsAdded)(cc.getNumAtoms())(cc.getPosq())(posqCorrection)(cc.getLongForceBuffer())(cc.getEnergyBuffer())
         (table)(cumulative)(intervals)((T) h)((int) geometry.sphere)((T) geometry.center[0])((T) geometry.center[1])
         ((T) geometry.center[2])((T) geometry.inner)((T) geometry.bufferWidth)((T) box[0])((T) box[1])((T) box[2])
-        ((int) includeForces)((int) includeEnergy)((int) (removeNetForce && includeForces))(layerSum);
+        ((int) includeForces)((int) includeEnergy)((int) (removeNetForce && includeForces))(layerSum)
+        ((T) (correction.active() ? correction.time : 0.0))((T) correction.velocity[0])((T) correction.velocity[1])
+        ((T) correction.velocity[2]);
     argsAdded = true;
     if (removeNetForce && includeForces)
         cc.clearBuffer(layerSum);
