@@ -112,13 +112,14 @@ class LagPotential:
             simulation.context.setParameter(name, value)
 
 
-def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0):
+def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0, correction_time=0.0):
     """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
     ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
     and collisions'; the density is then not flat); ``lag_time`` (ps) adds :class:`LagPotential`."""
     base = polymer_scene(1) if config is None else openmm_mpc.Scene.from_toml(config)
     scene = base.replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
     model = openmm_mpc.build_model(scene)
+    model.buffer_force.motion_correction_time = correction_time  # the plugin's BufferForce.setMotionCorrection
     lag = LagPotential(model, lag_time, (speed, 0.0, 0.0), interval) if lag_time else None
     simulation = model.create_simulation()
     if table_scale != 1.0:
@@ -157,6 +158,8 @@ def main():
                              "collision region do alone)")
     parser.add_argument("--lag-time", type=float, default=0.0,
                         help="ps, either sign: add the correction prototype U = τ v·F(r) (default 0: none)")
+    parser.add_argument("--motion-correction-time", type=float, default=0.0,
+                        help="ps: the buffer force's own correction U = τ v·F, v from the region's moves (default 0)")
     parser.add_argument("--config", default=None,
                         help="a sphere scene TOML with its table instead of the example's solvent")
     parser.add_argument("--out", default=None,
@@ -170,14 +173,15 @@ def main():
         raise SystemExit(f"--table-scale: must be >= 0, got {args.table_scale}")
     suffix = ("_net_force_removed" if args.remove_buffer_net_force else "") + (
         "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}") + (
-        f"_lag{args.lag_time:g}" if args.lag_time else "")
+        f"_lag{args.lag_time:g}" if args.lag_time else "") + (
+        f"_motion{args.motion_correction_time:g}" if args.motion_correction_time else "")
     out = args.out or os.path.join(HERE, "results", f"region_entrainment{suffix}.json")
     prepare_outputs(args, out)
     runs = []
     for seed in args.seeds:
         (forward, density_forward, wall_forward), (backward, density_backward, wall_backward) = (
             run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale,
-                args.config, args.lag_time)
+                args.config, args.lag_time, args.motion_correction_time)
             for sign in (1, -1))
         runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
                      "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
@@ -192,7 +196,7 @@ def main():
     error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
     result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
-              "lag_time_ps": args.lag_time,
+              "lag_time_ps": args.lag_time, "motion_correction_time_ps": args.motion_correction_time,
               "config": args.config, "zones": ["core", "shell", "outside"],
               "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(),
               **{key: float(np.mean([entry[key] for entry in runs])) for key in

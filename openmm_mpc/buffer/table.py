@@ -50,6 +50,12 @@ class BufferForceTable:
         self.grid = np.arange(self.n_bins + 1) * self.bin_width
         self.table = np.zeros(self.n_bins + 1)
 
+    #: τ (ps) of the correction for the region's velocity; only the native table has one.
+    motion_correction_time = 0.0
+
+    def set_region_velocity(self, velocity, context=None):
+        """The region's velocity, for a motion correction; this table has none (native: NativeBufferForce)."""
+
     def set_table(self, x, force_x, context=None):
         """Set F from samples; linear interpolation onto the grid (periodic for a slab).
 

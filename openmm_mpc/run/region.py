@@ -107,6 +107,8 @@ def set_region(model, simulation, geometry):
         if force is not None and not scene.fully_atomistic:  # w ≡ 1: a plain NonbondedForce
             model._backend.set_region(force, geometry, context)
     table = model.buffer_force
+    if table is not None and table.motion_correction_time != 0.0:
+        table.set_region_velocity(_region_velocity(model, simulation, geometry), context)
     if table is not None:
         fits = _table_fits(table.geometry, geometry)
         table.set_geometry(geometry, context)
@@ -119,6 +121,22 @@ def set_region(model, simulation, geometry):
     if model.driver is not None:
         model.driver.use_scene(scene, context)
     return scene
+
+
+def _region_velocity(model, simulation, geometry):
+    """The centre's velocity (nm/ps) since the previous :func:`set_region` (minimum image; zero on the first
+    call, or for a slab along y and z); kept on the model for the next call."""
+    box = np.asarray(model.scene.box.lengths, dtype=float)
+    step = simulation.currentStep
+    center = np.asarray(geometry.center, dtype=float).reshape(-1)
+    previous = getattr(model, "_region_move", None)
+    model._region_move = (step, center)
+    if previous is None or step <= previous[0]:
+        return np.zeros(3)
+    displacement = minimum_image(center - previous[1], box[:center.size])
+    velocity = np.zeros(3)
+    velocity[:center.size] = displacement / ((step - previous[0]) * model.scene.run.time_step)
+    return velocity
 
 
 def interpolate_geometry(start, target, fraction):

@@ -69,6 +69,7 @@ class GeometrySchedule(Part):
     interval: int = integer(10, doc="MD steps between updates of the region")
     #: A schedule is not tied to particles: the buffer's net force goes to the whole box's momentum removal.
     remove_buffer_net_force = False
+    motion_correction_time = 0.0
 
     def check_scene(self, scene):
         """ValueError or TypeError naming ``region_change.target`` unless the scene's running model can take it."""
@@ -90,7 +91,7 @@ class FollowAtoms(Part):
     Examples
     --------
     >>> FollowAtoms(atoms=range(3), interval=5).to_dict()
-    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5, 'remove_buffer_net_force': False}
+    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5, 'remove_buffer_net_force': False, 'motion_correction_time_ps': 0.0}
     """
 
     tag = ("kind", "follow")
@@ -101,6 +102,10 @@ class FollowAtoms(Part):
     remove_buffer_net_force: bool = flag(False, doc="Subtract the buffer force's mean over the shell from each "
                                                "particle in it at every step, so that the moving buffer gives "
                                                "the solvent no net push (native backend; docs/validation.md §11)")
+    motion_correction_time: float = quantity(PICOSECOND, 0.0, low=0.0,
+                                             doc="τ of the buffer force's correction U = τ v·F for the region's "
+                                                 "velocity v, against the drag a moving region exerts on its core's "
+                                                 "fluid; 0: none (native backend; docs/validation.md §11)")
 
     def check_scene(self, scene):
         """ValueError naming ``region_change.atoms`` unless every index is a particle of the scene."""

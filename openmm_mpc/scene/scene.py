@@ -216,6 +216,11 @@ class Scene:
         return self.region_change is not None and self.region_change.remove_buffer_net_force
 
     @property
+    def buffer_motion_correction_time(self):
+        """τ (ps) of the buffer force's correction for the region's velocity; 0 when the region does not ask for it."""
+        return 0.0 if self.region_change is None else self.region_change.motion_correction_time
+
+    @property
     def weights_fixed(self):
         """Whether w never changes during the run."""
         return self.identity.weights_fixed(self.geometry, self.box.lengths)

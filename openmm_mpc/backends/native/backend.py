@@ -8,9 +8,19 @@ from openmm_mpc.buffer.table import BufferForceTable
 class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
-    def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False):
+    def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False, motion_correction_time=0.0):
         super().__init__(geometry, box_lengths, n_bins)
         self.force = buffer_force(self.table, geometry, remove_net_force)
+        #: τ (ps) of the correction U = τ v·F for the region's velocity v (0: none).
+        self.motion_correction_time = float(motion_correction_time)
+
+    def set_region_velocity(self, velocity, context=None):
+        """The region's velocity v (nm/ps, 3 components) for the motion correction; nothing when τ = 0."""
+        if self.motion_correction_time == 0.0:
+            return
+        self.force.setMotionCorrection(self.motion_correction_time, *(float(component) for component in velocity))
+        if context is not None:
+            self.force.updateParametersInContext(context)
 
     def _apply(self, table, context):
         set_buffer_table(self.force, table, context)
@@ -83,4 +93,5 @@ class NativeBackend:
             force.updateParametersInContext(context)
 
     def buffer_force(self, scene, n_particles=None):
-        return NativeBufferForce(scene.geometry, scene.box.lengths, remove_net_force=scene.removes_buffer_net_force)
+        return NativeBufferForce(scene.geometry, scene.box.lengths, remove_net_force=scene.removes_buffer_net_force,
+                                 motion_correction_time=scene.buffer_motion_correction_time)

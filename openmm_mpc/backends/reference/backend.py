@@ -63,4 +63,6 @@ class ReferenceBackend:
             # A CustomCompoundBondForce acts on each particle alone: it cannot see the layer's sum.
             raise ValueError("region_change.remove_buffer_net_force: needs the native backend (the reference "
                              "backend's buffer force is a per-particle custom force); use backend='native'")
+        if scene.buffer_motion_correction_time != 0.0:
+            raise ValueError("region_change.motion_correction_time: needs the native backend; use backend='native'")
         return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles if n_particles is None else n_particles)

@@ -1,0 +1,55 @@
+"""The buffer force's motion correction (``FollowAtoms(motion_correction_time)``, ``BufferForce.setMotionCorrection``).
+
+U = τ v·F on the layer's particles, v the region's velocity from its last move; the plugin's own
+tests check the force against the energy's gradient and the device against the host
+(plugin/tests/TestBufferMotionCorrection.cpp, opencl/TestOpenCLBufferForce.cpp). Here: the scene
+option reaches the force, the reference backend refuses it in one line, and each move of the region
+gives the force the centre's minimum-image displacement over the time since the previous move.
+"""
+
+import numpy as np
+import pytest
+
+import openmm_mpc
+from openmm_mpc import FollowAtoms, SphereGeometry
+from openmm_mpc.run.region import set_region
+
+native = pytest.importorskip("openmm_mpc.backends.native")
+if not native.is_available():
+    pytest.skip(f"native plugin not built: {native.import_error()}", allow_module_level=True)
+
+
+def scene(tau):
+    return openmm_mpc.Scene.formula_matched().replace(
+        box=openmm_mpc.PeriodicBox(4.9, 4.9, 4.9), geometry=SphereGeometry(1.0, 0.7, (4.8, 2.45, 2.45)),
+        region_change=FollowAtoms(atoms=[0], interval=10, motion_correction_time=tau))
+
+
+def test_scene_option_reaches_the_native_force_and_the_reference_backend_refuses(tmp_path):
+    with_correction = scene(0.4)
+    with_correction.to_toml(tmp_path / "scene.toml")
+    assert openmm_mpc.Scene.from_toml(tmp_path / "scene.toml").region_change == with_correction.region_change
+    assert FollowAtoms(atoms=[0]).motion_correction_time == 0.0  # off unless asked for
+    with pytest.raises(ValueError, match="motion_correction_time"):
+        FollowAtoms(atoms=[0], motion_correction_time=-0.1)
+    model = openmm_mpc.build_model(with_correction.replace(backend="native"))
+    assert model.buffer_force.motion_correction_time == 0.4
+    with pytest.raises(ValueError, match="region_change.motion_correction_time: needs the native backend"):
+        openmm_mpc.build_model(with_correction.replace(backend="reference"))
+
+
+def test_each_move_sets_the_centres_minimum_image_velocity():
+    model = openmm_mpc.build_model(scene(0.4).replace(backend="native", platform="CPU"))
+    simulation = model.create_simulation()
+    simulation.reporters.clear()  # no follower: the test moves the region itself
+    force = model.buffer_force.force
+    geometry = model.scene.geometry
+    set_region(model, simulation, geometry)  # the first move has no earlier one: v = 0
+    assert force.getRegionVelocity() == [0.0, 0.0, 0.0]
+    simulation.step(20)
+    # across the periodic boundary in x: 4.8 -> 0.1 is +0.2 nm, not -4.7 nm, over 20 steps of 0.01 ps
+    set_region(model, simulation, geometry.replace(center=(0.1, 2.45, 2.40)))
+    dt = model.scene.run.time_step
+    np.testing.assert_allclose(force.getRegionVelocity(), [0.2 / (20 * dt), 0.0, -0.05 / (20 * dt)], rtol=1e-9,
+                               atol=1e-12)
+    assert force.getMotionCorrectionTime() == 0.4
