@@ -59,9 +59,9 @@ def refit(entry):
 
 def _title(entry, fit):
     block = entry.get("exponent_error_blocks")
-    error_kind = (entry.get("exponent_error_kind", "blocks") if fit.ok and block is not None and np.isfinite(block)
-                  else "fit")
-    label = fit.label(block if error_kind == "blocks" else None)
+    spread = fit.ok and block is not None and np.isfinite(block)  # a spread of blocks or runs, not the fit's own
+    error_kind = entry.get("exponent_error_kind", "blocks") if spread else "fit"
+    label = fit.label(block if spread else None)
     if fit.ok:
         label += f" [{error_kind}]"
     box = entry["box_nm"][0]

@@ -153,7 +153,7 @@ def main():
         json.dump([result], stream, indent=2)
     entry = {**result, **arrays}
     with replacing(args.figure):
-        plot_tails([entry], args.figure, f"{len(runs)} runs pooled, ν from {nu_source}")
+        plot_tails([entry], args.figure, f"{len(runs)} runs pooled; ν: {nu_source.split(' (')[0]}")
     print(json.dumps(result, indent=1))
 
 
