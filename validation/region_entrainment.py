@@ -163,7 +163,7 @@ def main():
     parser.add_argument("--config", default=None,
                         help="a sphere scene TOML with its table instead of the example's solvent")
     parser.add_argument("--out", default=None,
-                        help="JSON (default: results/region_entrainment[_net_force_removed][_tableS].json)")
+                        help="JSON (default: results/region_entrainment[_net_force_removed][_tableS][_lagT][_motionT].json)")
     args = parser.parse_args()
     if not args.speed > 0:
         raise SystemExit(f"--speed: must be > 0 nm/ps, got {args.speed}")

@@ -107,9 +107,9 @@ def set_region(model, simulation, geometry):
         if force is not None and not scene.fully_atomistic:  # w ≡ 1: a plain NonbondedForce
             model._backend.set_region(force, geometry, context)
     table = model.buffer_force
-    if table is not None and table.motion_correction_time != 0.0:
-        table.set_region_velocity(_region_velocity(model, simulation, geometry), context)
     if table is not None:
+        if table.motion_correction_time != 0.0:
+            table.set_region_velocity(_region_velocity(model, simulation, geometry), context)
         fits = _table_fits(table.geometry, geometry)
         table.set_geometry(geometry, context)
         if not fits and np.any(table.table != 0.0):
@@ -124,18 +124,20 @@ def set_region(model, simulation, geometry):
 
 
 def _region_velocity(model, simulation, geometry):
-    """The centre's velocity (nm/ps) since the previous :func:`set_region` (minimum image; zero on the first
-    call, or for a slab along y and z); kept on the model for the next call."""
+    """The centre's velocity (nm/ps) from the model's current centre to ``geometry``'s, over the steps since
+    the previous :func:`set_region` (minimum image; zero on the first call, or for a slab along y and z).
+    Only that call's step is kept on the model: the old centre is still the model's scene's."""
     box = np.asarray(model.scene.box.lengths, dtype=float)
     step = simulation.currentStep
-    center = np.asarray(geometry.center, dtype=float).reshape(-1)
-    previous = getattr(model, "_region_move", None)
-    model._region_move = (step, center)
-    if previous is None or step <= previous[0]:
+    previous_step = getattr(model, "_region_moved_at_step", None)
+    model._region_moved_at_step = step
+    if previous_step is None or step <= previous_step:
         return np.zeros(3)
-    displacement = minimum_image(center - previous[1], box[:center.size])
+    center = np.asarray(geometry.center, dtype=float).reshape(-1)
+    displacement = minimum_image(center - np.asarray(model.scene.geometry.center, dtype=float).reshape(-1),
+                                 box[:center.size])
     velocity = np.zeros(3)
-    velocity[:center.size] = displacement / ((step - previous[0]) * model.scene.run.time_step)
+    velocity[:center.size] = displacement / ((step - previous_step) * model.scene.run.time_step)
     return velocity
 
 
