@@ -54,11 +54,14 @@ BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 
 
-def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None):
+def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None,
+          motion_correction_time=0.0):
     """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover;
     ``remove_net_force``: the following region's buffer force without a net push
     (``FollowAtoms(remove_buffer_net_force=True)``); ``shell_scene``: a scene TOML whose sphere and
-    buffer-force table the coupled box takes instead of the example's (same box and fluid)."""
+    buffer-force table the coupled box takes instead of the example's (same box and fluid);
+    ``motion_correction_time`` (ps, with ``remove_net_force``): the buffer force's motion correction
+    (``FollowAtoms(motion_correction_time=...)``)."""
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled" and shell_scene is not None:
@@ -68,8 +71,9 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
         scene = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
     if kind == "coupled":
         if remove_net_force and follow_interval:  # the solute's particles come first in the model
-            scene = scene.replace(region_change=openmm_mpc.FollowAtoms(range(system.getNumParticles()), follow_interval,
-                                                            remove_buffer_net_force=True))
+            scene = scene.replace(region_change=openmm_mpc.FollowAtoms(
+                range(system.getNumParticles()), follow_interval, remove_buffer_net_force=True,
+                motion_correction_time=motion_correction_time))
             follow_interval = 0  # solvate keeps the scene's region_change
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
@@ -112,9 +116,10 @@ def start_run(simulation, kind, scene, masses, steps):
 
 
 def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False,
-        shell_scene=None):
+        shell_scene=None, motion_correction_time=0.0):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene)
+    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene, motion_correction_time)
+    corrected = bool(remove_net_force and kind == "coupled" and follow_interval)
     simulation = model.create_simulation()
     scene = model.scene
     dt = scene.run.time_step
@@ -159,7 +164,8 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
     re2, re2_error = blocked(np.square(end_to_end))
     histogram = np.histogram(end_to_end, bins=np.linspace(0.0, 3.0, 31), density=True)[0]
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
-            "buffer_net_force_removed": bool(remove_net_force and kind == "coupled" and follow_interval),
+            "buffer_net_force_removed": corrected,
+            "buffer_motion_correction_ps": motion_correction_time if corrected else 0.0,
             "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
@@ -181,19 +187,21 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None)
+        return ("atomistic", None, None, False, None, 0.0)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
-            result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM)
+            result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
+            result.get("buffer_motion_correction_ps", 0.0))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
     return (f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
             + (", buffer net force removed" if net_force_removed else "")
-            + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else ""))
+            + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else "")
+            + (f", motion correction {motion_correction:g} ps" if motion_correction else ""))
 
 
 def combined(runs):
@@ -210,7 +218,7 @@ def combined(runs):
                                  if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
-            "buffer_width_nm": key[4],
+            "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
@@ -262,6 +270,9 @@ def main():
     parser.add_argument("--remove-buffer-net-force", action="store_true",
                         help="coupled box, region following: the buffer force without a net push "
                              "(FollowAtoms(remove_buffer_net_force=True); its runs pool apart)")
+    parser.add_argument("--motion-correction-time", type=float, default=0.0, metavar="PS",
+                        help="coupled box, with --remove-buffer-net-force: the buffer force's motion correction "
+                             "(FollowAtoms(motion_correction_time=PS); default 0: none); its runs pool apart")
     parser.add_argument("--shell-scene", default=None, metavar="TOML",
                         help="coupled box: the sphere and buffer-force table of this scene (same box and fluid as "
                              "the example's; e.g. validation/scenes/polymer_sphere_wide.toml); its runs pool apart")
@@ -281,6 +292,8 @@ def main():
                         help="the figure's path; none: no figure")
     args = parser.parse_args()
     args.figure = None if args.figure == "none" else args.figure
+    if args.motion_correction_time < 0 or (args.motion_correction_time and not args.remove_buffer_net_force):
+        parser.error("--motion-correction-time: a time >= 0 ps, and only with --remove-buffer-net-force")
     prepare_outputs(args, None if args.redraw else args.out, args.figure)
     runs = earlier_runs(args.out) if args.reuse or args.redraw else []
     if args.redraw:
@@ -291,7 +304,7 @@ def main():
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
-                         tuple(args.fit), args.remove_buffer_net_force, args.shell_scene)
+                         tuple(args.fit), args.remove_buffer_net_force, args.shell_scene, args.motion_correction_time)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
@@ -329,7 +342,7 @@ def plot(runs, path):
     pooled = combined(runs)
     for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
         key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"],
-               numbers["buffer_width_nm"])
+               numbers["buffer_width_nm"], numbers["buffer_motion_correction_ps"])
         d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
@@ -360,7 +373,7 @@ def short_label(name):
     """A variant's label broken into short lines for a tick."""
     return (name.replace("coupled, following every ", "coupled,\nfollowing ").replace(" steps", "")
             .replace(", buffer net force removed", ",\nno net force").replace(", region fixed", ",\nregion fixed")
-            .replace(" nm shell", " nm\nshell"))
+            .replace(" nm shell", " nm\nshell").replace(", motion correction ", ",\nmotion "))
 
 
 if __name__ == "__main__":
