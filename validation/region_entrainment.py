@@ -171,6 +171,10 @@ def main():
         raise SystemExit(f"--lag-time: must be a finite number of ps, got {args.lag_time}")
     if not args.table_scale >= 0:
         raise SystemExit(f"--table-scale: must be >= 0, got {args.table_scale}")
+    try:  # the rule FollowAtoms declares for the time (the run sets the force's time directly)
+        openmm_mpc.FollowAtoms((0,), motion_correction_time=args.motion_correction_time)
+    except ValueError as error:
+        raise SystemExit(f"--motion-correction-time: {str(error).split(': ', 1)[-1]}")
     suffix = ("_net_force_removed" if args.remove_buffer_net_force else "") + (
         "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}") + (
         f"_lag{args.lag_time:g}" if args.lag_time else "") + (
