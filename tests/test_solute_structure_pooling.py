@@ -60,3 +60,14 @@ def test_a_refit_over_stored_msds_gives_back_a_straight_line_slope():
     assert numbers["runs"] == 2
     assert numbers["com_D_corrected_nm2_per_ps"] == pytest.approx(1.2e-3 + 2.5e-4, rel=1e-9)  # slope/6 + the correction
     assert numbers["com_D_error_over_runs"] == pytest.approx(0.2e-3, rel=1e-9)  # std of (1.0, 1.4) over √2
+
+
+def test_runs_with_the_motion_correction_pool_apart_from_those_without():
+    plain = made_up_run("coupled", 1, 2.0e-3)
+    plain["buffer_net_force_removed"] = True  # a run from before the option: no field, no correction
+    corrected = [dict(made_up_run("coupled", seed, d), buffer_net_force_removed=True, buffer_motion_correction_ps=0.4)
+                 for seed, d in ((1, 1.2e-3), (2, 1.6e-3))]
+    pooled = solute_structure.combined([plain] + corrected)
+    name = "coupled, following every 10 steps, buffer net force removed"
+    assert pooled[name]["runs"] == 1
+    assert pooled[name + ", motion correction 0.4 ps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(1.4e-3, rel=1e-12)
