@@ -3,12 +3,12 @@ same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
 
-Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent,
-the solvated polymer with the region fixed (follow_interval 0), following every 10 steps (the
-example's), every 50 steps and every step, the polymer in a smaller sphere (R = 1.4 nm, following
-every 10 and every 50 steps), and the polymer in
-the same box fully atomistic (the solvent's LJ an OpenMM NonbondedForce); f is the fraction of
-particles with w > 0 at the start.
+Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent;
+the solvated polymer with the region fixed (follow_interval 0), following every 10, every 50 and
+every step; the example's region (every 50 steps, the buffer force without a net push and with its
+motion correction); the polymer in a smaller sphere (R = 1.4 nm, following every 10 and every 50
+steps); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
+NonbondedForce). f is the fraction of particles with w > 0 at the start.
 """
 
 import argparse
@@ -21,7 +21,7 @@ import numpy as np
 import openmm_mpc
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
-from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
+from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, following_region, polymer_scene  # noqa: E402
 
 
 def ms_per_step(model, steps, threads):
@@ -44,6 +44,9 @@ def main():
     for interval in (0, 10, 50, 1):
         cases[f"polymer, follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
             system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
+    example = scene.replace(region_change=following_region(system.getNumParticles()))
+    cases["polymer, follow_interval 50, no net push, motion correction"] = lambda: openmm_mpc.solvate(
+        system, topology, positions, scene=example, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,
                                                 geometry=openmm_mpc.SphereGeometry(1.4, 0.7))
     for interval in (10, 50):

@@ -12,7 +12,10 @@ mass every 50 steps (0.5 ps), and the MPC fluid fills the rest of the 7.0 nm box
 it). A 10-bead centre of mass drifts far less than a bead in 50 steps, and each move costs about a
 millisecond (a full State and a fresh streaming selection), so following every 50 rather than every
 10 steps saves about 0.05 ms a step; the lag each interval gives is measured in
-docs/validation.md §9 and the cost in §11.
+docs/validation.md §9 and the cost in §11. The buffer force moves with the sphere; its net push is
+removed and its motion correction (``FollowAtoms(motion_correction_time=...)``, calibrated for this
+shell) keeps it from dragging the core's solvent along, which would make the polymer diffuse too fast
+(§11). Both need the native backend.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
 1.32 nm from the sphere's centre in 200 ps (20,000 steps); with the LJ cutoff (0.85 nm) on top, the
@@ -96,6 +99,20 @@ def polymer_scene(steps):
         buffer_force_table=BUFFER_FORCE_TABLE)
 
 
+#: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm) and fluid:
+#: the τ at which a region moving at constant speed no longer drags the core's solvent along
+#: (docs/validation.md §11; a wider shell needs less). Without it the moving shell carries the core's
+#: solvent, and the polymer with it, along, and the polymer diffuses faster than in a fully atomistic box.
+MOTION_CORRECTION_TIME = 0.4 * unit.picosecond
+
+
+def following_region(n_solute, interval=50):
+    """The sphere following the solute's first ``n_solute`` particles every ``interval`` steps, its buffer
+    force without a net push and with the motion correction of :data:`MOTION_CORRECTION_TIME`."""
+    return openmm_mpc.FollowAtoms(range(n_solute), interval, remove_buffer_net_force=True,
+                                  motion_correction_time=MOTION_CORRECTION_TIME)
+
+
 def radius_of_gyration(x):
     return float(np.sqrt(np.mean(np.sum((x - x.mean(axis=0)) ** 2, axis=1))))
 
@@ -107,9 +124,9 @@ def main(argv=None):
     args = parser.parse_args(argv)
 
     system, topology, positions = bead_spring_polymer()
-    scene = polymer_scene(args.steps)
+    scene = polymer_scene(args.steps).replace(region_change=following_region(system.getNumParticles()))
     model = openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
-                               follow_interval=50)
+                               follow_interval=0)  # 0: the scene's region change
     if args.write_toml:
         os.makedirs(args.write_toml, exist_ok=True)
         solute = model.scene.solute.write(os.path.join(args.write_toml, "polymer.xml"),

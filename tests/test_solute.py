@@ -197,18 +197,27 @@ EXAMPLES = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examp
 
 
 def test_the_shipped_toml_runs_on_both_backends_with_equal_forces():
-    scene = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
-    assert scene.solute.n_particles == 10 and isinstance(scene.geometry, SphereGeometry)
+    shipped = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
+    assert shipped.solute.n_particles == 10 and isinstance(shipped.geometry, SphereGeometry)
+    following = shipped.region_change
+    assert following.remove_buffer_net_force and following.motion_correction_time > 0
+    # The net push's removal and the motion correction are the native backend's: the reference backend
+    # refuses them, so the backends are compared on the same region following without them.
+    with pytest.raises(ValueError, match="remove_buffer_net_force: needs the native backend"):
+        openmm_mpc.build_model(shipped.replace(backend="reference", platform="Reference"))
+    scene = shipped.replace(region_change=openmm_mpc.FollowAtoms(following.atoms, following.interval))
+    runs = [("reference", scene), ("native", scene), ("native", shipped)] if openmm_mpc.backends.native_available() \
+        else [("reference", scene)]
     states = []
-    for backend in ("reference", "native") if openmm_mpc.backends.native_available() else ("reference",):
+    for backend, scene in runs:
         model = openmm_mpc.build_model(scene.replace(backend=backend, platform="Reference"))
         simulation = model.create_simulation()
         states.append(energy_forces(simulation.context))
         simulation.step(10)
         assert np.all(model.current_weights(simulation.context.getState(getPositions=True).getPositions(
             asNumpy=True).value_in_unit(NM))[model.solute_indices] == 1.0)
-    if len(states) == 2:  # the same System on the two backends: equal to rounding
-        (e_ref, f_ref), (e_nat, f_nat) = states
+    if len(states) == 3:  # the same System on the two backends: equal to rounding
+        (e_ref, f_ref), (e_nat, f_nat), _ = states
         assert abs(e_ref - e_nat) <= 1e-9 * abs(e_ref)
         assert np.max(np.abs(f_ref - f_nat)) <= 1e-9 * np.max(np.abs(f_ref))
 
