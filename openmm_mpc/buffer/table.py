@@ -52,9 +52,14 @@ class BufferForceTable:
 
     #: τ (ps) of the correction for the region's velocity; only the native table has one.
     motion_correction_time = 0.0
+    #: The region's velocity the correction uses (nm/ps), and the MD step of the move it was measured
+    #: at (None: no move yet); a checkpoint keeps both, so that a resumed run continues exactly.
+    region_velocity = (0.0, 0.0, 0.0)
+    moved_at_step = None
 
-    def set_region_velocity(self, velocity, context=None):
-        """The region's velocity, for a motion correction; this table has none (native: NativeBufferForce)."""
+    def set_region_velocity(self, velocity, step, context=None):
+        """The region's velocity (nm/ps) since its previous move, measured at MD step ``step``, for a motion
+        correction; this table has none (native: NativeBufferForce)."""
 
     def set_table(self, x, force_x, context=None):
         """Set F from samples; linear interpolation onto the grid (periodic for a slab).

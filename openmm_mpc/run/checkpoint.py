@@ -3,7 +3,8 @@
 A checkpoint is one file, ``checkpoint.npz``, written atomically (a temporary file renamed): the
 OpenMM checkpoint of the Context (positions, velocities, step count, box) as bytes, the driver's
 per-particle w and collision count, the region as it is at that step (it may have been moved or
-resized since the run started), the buffer-force table, the profile reporter's accumulators, the
+resized since the run started), the buffer-force table (and the region velocity its motion
+correction uses), the profile reporter's accumulators, the
 run identity and the checkpoint interval. One file, one rename: a run killed at any moment
 leaves the previous checkpoint or the new one, never a mix. Collisions and identity updates are
 keyed on the step count, so a restart continues the same trajectory (bit for bit on the
@@ -47,8 +48,12 @@ def save_checkpoint(directory, model, simulation, profiles=None, run_id=None, in
     if model.driver is not None:
         arrays["weights"] = model.driver.weights
         arrays["collision_count"] = np.array(model.driver.collision_count)
-    if model.buffer_force is not None:
-        arrays["buffer_table"] = model.buffer_force.table
+    table = model.buffer_force
+    if table is not None:
+        arrays["buffer_table"] = table.table
+        if table.motion_correction_time != 0.0:  # the velocity the correction uses, and the move it is from
+            arrays["region_velocity"] = np.asarray(table.region_velocity, dtype=float)
+            arrays["region_moved_at_step"] = np.array(-1 if table.moved_at_step is None else table.moved_at_step)
     if profiles is not None and profiles.n_samples:
         arrays["profile_counts"] = np.array(profiles.counts)
         arrays["profile_twice_kinetic"] = np.array(profiles.twice_kinetic)
@@ -107,6 +112,10 @@ def load_checkpoint(directory, model, simulation, profiles=None):
                     sink.update(model.driver.weights, changed, simulation.context)
         if model.buffer_force is not None and "buffer_table" in arrays:
             model.buffer_force.set_table(model.buffer_force.grid, arrays["buffer_table"], simulation.context)
+        if model.buffer_force is not None and "region_velocity" in arrays:  # after the region's restore, which resets it
+            moved = int(arrays["region_moved_at_step"])
+            model.buffer_force.set_region_velocity(arrays["region_velocity"], None if moved < 0 else moved,
+                                                   simulation.context)
         if profiles is not None and "profile_counts" in arrays:
             profiles.counts = list(arrays["profile_counts"])
             profiles.twice_kinetic = list(arrays["profile_twice_kinetic"])

@@ -109,7 +109,8 @@ def set_region(model, simulation, geometry):
     table = model.buffer_force
     if table is not None:
         if table.motion_correction_time != 0.0:
-            table.set_region_velocity(_region_velocity(model, simulation, geometry), context)
+            step = simulation.currentStep
+            table.set_region_velocity(_region_velocity(model.scene, geometry, table.moved_at_step, step), step, context)
         fits = _table_fits(table.geometry, geometry)
         table.set_geometry(geometry, context)
         if not fits and np.any(table.table != 0.0):
@@ -123,21 +124,17 @@ def set_region(model, simulation, geometry):
     return scene
 
 
-def _region_velocity(model, simulation, geometry):
-    """The centre's velocity (nm/ps) from the model's current centre to ``geometry``'s, over the steps since
-    the previous :func:`set_region` (minimum image; zero on the first call, or for a slab along y and z).
-    Only that call's step is kept on the model: the old centre is still the model's scene's."""
-    box = np.asarray(model.scene.box.lengths, dtype=float)
-    step = simulation.currentStep
-    previous_step = getattr(model, "_region_moved_at_step", None)
-    model._region_moved_at_step = step
+def _region_velocity(scene, geometry, previous_step, step):
+    """The centre's velocity (nm/ps) from ``scene``'s centre (the running model's, still the old one) to
+    ``geometry``'s, over the MD steps from ``previous_step`` (the last move; None: none yet) to ``step``
+    (minimum image; zero on the first move, or for a slab along y and z)."""
     if previous_step is None or step <= previous_step:
         return np.zeros(3)
     center = np.asarray(geometry.center, dtype=float).reshape(-1)
-    displacement = minimum_image(center - np.asarray(model.scene.geometry.center, dtype=float).reshape(-1),
-                                 box[:center.size])
+    displacement = minimum_image(center - np.asarray(scene.geometry.center, dtype=float).reshape(-1),
+                                 np.asarray(scene.box.lengths, dtype=float)[:center.size])
     velocity = np.zeros(3)
-    velocity[:center.size] = displacement / ((step - previous_step) * model.scene.run.time_step)
+    velocity[:center.size] = displacement / ((step - previous_step) * scene.run.time_step)
     return velocity
 
 

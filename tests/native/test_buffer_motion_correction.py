@@ -53,3 +53,31 @@ def test_each_move_sets_the_centres_minimum_image_velocity():
     np.testing.assert_allclose(force.getRegionVelocity(), [0.2 / (20 * dt), 0.0, -0.05 / (20 * dt)], rtol=1e-9,
                                atol=1e-12)
     assert force.getMotionCorrectionTime() == 0.4
+
+
+def test_a_followed_region_with_the_correction_resumed_midway_is_the_run_that_never_stopped(tmp_path):
+    """Reference platform (bit-exact), the region following 20 particles every 7 steps with a non-zero
+    table, checkpointed at step 30 (between moves, so the force still uses the velocity of the move at
+    step 28): the resumed run's frames and final state equal the straight run's to the bit."""
+    import mdtraj
+
+    from openmm_mpc.run.workflow import run_scene
+
+    grid = np.linspace(0.0, 1.2, 121)  # F(r) > 0 across the 0.5–1.0 nm shell, so that U = τ v·F moves particles
+    shell = (grid > 0.5) & (grid < 1.0)
+    force = np.where(shell, 30.0 * np.sin(np.pi * (grid - 0.5) / 0.5), 0.0)
+    table = tmp_path / "table.csv"
+    np.savetxt(table, np.column_stack([grid, force]), delimiter=",", header="r_nm,force_kJ_per_mol_nm", comments="")
+    scene = openmm_mpc.Scene.default().replace(
+        box=openmm_mpc.PeriodicBox(4.2, 4.2, 4.2), collision=openmm_mpc.Scene.default().collision.replace(cell_size=0.7),
+        geometry=SphereGeometry(0.5, 0.5), buffer_force_table=str(table), backend="native", platform="Reference",
+        region_change=FollowAtoms(atoms=range(20), interval=7, motion_correction_time=0.4), seed=5, steps=60,
+        report_interval=10)
+    run_scene(scene, str(tmp_path / "straight"))
+    run_scene(scene.replace(steps=30), str(tmp_path / "split"), checkpoint_every=30)
+    run_scene(scene, str(tmp_path / "split"), resume=True)
+    frames = [mdtraj.load(str(tmp_path / name / "trajectory.h5")) for name in ("straight", "split")]
+    assert frames[0].n_frames == frames[1].n_frames == 6
+    assert np.array_equal(frames[0].xyz, frames[1].xyz)
+    finals = [open(tmp_path / name / "final_state.xml").read() for name in ("straight", "split")]
+    assert finals[0] == finals[1]

@@ -14,11 +14,14 @@ class NativeBufferForce(BufferForceTable):
         #: τ (ps) of the correction U = τ v·F for the region's velocity v (0: none).
         self.motion_correction_time = float(motion_correction_time)
 
-    def set_region_velocity(self, velocity, context=None):
-        """The region's velocity v (nm/ps, 3 components) for the motion correction; nothing when τ = 0."""
+    def set_region_velocity(self, velocity, step, context=None):
+        """The region's velocity v (nm/ps, 3 components) for the motion correction, measured at MD step
+        ``step``; nothing when τ = 0."""
         if self.motion_correction_time == 0.0:
             return
-        self.force.setMotionCorrection(self.motion_correction_time, *(float(component) for component in velocity))
+        self.region_velocity = tuple(float(component) for component in velocity)
+        self.moved_at_step = step
+        self.force.setMotionCorrection(self.motion_correction_time, *self.region_velocity)
         if context is not None:
             self.force.updateParametersInContext(context)
 
