@@ -12,7 +12,10 @@ beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) 
 Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``, once per seed of
 ``--seeds`` (independent velocities and collisions). Every 0.1 ps the polymer's radius of gyration,
 end-to-end distance and centre of mass are recorded; every 1 ps the polymer–solvent pair distances
-are histogrammed (g(r) normalised by the solvent's mean number density). D of the centre of mass is
+are histogrammed (g(r) normalised by the solvent's mean number density), and so are the solvent's
+distances from the region's centre (coupled; the atomistic box: the polymer's centre of mass, which
+the region follows) in 50 shells of equal volume out to half the box: the density in the region's
+frame, over the solvent's mean. D of the centre of mass is
 the slope of its MSD between 10 and 100 ps (``--fit``), plus the Yeh–Hummer term with the seed's
 η = 1.74e-4 Pa s (both boxes' fluids are matched to it). Each run's errors: standard error over 5
 blocks. The runs of a kind pool (``combined`` in the JSON) into the mean D with two errors: the
@@ -52,6 +55,7 @@ from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene
 EXAMPLE_SHELL_NM = 0.7
 BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
+PROFILE_SHELLS = 50  # shells of equal volume out to half the box about the region's centre
 
 
 def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None,
@@ -133,6 +137,8 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
     gyration, end_to_end, centers, temperatures, farthest = [], [], [], [], 0.0
     pair_counts = np.zeros(G_BINS)
     edges = np.linspace(0.0, G_R_MAX, G_BINS + 1)
+    profile_edges = 0.5 * box[0] * np.cbrt(np.linspace(0.0, 1.0, PROFILE_SHELLS + 1))
+    profile_counts = np.zeros(PROFILE_SHELLS)
     for index in range(steps // 10):
         simulation.step(10)
         full = index % 10 == 9
@@ -147,6 +153,11 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
         if full:
             delta = minimum_image(positions[solvent][None, :, :] - beads[:, None, :], box)
             pair_counts += np.histogram(np.linalg.norm(delta, axis=2), bins=edges)[0]
+            # The solvent about the region's centre (coupled; it moves) or the polymer's centre of mass
+            # (atomistic, the centre the region follows), for the density in the region's frame.
+            middle = model.scene.geometry.center if kind == "coupled" else centers[-1]
+            distances = np.linalg.norm(minimum_image(positions[solvent] - np.asarray(middle), box), axis=1)
+            profile_counts += np.histogram(distances, bins=profile_edges)[0]
             velocities = state.getVelocities(asNumpy=True).value_in_unit(unit.nanometer / unit.picosecond)
             temperatures.append(kinetic_temperature(velocities, masses))
     times = np.arange(1, len(centers) + 1) * 10 * dt
@@ -178,6 +189,9 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
             "com_msd_lags_ps": lags_ps.tolist(), "com_msd_nm2": msd.tolist(), "wall_s": time.perf_counter() - started,
             "yeh_hummer_correction_nm2_per_ps": correction, "com_D_corrected_nm2_per_ps": d_pbc + correction,
             "g_r_nm": (0.5 * (edges[1:] + edges[:-1])).tolist(), "g": g.tolist(),
+            "profile_edges_nm": profile_edges.tolist(),  # solvent density over its mean, equal-volume shells
+            "solvent_density_profile": (profile_counts / (len(temperatures) * density * np.diff(
+                4.0 / 3.0 * np.pi * profile_edges ** 3))).tolist(),
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None,
             "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None}
