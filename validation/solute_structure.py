@@ -352,7 +352,7 @@ def plot(runs, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, (left, right, third) = plt.subplots(1, 3, figsize=(13, 4.4), gridspec_kw={"width_ratios": [1, 1, 1]})
+    figure, ((left, right), (third, fourth)) = plt.subplots(2, 2, figsize=(11, 8.4))
     pooled = combined(runs)
     for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
         key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"],
@@ -372,13 +372,27 @@ def plot(runs, path):
         name = f"{label(key)} ({len(members)} runs)"
         left.step(edges[:-1], histogram, where="post", ls=style, label=name)
         right.plot(members[0]["g_r_nm"], np.mean([result["g"] for result in members], axis=0), ls=style, label=name)
+        profiled = [result for result in members if "solvent_density_profile" in result]
+        if profiled:  # the density in the region's frame, where the runs recorded it
+            shells = np.array(profiled[0]["profile_edges_nm"])
+            fourth.plot(np.cbrt(0.5 * (shells[1:] ** 3 + shells[:-1] ** 3)),
+                        np.mean([result["solvent_density_profile"] for result in profiled], axis=0), ls=style,
+                        marker=".", label=f"{label(key)} ({len(profiled)} runs)")
     left.set_xlabel("end-to-end distance (nm)")
     left.set_ylabel("probability density (1/nm)")
     right.set_xlabel("r (nm)")
     right.set_ylabel("g(r), polymer bead – solvent")
+    fourth.axhline(1.0, color="0.6", lw=0.8)
+    for result in runs:  # the shells' edges: the atomistic radius and the buffer's outer radius
+        if result.get("atomistic_radius_nm"):
+            for edge in (result["atomistic_radius_nm"], result["atomistic_radius_nm"] + result["buffer_width_nm"]):
+                fourth.axvline(edge, color="0.8", lw=0.8)
+    fourth.set_xlabel("r from the region's centre (atomistic: the polymer's centre of mass), nm")
+    fourth.set_ylabel("solvent density / its mean (shells of equal volume)")
+    fourth.legend(fontsize=6, frameon=False)
     handles, labels = left.get_legend_handles_labels()  # one legend under the panels
     figure.legend(handles, labels, loc="lower center", ncol=2, fontsize=7, frameon=False)
-    figure.tight_layout(rect=(0, 0.14, 1, 1))
+    figure.tight_layout(rect=(0, 0.08, 1, 1))
     with replacing(path):
         figure.savefig(path, dpi=110)
 
