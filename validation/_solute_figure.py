@@ -4,7 +4,7 @@ every run's D_com with the pooled values, and the solvent density in the region'
 import numpy as np
 
 from _common import replacing
-from solute_structure import combined, label, variant
+from solute_structure import EXAMPLE_SHELL_NM, combined, label, variant
 
 
 def plot(runs, path):
@@ -46,7 +46,8 @@ def plot(runs, path):
     fourth.axhline(1.0, color="0.6", lw=0.8)
     for result in runs:  # the shells' edges: the atomistic radius and the buffer's outer radius
         if result.get("atomistic_radius_nm"):
-            for edge in (result["atomistic_radius_nm"], result["atomistic_radius_nm"] + result["buffer_width_nm"]):
+            shell = result.get("buffer_width_nm") or EXAMPLE_SHELL_NM  # the earliest runs recorded no width
+            for edge in (result["atomistic_radius_nm"], result["atomistic_radius_nm"] + shell):
                 fourth.axvline(edge, color="0.8", lw=0.8)
     fourth.set_xlabel("r from the region's centre (atomistic: the polymer's centre of mass), nm")
     fourth.set_ylabel("solvent density / its mean (shells of equal volume)")
