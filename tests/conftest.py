@@ -7,6 +7,25 @@ from openmm_mpc import (ExecutionSettings, LennardJones, MBSThermostat, Periodic
                         Scene, SlabGeometry, SRDCollision, StatePoint)
 
 
+def assert_resumed_run_is_the_straight_one(scene, directory, split_step, frames):
+    """Run ``scene`` straight through, and again stopped at ``split_step`` with a checkpoint there and
+    resumed (both under ``directory``); assert ``frames`` trajectory frames each and the frames and the
+    final states equal to the bit (collisions and identity are keyed on the step: tolerance zero)."""
+    import mdtraj
+    import numpy as np
+
+    from openmm_mpc.run.workflow import run_scene
+
+    run_scene(scene, str(directory / "straight"))
+    run_scene(scene.replace(steps=split_step), str(directory / "split"), checkpoint_every=split_step)
+    run_scene(scene, str(directory / "split"), resume=True)
+    loaded = [mdtraj.load(str(directory / name / "trajectory.h5")) for name in ("straight", "split")]
+    assert loaded[0].n_frames == loaded[1].n_frames == frames
+    assert np.array_equal(loaded[0].xyz, loaded[1].xyz)
+    finals = [open(directory / name / "final_state.xml").read() for name in ("straight", "split")]
+    assert finals[0] == finals[1]
+
+
 def make_scene(box=(4.9, 2.1, 2.1), atomistic_width=0.7, buffer_width=0.9, thermostat=True, identity=None,
                platform="CPU", seed=11, **settings):
     """A small argon-like scene (default: 7 × 3 × 3 cells of 0.7 nm, ~630 particles); ``settings``

@@ -1,11 +1,10 @@
 """A region change declared in the scene (issue 15): a schedule or a follower from Python and TOML,
 run by run_scene, and resumed to the very run that never stopped."""
 
-import mdtraj
 import numpy as np
 import pytest
 
-from conftest import default_fluid_in_box
+from conftest import assert_resumed_run_is_the_straight_one, default_fluid_in_box
 from openmm_mpc import PeriodicBox, Scene, SphereGeometry
 from openmm_mpc.run.workflow import run_scene
 from openmm_mpc.scene.region_change import FollowAtoms, GeometrySchedule
@@ -67,12 +66,4 @@ def test_a_run_with_a_region_change_resumed_midway_is_the_run_that_never_stopped
     """Reference platform, checkpoint at step 30 (mid-change; 30 is not a multiple of the follower's
     interval 7, so the resumed follower must keep the steps of the first run): the frames, final
     positions and velocities equal to the bit."""
-    scene = sphere_scene(change)
-    run_scene(scene, str(tmp_path / "straight"))
-    run_scene(scene.replace(steps=30), str(tmp_path / "split"), checkpoint_every=30)
-    run_scene(scene, str(tmp_path / "split"), resume=True)
-    frames = [mdtraj.load(str(tmp_path / name / "trajectory.h5")) for name in ("straight", "split")]
-    assert frames[0].n_frames == frames[1].n_frames == 6
-    assert np.array_equal(frames[0].xyz, frames[1].xyz)
-    finals = [open(tmp_path / name / "final_state.xml").read() for name in ("straight", "split")]
-    assert finals[0] == finals[1]
+    assert_resumed_run_is_the_straight_one(sphere_scene(change), tmp_path, split_step=30, frames=6)

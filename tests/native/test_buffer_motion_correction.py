@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 import openmm_mpc
+from conftest import assert_resumed_run_is_the_straight_one
 from openmm_mpc import FollowAtoms, SphereGeometry
 from openmm_mpc.run.region import set_region
 
@@ -59,10 +60,6 @@ def test_a_followed_region_with_the_correction_resumed_midway_is_the_run_that_ne
     """Reference platform (bit-exact), the region following 20 particles every 7 steps with a non-zero
     table, checkpointed at step 30 (between moves, so the force still uses the velocity of the move at
     step 28): the resumed run's frames and final state equal the straight run's to the bit."""
-    import mdtraj
-
-    from openmm_mpc.run.workflow import run_scene
-
     grid = np.linspace(0.0, 1.2, 121)  # F(r) > 0 across the 0.5–1.0 nm shell, so that U = τ v·F moves particles
     shell = (grid > 0.5) & (grid < 1.0)
     force = np.where(shell, 30.0 * np.sin(np.pi * (grid - 0.5) / 0.5), 0.0)
@@ -73,11 +70,4 @@ def test_a_followed_region_with_the_correction_resumed_midway_is_the_run_that_ne
         geometry=SphereGeometry(0.5, 0.5), buffer_force_table=str(table), backend="native", platform="Reference",
         region_change=FollowAtoms(atoms=range(20), interval=7, motion_correction_time=0.4), seed=5, steps=60,
         report_interval=10)
-    run_scene(scene, str(tmp_path / "straight"))
-    run_scene(scene.replace(steps=30), str(tmp_path / "split"), checkpoint_every=30)
-    run_scene(scene, str(tmp_path / "split"), resume=True)
-    frames = [mdtraj.load(str(tmp_path / name / "trajectory.h5")) for name in ("straight", "split")]
-    assert frames[0].n_frames == frames[1].n_frames == 6
-    assert np.array_equal(frames[0].xyz, frames[1].xyz)
-    finals = [open(tmp_path / name / "final_state.xml").read() for name in ("straight", "split")]
-    assert finals[0] == finals[1]
+    assert_resumed_run_is_the_straight_one(scene, tmp_path, split_step=30, frames=6)
