@@ -28,13 +28,12 @@ from openmm import unit
 from scipy.optimize import curve_fit
 
 import openmm_mpc
-from openmm_mpc import PeriodicBox
 from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.tails import periodic_box_tail
 
 from _common import parser_for, prepare_outputs, replacing
 from mpc_sound import autocorrelation, damped_sound, longitudinal_sum
-from vacf_tails import SYSTEMS
+from vacf_tails import system_scene
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BOXES_NM = (13.904, 20.856, 27.808)  # the runs' 22 cells, 33 and 44
@@ -42,12 +41,7 @@ BOXES_NM = (13.904, 20.856, 27.808)  # the runs' 22 cells, 33 and 44
 
 def sound_of_random_walk(box_length, samples, passes, seed, threads):
     """c and Γ (nm/ps, nm²/ps) fitted at the cube's two smallest wave numbers, with the φ_L's."""
-    scene = openmm_mpc.Scene.default()
-    collision = scene.collision
-    scene = scene.replace(box=PeriodicBox(box_length, box_length, box_length), identity=SYSTEMS["random_walk"],
-                          seed=seed, collision=collision.replace(
-                              thermostat=collision.thermostat.replace(passes_between_collisions=passes)),
-                          execution=scene.execution.replace(threads=threads))
+    scene = system_scene("random_walk", box_length, passes, threads, seed, scene_name="default")
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     stride, equilibration = 10, 1000  # a sample every 0.1 ps after 10 ps

@@ -70,8 +70,9 @@ SCENES = {"formula_matched": openmm_mpc.Scene.formula_matched, "default": openmm
 N_BLOCKS = 10
 
 
-def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None,
-               seed=None, scene_name="formula_matched", fit_window=FIT_WINDOW_PS, max_lag_ps=MAX_LAG_PS):
+def system_scene(name, box_length, thermostat_passes=None, threads=None, seed=None, scene_name="formula_matched"):
+    """The scene of system ``name`` (:data:`SYSTEMS`) in a cube of ``box_length`` nm: ``scene_name``'s
+    fluid, with the thermostat's passes, the threads and the seed where given."""
     scene = SCENES[scene_name]().replace(box=PeriodicBox(box_length, box_length, box_length),
                                                identity=SYSTEMS[name])
     if threads is not None:
@@ -82,6 +83,12 @@ def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermost
         collision = scene.collision
         scene = scene.replace(collision=collision.replace(
             thermostat=collision.thermostat.replace(passes_between_collisions=thermostat_passes)))
+    return scene
+
+
+def run_system(name, box_length, sample_ps, equilibration_ps, progress, thermostat_passes=None, threads=None,
+               seed=None, scene_name="formula_matched", fit_window=FIT_WINDOW_PS, max_lag_ps=MAX_LAG_PS):
+    scene = system_scene(name, box_length, thermostat_passes, threads, seed, scene_name)
     model = openmm_mpc.build_model(scene)
     simulation = model.create_simulation()
     dt = scene.run.time_step
