@@ -22,7 +22,7 @@ def plot(runs, path):
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
         third.errorbar(position + 0.3, 1e3 * numbers["com_D_corrected_nm2_per_ps"], 1e3 * error, fmt="ks", capsize=3)
-    third.set_xticks(range(len(pooled)), [short_label(name) for name in pooled], fontsize=6.5)
+    third.set_xticks(range(len(pooled)), [short_label(name) for name in pooled], fontsize=5.5)
     third.set_ylabel("D_com + Yeh–Hummer (10⁻³ nm²/ps)")
     third.set_xlim(-0.5, len(pooled) - 0.3)
     styles = ("-", "--", ":", "-.", (0, (5, 1)), (0, (1, 3)))
@@ -51,7 +51,7 @@ def plot(runs, path):
                 fourth.axvline(edge, color="0.8", lw=0.8)
     fourth.set_xlabel("r from the region's centre (atomistic: the polymer's centre of mass), nm")
     fourth.set_ylabel("solvent density / its mean (shells of equal volume)")
-    fourth.legend(fontsize=6, frameon=False)
+    fourth.legend(fontsize=6, frameon=False, loc="lower right")
     handles, labels = left.get_legend_handles_labels()  # one legend under the panels
     figure.legend(handles, labels, loc="lower center", ncol=2, fontsize=7, frameon=False)
     figure.tight_layout(rect=(0, 0.08, 1, 1))
