@@ -32,6 +32,10 @@ def test_help_exits_zero_and_writes_nothing(script):
     assert tree_snapshot() == before
 
 
+#: The random walk's single 500 ps runs, pooled by pool_vacf_tails.py (docs/validation.md §7c).
+SINGLE_RUNS = ("vacf_tails_random_walk_default_box13.9_seed", "vacf_tails_random_walk_default_box20.9_seed")
+
+
 def test_vacf_figures_redraw_from_the_stored_results_with_an_exponent_or_a_reason(tmp_path):
     """Every stored VACF run with curves refits to its recorded exponent (same data, same fit: to 1e-6)
     or, where its tail changes sign in the window (pure MPC in the 7 nm box), to a stated reason;
@@ -52,14 +56,14 @@ def test_vacf_figures_redraw_from_the_stored_results_with_an_exponent_or_a_reaso
                 assert fit.exponent == pytest.approx(entry["exponent"], abs=1e-6)
             else:
                 reasons[(os.path.basename(curves), entry["system"])] = fit.reason
-                if os.path.basename(curves).startswith("vacf_tails_random_walk_default_box13.9_seed"):
+                if os.path.basename(curves).startswith(SINGLE_RUNS):
                     # a single 500 ps run in the 8-20 ps window may have none: as recorded, for that reason
                     assert entry["exponent"] is None and entry["fit_reason"] == fit.reason
     # pure MPC in the 7 nm box (stored before reasons were recorded) is the only other one without
     assert ("vacf_tails_exponents_curves.npz", "mpc") in reasons
     assert "changes sign" in reasons[("vacf_tails_exponents_curves.npz", "mpc")]
     assert all(key == ("vacf_tails_exponents_curves.npz", "mpc")
-               or key[0].startswith("vacf_tails_random_walk_default_box13.9_seed") for key in reasons)
+               or key[0].startswith(SINGLE_RUNS) for key in reasons)
     before = tree_snapshot()
     figure = tmp_path / "tails.png"
     done = subprocess.run([sys.executable, "vacf_tails.py", "--redraw", "results/vacf_tails_exponents_b.json",
