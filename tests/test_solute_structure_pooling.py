@@ -71,3 +71,14 @@ def test_runs_with_the_motion_correction_pool_apart_from_those_without():
     name = "coupled, following every 10 steps, buffer net force removed"
     assert pooled[name]["runs"] == 1
     assert pooled[name + ", motion correction 0.4 ps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(1.4e-3, rel=1e-12)
+
+
+def test_runs_with_the_centre_of_mass_tethered_pool_apart_from_the_fixed_region_without_it():
+    fixed = made_up_run("coupled", 1, 1.0e-3, follow_interval=0)
+    tethered = [dict(made_up_run("coupled", seed, d, follow_interval=0), com_tether_kJ_per_mol_nm2=50.0)
+                for seed, d in ((1, 0.2e-3), (2, 0.4e-3))]
+    pooled = solute_structure.combined([fixed] + tethered)
+    assert pooled["coupled, region fixed"]["runs"] == 1
+    name = "coupled, region fixed, centre of mass tethered (50 kJ/mol/nm2)"
+    assert pooled[name]["com_D_corrected_nm2_per_ps"] == pytest.approx(0.3e-3, rel=1e-12)
+    assert pooled[name]["com_tether_kJ_per_mol_nm2"] == 50.0

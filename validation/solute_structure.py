@@ -36,6 +36,7 @@ import sys
 import time
 
 import numpy as np
+import openmm
 from openmm import unit
 
 import openmm_mpc
@@ -59,13 +60,15 @@ PROFILE_SHELLS = 50  # shells of equal volume out to half the box about the regi
 
 
 def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None,
-          motion_correction_time=0.0):
+          motion_correction_time=0.0, tether=0.0):
     """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover;
     ``remove_net_force``: the following region's buffer force without a net push
     (``FollowAtoms(remove_buffer_net_force=True)``); ``shell_scene``: a scene TOML whose sphere and
     buffer-force table the coupled box takes instead of the example's (same box and fluid);
     ``motion_correction_time`` (ps, with ``remove_net_force``): the buffer force's motion correction
-    (``FollowAtoms(motion_correction_time=...)``)."""
+    (``FollowAtoms(motion_correction_time=...)``); ``tether`` (kJ/mol/nm², coupled box with the region
+    fixed): a harmonic pull of the polymer's centre of mass to the region's centre, which keeps the
+    polymer in the core without moving the region and leaves its shape's distribution alone."""
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled" and shell_scene is not None:
@@ -73,6 +76,13 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
         if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
             raise SystemExit(f"--shell-scene: {shell_scene} must have the example's box, state and collision rule")
         scene = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
+    if tether:
+        pull = openmm.CustomCentroidBondForce(1, "0.5*k_tether*((x1-x0)^2 + (y1-y0)^2 + (z1-z0)^2)")
+        for name, value in zip(("k_tether", "x0", "y0", "z0"), (tether, *scene.geometry.center)):
+            pull.addGlobalParameter(name, float(value))
+        pull.addGroup(list(range(system.getNumParticles())))  # mass-weighted: the centre of mass
+        pull.addBond([0], [])
+        system.addForce(pull)
     if kind == "coupled":
         if remove_net_force and follow_interval:  # the solute's particles come first in the model
             scene = scene.replace(region_change=openmm_mpc.FollowAtoms(
@@ -120,9 +130,9 @@ def start_run(simulation, kind, scene, masses, steps):
 
 
 def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False,
-        shell_scene=None, motion_correction_time=0.0):
+        shell_scene=None, motion_correction_time=0.0, tether=0.0):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene, motion_correction_time)
+    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene, motion_correction_time, tether)
     corrected = bool(remove_net_force and kind == "coupled" and follow_interval)
     simulation = model.create_simulation()
     scene = model.scene
@@ -177,6 +187,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
             "buffer_net_force_removed": corrected,
             "buffer_motion_correction_ps": motion_correction_time if corrected else 0.0,
+            "com_tether_kJ_per_mol_nm2": tether,
             "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
             "mean_temperature_K": float(np.mean(temperatures)),
@@ -201,21 +212,22 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0)
+        return ("atomistic", None, None, False, None, 0.0, 0.0)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
-            result.get("buffer_motion_correction_ps", 0.0))
+            result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
     return (f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
             + (", buffer net force removed" if net_force_removed else "")
             + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else "")
-            + (f", motion correction {motion_correction:g} ps" if motion_correction else ""))
+            + (f", motion correction {motion_correction:g} ps" if motion_correction else "")
+            + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else ""))
 
 
 def combined(runs):
@@ -232,7 +244,7 @@ def combined(runs):
                                  if "com_D_blocks_nm2_per_ps" in result] or [[np.nan]])
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
-            "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5],
+            "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5], "com_tether_kJ_per_mol_nm2": key[6],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
@@ -290,6 +302,9 @@ def main():
     parser.add_argument("--shell-scene", default=None, metavar="TOML",
                         help="coupled box: the sphere and buffer-force table of this scene (same box and fluid as "
                              "the example's; e.g. validation/scenes/polymer_sphere_wide.toml); its runs pool apart")
+    parser.add_argument("--tether", type=float, default=0.0, metavar="K",
+                        help="coupled box, with --follow-interval 0: the polymer's centre of mass pulled to the "
+                             "region's centre by a spring of K kJ/mol/nm2 (default 0: none); its runs pool apart")
     parser.add_argument("--fit", type=float, nargs=2, default=[10.0, 100.0], metavar=("FROM", "TO"),
                         help="lags (ps) over which the centre of mass's MSD is fitted (default 10 100); blocks "
                              "of the run give an error only where they are at least twice TO long")
@@ -308,6 +323,8 @@ def main():
     args.figure = None if args.figure == "none" else args.figure
     if args.motion_correction_time < 0 or (args.motion_correction_time and not args.remove_buffer_net_force):
         parser.error("--motion-correction-time: a time >= 0 ps, and only with --remove-buffer-net-force")
+    if args.tether < 0 or (args.tether and (args.follow_interval or args.kinds != ["coupled"])):
+        parser.error("--tether: a spring constant >= 0 kJ/mol/nm2, and only with --kinds coupled --follow-interval 0")
     prepare_outputs(args, None if args.redraw else args.out, args.figure)
     runs = earlier_runs(args.out) if args.reuse or args.redraw else []
     if args.redraw:
@@ -318,7 +335,8 @@ def main():
     for seed in [] if args.redraw else args.seeds:
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
-                         tuple(args.fit), args.remove_buffer_net_force, args.shell_scene, args.motion_correction_time)
+                         tuple(args.fit), args.remove_buffer_net_force, args.shell_scene, args.motion_correction_time,
+                         args.tether)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)
