@@ -82,3 +82,12 @@ def test_runs_with_the_centre_of_mass_tethered_pool_apart_from_the_fixed_region_
     name = "coupled, region fixed, centre of mass tethered (50 kJ/mol/nm2)"
     assert pooled[name]["com_D_corrected_nm2_per_ps"] == pytest.approx(0.3e-3, rel=1e-12)
     assert pooled[name]["com_tether_kJ_per_mol_nm2"] == 50.0
+
+
+def test_runs_in_a_larger_sphere_pool_apart_and_the_earliest_runs_without_a_radius_pool_with_the_example():
+    earliest = made_up_run("coupled", 1, 2.0e-3)  # recorded no radius: the example's 2.0 nm
+    example = dict(made_up_run("coupled", 2, 1.0e-3), atomistic_radius_nm=2.0)
+    larger = dict(made_up_run("coupled", 3, 3.0e-3), atomistic_radius_nm=2.5)
+    pooled = solute_structure.combined([earliest, example, larger])
+    assert pooled["coupled, following every 10 steps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(1.5e-3, rel=1e-12)
+    assert pooled["coupled, following every 10 steps, R = 2.5 nm"]["runs"] == 1

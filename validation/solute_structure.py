@@ -52,8 +52,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "examples"))
 from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
 
-#: The buffer width of the example's sphere, nm: runs that name no other pool with it.
-EXAMPLE_SHELL_NM = 0.7
+#: The buffer width and radius of the example's sphere, nm: runs that name no other pool with it.
+EXAMPLE_SHELL_NM, EXAMPLE_RADIUS_NM = 0.7, 2.0
 BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
 PROFILE_SHELLS = 50  # shells of equal volume out to half the box about the region's centre
@@ -212,19 +212,21 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0, 0.0)
+        return ("atomistic", None, None, False, None, 0.0, 0.0, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
-            result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0))
+            result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
+            result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM)
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
     return (f"{kind}, {where}" + (", Verlet" if integrator == "VerletIntegrator" else "")
             + (", buffer net force removed" if net_force_removed else "")
+            + (f", R = {radius:g} nm" if radius != EXAMPLE_RADIUS_NM else "")
             + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else "")
             + (f", motion correction {motion_correction:g} ps" if motion_correction else "")
             + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else ""))
@@ -245,6 +247,7 @@ def combined(runs):
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
             "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5], "com_tether_kJ_per_mol_nm2": key[6],
+            "atomistic_radius_nm": key[7],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
