@@ -15,10 +15,8 @@ def plot(runs, path):
 
     figure, ((left, right), (third, fourth)) = plt.subplots(2, 2, figsize=(11, 8.4))
     pooled = combined(runs)
-    for position, (name, numbers) in enumerate(pooled.items()):  # D_com: every run, and the combined value
-        key = (numbers["kind"], numbers["follow_interval"], numbers["integrator"], numbers["buffer_net_force_removed"],
-               numbers["buffer_width_nm"], numbers["buffer_motion_correction_ps"], numbers["com_tether_kJ_per_mol_nm2"],
-               numbers["atomistic_radius_nm"])
+    for position, key in enumerate(sorted({variant(result) for result in runs}, key=str)):  # combined's order
+        numbers = pooled[label(key)]  # D_com: every run, and the combined value
         d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0

@@ -210,7 +210,8 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
 
 def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
-    follows and whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator)."""
+    follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
+    buffer's net force and motion correction, the shell's width, the tether and the sphere's radius."""
     if result["kind"] == "atomistic":
         return ("atomistic", None, None, False, None, 0.0, 0.0, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
