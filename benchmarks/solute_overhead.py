@@ -2,12 +2,14 @@
 same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
+        [--sphere validation/scenes/polymer_sphere_2p3.toml --motion-correction-time 0.4]
 
 Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent;
 the solvated polymer with the region fixed (follow_interval 0), following every 10, every 50 and
 every step; the example's region (every 50 steps, the buffer force without a net push and with its
 motion correction); the polymer in a smaller sphere (R = 1.4 nm, following every 10 and every 50
-steps); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
+steps); with ``--sphere TOML --motion-correction-time TAU``, the example's region in that scene's
+sphere and table (same box and fluid; TAU in ps, calibrated for that shell); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
 NonbondedForce). f is the fraction of particles with w > 0 at the start.
 """
 
@@ -37,7 +39,12 @@ def main():
     parser.add_argument("--steps", type=int, default=1000)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
+    parser.add_argument("--sphere", metavar="TOML", help="a scene whose sphere and table to time as well")
+    parser.add_argument("--motion-correction-time", type=float, default=0.4, metavar="PS",
+                        help="the motion correction for --sphere's shell, ps (default 0.4, the example's)")
     args = parser.parse_args()
+    if args.motion_correction_time < 0:
+        parser.error("--motion-correction-time must be >= 0 ps")
     scene = polymer_scene(args.steps).replace(backend="native")
     system, topology, positions = bead_spring_polymer()
     cases = {"no solute": lambda: openmm_mpc.build_model(scene)}
@@ -47,6 +54,17 @@ def main():
     example = scene.replace(region_change=following_region(system.getNumParticles()))
     cases["polymer, follow_interval 50, no net push, motion correction"] = lambda: openmm_mpc.solvate(
         system, topology, positions, scene=example, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
+    if args.sphere:
+        other = openmm_mpc.Scene.from_toml(args.sphere)
+        if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
+            parser.error(f"--sphere: {args.sphere} must have the example's box, state and collision rule")
+        region = openmm_mpc.FollowAtoms(range(system.getNumParticles()), 50, remove_buffer_net_force=True,
+                                        motion_correction_time=args.motion_correction_time)
+        sphere = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table,
+                               region_change=region)
+        radius = other.geometry.atomistic_radius
+        cases[f"polymer, sphere R = {radius:g} nm, the example's region"] = lambda: openmm_mpc.solvate(
+            system, topology, positions, scene=sphere, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,
                                                 geometry=openmm_mpc.SphereGeometry(1.4, 0.7))
     for interval in (10, 50):
