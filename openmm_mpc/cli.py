@@ -107,6 +107,9 @@ def _parser():
     equilibrate.add_argument("--taper", choices=("force", "potential"), default="force",
                              help="what the edge taper multiplies: the force of each update (default) or its "
                                   "potential (also corrects a uniform deficit across a buffer)")
+    equilibrate.add_argument("--atomistic-density-correction", action="store_true",
+                             help="also correct the atomistic region's mean density, by a potential step spread "
+                                  "over the buffer as w (which the tapered update cannot reach)")
     equilibrate.add_argument("--backend", choices=BACKENDS)
     equilibrate.add_argument("--seed", type=int)
 
@@ -170,7 +173,8 @@ def equilibrate(args):
                                     edge_taper=args.edge_taper, compressibility=args.compressibility,
                                     bin_width=args.bin_width, taper=args.taper,
                                     long_wavelength_compressibility=args.long_wavelength_compressibility,
-                                    long_wavelength=args.long_wavelength)
+                                    long_wavelength=args.long_wavelength,
+                                    atomistic_density_correction=args.atomistic_density_correction)
 
 
 def transport(args):

@@ -143,3 +143,55 @@ def test_run_iteration_profiles_in_the_bins_it_is_given():
     np.testing.assert_allclose(np.diff(result.bin_centers), 4.9 / 56, rtol=1e-12)
     assert np.all(np.isin(np.flatnonzero(iteration.force), np.flatnonzero(
         scene.geometry.in_buffer(points_along_x(iteration.grid), scene.box.lengths))))
+
+
+def test_atomistic_density_correction_raises_the_region_by_c_times_its_excess():
+    """A density 3% high everywhere: the potential-tapered update alone keeps the potential
+    difference across each buffer (its ∫ΔF dx is almost 0, first test). The atomistic region's
+    correction adds ΔV_A w(x), ΔV_A = c × 0.03 n0, i.e. ΔF = −ΔV_A ∂w: with the cos² shape
+    w = cos²(π d / 2W) (d the depth into the buffer, W = 1.4 nm) that is
+    ΔV_A (π / 2W) sin(π d / W) pointing out of the slab, whose central difference on the grid (h =
+    0.01 nm) is exact to (π h / W)² / 6 ≈ 1e-4 of its peak inside the buffer (atol 1e-3 of the peak);
+    on the node at each edge, where w' = 0 but the difference straddles the kink of w (1 on one side,
+    1 − (π h / 2W)² on the other), it is π h / 4W ≈ 0.006 of the peak (bound: twice that); ∫ΔF dx over a buffer
+    is ΔV_A: the slab is raised by c times its excess against the MPC fluid (rtol 1e-3: the
+    trapezoid sum of a sine whose ends vanish). With the gain of the long wavelength set, that gain
+    is the one used (κ_L = κ/3: three times the correction)."""
+    scene, plain, context, x = iteration_in_wide_buffer(taper="potential", edge_taper=0.2)
+    n0 = scene.state.number_density
+    excess = np.full(x.size, 1.03 * n0)
+    plain.update(FakeProfiles(x, excess), context)
+    _, corrected, context, _ = iteration_in_wide_buffer(taper="potential", edge_taper=0.2,
+                                                        atomistic_density_correction=True)
+    corrected.update(FakeProfiles(x, excess), context)
+    grid, width = corrected.grid, 1.4
+    level = corrected.prefactor * 0.03 * n0
+    depth = np.abs(grid - scene.geometry.center) - 0.7
+    spacing = grid[1] - grid[0]
+    edge = (np.abs(depth) < spacing / 2) | (np.abs(depth - width) < spacing / 2)
+    inside = (depth > 0) & (depth < width) & ~edge
+    outward = np.sign(grid - scene.geometry.center)
+    expected = np.where(inside, level * np.pi / (2 * width) * np.sin(np.pi * depth / width) * outward, 0.0)
+    added = corrected.force - plain.force
+    peak = level * np.pi / (2 * width)
+    assert np.count_nonzero(edge) == 4
+    np.testing.assert_allclose(added[~edge], expected[~edge], rtol=0, atol=1e-3 * peak)
+    assert np.all(np.abs(added[edge]) <= 2 * np.pi * spacing / (4 * width) * peak)
+    right = grid > scene.geometry.center
+    assert added[right].sum() * spacing == pytest.approx(level, rel=1e-3)
+
+    kappa = corrected.compressibility
+    _, split, context, _ = iteration_in_wide_buffer(taper="potential", edge_taper=0.2, long_wavelength=0.1,
+                                                    long_wavelength_compressibility=kappa / 3,
+                                                    atomistic_density_correction=True)
+    split.update(FakeProfiles(x, excess), context)
+    _, split_plain, context, _ = iteration_in_wide_buffer(taper="potential", edge_taper=0.2, long_wavelength=0.1,
+                                                          long_wavelength_compressibility=kappa / 3)
+    split_plain.update(FakeProfiles(x, excess), context)
+    assert (split.force - split_plain.force)[right].sum() * spacing == pytest.approx(3 * level, rel=1e-3)
+
+
+def test_atomistic_density_correction_must_be_a_bool():
+    model = build_model(make_scene(box=(9.8, 2.1, 2.1), atomistic_width=1.4, buffer_width=1.4))
+    with pytest.raises(TypeError, match="atomistic_density_correction"):
+        ThermodynamicForceIteration(model, atomistic_density_correction="yes")

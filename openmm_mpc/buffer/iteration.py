@@ -21,6 +21,14 @@ c (ρ_s − n0) + (c_L − c)(ρ_L − n0), ρ_s and ρ_L the profile smoothed o
 The profile the iteration acts on is binned at ``bin_width`` (:func:`run_iteration`). Bins of σ/2
 cannot see a density alternation of period σ: its central difference vanishes, whatever the smoothing.
 
+With ``atomistic_density_correction`` the atomistic region's mean density n_A (the profile's bins
+with w = 1) is corrected too. Neither taper reaches it: the update vanishes at the buffer's inner
+edge, so a uniform excess of the core with a dip just outside it stays (a sphere's 0.7 nm shell
+holds its core about 3% dense). The update then adds the potential ΔV_A w(x), ΔV_A = c_L (n_A − n0)
+(c_L the long-wavelength gain where set, else c): it raises the whole atomistic region by ΔV_A
+against the MPC fluid, with a force −ΔV_A ∂w that is spread over the buffer and, for cos² switching,
+vanishes at its edges.
+
 For a sphere the same rule acts on the radial force, F_r^(k+1)(r) = F_r^k(r) − c ∂_r ρ^k(r), with
 ρ(r) binned in the reporter's shells of equal volume (so each bin's density is its count over one
 and the same volume), smoothed with a Gaussian in r and differentiated in r on the non-uniform
@@ -34,7 +42,8 @@ import numpy as np
 from openmm import unit
 from scipy.ndimage import gaussian_filter1d
 
-from openmm_mpc._units import BOLTZMANN, kinetic_temperature, require_positive, to_md, to_md_array
+from openmm_mpc._units import BOLTZMANN, kinetic_temperature, to_md_array
+from openmm_mpc.buffer.settings import IterationSettings, profile_bin_width  # noqa: F401 (their home before)
 from openmm_mpc.physics.geometry import SlabGeometry, SphereGeometry
 
 #: Header of a table along a slab's x.
@@ -146,67 +155,6 @@ class IterationResult:
     bin_centers: np.ndarray = None
 
 
-@dataclasses.dataclass(frozen=True)
-class IterationSettings:
-    """The iteration's gains and shapes, checked here once, in MD units (nm, nm³ mol/kJ).
-
-    Fields, units and defaults are those of :class:`ThermodynamicForceIteration`, which builds one;
-    ``openmm-mpc equilibrate`` builds one too, to refuse a bad option before it builds a model.
-    Quantities are converted; ``compressibility`` None stays None (the iteration takes the ideal
-    gas's, which depends on the scene).
-
-    Examples
-    --------
-    >>> IterationSettings(relaxation=0.3).relaxation
-    0.3
-    """
-
-    compressibility: object = None
-    relaxation: float = 0.5
-    smoothing: object = 0.2
-    tolerance: float = 0.02
-    edge_taper: object = 0.2
-    backtrack_factor: float = 1.5
-    long_wavelength_compressibility: object = None
-    long_wavelength: object = 0.3
-    taper: str = "force"
-
-    def __post_init__(self):
-        per_pressure = unit.nanometer**3 * unit.mole / unit.kilojoule
-        for name in ("compressibility", "long_wavelength_compressibility"):
-            value = getattr(self, name)
-            if value is not None:
-                object.__setattr__(self, name, require_positive(to_md(value, per_pressure, name), name,
-                                                                " nm^3 mol/kJ"))
-        for name in ("smoothing", "long_wavelength"):
-            object.__setattr__(self, name, require_positive(to_md(getattr(self, name), unit.nanometer, name), name,
-                                                            " nm"))
-        if not 0.0 < self.relaxation <= 1.0:
-            raise ValueError(f"relaxation: must be in (0, 1], got {self.relaxation}")
-        if not self.tolerance > 0:
-            raise ValueError(f"tolerance: must be > 0, got {self.tolerance}")
-        if not self.backtrack_factor > 1.0:
-            raise ValueError(f"backtrack_factor: must be > 1, got {self.backtrack_factor}")
-        edge_taper = to_md(self.edge_taper, unit.nanometer, "edge_taper")
-        if not edge_taper >= 0:
-            raise ValueError(f"edge_taper: must be >= 0 nm, got {edge_taper}")
-        if self.taper not in ("force", "potential"):
-            raise ValueError(f"taper: must be 'force' or 'potential', got {self.taper!r}")
-        if self.taper == "potential" and edge_taper == 0:
-            raise ValueError("edge_taper: must be > 0 nm with taper='potential' (a potential step at the buffer "
-                             "edge is an infinite force)")
-        object.__setattr__(self, "relaxation", float(self.relaxation))
-        object.__setattr__(self, "tolerance", float(self.tolerance))
-        object.__setattr__(self, "backtrack_factor", float(self.backtrack_factor))
-        object.__setattr__(self, "edge_taper", float(edge_taper))
-
-
-def profile_bin_width(bin_width):
-    """``bin_width`` in nm, checked (> 0), or None for the scene's own bins."""
-    return None if bin_width is None else require_positive(to_md(bin_width, unit.nanometer, "bin_width"),
-                                                           "bin_width", " nm")
-
-
 class ThermodynamicForceIteration:
     """Iterates the buffer force of a running coupled simulation until the density is flat.
 
@@ -245,10 +193,20 @@ class ThermodynamicForceIteration:
         What the edge taper t multiplies: "force" (default), ΔF = −t c ∂ρ; "potential", ΔV = t c (ρ − n0)
         and ΔF = −∂ΔV, which also removes a uniform excess or deficit across a buffer and keeps the
         potential difference across it (needs ``edge_taper`` > 0).
+    atomistic_density_correction : bool
+        Also correct the atomistic region's mean density n_A by the potential c (n_A − n0) w(x) (the
+        long-wavelength gain where set), which changes the potential difference across the buffer;
+        default False.
+
+    Examples
+    --------
+    >>> iteration = ThermodynamicForceIteration(model, compressibility=0.013,
+    ...                                         atomistic_density_correction=True)
     """
 
     def __init__(self, model, compressibility=None, relaxation=0.5, smoothing=0.2, tolerance=0.02, edge_taper=0.2,
-                 backtrack_factor=1.5, long_wavelength_compressibility=None, long_wavelength=0.3, taper="force"):
+                 backtrack_factor=1.5, long_wavelength_compressibility=None, long_wavelength=0.3, taper="force",
+                 atomistic_density_correction=False):
         if model.buffer_force is None:
             raise ValueError("model: the scene has no buffer (position identity with buffer_width > 0 is needed)")
         scene = model.scene
@@ -256,7 +214,8 @@ class ThermodynamicForceIteration:
             raise ValueError(f"model: the iteration works along a slab's x or a sphere's r; a "
                              f"{type(scene.geometry).__name__} is not supported")
         settings = IterationSettings(compressibility, relaxation, smoothing, tolerance, edge_taper, backtrack_factor,
-                                     long_wavelength_compressibility, long_wavelength, taper)
+                                     long_wavelength_compressibility, long_wavelength, taper,
+                                     atomistic_density_correction)
         self.model = model
         self.n0 = scene.state.number_density
         kT = BOLTZMANN * scene.state.temperature
@@ -283,6 +242,10 @@ class ThermodynamicForceIteration:
             depth = geometry.distance_from_center(self.grid, scene.box.lengths[0]) - 0.5 * geometry.atomistic_width
         to_edge = np.minimum(depth, geometry.buffer_width - depth)
         self.taper = np.clip(to_edge / self.edge_taper, 0.0, 1.0) if self.edge_taper > 0 else (to_edge > 0).astype(float)
+        #: Whether each update also corrects the atomistic region's mean density.
+        self.atomistic_density_correction = settings.atomistic_density_correction
+        #: w on the table's grid: the shape over which the atomistic region's correction is spread.
+        self.grid_weight = geometry.switching_weight(geometry.points_at(self.grid), scene.box.lengths)
         self.force = model.buffer_force.table.copy()
         self.history = []
 
@@ -343,6 +306,12 @@ class ThermodynamicForceIteration:
                 # iteration would make F = −t s / (1 − t) the fixed point in the taper zones, i.e. leave
                 # a density gradient s there for good.
                 increment = -self.taper * step
+            if self.atomistic_density_correction:
+                atomistic = geometry.switching_weight(geometry.points_at(x), scene.box.lengths) >= 1.0
+                if atomistic.any():  # ΔV_A w: the region raised (lowered) as a whole against the MPC fluid
+                    gain = self.prefactor if self.long_wavelength_prefactor is None else self.long_wavelength_prefactor
+                    level = gain * (np.mean(smooth[atomistic]) - self.n0)
+                    increment = increment - np.gradient(level * self.grid_weight, self.grid)
             self.force = np.where(in_buffer, self.force + increment, 0.0)
         self.model.buffer_force.set_table(self.grid, self.force, context)
         return result

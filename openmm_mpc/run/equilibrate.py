@@ -40,7 +40,8 @@ class NotConverged(RuntimeError):
 
 def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
                               edge_taper, compressibility, bin_width=None, taper="force",
-                              long_wavelength_compressibility=None, long_wavelength=0.3):
+                              long_wavelength_compressibility=None, long_wavelength=0.3,
+                              atomistic_density_correction=False):
     """ValueError naming the first option out of its range (the options of :func:`equilibrate_buffer_force`),
     before anything is built; the iteration's own options are checked by :class:`IterationSettings`."""
     require_int(iterations, "iterations", minimum=1)
@@ -49,7 +50,8 @@ def check_equilibrate_options(iterations, equilibration_steps, sampling_steps, t
                 what=f" (the profile is sampled every {SAMPLE_INTERVAL} steps)")
     IterationSettings(compressibility=compressibility, relaxation=relaxation, smoothing=smoothing, tolerance=tolerance,
                       edge_taper=edge_taper, long_wavelength_compressibility=long_wavelength_compressibility,
-                      long_wavelength=long_wavelength, taper=taper)
+                      long_wavelength=long_wavelength, taper=taper,
+                      atomistic_density_correction=atomistic_density_correction)
     profile_bin_width(bin_width)
 
 
@@ -71,6 +73,7 @@ def iteration_record(iteration, model, tolerance, relaxation):
         "table_from_iteration": best.iteration, "table_max_density_deviation": best.max_density_deviation,
         "compressibility_nm3_mol_per_kJ": iteration.compressibility, "prefactor": iteration.prefactor,
         "long_wavelength_prefactor": iteration.long_wavelength_prefactor, "taper": iteration.taper_mode,
+        "atomistic_density_correction": iteration.atomistic_density_correction,
         f"profile_{iteration.coordinate}_nm": profile_bin_centers(iteration, model),
         f"force_{iteration.coordinate}_nm": iteration.grid,
         "iterations": [{"iteration": item.iteration, "max_density_deviation": item.max_density_deviation,
@@ -90,7 +93,7 @@ def profile_bin_centers(iteration, model):
 def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500, sampling_steps=6000,
                              tolerance=0.02, relaxation=1.0, smoothing=0.2, edge_taper=0.2, compressibility=None,
                              bin_width=None, taper="force", long_wavelength_compressibility=None,
-                             long_wavelength=0.3):
+                             long_wavelength=0.3, atomistic_density_correction=False):
     """Iterate the buffer force of ``scene`` to a flat density and write the table into ``out``.
 
     Parameters
@@ -126,6 +129,9 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
         (default): the same gain as the rest.
     long_wavelength : float
         Smoothing of that part, nm (default 0.3).
+    atomistic_density_correction : bool
+        Also correct the atomistic region's mean density (:class:`ThermodynamicForceIteration`);
+        default False.
 
     Returns
     -------
@@ -142,7 +148,7 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
     """
     check_equilibrate_options(iterations, equilibration_steps, sampling_steps, tolerance, relaxation, smoothing,
                               edge_taper, compressibility, bin_width, taper, long_wavelength_compressibility,
-                              long_wavelength)
+                              long_wavelength, atomistic_density_correction)
     os.makedirs(out, exist_ok=True)
     model = build_model(scene)
     simulation = model.create_simulation()
@@ -154,7 +160,8 @@ def equilibrate_buffer_force(scene, out, iterations=30, equilibration_steps=500,
                               relaxation=relaxation, tolerance=tolerance, compressibility=compressibility,
                               smoothing=smoothing, edge_taper=edge_taper, bin_width=bin_width, taper=taper,
                               long_wavelength_compressibility=long_wavelength_compressibility,
-                              long_wavelength=long_wavelength)
+                              long_wavelength=long_wavelength,
+                              atomistic_density_correction=atomistic_density_correction)
     # The force measured flattest (the last one when converged): later iterations only add noise.
     best = iteration.best
     write_json(os.path.join(out, "iterations.json"), iteration_record(iteration, model, tolerance, relaxation))
