@@ -329,7 +329,7 @@ def main():
         parser.error("--motion-correction-time: a time >= 0 ps, and only with --remove-buffer-net-force")
     if args.tether < 0 or (args.tether and (args.follow_interval or args.kinds != ["coupled"])):
         parser.error("--tether: a spring constant >= 0 kJ/mol/nm2, and only with --kinds coupled --follow-interval 0")
-    prepare_outputs(args, None if args.redraw else args.out, args.figure)
+    prepare_outputs(args, None if args.redraw or args.reuse else args.out, args.figure)  # --reuse extends it
     runs = earlier_runs(args.out) if args.reuse or args.redraw else []
     if args.redraw:
         write(runs, args.out)  # the combined numbers as this version computes them
