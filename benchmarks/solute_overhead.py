@@ -2,14 +2,16 @@
 same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
-        [--sphere validation/scenes/polymer_sphere_2p3.toml --motion-correction-time 0.4]
+        [--sphere validation/scenes/polymer_sphere_tight.toml --motion-correction-time 0.4]
 
-Native backend, CPU platform. Prints ms per MD step (median of the repeats) for the bare solvent;
-the solvated polymer with the region fixed (follow_interval 0), following every 10, every 50 and
-every step; the example's region (every 50 steps, the buffer force without a net push and with its
-motion correction); the polymer in a smaller sphere (R = 1.4 nm, following every 10 and every 50
-steps); with ``--sphere TOML --motion-correction-time TAU``, the example's region in that scene's
-sphere and table (same box and fluid; TAU in ps, calibrated for that shell); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
+Native backend, CPU platform. The example's sphere is R = 2.3 nm (2.0 nm before the fourteenth
+session: ``validation/scenes/polymer_sphere_tight.toml``). Prints ms per MD step (median of the
+repeats) for the bare solvent; the solvated polymer with the region fixed (follow_interval 0),
+following every 10, every 50 and every step; the example's region (every 50 steps, the buffer force
+without a net push and with its motion correction); the polymer in a smaller sphere (R = 1.4 nm,
+following every 10 and every 50 steps); with ``--sphere TOML --motion-correction-time TAU``, the
+example's region in that scene's sphere and table (same box and fluid; TAU in ps, calibrated for
+that shell); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
 NonbondedForce). f is the fraction of particles with w > 0 at the start.
 """
 

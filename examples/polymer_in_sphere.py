@@ -6,9 +6,9 @@
 The polymer is built here as a plain OpenMM System: 10 argon-like beads joined by FENE bonds
 (K = 30 ε/σ², R0 = 1.5 σ) with a purely repulsive WCA potential between all beads (the
 Kremer–Grest model). ``openmm_mpc.solvate`` puts it at the centre of a sphere of atomistic LJ
-solvent (radius 2.0 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
+solvent (radius 2.3 nm, a 0.7 nm buffer), removes the solvent that overlaps it, and keeps the
 polymer atomistic (w = 1) wherever it goes; the sphere's centre follows the polymer's centre of
-mass every 50 steps (0.5 ps), and the MPC fluid fills the rest of the 7.0 nm box (three quarters of
+mass every 50 steps (0.5 ps), and the MPC fluid fills the rest of the 7.0 nm box (two thirds of
 it). A 10-bead centre of mass drifts far less than a bead in 50 steps, and each move costs about a
 millisecond (a full State and a fresh streaming selection), so following every 50 rather than every
 10 steps saves about 0.05 ms a step; the lag each interval gives is measured in
@@ -18,13 +18,15 @@ shell) keeps it from dragging the core's solvent along, which would make the pol
 (§11). Both need the native backend.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
-1.32 nm from the sphere's centre in 200 ps (20,000 steps); with the LJ cutoff (0.85 nm) on top, the
-solvent a bead interacts with is atomistic or just inside the buffer (w ≥ 0.85). A 12-bead chain
-in a 1.4 nm sphere reached 1.38 nm: a solute must fit with room for its cutoff, not just fit.
+1.40 nm from the sphere's centre in 2 ns; with the LJ cutoff (0.85 nm) on top, every solvent particle
+a bead interacts with is atomistic (1.40 + 0.85 < 2.3 nm). In a 2.0 nm sphere the solvent beyond
+the core's edge reached that way made the polymer 6% smaller than in a fully atomistic box; in this
+one its size and diffusion agree with the atomistic box (docs/validation.md §11). A solute must fit
+with room for its cutoff, not just fit.
 
 What the output looks like: a StateDataReporter line every 500 steps (temperature near 150 K),
 then one line per 500 steps with the polymer's radius of gyration (about 0.5 to 0.8 nm for 10
-beads), its farthest bead from the sphere's centre (well inside the 2.0 nm core) and how far the
+beads), its farthest bead from the sphere's centre (well inside the 2.3 nm core) and how far the
 centre is from the polymer's centre of mass (0: the line is printed at a step the centre moved).
 
 ``--write-toml DIR`` writes the polymer (``polymer.xml``, ``polymer.pdb``) and a scene file
@@ -83,26 +85,28 @@ def bead_spring_polymer(n_beads=10):
     return system, topology, positions * unit.nanometer
 
 
-#: The buffer force F(r) iterated for this solvent and sphere (``openmm-mpc equilibrate`` on
-#: polymer_scene without the polymer; docs/validation.md §11): without it the LJ sphere around the
-#: polymer holds 20% too few solvent particles, and the polymer diffuses twice as fast.
+#: The buffer force F(r) for this solvent and sphere: the table ``openmm-mpc equilibrate`` iterated for a
+#: 2.0 nm sphere with the same shell, moved out by 0.3 nm (iterating it again for 2.3 nm flattened
+#: nothing; docs/validation.md §11). Without it the LJ sphere around the polymer holds 20% too few
+#: solvent particles, and the polymer diffuses twice as fast.
 BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "polymer_in_sphere_buffer_force.csv")
 
 
 def polymer_scene(steps):
     """Argon-like solvent at ρ* = 0.8, 150 K with its SRD-formula MPC parameters
     (:meth:`~openmm_mpc.Scene.formula_matched`, for which the table was iterated) in a 7.0 nm box
-    (10³ cells, 6,981 particles) with an atomistic sphere of 2.0 nm and a 0.7 nm buffer, and its buffer force."""
+    (10³ cells, 6,981 particles) with an atomistic sphere of 2.3 nm and a 0.7 nm buffer, and its buffer force."""
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
     return openmm_mpc.Scene.formula_matched().replace(
-        box=box, geometry=openmm_mpc.SphereGeometry(2.0 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
+        box=box, geometry=openmm_mpc.SphereGeometry(2.3 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
         buffer_force_table=BUFFER_FORCE_TABLE)
 
 
 #: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm) and fluid:
 #: the τ at which a region moving at constant speed no longer drags the core's solvent along
-#: (docs/validation.md §11; a wider shell needs less). Without it the moving shell carries the core's
-#: solvent, and the polymer with it, along, and the polymer diffuses faster than in a fully atomistic box.
+#: (docs/validation.md §11, measured for this sphere and for a 2.0 nm one; a wider shell needs less). Without
+#: it the moving shell carries the core's solvent, and the polymer with it, along, and the polymer diffuses
+#: faster than in a fully atomistic box.
 MOTION_CORRECTION_TIME = 0.4 * unit.picosecond
 
 

@@ -1,8 +1,9 @@
 """Validation (issue 15, the polymer's excess D): does a region that moves drag the fluid inside it?
 
 The solvent of examples/polymer_in_sphere.py without the polymer (the earlier default fluid in a
-7.0 nm box, an atomistic sphere of 2.0 nm with a 0.7 nm buffer and its buffer-force table, native
-backend, streaming integrator). After 20 ps with the region still, its centre moves along x at a
+7.0 nm box, the example's atomistic sphere with a 0.7 nm buffer and its buffer-force table: R = 2.3 nm,
+2.0 nm before the fourteenth session, which ``--config validation/scenes/polymer_sphere_tight.toml``
+gives; native backend, streaming integrator). After 20 ps with the region still, its centre moves along x at a
 constant ``--speed`` v (a :class:`~openmm_mpc.run.region_path.RegionPath`, updated every
 ``--interval`` steps, as a region following a solute is). Every 0.1 ps the mean v_x is taken of
 the particles in the atomistic core (r < R), in the buffer shell and outside, r measured from the

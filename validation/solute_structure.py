@@ -4,7 +4,8 @@ The polymer of examples/polymer_in_sphere.py (10 Kremer–Grest beads: FENE bond
 beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) in a 7.0 nm box
 (6,981 particles before the overlap is removed), two ways:
 
-- ``coupled``: an atomistic sphere of R = 2.0 nm and a 0.7 nm shell following the polymer's
+- ``coupled``: the example's atomistic sphere (R = 2.3 nm; 2.0 nm before the fourteenth session,
+  ``--shell-scene validation/scenes/polymer_sphere_tight.toml``) and 0.7 nm shell following the polymer's
   centre of mass every 10 steps, the MPC fluid beyond (native backend, CPU platform);
 - ``atomistic``: the whole box atomistic (OpenMM NonbondedForce for the solvent), NVE after the
   velocities are rescaled to T every 100 steps during the start.
@@ -52,7 +53,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "examples"))
 from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
 
-#: The buffer width and radius of the example's sphere, nm: runs that name no other pool with it.
+#: The buffer width and radius of the example's sphere until the fourteenth session, nm (R = 2.3 nm since):
+#: the earliest runs recorded neither, and the labels name a sphere only where it differs from this one.
 EXAMPLE_SHELL_NM, EXAMPLE_RADIUS_NM = 0.7, 2.0
 BLOCKS = 5
 G_R_MAX, G_BINS = 1.5, 75  # nm, bins of 0.02 nm
