@@ -207,7 +207,8 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
                 4.0 / 3.0 * np.pi * profile_edges ** 3))).tolist(),
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None,
-            "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None}
+            "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None,
+            "buffer_force_table": os.path.basename(scene.buffer_force_table or "") or None}
 
 
 def variant(result):
