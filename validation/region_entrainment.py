@@ -24,7 +24,9 @@ U_i = τ v·F(r_i) on every particle, F(r) = F(r) r̂ the buffer-force table abo
 and v the region's velocity. It is the one-parameter form, linear in v, that a lag of the fluid's
 pressure behind its changing identity would call for (δp ∝ v·∇p, which the static table does not
 balance); its sign and size are measured here, not derived. It is evaluated for every particle (a
-``CustomCompoundBondForce`` of one-particle bonds), hence the cost.
+``CustomCompoundBondForce`` of one-particle bonds), hence the cost. ``--lag-shape switching`` puts
+the smooth shape −(∫F dr) ∂w/∂r in place of F(r) there: the same potential step across the shell,
+without the table's structure at the core's edge.
 """
 
 import json
@@ -85,7 +87,7 @@ class LagPotential:
 
     PARAMETERS = ("lag_cx", "lag_cy", "lag_cz")
 
-    def __init__(self, model, lag_time, velocity, interval):
+    def __init__(self, model, lag_time, velocity, interval, shape="table"):
         box = model.scene.box.lengths[0]
         images = "; ".join(f"d{axis} = {axis}1 - lag_c{axis} - {box}*floor(({axis}1 - lag_c{axis})/{box} + 0.5)"
                            for axis in "xyz")  # the minimum image of a cubic box
@@ -93,8 +95,14 @@ class LagPotential:
                       + images)
         self.force = openmm.CustomCompoundBondForce(1, expression)
         table = model.buffer_force
+        values = table.table
+        if shape == "switching":  # the table's potential step, spread over the shell as -dw/dr
+            geometry = model.scene.geometry
+            slope = -np.gradient(geometry.switching_weight(geometry.points_at(table.grid), model.scene.box.lengths),
+                                 table.grid)
+            values = np.trapezoid(table.table, table.grid) * slope / np.trapezoid(slope, table.grid)
         self.force.addTabulatedFunction("table", openmm.Continuous1DFunction(
-            [float(value) for value in table.table], float(table.grid[0]), float(table.grid[-1])))
+            [float(value) for value in values], float(table.grid[0]), float(table.grid[-1])))
         for name, value in (("lag_time", lag_time), ("lag_vx", velocity[0]), ("lag_vy", velocity[1]),
                             ("lag_vz", velocity[2])):
             self.force.addGlobalParameter(name, value)
@@ -113,7 +121,8 @@ class LagPotential:
             simulation.context.setParameter(name, value)
 
 
-def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0, correction_time=0.0):
+def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0, correction_time=0.0,
+        lag_shape="table"):
     """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
     ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
     and collisions'; the density is then not flat); ``lag_time`` (ps) adds :class:`LagPotential`."""
@@ -121,7 +130,7 @@ def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=Non
     scene = base.replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
     model = openmm_mpc.build_model(scene)
     model.buffer_force.motion_correction_time = correction_time  # the plugin's BufferForce.setMotionCorrection
-    lag = LagPotential(model, lag_time, (speed, 0.0, 0.0), interval) if lag_time else None
+    lag = LagPotential(model, lag_time, (speed, 0.0, 0.0), interval, lag_shape) if lag_time else None
     simulation = model.create_simulation()
     if table_scale != 1.0:
         table = model.buffer_force
@@ -159,6 +168,8 @@ def main():
                              "collision region do alone)")
     parser.add_argument("--lag-time", type=float, default=0.0,
                         help="ps, either sign: add the correction prototype U = τ v·F(r) (default 0: none)")
+    parser.add_argument("--lag-shape", choices=("table", "switching"), default="table",
+                        help="the prototype's radial shape: the table's F(r) (default) or -(integral of F) dw/dr")
     parser.add_argument("--motion-correction-time", type=float, default=0.0,
                         help="ps: the buffer force's own correction U = τ v·F, v from the region's moves (default 0)")
     parser.add_argument("--config", default=None,
@@ -179,6 +190,7 @@ def main():
     suffix = ("_net_force_removed" if args.remove_buffer_net_force else "") + (
         "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}") + (
         f"_lag{args.lag_time:g}" if args.lag_time else "") + (
+        f"_{args.lag_shape}" if args.lag_time and args.lag_shape != "table" else "") + (
         f"_motion{args.motion_correction_time:g}" if args.motion_correction_time else "")
     out = args.out or os.path.join(HERE, "results", f"region_entrainment{suffix}.json")
     prepare_outputs(args, out)
@@ -186,7 +198,7 @@ def main():
     for seed in args.seeds:
         (forward, density_forward, wall_forward), (backward, density_backward, wall_backward) = (
             run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale,
-                args.config, args.lag_time, args.motion_correction_time)
+                args.config, args.lag_time, args.motion_correction_time, args.lag_shape)
             for sign in (1, -1))
         runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
                      "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
@@ -201,7 +213,7 @@ def main():
     error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
     result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
-              "lag_time_ps": args.lag_time, "motion_correction_time_ps": args.motion_correction_time,
+              "lag_time_ps": args.lag_time, "lag_shape": args.lag_shape, "motion_correction_time_ps": args.motion_correction_time,
               "config": args.config, "zones": ["core", "shell", "outside"],
               "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(),
               **{key: float(np.mean([entry[key] for entry in runs])) for key in
