@@ -213,7 +213,8 @@ def main():
     error = kappa.std(0, ddof=1) / np.sqrt(len(runs)) if len(runs) > 1 else np.full(3, np.nan)
     result = {"speed_nm_per_ps": args.speed, "ps": args.ps, "interval": args.interval,
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
-              "lag_time_ps": args.lag_time, "lag_shape": args.lag_shape, "motion_correction_time_ps": args.motion_correction_time,
+              "lag_time_ps": args.lag_time, "lag_shape": args.lag_shape,
+              "motion_correction_time_ps": args.motion_correction_time,
               "config": args.config, "zones": ["core", "shell", "outside"],
               "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(),
               **{key: float(np.mean([entry[key] for entry in runs])) for key in
