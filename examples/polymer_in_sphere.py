@@ -18,8 +18,8 @@ shell) keeps it from dragging the core's solvent along, which would make the pol
 (§11). Both need the native backend.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
-1.40 nm from the sphere's centre in 2 ns; with the LJ cutoff (0.85 nm) on top, every solvent particle
-a bead interacts with is atomistic (1.40 + 0.85 < 2.3 nm). In a 2.0 nm sphere the solvent beyond
+1.42 nm from the sphere's centre in 2 ns; with the LJ cutoff (0.85 nm) on top, every solvent particle
+a bead interacts with is atomistic (1.42 + 0.85 < 2.3 nm). In a 2.0 nm sphere the solvent beyond
 the core's edge reached that way made the polymer 6% smaller than in a fully atomistic box; in this
 one its size and diffusion agree with the atomistic box (docs/validation.md §11). A solute must fit
 with room for its cutoff, not just fit.
