@@ -25,7 +25,8 @@ import numpy as np
 import openmm_mpc
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
-from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, following_region, polymer_scene  # noqa: E402
+from polymer_in_sphere import (EPSILON, SIGMA, bead_spring_polymer, following_region,  # noqa: E402
+                              polymer_scene, with_sphere_of)
 
 
 def ms_per_step(model, steps, threads):
@@ -57,14 +58,14 @@ def main():
     cases["polymer, follow_interval 50, no net push, motion correction"] = lambda: openmm_mpc.solvate(
         system, topology, positions, scene=example, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     if args.sphere:
-        other = openmm_mpc.Scene.from_toml(args.sphere)
-        if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
-            parser.error(f"--sphere: {args.sphere} must have the example's box, state and collision rule")
-        region = openmm_mpc.FollowAtoms(range(system.getNumParticles()), 50, remove_buffer_net_force=True,
-                                        motion_correction_time=args.motion_correction_time)
-        sphere = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table,
-                               region_change=region)
-        radius = other.geometry.atomistic_radius
+        try:
+            sphere = with_sphere_of(scene, args.sphere)
+        except ValueError as error:
+            parser.error(f"--sphere: {error}")
+        sphere = sphere.replace(region_change=openmm_mpc.FollowAtoms(
+            range(system.getNumParticles()), 50, remove_buffer_net_force=True,
+            motion_correction_time=args.motion_correction_time))
+        radius = sphere.geometry.atomistic_radius
         cases[f"polymer, sphere R = {radius:g} nm, the example's region"] = lambda: openmm_mpc.solvate(
             system, topology, positions, scene=sphere, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,

@@ -102,6 +102,15 @@ def polymer_scene(steps):
         buffer_force_table=BUFFER_FORCE_TABLE)
 
 
+def with_sphere_of(scene, path):
+    """``scene`` with the sphere and buffer-force table of the scene TOML at ``path``, which must have
+    the same box, state and collision rule (ValueError otherwise): this solvent in another region."""
+    other = openmm_mpc.Scene.from_toml(path)
+    if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
+        raise ValueError(f"{path} must have the example's box, state and collision rule")
+    return scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
+
+
 #: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm) and fluid:
 #: the τ at which a region moving at constant speed no longer drags the core's solvent along
 #: (docs/validation.md §11, measured for this sphere and for a 2.0 nm one; a wider shell needs less). Without

@@ -51,7 +51,7 @@ from _common import parser_for, prepare_outputs, replacing
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "examples"))
-from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene  # noqa: E402
+from polymer_in_sphere import EPSILON, SIGMA, bead_spring_polymer, polymer_scene, with_sphere_of  # noqa: E402
 
 #: The buffer width and radius of the example's sphere until the fourteenth session, nm (R = 2.3 nm since):
 #: the earliest runs recorded neither, and the labels name a sphere only where it differs from this one.
@@ -74,10 +74,10 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
     if kind == "coupled" and shell_scene is not None:
-        other = openmm_mpc.Scene.from_toml(shell_scene)
-        if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
-            raise SystemExit(f"--shell-scene: {shell_scene} must have the example's box, state and collision rule")
-        scene = scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
+        try:
+            scene = with_sphere_of(scene, shell_scene)
+        except ValueError as error:
+            raise SystemExit(f"--shell-scene: {error}")
     if tether:
         pull = openmm.CustomCentroidBondForce(1, "0.5*k_tether*((x1-x0)^2 + (y1-y0)^2 + (z1-z0)^2)")
         for name, value in zip(("k_tether", "x0", "y0", "z0"), (tether, *scene.geometry.center)):
