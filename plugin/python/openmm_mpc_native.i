@@ -152,6 +152,8 @@ public:
     void setMotionCorrection(double time, double velocityX, double velocityY, double velocityZ);
     double getMotionCorrectionTime() const;
     std::vector<double> getRegionVelocity() const;
+    void setMotionCorrectionTable(const std::vector<double>& field);
+    const std::vector<double>& getMotionCorrectionTable() const;
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
     void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     bool usesSphereGeometry() const;

@@ -1,6 +1,6 @@
 // BufferForce::setMotionCorrection on the Reference platform (BufferForceImpl's host code, which the
 // CPU platform runs too; the device kernel is compared with it in opencl/TestOpenCLBufferForce.cpp):
-// U = tau v.F in the layer, and its force is -grad U.
+// U = tau v.F in the layer (or tau v.G with a field G of its own), and its force is -grad U.
 //
 // The force is checked against central differences of the energy. The table is linearly interpolated,
 // so within one table interval and away from the layer's surfaces the energy of a particle is a smooth
@@ -37,6 +37,14 @@ vector<double> unevenTable() {
     for (size_t k = 0; k < table.size(); k++)
         table[k] = 40.0 * std::sin(0.3 * k) + 5.0;
     return table;
+}
+
+/** A field for setMotionCorrectionTable with a shape unlike the table's. */
+vector<double> unevenField() {
+    vector<double> field(61);
+    for (size_t k = 0; k < field.size(); k++)
+        field[k] = 25.0 * std::cos(0.17 * k) - 8.0;
+    return field;
 }
 
 /** The particle's coordinate along the table (x, or r) and its depth into the layer. */
@@ -111,7 +119,8 @@ void testDefaultsAndValidation() {
 }
 
 /** The force with the correction is -grad U (central differences), and without velocity it is the plain table's. */
-void checkGradient(BufferForce* force) {
+void checkGradient(BufferForce* force, const vector<double>& field = {}) {
+    force->setMotionCorrectionTable(field);
     const vector<Vec3> positions = positionsInTheLayer(*force, 24, 1e-3, 5);
     Evaluation e = contextFor(force, positions);
     const vector<Vec3> plain = e.context->getState(State::Forces).getForces();
@@ -145,14 +154,97 @@ void checkGradient(BufferForce* force) {
         }
 }
 
+BufferForce* slabForce() {
+    return new BufferForce(unevenTable(), 2.5, 1.2, 0.8);
+}
+
+BufferForce* sphereForce() {
+    BufferForce* force = new BufferForce(unevenTable(), 0.0, 0.0, 0.0);
+    force->setSphereGeometry(3.0, 2.0, 2.2, 0.9, 0.6);
+    return force;
+}
+
 void testSlabGradient() {
-    checkGradient(new BufferForce(unevenTable(), 2.5, 1.2, 0.8));
+    checkGradient(slabForce());
+    checkGradient(slabForce(), unevenField());
 }
 
 void testSphereGradient() {
-    BufferForce* force = new BufferForce(unevenTable(), 0.0, 0.0, 0.0);
-    force->setSphereGeometry(3.0, 2.0, 2.2, 0.9, 0.6);
-    checkGradient(force);
+    checkGradient(sphereForce());
+    checkGradient(sphereForce(), unevenField());
+}
+
+void testFieldValidation() {
+    BufferForce force({1.0, 2.0, 3.0}, 3.0, 2.0, 1.0);
+    ASSERT(force.getMotionCorrectionTable().empty());
+    int thrown = 0;
+    for (const vector<double>& bad : {vector<double>{1.0}, vector<double>{1.0, std::numeric_limits<double>::infinity()}})
+        try {
+            force.setMotionCorrectionTable(bad);
+        }
+        catch (const OpenMMException&) {
+            thrown++;
+        }
+    ASSERT_EQUAL(2, thrown);
+    // a length other than the table's is refused where the two meet: in the Context
+    BufferForce* mismatched = slabForce();
+    mismatched->setMotionCorrectionTable({1.0, 2.0});
+    bool refused = false;
+    try {
+        contextFor(mismatched, positionsInTheLayer(*mismatched, 2, 1e-3, 3));
+    }
+    catch (const OpenMMException&) {
+        refused = true;
+    }
+    ASSERT(refused);
+}
+
+/** The table given as the field is the default, bit for bit; a field G of its own adds the sum of tau (v.n) G(q) to U. */
+void checkFieldEnergy(BufferForce* force) {
+    const vector<Vec3> positions = positionsInTheLayer(*force, 12, 1e-3, 9);
+    Evaluation e = contextFor(force, positions);
+    force->setMotionCorrection(TAU, VELOCITY[0], VELOCITY[1], VELOCITY[2]);
+    force->updateParametersInContext(*e.context);
+    const State byDefault = e.context->getState(State::Forces | State::Energy);
+    force->setMotionCorrectionTable(force->getTable());
+    force->updateParametersInContext(*e.context);
+    const State given = e.context->getState(State::Forces | State::Energy);
+    ASSERT_EQUAL(byDefault.getPotentialEnergy(), given.getPotentialEnergy());
+    for (size_t i = 0; i < positions.size(); i++)
+        ASSERT_EQUAL_VEC(byDefault.getForces()[i], given.getForces()[i], 0.0);
+    // U(G) - U(0) = sum of tau (v.n) G(q), n the normal (x-hat, or r-hat), G interpolated between nodes
+    force->setMotionCorrectionTable(vector<double>(force->getTable().size(), 0.0));
+    force->updateParametersInContext(*e.context);
+    const double none = e.context->getState(State::Energy).getPotentialEnergy();
+    const vector<double> field = unevenField();
+    force->setMotionCorrectionTable(field);
+    force->updateParametersInContext(*e.context);
+    const double withField = e.context->getState(State::Energy).getPotentialEnergy();
+    const int intervals = (int) field.size() - 1;
+    const double spacing = force->usesSphereGeometry() ? 0.5 * std::min(BOX[0], std::min(BOX[1], BOX[2])) / intervals
+                                                       : BOX[0] / intervals;
+    double expected = 0.0;
+    for (const Vec3& r : positions) {
+        double q, depth;
+        coordinates(*force, r, q, depth);
+        const int node = (int) std::floor(q / spacing);
+        const double t = q / spacing - node, g = field[node] + t * (field[node + 1] - field[node]);
+        double normalVelocity = VELOCITY[0];
+        if (force->usesSphereGeometry()) {
+            const vector<double> c = force->getSphereCenter();
+            normalVelocity = 0.0;
+            for (int k = 0; k < 3; k++)
+                normalVelocity += VELOCITY[k] * (r[k] - c[k] - BOX[k] * std::nearbyint((r[k] - c[k]) / BOX[k])) / q;
+        }
+        expected += TAU * normalVelocity * g;
+    }
+    // rounding only: 12 terms of |U| < 50 kJ/mol each, summed in another order
+    ASSERT_NEAR_SCALED(expected, withField - none, 600.0, 1e-12);
+}
+
+void testFieldEnergy() {
+    checkFieldEnergy(slabForce());
+    checkFieldEnergy(sphereForce());
 }
 
 } // namespace
@@ -162,5 +254,7 @@ int main() {
         testDefaultsAndValidation();
         testSlabGradient();
         testSphereGradient();
+        testFieldValidation();
+        testFieldEnergy();
     });
 }

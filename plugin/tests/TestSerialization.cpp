@@ -128,6 +128,15 @@ void testMotionCorrectionIsWrittenOnlyWhenSet() {
     ASSERT_EQUAL(0.35, copy->getMotionCorrectionTime());
     for (int k = 0; k < 3; k++)
         ASSERT_EQUAL(force.getRegionVelocity()[k], copy->getRegionVelocity()[k]);
+    ASSERT(copy->getMotionCorrectionTable().empty());
+    std::stringstream withoutField;
+    XmlSerializer::serialize<Force>(&force, "Force", withoutField);
+    ASSERT(withoutField.str().find("MotionCorrectionTable") == std::string::npos);
+    force.setMotionCorrectionTable({0.5, -1.25});
+    std::unique_ptr<BufferForce> withField = roundTrip(force);
+    ASSERT_EQUAL(2, (int) withField->getMotionCorrectionTable().size());
+    ASSERT_EQUAL(0.5, withField->getMotionCorrectionTable()[0]);
+    ASSERT_EQUAL(-1.25, withField->getMotionCorrectionTable()[1]);
 }
 
 void testWeightedLJForce() {

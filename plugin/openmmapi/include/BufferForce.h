@@ -25,7 +25,9 @@ namespace OpenMMMPC {
  * With a motion-correction time tau != 0 and a region velocity v (setMotionCorrection), particles in
  * the layer also get U = tau v.F, F the table's vector field (F(r) r-hat; F_x(x) x-hat for a slab),
  * and its force -grad U: a correction, linear in v, to the drag a moving region exerts on the fluid
- * it passes (docs/theory.md). Call updateParametersInContext after changing any of these in a Context.
+ * it passes (docs/theory.md). setMotionCorrectionTable gives the correction a field G of its own in
+ * place of F (U = tau v.G, G on the table's nodes, interpolated alike): a shape that need not follow
+ * the table's. Call updateParametersInContext after changing any of these in a Context.
  */
 class BufferForce : public OpenMM::Force, public RegionSource {
 public:
@@ -39,6 +41,10 @@ public:
     void setMotionCorrection(double time, double velocityX, double velocityY, double velocityZ);
     double getMotionCorrectionTime() const { return motionCorrectionTime; }
     std::vector<double> getRegionVelocity() const { return {regionVelocity[0], regionVelocity[1], regionVelocity[2]}; }
+    /** The motion correction's field G (kJ/mol/nm) on the table's nodes, with the table's length when the
+     *  force is evaluated; empty (the default): the table itself. */
+    void setMotionCorrectionTable(const std::vector<double>& field);
+    const std::vector<double>& getMotionCorrectionTable() const { return motionCorrectionTable; }
     /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
     /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
@@ -51,6 +57,7 @@ private:
     bool removeNetForce = false;
     double motionCorrectionTime = 0.0;
     double regionVelocity[3] = {0.0, 0.0, 0.0};
+    std::vector<double> motionCorrectionTable;
 };
 
 } // namespace OpenMMMPC

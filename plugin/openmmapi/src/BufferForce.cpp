@@ -29,6 +29,15 @@ void BufferForce::setMotionCorrection(double time, double velocityX, double velo
     regionVelocity[2] = velocityZ;
 }
 
+void BufferForce::setMotionCorrectionTable(const vector<double>& field) {
+    if (field.size() == 1)
+        throw OpenMMException("BufferForce: the motion correction's table needs at least 2 values, or none");
+    for (double value : field)
+        if (!std::isfinite(value))
+            throw OpenMMException("BufferForce: the motion correction's table must be finite");
+    motionCorrectionTable = field;
+}
+
 ForceImpl* BufferForce::createImpl() const {
     return new BufferForceImpl(*this);
 }

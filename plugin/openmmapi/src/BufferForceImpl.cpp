@@ -4,6 +4,7 @@
 #include "openmm/OpenMMException.h"
 #include <algorithm>
 #include <cmath>
+#include <string>
 
 using namespace OpenMM;
 using namespace OpenMMMPC;
@@ -23,6 +24,10 @@ void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
     for (int k = 0; k < 3; k++)
         correction.velocity[k] = velocity[k];
     copyTable();
+    correction.field = owner.getMotionCorrectionTable().empty() ? table : owner.getMotionCorrectionTable();
+    if (correction.field.size() != table.size())
+        throw OpenMMException("BufferForce: the motion correction's table must have the table's length (" +
+                              std::to_string(table.size()) + " values), got " + std::to_string(correction.field.size()));
     if (onDevice)
         deviceKernel.getAs<CalcBufferForceKernel>().setParameters(table, geometry, removeNetForce, correction);
 }
@@ -62,16 +67,18 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
             const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
             if (!includeEnergy && !(r > geometry.inner && r < outer))
                 continue; // no force here, and the clamped energy is not wanted
-            double radial, slope;
-            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial, slope);
+            double radial;
+            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
             if (r > geometry.inner && r < outer) {
                 for (int k = 0; k < 3; k++)
                     forces[i][k] = radial * d[k] / r;
-                if (corrected) { // U = tau F(r) (v.r-hat); -grad U = -tau [F' u r-hat + (F/r)(v - u r-hat)]
+                if (corrected) { // U = tau G(r) (v.r-hat); -grad U = -tau [G' u r-hat + (G/r)(v - u r-hat)]
+                    double field, fieldSlope;
+                    interpolateField(r, h, field, fieldSlope);
                     const double u = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / r;
-                    energy += tau * radial * u;
+                    energy += tau * field * u;
                     for (int k = 0; k < 3; k++)
-                        forces[i][k] -= tau * (slope * u * d[k] / r + radial / r * (v[k] - u * d[k] / r));
+                        forces[i][k] -= tau * (fieldSlope * u * d[k] / r + field / r * (v[k] - u * d[k] / r));
                 }
                 if (removeNetForce)
                     layer.push_back((int) i);
@@ -88,11 +95,12 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
             continue;
         double x = r[0];
         x -= lx * std::floor(x / lx);
-        double slope;
-        energy += interpolate(x, h, forces[i][0], slope);
-        if (corrected) { // U = tau v_x F_x(x)
-            energy += tau * v[0] * forces[i][0];
-            forces[i][0] -= tau * v[0] * slope;
+        energy += interpolate(x, h, forces[i][0]);
+        if (corrected) { // U = tau v_x G_x(x)
+            double field, fieldSlope;
+            interpolateField(x, h, field, fieldSlope);
+            energy += tau * v[0] * field;
+            forces[i][0] -= tau * v[0] * fieldSlope;
         }
         if (removeNetForce)
             layer.push_back((int) i);
@@ -113,19 +121,23 @@ void BufferForceImpl::subtractMeanForce(const vector<int>& layer, vector<Vec3>& 
 }
 
 double BufferForceImpl::interpolate(double q, double h, double& force) const {
-    double slope;
-    return interpolate(q, h, force, slope);
-}
-
-double BufferForceImpl::interpolate(double q, double h, double& force, double& slope) const {
     const int intervals = (int) table.size() - 1;
     double scaled = q / h;
     int node = std::min(std::max((int) std::floor(scaled), 0), intervals - 1);
     double t = scaled - node;
     double f0 = table[node], f1 = table[node + 1];
     force = f0 + t * (f1 - f0);
-    slope = (f1 - f0) / h;
     return -h * (cumulative[node] + t * f0 + 0.5 * t * t * (f1 - f0));
+}
+
+void BufferForceImpl::interpolateField(double q, double h, double& field, double& slope) const {
+    const std::vector<double>& values = correction.field;
+    const int intervals = (int) values.size() - 1;
+    double scaled = q / h;
+    int node = std::min(std::max((int) std::floor(scaled), 0), intervals - 1);
+    double t = scaled - node;
+    field = values[node] + t * (values[node + 1] - values[node]);
+    slope = (values[node + 1] - values[node]) / h;
 }
 
 void BufferForceImpl::copyTable() {

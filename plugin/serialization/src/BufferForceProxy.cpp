@@ -22,6 +22,8 @@ void BufferForceProxy::serialize(const void* object, SerializationNode& node) co
         node.setDoubleProperty("regionVelocityX", v[0]).setDoubleProperty("regionVelocityY", v[1])
             .setDoubleProperty("regionVelocityZ", v[2]);
     }
+    if (!force.getMotionCorrectionTable().empty()) // likewise
+        writeArray(node, "MotionCorrectionTable", force.getMotionCorrectionTable());
 }
 
 void* BufferForceProxy::deserialize(const SerializationNode& node) const {
@@ -34,6 +36,9 @@ void* BufferForceProxy::deserialize(const SerializationNode& node) const {
     force->setMotionCorrection(node.getDoubleProperty("motionCorrectionTime", 0.0),
                                node.getDoubleProperty("regionVelocityX", 0.0), node.getDoubleProperty("regionVelocityY", 0.0),
                                node.getDoubleProperty("regionVelocityZ", 0.0));
+    for (const SerializationNode& child : node.getChildren())
+        if (child.getName() == "MotionCorrectionTable")
+            force->setMotionCorrectionTable(readArray(node, "MotionCorrectionTable"));
     readCommon(*force, node);
     return force.release();
 }

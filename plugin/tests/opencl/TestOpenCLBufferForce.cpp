@@ -174,6 +174,15 @@ int main() {
     compare("slab, motion correction", slab, positions);
     sphere.setMotionCorrection(0.4, 0.05, -0.02, 0.03);
     compare("sphere, motion correction", sphere, positions);
+    std::vector<double> field(table.size()); // a correction field of its own, unlike the table
+    for (size_t k = 0; k < field.size(); k++)
+        field[k] = 25.0 * std::cos(0.17 * k) - 8.0;
+    slab.setMotionCorrectionTable(field);
+    compare("slab, motion correction with its own table", slab, positions);
+    sphere.setMotionCorrectionTable(field);
+    compare("sphere, motion correction with its own table", sphere, positions);
+    slab.setMotionCorrectionTable({});
+    sphere.setMotionCorrectionTable({});
     slab.setMotionCorrection(0.0, 0.0, 0.0, 0.0);
     sphere.setMotionCorrection(0.0, 0.0, 0.0, 0.0);
     slab.setRemoveNetForce(true);

@@ -37,9 +37,10 @@ private:
     /** Subtract the mean of the forces on the layer's particles (indices) from each of them (no net impulse). */
     void subtractMeanForce(const std::vector<int>& layer, std::vector<OpenMM::Vec3>& forces) const;
     void copyTable();
-    /** U and F_r of the interpolant at coordinate q on nodes h apart; slope: dF/dq there. */
+    /** U and F_r of the interpolant at coordinate q on nodes h apart. */
     double interpolate(double q, double h, double& force) const;
-    double interpolate(double q, double h, double& force, double& slope) const;
+    /** The motion correction's G at q, linearly interpolated as the table, and its slope dG/dq there. */
+    void interpolateField(double q, double h, double& field, double& slope) const;
     const BufferForce& owner;
     RegionGeometry geometry;
     bool removeNetForce = false;

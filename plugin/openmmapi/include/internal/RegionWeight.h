@@ -5,13 +5,15 @@
 // CosSquaredSwitching), written operation for operation like the NumPy code so that both round alike.
 
 #include <cmath>
+#include <vector>
 
 namespace OpenMMMPC {
 
-/** The buffer force's motion correction U = time * velocity . F (BufferForce::setMotionCorrection). */
+/** The buffer force's motion correction U = time * velocity . G (BufferForce::setMotionCorrection). */
 struct MotionCorrection {
     double time = 0.0;                   ///< ps; 0: none
     double velocity[3] = {0.0, 0.0, 0.0}; ///< the region's, nm/ps
+    std::vector<double> field;           ///< G on the table's nodes (the table itself unless one was given)
     bool active() const { return time != 0.0 && (velocity[0] != 0.0 || velocity[1] != 0.0 || velocity[2] != 0.0); }
 };
 

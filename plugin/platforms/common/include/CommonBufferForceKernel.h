@@ -26,7 +26,7 @@ private:
     RegionGeometry geometry;
     bool removeNetForce = false;
     MotionCorrection correction;
-    OpenMM::ComputeArray table, cumulative;
+    OpenMM::ComputeArray table, cumulative, field; ///< field: the motion correction's G
     OpenMM::ComputeArray layerSum; ///< the layer's summed fixed-point force (x, y, z) and its particle count
     OpenMM::ComputeKernel kernel, meanKernel;
     bool argsAdded = false, meanArgsAdded = false;

@@ -23,6 +23,7 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
         const int realSize = doubleArithmetic ? sizeof(double) : sizeof(float);
         table.initialize(cc, values.size(), realSize, "mpcBufferTable");
         cumulative.initialize(cc, values.size(), realSize, "mpcBufferCumulative");
+        field.initialize(cc, values.size(), realSize, "mpcBufferCorrectionField");
         std::map<std::string, std::string> defines;
         defines["COLL_REAL"] = doubleArithmetic ? "double" : "float";
         defines["PADDED_NUM_ATOMS"] = std::to_string(cc.getPaddedNumAtoms());
@@ -37,6 +38,8 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
     }
     if (values.size() != table.getSize())
         throw OpenMMException("BufferForce: the table's length cannot change in a Context");
+    if (motion.field.size() != values.size()) // BufferForceImpl fills it with the table's length
+        throw OpenMMException("BufferForce: the motion correction's table must have the table's length");
     // cumulative[k]: integral of the interpolant from node 0 to node k in units of h, as BufferForceImpl::copyTable
     vector<double> integral(values.size(), 0.0);
     for (size_t k = 1; k < values.size(); k++)
@@ -44,10 +47,12 @@ void CommonCalcBufferForceKernel::setParameters(const vector<double>& values, co
     if (doubleArithmetic) {
         table.upload(values);
         cumulative.upload(integral);
+        field.upload(motion.field);
     }
     else {
         table.upload(vector<float>(values.begin(), values.end()));
         cumulative.upload(vector<float>(integral.begin(), integral.end()));
+        field.upload(vector<float>(motion.field.begin(), motion.field.end()));
     }
     intervals = (int) values.size() - 1;
     geometry = region;
@@ -78,7 +83,7 @@ void CommonCalcBufferForceKernel::launch(bool includeForces, bool includeEnergy)
         ((T) geometry.center[2])((T) geometry.inner)((T) geometry.bufferWidth)((T) box[0])((T) box[1])((T) box[2])
         ((int) includeForces)((int) includeEnergy)((int) (removeNetForce && includeForces))(layerSum)
         ((T) (correction.active() ? correction.time : 0.0))((T) correction.velocity[0])((T) correction.velocity[1])
-        ((T) correction.velocity[2]);
+        ((T) correction.velocity[2])(field);
     argsAdded = true;
     if (removeNetForce && includeForces)
         cc.clearBuffer(layerSum);
