@@ -26,7 +26,8 @@ pressure behind its changing identity would call for (δp ∝ v·∇p, which the
 balance); its sign and size are measured here, not derived. It is evaluated for every particle (a
 ``CustomCompoundBondForce`` of one-particle bonds), hence the cost. ``--lag-shape switching`` puts
 the smooth shape −(∫F dr) ∂w/∂r in place of F(r) there: the same potential step across the shell,
-without the table's structure at the core's edge.
+without the table's structure at the core's edge. The package has both shapes in the plugin
+(``--motion-correction-time τ --motion-correction-shape switching``, as fast as a run without).
 """
 
 import json
@@ -39,6 +40,7 @@ import openmm
 from openmm import unit
 
 import openmm_mpc
+from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 from openmm_mpc.run.region_path import RegionPath
 
 from _common import parser_for, prepare_outputs, replacing
@@ -122,7 +124,7 @@ class LagPotential:
 
 
 def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=None, lag_time=0.0, correction_time=0.0,
-        lag_shape="table"):
+        lag_shape="table", correction_shape="table"):
     """One run; returns the time-mean v_x of core, shell and outside (nm/ps) and the wall time.
     ``table_scale`` multiplies the buffer-force table (0: none, to tell its part from the weights'
     and collisions'; the density is then not flat); ``lag_time`` (ps) adds :class:`LagPotential`."""
@@ -130,6 +132,7 @@ def run(seed, speed, ps, interval, remove_net_force, table_scale=1.0, config=Non
     scene = base.replace(seed=seed, backend="native", platform="CPU", mpc_streaming=True, threads=1)
     model = openmm_mpc.build_model(scene)
     model.buffer_force.motion_correction_time = correction_time  # the plugin's BufferForce.setMotionCorrection
+    model.buffer_force.set_motion_correction_shape(correction_shape)  # and its field G (setMotionCorrectionTable)
     lag = LagPotential(model, lag_time, (speed, 0.0, 0.0), interval, lag_shape) if lag_time else None
     simulation = model.create_simulation()
     if table_scale != 1.0:
@@ -171,7 +174,10 @@ def main():
     parser.add_argument("--lag-shape", choices=("table", "switching"), default="table",
                         help="the prototype's radial shape: the table's F(r) (default) or -(integral of F) dw/dr")
     parser.add_argument("--motion-correction-time", type=float, default=0.0,
-                        help="ps: the buffer force's own correction U = τ v·F, v from the region's moves (default 0)")
+                        help="ps: the buffer force's own correction U = τ v·G, v from the region's moves (default 0)")
+    parser.add_argument("--motion-correction-shape", choices=MOTION_CORRECTION_SHAPES, default="table",
+                        help="its field G: the table's F (default) or 'switching', each layer's integral of F "
+                             "spread along |dw/dr| (FollowAtoms(motion_correction_shape=...))")
     parser.add_argument("--config", default=None,
                         help="a sphere scene TOML with its table instead of the example's solvent")
     parser.add_argument("--out", default=None,
@@ -191,14 +197,16 @@ def main():
         "" if args.table_scale == 1.0 else f"_table{args.table_scale:g}") + (
         f"_lag{args.lag_time:g}" if args.lag_time else "") + (
         f"_{args.lag_shape}" if args.lag_time and args.lag_shape != "table" else "") + (
-        f"_motion{args.motion_correction_time:g}" if args.motion_correction_time else "")
+        f"_motion{args.motion_correction_time:g}" if args.motion_correction_time else "") + (
+        f"_{args.motion_correction_shape}" if args.motion_correction_time and args.motion_correction_shape != "table"
+        else "")
     out = args.out or os.path.join(HERE, "results", f"region_entrainment{suffix}.json")
     prepare_outputs(args, out)
     runs = []
     for seed in args.seeds:
         (forward, density_forward, wall_forward), (backward, density_backward, wall_backward) = (
             run(seed, sign * args.speed, args.ps, args.interval, args.remove_buffer_net_force, args.table_scale,
-                args.config, args.lag_time, args.motion_correction_time, args.lag_shape)
+                args.config, args.lag_time, args.motion_correction_time, args.lag_shape, args.motion_correction_shape)
             for sign in (1, -1))
         runs.append({"seed": seed, "forward_nm_per_ps": forward.tolist(), "backward_nm_per_ps": backward.tolist(),
                      "kappa": ((forward - backward) / (2 * args.speed)).tolist(),
@@ -215,6 +223,7 @@ def main():
               "remove_buffer_net_force": args.remove_buffer_net_force, "table_scale": args.table_scale,
               "lag_time_ps": args.lag_time, "lag_shape": args.lag_shape,
               "motion_correction_time_ps": args.motion_correction_time,
+              "motion_correction_shape": args.motion_correction_shape,
               "config": args.config, "zones": ["core", "shell", "outside"],
               "kappa": kappa.mean(0).tolist(), "kappa_error": error.tolist(),
               **{key: float(np.mean([entry[key] for entry in runs])) for key in

@@ -42,6 +42,7 @@ from openmm import unit
 
 import openmm_mpc
 from openmm_mpc._units import PASCAL_SECOND_PER_MD_VISCOSITY, kinetic_temperature
+from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 from openmm_mpc.physics.geometry import minimum_image
 from openmm_mpc.run.progress import StepProgress
 from openmm_mpc.transport.estimators import yeh_hummer_correction
@@ -62,13 +63,13 @@ PROFILE_SHELLS = 50  # shells of equal volume out to half the box about the regi
 
 
 def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False, shell_scene=None,
-          motion_correction_time=0.0, tether=0.0):
+          motion_correction_time=0.0, tether=0.0, motion_correction_shape="table"):
     """The model of ``kind``; ``streaming`` False: the coupled box with VerletIntegrator and a CMMotionRemover;
     ``remove_net_force``: the following region's buffer force without a net push
     (``FollowAtoms(remove_buffer_net_force=True)``); ``shell_scene``: a scene TOML whose sphere and
     buffer-force table the coupled box takes instead of the example's (same box and fluid);
     ``motion_correction_time`` (ps, with ``remove_net_force``): the buffer force's motion correction
-    (``FollowAtoms(motion_correction_time=...)``); ``tether`` (kJ/mol/nm², coupled box with the region
+    (``FollowAtoms(motion_correction_time=...)``) and its field's shape (``motion_correction_shape``); ``tether`` (kJ/mol/nm², coupled box with the region
     fixed): a harmonic pull of the polymer's centre of mass to the region's centre, which keeps the
     polymer in the core without moving the region and leaves its shape's distribution alone."""
     system, topology, positions = bead_spring_polymer()
@@ -89,7 +90,7 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
         if remove_net_force and follow_interval:  # the solute's particles come first in the model
             scene = scene.replace(region_change=openmm_mpc.FollowAtoms(
                 range(system.getNumParticles()), follow_interval, remove_buffer_net_force=True,
-                motion_correction_time=motion_correction_time))
+                motion_correction_time=motion_correction_time, motion_correction_shape=motion_correction_shape))
             follow_interval = 0  # solvate keeps the scene's region_change
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
@@ -132,9 +133,10 @@ def start_run(simulation, kind, scene, masses, steps):
 
 
 def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fit=(10.0, 100.0), remove_net_force=False,
-        shell_scene=None, motion_correction_time=0.0, tether=0.0):
+        shell_scene=None, motion_correction_time=0.0, tether=0.0, motion_correction_shape="table"):
     started = time.perf_counter()
-    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene, motion_correction_time, tether)
+    model = build(kind, seed, follow_interval, streaming, remove_net_force, shell_scene, motion_correction_time, tether,
+                  motion_correction_shape)
     corrected = bool(remove_net_force and kind == "coupled" and follow_interval)
     simulation = model.create_simulation()
     scene = model.scene
@@ -189,6 +191,7 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
     return {"kind": kind, "seed": seed, "follow_interval": follow_interval if kind == "coupled" else None,
             "buffer_net_force_removed": corrected,
             "buffer_motion_correction_ps": motion_correction_time if corrected else 0.0,
+            "buffer_motion_correction_shape": motion_correction_shape if corrected and motion_correction_time else "table",
             "com_tether_kJ_per_mol_nm2": tether,
             "integrator": type(simulation.integrator).__name__,
             "sampled_ps": ps, "n_particles": model.n_particles,
@@ -214,17 +217,18 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
 def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
-    buffer's net force and motion correction, the shell's width, the tether and the sphere's radius."""
+    buffer's net force and motion correction, the shell's width, the tether, the sphere's radius and the
+    motion correction's shape."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0, 0.0, None)
+        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table")
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
             result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
-            result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM)
+            result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
@@ -233,6 +237,7 @@ def label(key):
             + (f", R = {radius:g} nm" if radius != EXAMPLE_RADIUS_NM else "")
             + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else "")
             + (f", motion correction {motion_correction:g} ps" if motion_correction else "")
+            + (f" ({shape} shape)" if shape != "table" else "")
             + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else ""))
 
 
@@ -251,7 +256,7 @@ def combined(runs):
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
             "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5], "com_tether_kJ_per_mol_nm2": key[6],
-            "atomistic_radius_nm": key[7],
+            "atomistic_radius_nm": key[7], "buffer_motion_correction_shape": key[8],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
@@ -306,6 +311,8 @@ def main():
     parser.add_argument("--motion-correction-time", type=float, default=0.0, metavar="PS",
                         help="coupled box, with --remove-buffer-net-force: the buffer force's motion correction "
                              "(FollowAtoms(motion_correction_time=PS); default 0: none); its runs pool apart")
+    parser.add_argument("--motion-correction-shape", choices=MOTION_CORRECTION_SHAPES, default="table",
+                        help="with --motion-correction-time: its field's shape (default table); its runs pool apart")
     parser.add_argument("--shell-scene", default=None, metavar="TOML",
                         help="coupled box: the sphere and buffer-force table of this scene (same box and fluid as "
                              "the example's; e.g. validation/scenes/polymer_sphere_wide.toml); its runs pool apart")
@@ -330,6 +337,8 @@ def main():
     args.figure = None if args.figure == "none" else args.figure
     if args.motion_correction_time < 0 or (args.motion_correction_time and not args.remove_buffer_net_force):
         parser.error("--motion-correction-time: a time >= 0 ps, and only with --remove-buffer-net-force")
+    if args.motion_correction_shape != "table" and not args.motion_correction_time:
+        parser.error("--motion-correction-shape: only with --motion-correction-time")
     if args.tether < 0 or (args.tether and (args.follow_interval or args.kinds != ["coupled"])):
         parser.error("--tether: a spring constant >= 0 kJ/mol/nm2, and only with --kinds coupled --follow-interval 0")
     prepare_outputs(args, None if args.redraw or args.reuse else args.out, args.figure)  # --reuse extends it
@@ -343,7 +352,7 @@ def main():
         for kind in args.kinds:
             result = run(kind, seed, args.ps, args.equilibration_ps, args.follow_interval, not args.verlet,
                          tuple(args.fit), args.remove_buffer_net_force, args.shell_scene, args.motion_correction_time,
-                         args.tether)
+                         args.tether, args.motion_correction_shape)
             runs = [earlier for earlier in runs if (variant(earlier), earlier["seed"]) != (variant(result), seed)]
             runs.append(result)
             report(result)

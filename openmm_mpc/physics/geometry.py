@@ -198,6 +198,10 @@ class SphereGeometry(SwitchedRegion, Part):
         """R + buffer_width, nm: beyond it w = 0."""
         return self.atomistic_radius + self.buffer_width
 
+    def buffer_intervals(self, box_x):
+        """The hybrid shell as one (start, end) interval of r, nm (``box_x`` unused: as the slab's)."""
+        return [(self.atomistic_radius, self.outer_radius)]
+
     def check_fits(self, box_lengths):
         """Raise ValueError unless R + buffer_width ≤ half the smallest box edge."""
         half = 0.5 * min(box_lengths)

@@ -23,8 +23,9 @@ or ``kind = "follow"`` with ``atoms = [0, 1, 2]``, ``interval`` and ``remove_buf
 
 import numbers
 
+from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 from openmm_mpc.physics.geometry import GEOMETRIES, geometry_from_dict
-from openmm_mpc.scene.spec import MISSING, PICOSECOND, Part, component, flag, integer, quantity, tagged_from_dict
+from openmm_mpc.scene.spec import MISSING, PICOSECOND, Part, choice, component, flag, integer, quantity, tagged_from_dict
 
 
 def _geometry(value, name):
@@ -70,6 +71,7 @@ class GeometrySchedule(Part):
     #: A schedule is not tied to particles: the buffer's net force goes to the whole box's momentum removal.
     remove_buffer_net_force = False
     motion_correction_time = 0.0
+    motion_correction_shape = "table"
 
     def check_scene(self, scene):
         """ValueError or TypeError naming ``region_change.target`` unless the scene's running model can take it."""
@@ -91,7 +93,7 @@ class FollowAtoms(Part):
     Examples
     --------
     >>> FollowAtoms(atoms=range(3), interval=5).to_dict()
-    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5, 'remove_buffer_net_force': False, 'motion_correction_time_ps': 0.0}
+    {'kind': 'follow', 'atoms': [0, 1, 2], 'interval': 5, 'remove_buffer_net_force': False, 'motion_correction_time_ps': 0.0, 'motion_correction_shape': 'table'}
     """
 
     tag = ("kind", "follow")
@@ -106,6 +108,10 @@ class FollowAtoms(Part):
                                              doc="τ of the buffer force's correction U = τ v·F for the region's "
                                                  "velocity v, against the drag a moving region exerts on its core's "
                                                  "fluid; 0: none (native backend; docs/validation.md §11)")
+    motion_correction_shape: str = choice(MOTION_CORRECTION_SHAPES, "table",
+                                          doc="The correction's field G in U = τ v·G: 'table' (the buffer "
+                                              "force's F) or 'switching' (each layer's integral of F spread "
+                                              "along |dw/dq|; openmm_mpc.buffer.motion_correction)")
 
     def check_scene(self, scene):
         """ValueError naming ``region_change.atoms`` unless every index is a particle of the scene."""

@@ -221,6 +221,11 @@ class Scene:
         return 0.0 if self.region_change is None else self.region_change.motion_correction_time
 
     @property
+    def buffer_motion_correction_shape(self):
+        """The shape of that correction's field (openmm_mpc.buffer.motion_correction); 'table' by default."""
+        return "table" if self.region_change is None else self.region_change.motion_correction_shape
+
+    @property
     def weights_fixed(self):
         """Whether w never changes during the run."""
         return self.identity.weights_fixed(self.geometry, self.box.lengths)

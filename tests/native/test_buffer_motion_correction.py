@@ -4,7 +4,8 @@ U = τ v·F on the layer's particles, v the region's velocity from its last move
 tests check the force against the energy's gradient and the device against the host
 (plugin/tests/TestBufferMotionCorrection.cpp, opencl/TestOpenCLBufferForce.cpp). Here: the scene
 option reaches the force, the reference backend refuses it in one line, and each move of the region
-gives the force the centre's minimum-image displacement over the time since the previous move.
+gives the force the centre's minimum-image displacement over the time since the previous move, and the
+``"switching"`` shape's field (tests/test_motion_correction_shape.py) follows the table and the region.
 """
 
 import numpy as np
@@ -13,6 +14,7 @@ import pytest
 import openmm_mpc
 from conftest import assert_resumed_run_is_the_straight_one
 from openmm_mpc import FollowAtoms, SphereGeometry
+from openmm_mpc.buffer.motion_correction import switching_shaped_field
 from openmm_mpc.run.region import set_region
 
 native = pytest.importorskip("openmm_mpc.backends.native")
@@ -71,3 +73,27 @@ def test_a_followed_region_with_the_correction_resumed_midway_is_the_run_that_ne
         region_change=FollowAtoms(atoms=range(20), interval=7, motion_correction_time=0.4), seed=5, steps=60,
         report_interval=10)
     assert_resumed_run_is_the_straight_one(scene, tmp_path, split_step=30, frames=6)
+
+
+def test_the_switching_shape_reaches_the_force_and_follows_the_table_and_the_region(tmp_path):
+    shaped = scene(0.4).replace(region_change=FollowAtoms(atoms=[0], interval=10, motion_correction_time=0.4,
+                                                          motion_correction_shape="switching"))
+    shaped.to_toml(tmp_path / "scene.toml")
+    assert openmm_mpc.Scene.from_toml(tmp_path / "scene.toml").region_change.motion_correction_shape == "switching"
+    model = openmm_mpc.build_model(shaped.replace(backend="native", platform="CPU"))
+    simulation = model.create_simulation()
+    table = model.buffer_force
+
+    def expected():
+        return switching_shaped_field(table.table, table.grid, table.geometry, table.box_lengths)
+
+    assert np.array_equal(table.force.getMotionCorrectionTable(), expected())
+    shell = (table.grid > 1.0) & (table.grid < 1.7)
+    table.set_table(table.grid, np.where(shell, 20.0, 0.0), simulation.context)
+    assert np.trapezoid(table.force.getMotionCorrectionTable(), table.grid) > 0  # the new table's step, 20 x 0.7
+    assert np.array_equal(table.force.getMotionCorrectionTable(), expected())
+    set_region(model, simulation, model.scene.geometry.replace(center=(4.0, 2.45, 2.45)))
+    assert np.array_equal(table.force.getMotionCorrectionTable(), expected())
+    assert scene(0.4).region_change.motion_correction_shape == "table"
+    assert len(openmm_mpc.build_model(scene(0.4).replace(backend="native")).buffer_force.force
+               .getMotionCorrectionTable()) == 0

@@ -2,17 +2,34 @@
 
 from openmm_mpc.backends.native import (_set_region, as_native, buffer_force, collision_force, set_buffer_table, set_particle_weights,
                                         streaming_integrator, weighted_lj_force)
+from openmm_mpc.buffer.motion_correction import motion_correction_field
 from openmm_mpc.buffer.table import BufferForceTable
 
 
 class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
-    def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False, motion_correction_time=0.0):
+    def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False, motion_correction_time=0.0,
+                 motion_correction_shape="table"):
         super().__init__(geometry, box_lengths, n_bins)
         self.force = buffer_force(self.table, geometry, remove_net_force)
-        #: τ (ps) of the correction U = τ v·F for the region's velocity v (0: none).
+        #: τ (ps) of the correction U = τ v·G for the region's velocity v (0: none).
         self.motion_correction_time = float(motion_correction_time)
+        self.set_motion_correction_shape(motion_correction_shape)
+
+    def set_motion_correction_shape(self, shape, context=None):
+        """The shape of the correction's field G (a name of openmm_mpc.buffer.motion_correction, checked
+        by the scene), derived from the table and the geometry again whenever either changes."""
+        #: The shape's name ('table': G = F).
+        self.motion_correction_shape = shape
+        self._push_field()
+        if context is not None:
+            self.force.updateParametersInContext(context)
+
+    def _push_field(self, table=None):
+        self.force.setMotionCorrectionTable(motion_correction_field(
+            self.motion_correction_shape, self.table if table is None else table, self.grid, self.geometry,
+            self.box_lengths))
 
     def set_region_velocity(self, velocity, step, context=None):
         """The region's velocity v (nm/ps, 3 components) for the motion correction, measured at MD step
@@ -26,10 +43,12 @@ class NativeBufferForce(BufferForceTable):
             self.force.updateParametersInContext(context)
 
     def _apply(self, table, context):
+        self._push_field(table)  # before the table's push into the Context: both go in at once
         set_buffer_table(self.force, table, context)
 
     def _apply_geometry(self, geometry, context):
         _set_region(self.force, geometry)
+        self._push_field()
         if context is not None:
             self.force.updateParametersInContext(context)
 
@@ -97,4 +116,5 @@ class NativeBackend:
 
     def buffer_force(self, scene, n_particles=None):
         return NativeBufferForce(scene.geometry, scene.box.lengths, remove_net_force=scene.removes_buffer_net_force,
-                                 motion_correction_time=scene.buffer_motion_correction_time)
+                                 motion_correction_time=scene.buffer_motion_correction_time,
+                                 motion_correction_shape=scene.buffer_motion_correction_shape)
