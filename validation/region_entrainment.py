@@ -27,7 +27,7 @@ balance); its sign and size are measured here, not derived. It is evaluated for 
 ``CustomCompoundBondForce`` of one-particle bonds), hence the cost. ``--lag-shape switching`` puts
 the smooth shape −(∫F dr) ∂w/∂r in place of F(r) there: the same potential step across the shell,
 without the table's structure at the core's edge. The package has both shapes in the plugin
-(``--motion-correction-time τ --motion-correction-shape switching``, as fast as a run without).
+(``--motion-correction-time τ --motion-correction-shape switching``), in the BufferForce kernel.
 """
 
 import json
