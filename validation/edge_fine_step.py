@@ -1,0 +1,70 @@
+"""Validation (issue 15, a prototype): one fine-scale Newton step on a sphere's buffer-force table.
+
+The density at the core's edge of a 0.7 nm shell ripples with a period of about 0.3 nm (docs/validation.md
+§11), on a scale that the iteration of ``openmm-mpc equilibrate`` smooths away. This step acts on that
+scale only: with δ(r) = ρ/ρ0 − 1 from a ``profiles.py --subdivide`` result (its sub-shells, linearly
+onto the table's nodes) and δ_fine = δ − (δ smoothed by a Gaussian of ``--smoothing`` nm),
+
+    F_new(r) = F(r) − gain · kT · dδ_fine/dr     in the shell (R < r < R + b), F unchanged elsewhere,
+
+the Newton step for a potential U → U + gain · kT · δ_fine (δρ/ρ = −S(k) δU/kT: gain ≈ 1/S(k) on that
+scale). Not a part of the package: the prototype of a step the iteration could take.
+
+    python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
+        --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
+    (under a second; then profiles.py --table NEW.csv measures it)
+"""
+
+import json
+
+import numpy as np
+from openmm import unit
+from scipy.ndimage import gaussian_filter1d
+
+import openmm_mpc
+from openmm_mpc._units import BOLTZMANN
+from openmm_mpc.buffer.iteration import read_table, write_table
+
+from _common import parser_for, prepare_outputs
+
+
+def fine_step(grid, force, profile, geometry, temperature, density, gain, smoothing):
+    """The stepped table on ``grid`` (nm) from ``force`` (kJ/mol/nm) and a profiles.py result ``profile``."""
+    delta = np.interp(grid, profile["sub_bin_r_nm"], np.asarray(profile["sub_bin_density_nm3"]) / density - 1.0)
+    spacing = grid[1] - grid[0]
+    fine = delta - gaussian_filter1d(delta, smoothing / spacing)
+    shell = (grid > geometry.atomistic_radius) & (grid < geometry.outer_radius)
+    stepped = np.array(force, dtype=float)
+    stepped[shell] -= gain * BOLTZMANN * temperature * np.gradient(fine, spacing)[shell]
+    return stepped
+
+
+def main():
+    parser = parser_for(__doc__, progress=False)
+    parser.add_argument("--config", required=True, help="the sphere scene TOML the profile was measured in")
+    parser.add_argument("--table", required=True, help="the table CSV the profile was measured with")
+    parser.add_argument("--profile", required=True, help="profiles.py result JSON, run with --subdivide")
+    parser.add_argument("--gain", type=float, default=1.0, help="the step's gain, about 1/S(k) (default 1)")
+    parser.add_argument("--smoothing", type=float, default=0.1, help="nm: what is longer is left alone (default 0.1)")
+    parser.add_argument("--out", required=True, help="the new table CSV")
+    args = parser.parse_args()
+    if not args.gain > 0 or not args.smoothing > 0:
+        raise SystemExit("--gain, --smoothing: must be > 0")
+    prepare_outputs(args, args.out)
+    scene = openmm_mpc.Scene.from_toml(args.config)
+    if not hasattr(scene.geometry, "atomistic_radius"):
+        raise SystemExit("--config: needs a sphere scene")
+    with open(args.profile) as stream:
+        profile = json.load(stream)
+    if "sub_bin_r_nm" not in profile:
+        raise SystemExit("--profile: no sub-shells in it; run profiles.py with --subdivide")
+    grid, force = read_table(args.table)
+    grid = grid.value_in_unit(unit.nanometer)
+    stepped = fine_step(grid, force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer), profile, scene.geometry,
+                        scene.state.temperature, scene.state.number_density, args.gain, args.smoothing)
+    write_table(args.out, grid, stepped, coordinate="r")
+    print(f"{args.out}: largest change {np.abs(stepped - force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)).max():.3f} kJ/mol/nm")
+
+
+if __name__ == "__main__":
+    main()
