@@ -8,7 +8,10 @@ onto the table's nodes) and δ_fine = δ − (δ smoothed by a Gaussian of ``--s
     F_new(r) = F(r) − gain · kT · dδ_fine/dr     in the shell (R < r < R + b), F unchanged elsewhere,
 
 the Newton step for a potential U → U + gain · kT · δ_fine (δρ/ρ = −S(k) δU/kT: gain ≈ 1/S(k) on that
-scale). Not a part of the package: the prototype of a step the iteration could take.
+scale). With ``--reach d`` the step also acts over R − d < r ≤ R, inside the core, tapered in by sin²
+over d, into a second table (``--edge-force-out``; ``--edge-force`` is its previous step's), which
+``profiles.py --edge-force`` applies. Not a part of the package: the prototype of a step the
+iteration could take, and of a force that reaches into the core's edge.
 
     python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
         --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
@@ -28,15 +31,22 @@ from openmm_mpc.buffer.iteration import read_table, write_table
 from _common import parser_for, prepare_outputs
 
 
-def fine_step(grid, force, profile, geometry, temperature, density, gain, smoothing):
-    """The stepped table on ``grid`` (nm) from ``force`` (kJ/mol/nm) and a profiles.py result ``profile``."""
+def fine_step(grid, force, profile, geometry, temperature, density, gain, smoothing, edge_force=None, reach=0.0):
+    """The stepped table on ``grid`` (nm) from ``force`` (kJ/mol/nm) and a profiles.py result ``profile``,
+    and the stepped edge force (``edge_force``, on the same grid; zero when None) over ``reach`` nm inside R."""
     delta = np.interp(grid, profile["sub_bin_r_nm"], np.asarray(profile["sub_bin_density_nm3"]) / density - 1.0)
     spacing = grid[1] - grid[0]
     fine = delta - gaussian_filter1d(delta, smoothing / spacing)
-    shell = (grid > geometry.atomistic_radius) & (grid < geometry.outer_radius)
+    step = -gain * BOLTZMANN * temperature * np.gradient(fine, spacing)
+    radius = geometry.atomistic_radius
+    shell = (grid > radius) & (grid < geometry.outer_radius)
     stepped = np.array(force, dtype=float)
-    stepped[shell] -= gain * BOLTZMANN * temperature * np.gradient(fine, spacing)[shell]
-    return stepped
+    stepped[shell] += step[shell]
+    edge = np.zeros_like(stepped) if edge_force is None else np.array(edge_force, dtype=float)
+    if reach > 0:
+        inside = (grid > radius - reach) & (grid <= radius)
+        edge[inside] += np.sin(0.5 * np.pi * (grid[inside] - (radius - reach)) / reach) ** 2 * step[inside]
+    return stepped, edge
 
 
 def main():
@@ -47,10 +57,15 @@ def main():
     parser.add_argument("--gain", type=float, default=1.0, help="the step's gain, about 1/S(k) (default 1)")
     parser.add_argument("--smoothing", type=float, default=0.1, help="nm: what is longer is left alone (default 0.1)")
     parser.add_argument("--out", required=True, help="the new table CSV")
+    parser.add_argument("--reach", type=float, default=0.0, help="nm: the step also inside the core this far (default 0)")
+    parser.add_argument("--edge-force", default=None, help="with --reach: the edge force the profile was measured with")
+    parser.add_argument("--edge-force-out", default=None, help="with --reach: the new edge force CSV")
     args = parser.parse_args()
-    if not args.gain > 0 or not args.smoothing > 0:
-        raise SystemExit("--gain, --smoothing: must be > 0")
-    prepare_outputs(args, args.out)
+    if not args.gain > 0 or not args.smoothing > 0 or not args.reach >= 0:
+        raise SystemExit("--gain, --smoothing: must be > 0; --reach: >= 0")
+    if bool(args.reach) != bool(args.edge_force_out) or (args.edge_force and not args.reach):
+        raise SystemExit("--reach: needs --edge-force-out, and --edge-force only with --reach")
+    prepare_outputs(args, args.out, args.edge_force_out)
     scene = openmm_mpc.Scene.from_toml(args.config)
     if not hasattr(scene.geometry, "atomistic_radius"):
         raise SystemExit("--config: needs a sphere scene")
@@ -60,10 +75,19 @@ def main():
         raise SystemExit("--profile: no sub-shells in it; run profiles.py with --subdivide")
     grid, force = read_table(args.table)
     grid = grid.value_in_unit(unit.nanometer)
-    stepped = fine_step(grid, force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer), profile, scene.geometry,
-                        scene.state.temperature, scene.state.number_density, args.gain, args.smoothing)
+    force = force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
+    edge = None
+    if args.edge_force:
+        edge_grid, edge = read_table(args.edge_force)
+        edge = np.interp(grid, edge_grid.value_in_unit(unit.nanometer),
+                         edge.value_in_unit(unit.kilojoule_per_mole / unit.nanometer))
+    stepped, edge_stepped = fine_step(grid, force, profile, scene.geometry, scene.state.temperature,
+                                      scene.state.number_density, args.gain, args.smoothing, edge, args.reach)
     write_table(args.out, grid, stepped, coordinate="r")
-    print(f"{args.out}: largest change {np.abs(stepped - force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)).max():.3f} kJ/mol/nm")
+    print(f"{args.out}: largest change {np.abs(stepped - force).max():.3f} kJ/mol/nm")
+    if args.reach:
+        write_table(args.edge_force_out, grid, edge_stepped, coordinate="r")
+        print(f"{args.edge_force_out}: largest value {np.abs(edge_stepped).max():.3f} kJ/mol/nm")
 
 
 if __name__ == "__main__":

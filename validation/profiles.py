@@ -29,6 +29,7 @@ import os
 import time
 
 import numpy as np
+import openmm
 from openmm import unit
 
 import openmm_mpc
@@ -72,6 +73,24 @@ def scene_for(box_factor, table, table_out, atomistic_thermostat=False, config=N
     return scene.replace(buffer_force_table=table)
 
 
+def radial_force(path, scene, n_particles):
+    """``--edge-force``: U(r) = −∫F dr of the table at ``path`` (zero from its last node on, so continuous
+    where it ends), r the minimum-image distance to the sphere's centre (a cubic box), on every particle."""
+    if not hasattr(scene.geometry, "atomistic_radius"):
+        raise SystemExit("--edge-force: needs a sphere scene (--config)")
+    r, force = (value for value in np.loadtxt(path, delimiter=",", skiprows=1).T)
+    energy = -np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(r))])
+    energy -= energy[-1]
+    box = scene.box.lengths[0]
+    images = "; ".join(f"d{axis} = {axis}1 - {center} - {box}*floor(({axis}1 - {center})/{box} + 0.5)"
+                       for axis, center in zip("xyz", scene.geometry.center))
+    extra = openmm.CustomCompoundBondForce(1, "edge_u(sqrt(dx*dx + dy*dy + dz*dz)); " + images)
+    extra.addTabulatedFunction("edge_u", openmm.Continuous1DFunction(energy.tolist(), float(r[0]), float(r[-1])))
+    for index in range(n_particles):
+        extra.addBond([index], [])
+    return extra
+
+
 def main():
     parser = parser_for(__doc__)
     parser.add_argument("--box-factor", type=int, default=1, help="box length along x over the default's (default 1)")
@@ -84,6 +103,10 @@ def main():
                         help="sample each bin as this many equal sub-bins, also written to the JSON (default 1)")
     parser.add_argument("--atomistic-thermostat", action="store_true",
                         help="also thermostat the LJ region's cells (MBSThermostat(atomistic_cells=True))")
+    parser.add_argument("--edge-force", default=None, metavar="CSV",
+                        help="a prototype, not a part of the package (sphere scenes): an extra radial force F(r) "
+                             "about the centre on every particle, from a table r_nm,force_kJ_per_mol_nm such as "
+                             "edge_fine_step.py --reach writes for the core's edge (about twice the run's time)")
     parser.add_argument("--out", help="JSON path (default validation/results/profiles_x{factor}_{table}.json)")
     parser.add_argument("--figure", help="figure path (default docs/figures/profiles_x{factor}_{table}.png)")
     args = parser.parse_args()
@@ -97,6 +120,8 @@ def main():
     scene = scene_for(args.box_factor, args.table, os.path.join(here, "results", f"profiles_{label}_table.csv"),
                       args.atomistic_thermostat, args.config)
     model = openmm_mpc.build_model(scene)
+    if args.edge_force:
+        model.system.addForce(radial_force(args.edge_force, scene, model.system.getNumParticles()))
     simulation = model.create_simulation()
     simulation.reporters.append(StabilityGuard(model, interval=100))
     dt = scene.run.time_step
@@ -136,7 +161,7 @@ def main():
     weight = scene.geometry.switching_weight(scene.geometry.points_at(x), scene.box.lengths)
     result = {
         "box_factor": args.box_factor, "config": args.config, "geometry": scene.geometry.to_dict(),
-        "table": args.table, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
+        "table": args.table, "edge_force": args.edge_force, "atomistic_thermostat": args.atomistic_thermostat, "box_nm": list(scene.box.lengths),
         "n_particles": scene.n_particles, "sampled_ps": args.ps, "blocks": args.blocks,
         "wall_seconds": time.perf_counter() - start,
         "max_abs_density_deviation": float(np.max(np.abs(density / n0 - 1))),
