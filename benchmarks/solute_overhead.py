@@ -2,7 +2,8 @@
 same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
-        [--sphere validation/scenes/polymer_sphere_tight.toml --motion-correction-time 0.4]
+        [--sphere validation/scenes/polymer_sphere_tight.toml --motion-correction-time 0.4
+         [--motion-correction-shape switching]]
 
 Native backend, CPU platform. The example's sphere is R = 2.3 nm (2.0 nm before the fourteenth
 session: ``validation/scenes/polymer_sphere_tight.toml``). Prints ms per MD step (median of the
@@ -11,7 +12,7 @@ following every 10, every 50 and every step; the example's region (every 50 step
 without a net push and with its motion correction); the polymer in a smaller sphere (R = 1.4 nm,
 following every 10 and every 50 steps); with ``--sphere TOML --motion-correction-time TAU``, the
 example's region in that scene's sphere and table (same box and fluid; TAU in ps, calibrated for
-that shell); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
+that shell, with the correction's shape); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
 NonbondedForce). f is the fraction of particles with w > 0 at the start.
 """
 
@@ -23,6 +24,7 @@ import time
 import numpy as np
 
 import openmm_mpc
+from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from polymer_in_sphere import (EPSILON, SIGMA, bead_spring_polymer, following_region,  # noqa: E402
@@ -45,6 +47,8 @@ def main():
     parser.add_argument("--sphere", metavar="TOML", help="a scene whose sphere and table to time as well")
     parser.add_argument("--motion-correction-time", type=float, default=0.4, metavar="PS",
                         help="the motion correction for --sphere's shell, ps (default 0.4, the example's)")
+    parser.add_argument("--motion-correction-shape", choices=MOTION_CORRECTION_SHAPES, default="table",
+                        help="its field's shape (default table, the example's)")
     args = parser.parse_args()
     if args.motion_correction_time < 0:
         parser.error("--motion-correction-time must be >= 0 ps")
@@ -64,7 +68,7 @@ def main():
             parser.error(f"--sphere: {error}")
         sphere = sphere.replace(region_change=openmm_mpc.FollowAtoms(
             range(system.getNumParticles()), 50, remove_buffer_net_force=True,
-            motion_correction_time=args.motion_correction_time))
+            motion_correction_time=args.motion_correction_time, motion_correction_shape=args.motion_correction_shape))
         radius = sphere.geometry.atomistic_radius
         cases[f"polymer, sphere R = {radius:g} nm, the example's region"] = lambda: openmm_mpc.solvate(
             system, topology, positions, scene=sphere, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
