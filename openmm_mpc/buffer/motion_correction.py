@@ -8,7 +8,7 @@ linear in the region's velocity v. Its field G, on the table's nodes, has one of
 ``"switching"``
     In each hybrid layer, the layer's integral of F spread along the switching weight's slope,
     G(q) = (∫_layer F dq) |dw/dq|: the same potential step across the layer as ``"table"``, with the
-    smooth shape of w instead of the iterated table's (docs/theory.md §8.3).
+    smooth shape of w instead of the iterated table's (docs/theory.md §8.1).
 """
 
 import numpy as np

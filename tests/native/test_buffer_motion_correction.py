@@ -15,7 +15,7 @@ import openmm_mpc
 from conftest import assert_resumed_run_is_the_straight_one
 from openmm_mpc import FollowAtoms, SphereGeometry
 from openmm_mpc.buffer.motion_correction import switching_shaped_field
-from openmm_mpc.run.region import set_region
+from openmm_mpc.run.region import RegionTableWarning, set_region
 
 native = pytest.importorskip("openmm_mpc.backends.native")
 if not native.is_available():
@@ -92,8 +92,18 @@ def test_the_switching_shape_reaches_the_force_and_follows_the_table_and_the_reg
     table.set_table(table.grid, np.where(shell, 20.0, 0.0), simulation.context)
     assert np.trapezoid(table.force.getMotionCorrectionTable(), table.grid) > 0  # the new table's step, 20 x 0.7
     assert np.array_equal(table.force.getMotionCorrectionTable(), expected())
+    # A move keeps the field (a sphere's is in r): equal to the one derived about the new centre up to
+    # the rounding of c + r - c (1e-15 nm) over the slope's 2e-6 nm central difference, 1e-9 of G.
     set_region(model, simulation, model.scene.geometry.replace(center=(4.0, 2.45, 2.45)))
-    assert np.array_equal(table.force.getMotionCorrectionTable(), expected())
+    np.testing.assert_allclose(table.force.getMotionCorrectionTable(), expected(), rtol=1e-8, atol=0.0)
+    with pytest.warns(RegionTableWarning):  # resized: the old shell's table is dropped, and the field with it
+        set_region(model, simulation, model.scene.geometry.replace(atomistic_radius=0.8))
+    assert not np.any(table.force.getMotionCorrectionTable())
+    new_shell = (table.grid > 0.8) & (table.grid < 1.5)
+    table.set_table(table.grid, np.where(new_shell, 20.0, 0.0), simulation.context)
+    field = np.array(table.force.getMotionCorrectionTable())
+    assert np.all(field[new_shell] > 0) and not np.any(field[~new_shell])
+    assert np.array_equal(field, expected())
     assert scene(0.4).region_change.motion_correction_shape == "table"
     assert len(openmm_mpc.build_model(scene(0.4).replace(backend="native")).buffer_force.force
                .getMotionCorrectionTable()) == 0

@@ -30,6 +30,12 @@ class NativeBufferForce(BufferForceTable):
         self.force.setMotionCorrectionTable(motion_correction_field(
             self.motion_correction_shape, self.table if table is None else table, self.grid, self.geometry,
             self.box_lengths))
+        self._field_key = self._field_key_of(self.geometry)
+
+    def _field_key_of(self, geometry):
+        """What the field depends on besides the table: a sphere's table is in r, so its centre is not."""
+        return (self.motion_correction_shape, geometry.inner_distance, geometry.buffer_width,
+                geometry.center if geometry.periodic_coordinate else None)
 
     def set_region_velocity(self, velocity, step, context=None):
         """The region's velocity v (nm/ps, 3 components) for the motion correction, measured at MD step
@@ -48,7 +54,8 @@ class NativeBufferForce(BufferForceTable):
 
     def _apply_geometry(self, geometry, context):
         _set_region(self.force, geometry)
-        self._push_field()
+        if self._field_key_of(geometry) != self._field_key:  # not on every move of a following sphere
+            self._push_field()
         if context is not None:
             self.force.updateParametersInContext(context)
 
