@@ -69,7 +69,8 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
     (``FollowAtoms(remove_buffer_net_force=True)``); ``shell_scene``: a scene TOML whose sphere and
     buffer-force table the coupled box takes instead of the example's (same box and fluid);
     ``motion_correction_time`` (ps, with ``remove_net_force``): the buffer force's motion correction
-    (``FollowAtoms(motion_correction_time=...)``) and its field's shape (``motion_correction_shape``); ``tether`` (kJ/mol/nm², coupled box with the region
+    (``FollowAtoms(motion_correction_time=...)``) and its field's shape (``motion_correction_shape``);
+    ``tether`` (kJ/mol/nm², coupled box with the region
     fixed): a harmonic pull of the polymer's centre of mass to the region's centre, which keeps the
     polymer in the core without moving the region and leaves its shape's distribution alone."""
     system, topology, positions = bead_spring_polymer()
