@@ -23,7 +23,10 @@ SERIES = {"shell-only steps from the example's table": [("example", "shipped"), 
                                                          ("fine2g1.5_example", "+2")],
           "shell-only steps from the flat table": [("flat", "flat"), ("flatfine1", "+1"), ("flatfine2", "+2"),
                                                    ("flatfine3", "+3")],
-          "steps reaching 0.3 nm into the core (prototype)": [("reach1", "+1 in"), ("reach2", "+2 in")],
+          "steps reaching 0.3 nm into the core (prototype)": [("fine2g1.5_example", "+2"), ("reach1", "+1 in"),
+                                                               ("reach2", "+2 in")],
+          "the same from the flat table": [("flat", "flat"), ("flatreach1", "+1 in"), ("flatreach2", "+2 in"),
+                                           ("flatreach3", "+3 in")],
           "one smooth shape (the table's step along |dw/dr|)": [("smooth_example", "example"),
                                                                  ("smooth_flat", "flat")]}
 
@@ -49,10 +52,10 @@ def main():
 
     density = openmm_mpc.Scene.from_toml(os.path.join(HERE, "scenes", "polymer_sphere_2p3.toml")).state.number_density
     figure, axis = plt.subplots(figsize=(8, 6))
-    for (name, members), color in zip(SERIES.items(), ("C0", "C1", "C2", "C3")):
+    for (name, members), color in zip(SERIES.items(), ("C0", "C1", "C2", "C4", "C3")):
         points = np.array([deviations(os.path.join(HERE, "results", f"edge_diagnostic_profiles_{key}.json"), density)
                            for key, _ in members])
-        axis.plot(100 * points[:, 0], 100 * points[:, 1], "o-" if "shell-only" in name else "s:", color=color,
+        axis.plot(100 * points[:, 0], 100 * points[:, 1], "o-" if "shell-only" in name else "s:" if "smooth" in name else "s-", color=color,
                   label=name + " (lowest)")
         axis.plot(100 * points[:, 0], 100 * points[:, 2], "^", color=color, alpha=0.5, ms=4)
         for (core, low, _), (_, text) in zip(points, members):
