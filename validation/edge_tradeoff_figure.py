@@ -25,8 +25,9 @@ SERIES = {"shell-only steps from the example's table": [("example", "shipped"), 
                                                    ("flatfine3", "+3")],
           "steps reaching 0.3 nm into the core (prototype)": [("fine2g1.5_example", "+2"), ("reach1", "+1 in"),
                                                                ("reach2", "+2 in")],
-          "the same from the flat table": [("flat", "flat"), ("flatreach1", "+1 in"), ("flatreach2", "+2 in"),
-                                           ("flatreach3", "+3 in")],
+          "the same from the flat table (steps 4, 5: gain 2)": [("flat", "flat"), ("flatreach1", "+1 in"), ("flatreach2", "+2 in"),
+                                           ("flatreach3", "+3 in"), ("flatreach4g2", "+4"),
+                                           ("flatreach5g2", "+5")],
           "one smooth shape (the table's step along |dw/dr|)": [("smooth_example", "example"),
                                                                  ("smooth_flat", "flat")]}
 
