@@ -65,3 +65,10 @@ def temperature_now(simulation, masses):
     velocities = simulation.context.getState(getVelocities=True).getVelocities(asNumpy=True)
     velocities = velocities.value_in_unit(unit.nanometer / unit.picosecond)
     return kinetic_temperature(velocities - velocities.mean(0), masses)
+
+
+def minimum_image_expressions(centers, box):
+    """The Custom*Force expression lines d{x,y,z} = the minimum image of particle 1's coordinate less
+    ``centers`` (numbers or global-parameter names, x y z) in a cubic box of edge ``box`` nm."""
+    return "; ".join(f"d{axis} = {axis}1 - {center} - {box}*floor(({axis}1 - {center})/{box} + 0.5)"
+                     for axis, center in zip("xyz", centers))

@@ -39,7 +39,7 @@ from openmm_mpc.run.guard import StabilityGuard
 from openmm_mpc.scene.scene import DEFAULT_BUFFER_FORCE_TABLE
 from openmm_mpc.buffer.iteration import read_table, write_table
 
-from _common import parser_for, replacing, prepare_outputs
+from _common import minimum_image_expressions, parser_for, replacing, prepare_outputs
 
 TOLERANCE = 0.02
 
@@ -82,8 +82,7 @@ def radial_force(path, scene, n_particles):
     energy = -np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(r))])
     energy -= energy[-1]
     box = scene.box.lengths[0]
-    images = "; ".join(f"d{axis} = {axis}1 - {center} - {box}*floor(({axis}1 - {center})/{box} + 0.5)"
-                       for axis, center in zip("xyz", scene.geometry.center))
+    images = minimum_image_expressions(scene.geometry.center, box)
     extra = openmm.CustomCompoundBondForce(1, "edge_u(sqrt(dx*dx + dy*dy + dz*dz)); " + images)
     extra.addTabulatedFunction("edge_u", openmm.Continuous1DFunction(energy.tolist(), float(r[0]), float(r[-1])))
     for index in range(n_particles):

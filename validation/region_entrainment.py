@@ -43,7 +43,7 @@ import openmm_mpc
 from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 from openmm_mpc.run.region_path import RegionPath
 
-from _common import parser_for, prepare_outputs, replacing
+from _common import minimum_image_expressions, parser_for, prepare_outputs, replacing
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "examples"))
@@ -91,8 +91,7 @@ class LagPotential:
 
     def __init__(self, model, lag_time, velocity, interval, shape="table"):
         box = model.scene.box.lengths[0]
-        images = "; ".join(f"d{axis} = {axis}1 - lag_c{axis} - {box}*floor(({axis}1 - lag_c{axis})/{box} + 0.5)"
-                           for axis in "xyz")  # the minimum image of a cubic box
+        images = minimum_image_expressions(self.PARAMETERS, box)
         expression = ("lag_time*table(r)*(lag_vx*dx + lag_vy*dy + lag_vz*dz)/r; r = sqrt(dx*dx + dy*dy + dz*dz) + 1e-9; "
                       + images)
         self.force = openmm.CustomCompoundBondForce(1, expression)
