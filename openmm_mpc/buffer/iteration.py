@@ -285,7 +285,9 @@ class ThermodynamicForceIteration:
                 self.long_wavelength_prefactor *= 0.5
             self.force = best.force.copy()
         else:
-            in_buffer = geometry.in_buffer(geometry.points_at(self.grid), scene.box.lengths)
+            # where the table acts: the buffer, and the core's edge where the force reaches into it
+            in_buffer = geometry.in_buffer(geometry.points_at(self.grid), scene.box.lengths,
+                                           self.model.buffer_force.core_reach)
             # The update's potential on the profile's bins, kJ/mol: c (ρ_s − n0) (+ (c_L − c)(ρ_L − n0)).
             potential = self.prefactor * (smooth - self.n0)
             if self.long_wavelength_prefactor is not None:

@@ -8,7 +8,9 @@ linear in the region's velocity v. Its field G, on the table's nodes, has one of
 ``"switching"``
     In each hybrid layer, the layer's integral of F spread along the switching weight's slope,
     G(q) = (∫_layer F dq) |dw/dq|: the same potential step across the layer as ``"table"``, with the
-    smooth shape of w instead of the iterated table's (docs/theory.md §8.1).
+    smooth shape of w instead of the iterated table's (docs/theory.md §8.1). Where the buffer force
+    reaches into the core (``core_reach``), the layer's integral runs over that reach too: the step
+    is the whole force's, still spread along w's slope, i.e. over the shell.
 """
 
 import numpy as np
@@ -29,7 +31,22 @@ def switching_weight_slope(geometry, grid, box_lengths):
     return np.abs(ahead - behind) / (2 * SLOPE_STEP)
 
 
-def switching_shaped_field(table, grid, geometry, box_lengths):
+def _layers(geometry, extent, core_reach):
+    """Each hybrid layer (widened ``core_reach`` nm into the core) as (start, length) in +q, nm."""
+    width = geometry.buffer_width + min(core_reach, geometry.inner_distance)
+    layers = []
+    for start, end in geometry.buffer_intervals(extent, core_reach):
+        if geometry.periodic_coordinate:  # a slab's layer runs outward from the core, in -x on its left: take it in +x
+            forward, backward = (end - start) % extent, (start - end) % extent
+            if abs(backward - width) < abs(forward - width):
+                start, end = end, start
+            layers.append((start, (end - start) % extent))
+        else:
+            layers.append((start, end - start))
+    return layers
+
+
+def switching_shaped_field(table, grid, geometry, box_lengths, core_reach=0.0):
     """G (kJ/mol/nm) on ``grid``: in each hybrid layer of ``geometry``, (∫_layer F dq) |dw/dq|; 0 elsewhere.
 
     Parameters
@@ -40,6 +57,8 @@ def switching_shaped_field(table, grid, geometry, box_lengths):
         The placed geometry; its ``buffer_intervals`` are the layers.
     box_lengths : sequence of 3 float
         Box edges, nm.
+    core_reach : float
+        How far (nm) the buffer force reaches into the core, the integral with it. Default 0.
 
     Examples
     --------
@@ -57,22 +76,19 @@ def switching_shaped_field(table, grid, geometry, box_lengths):
     periodic = geometry.periodic_coordinate
     slope = switching_weight_slope(geometry, grid, box_lengths)
     field = np.zeros_like(table)
-    for start, end in geometry.buffer_intervals(box_lengths[0]):
-        if periodic:  # a slab's layer runs outward from the core, in -x on its left: take it in +x
-            forward, backward = (end - start) % extent, (start - end) % extent
-            if abs(backward - geometry.buffer_width) < abs(forward - geometry.buffer_width):
-                start, end = end, start
-        length = (end - start) % extent if periodic else end - start
+    # The step over each layer with the reach, spread over the same layer without it (w's slope is 0 in the core).
+    for (start, length), (shell_start, shell_length) in zip(_layers(geometry, extent, core_reach),
+                                                            _layers(geometry, extent, 0.0)):
         along = start + np.linspace(0.0, length, LAYER_SAMPLES)
         at = np.mod(along, extent) if periodic else along
         step = np.trapezoid(np.interp(at, grid, table), along)
-        offset = np.mod(grid - start, extent) if periodic else grid - start
-        inside = (offset > 0.0) & (offset < length)
+        offset = np.mod(grid - shell_start, extent) if periodic else grid - shell_start
+        inside = (offset > 0.0) & (offset < shell_length)
         field[inside] = step * slope[inside]
     return field
 
 
-def _table_field(table, grid, geometry, box_lengths):
+def _table_field(table, grid, geometry, box_lengths, core_reach=0.0):
     return np.zeros(0)  # the plugin's default: the table itself
 
 
@@ -81,6 +97,6 @@ MOTION_CORRECTION_FIELDS = {"table": _table_field, "switching": switching_shaped
 MOTION_CORRECTION_SHAPES = tuple(MOTION_CORRECTION_FIELDS)
 
 
-def motion_correction_field(shape, table, grid, geometry, box_lengths):
+def motion_correction_field(shape, table, grid, geometry, box_lengths, core_reach=0.0):
     """G for ``BufferForce.setMotionCorrectionTable`` of the named ``shape`` (empty for ``"table"``)."""
-    return MOTION_CORRECTION_FIELDS[shape](table, grid, geometry, box_lengths)
+    return MOTION_CORRECTION_FIELDS[shape](table, grid, geometry, box_lengths, core_reach)

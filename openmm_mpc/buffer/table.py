@@ -16,7 +16,8 @@ class BufferForceTable:
     outward normal r̂ over [0, L_min/2] for a sphere.
 
     Subclasses hold the OpenMM force (``self.force``) and push a new table into it in ``_apply``.
-    The force acts only on particles strictly inside the geometry's buffers (0 < w < 1).
+    The force acts only on particles strictly inside the geometry's buffers (0 < w < 1), each
+    widened ``core_reach`` nm into the core where one is given.
 
     Parameters
     ----------
@@ -27,6 +28,9 @@ class BufferForceTable:
     n_bins : int or None
         Number of table intervals; default None: intervals of about 0.01 nm (1120 in the default
         box), fine against the 0.1 nm over which the iterated force changes.
+    core_reach : float
+        How far (nm, >= 0, checked by the scene) the force reaches into the core from the buffer's
+        inner edge. Default 0: the buffer only.
 
     Examples
     --------
@@ -35,13 +39,15 @@ class BufferForceTable:
     245
     """
 
-    def __init__(self, geometry, box_lengths, n_bins=None):
+    def __init__(self, geometry, box_lengths, n_bins=None, core_reach=0.0):
         extent = geometry.extent(box_lengths)
         if n_bins is None:
             n_bins = max(2, int(round(extent / TABLE_SPACING)))
         if n_bins < 2:
             raise ValueError(f"n_bins: need at least 2 table intervals, got {n_bins}")
         self.geometry = geometry
+        #: nm into the core that the force reaches (0: the buffer only).
+        self.core_reach = float(core_reach)
         self.box_lengths = tuple(float(length) for length in box_lengths)
         #: The coordinate's range [0, extent], nm (L_x for a slab).
         self.extent = extent

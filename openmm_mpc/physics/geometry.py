@@ -52,10 +52,13 @@ class SwitchedRegion:
             return (distance < inner).astype(float)
         return np.where(distance < inner, 1.0, self.switching.weight((distance - inner) / self.buffer_width))
 
-    def in_buffer(self, positions, box_lengths):
-        """True where 0 < w < 1, i.e. strictly inside the hybrid layer."""
-        depth = self.distance(positions, box_lengths) - self.inner_distance
-        return (depth > 0.0) & (depth < self.buffer_width)
+    def in_buffer(self, positions, box_lengths, core_reach=0.0):
+        """True where 0 < w < 1, i.e. strictly inside the hybrid layer; with ``core_reach`` (nm, >= 0) the
+        layer reaches that far into the core (no nearer the centre than 0), where a buffer force that
+        reaches into the core acts."""
+        reach = min(core_reach, self.inner_distance)  # as the plugin's BufferForce widens its layer
+        depth = self.distance(positions, box_lengths) - (self.inner_distance - reach)
+        return (depth > 0.0) & (depth < self.buffer_width + reach)
 
     @property
     def is_empty(self):
@@ -150,10 +153,12 @@ class SlabGeometry(SwitchedRegion, Part):
         """Bins about ``width`` (nm) wide over [0, L_x]."""
         return max(1, int(round(box_lengths[0] / width)))
 
-    def buffer_intervals(self, box_x):
-        """The two hybrid layers as (start, end) x intervals in [0, box_x), nm (may wrap)."""
+    def buffer_intervals(self, box_x, core_reach=0.0):
+        """The two hybrid layers as (start, end) x intervals in [0, box_x), nm (may wrap), start on the
+        core's side; ``core_reach`` (nm) moves each start that far into the core (at most to the centre)."""
         half = 0.5 * self.atomistic_width
-        return [((self.center + sign * half) % box_x, (self.center + sign * (half + self.buffer_width)) % box_x)
+        start = max(half - core_reach, 0.0)
+        return [((self.center + sign * start) % box_x, (self.center + sign * (half + self.buffer_width)) % box_x)
                 for sign in (-1.0, 1.0)]
 
 
@@ -198,9 +203,10 @@ class SphereGeometry(SwitchedRegion, Part):
         """R + buffer_width, nm: beyond it w = 0."""
         return self.atomistic_radius + self.buffer_width
 
-    def buffer_intervals(self, box_x):
-        """The hybrid shell as one (start, end) interval of r, nm (``box_x`` unused: as the slab's)."""
-        return [(self.atomistic_radius, self.outer_radius)]
+    def buffer_intervals(self, box_x, core_reach=0.0):
+        """The hybrid shell as one (start, end) interval of r, nm (``box_x`` unused: as the slab's), its
+        start ``core_reach`` nm into the core (at most to r = 0)."""
+        return [(max(self.atomistic_radius - core_reach, 0.0), self.outer_radius)]
 
     def check_fits(self, box_lengths):
         """Raise ValueError unless R + buffer_width ≤ half the smallest box edge."""

@@ -22,7 +22,7 @@ import numpy as np
 
 from openmm import unit
 
-from openmm_mpc._units import BOLTZMANN
+from openmm_mpc._units import BOLTZMANN, to_md
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cells
 from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
 from openmm_mpc.scene.region_change import REGION_CHANGES
@@ -97,6 +97,11 @@ class Scene:
         CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
         applied in the buffers from the start; None (default) for no force. Tables are iterated
         along x, so a sphere refuses one.
+    buffer_core_reach : float or Quantity
+        How far (nm, 0 to the core's half-width or radius) the buffer force reaches into the atomistic
+        core from the buffer's inner edge, as AdResS codes let the thermodynamic force reach past
+        the hybrid region; a table iterated with a reach needs the same reach. Default 0: the buffer
+        only. TOML ``[buffer] core_reach_nm``.
     region_change : GeometrySchedule, FollowAtoms or None
         How the region changes during the run (:mod:`openmm_mpc.scene.region_change`): a schedule
         to a target geometry, or following a group of particles; None (default): it stays.
@@ -124,6 +129,7 @@ class Scene:
     run: RunSettings = dataclasses.field(default_factory=RunSettings)
     execution: ExecutionSettings = dataclasses.field(default_factory=ExecutionSettings)
     buffer_force_table: object = None
+    buffer_core_reach: object = 0.0
     region_change: object = None
     solute: object = None
     body_force: object = None
@@ -163,6 +169,7 @@ class Scene:
                                  f"(header {TABLE_HEADERS[wanted]!r}), as `openmm-mpc equilibrate` writes for it")
             if self.geometry.periodic_coordinate and is_shipped_table(self.buffer_force_table):
                 self._check_shipped_table_fits()
+        self._check_core_reach()
         if self.solute is not None:
             self._check_solute()
         if self.n_particles < 2:
@@ -204,6 +211,16 @@ class Scene:
     def has_mpc(self):
         """Whether any cell can ever have a collision probability > 0."""
         return self.identity.has_mpc(self.geometry, self.box.lengths)
+
+    def _check_core_reach(self):
+        reach = to_md(self.buffer_core_reach, unit.nanometer, "buffer_core_reach")
+        inner = self.geometry.inner_distance
+        if not 0.0 <= reach <= inner:
+            raise ValueError(f"buffer_core_reach: must be within 0 ... {inner} nm (the core's "
+                             f"{'radius' if hasattr(self.geometry, 'atomistic_radius') else 'half-width'}), got {reach} nm")
+        if reach > 0.0 and not self.has_buffer:
+            raise ValueError("buffer_core_reach: the scene has no buffer (needs position identity and buffer_width > 0)")
+        self.buffer_core_reach = float(reach)
 
     @property
     def has_buffer(self):

@@ -28,7 +28,8 @@ PART_READERS = {"lennard_jones": LennardJones.from_dict, "state": StatePoint.fro
                 "region_change": lambda data, section: region_change_from_dict(data),
                 "body_force": BodyForce.from_dict}
 REQUIRED = ("lennard_jones", "state", "box", "geometry", "collision")
-#: The buffer-force table file, ``[buffer] table = "path"`` (relative to the scene file).
+#: The buffer-force table file, ``[buffer] table = "path"`` (relative to the scene file), and how far it
+#: reaches into the core, ``core_reach_nm`` (Scene.buffer_core_reach; absent: 0).
 BUFFER_SECTION = "buffer"
 #: A solute, ``[solute] system = "molecule.xml"``, ``positions = "molecule.pdb"`` (relative to the scene file).
 SOLUTE_SECTION = "solute"
@@ -59,6 +60,8 @@ def scene_to_dict(scene):
     data = {name: getattr(scene, name).to_dict() for name in PART_READERS if getattr(scene, name) is not None}
     if scene.buffer_force_table is not None:
         data[BUFFER_SECTION] = {"table": scene.buffer_force_table}
+    if scene.buffer_core_reach != 0.0:
+        data.setdefault(BUFFER_SECTION, {})["core_reach_nm"] = scene.buffer_core_reach
     if scene.solute is not None:
         data[SOLUTE_SECTION] = scene.solute.to_dict()
     return data
@@ -76,7 +79,8 @@ def scene_arguments(data, base_directory=None):
     if missing:
         raise ValueError(f"scene: missing sections {missing}")
     arguments = {name: reader(data[name], name) for name, reader in PART_READERS.items() if name in data}
-    arguments["buffer_force_table"] = _table_path(data.get(BUFFER_SECTION, {}), base_directory)
+    arguments["buffer_force_table"], arguments["buffer_core_reach"] = _buffer_arguments(data.get(BUFFER_SECTION, {}),
+                                                                                        base_directory)
     if SOLUTE_SECTION in data:
         from openmm_mpc.solute.part import Solute
 
@@ -108,13 +112,15 @@ def load(path):
         raise ValueError(f"config: cannot read {path} ({error.strerror})") from None
 
 
-def _table_path(section, base_directory):
+def _buffer_arguments(section, base_directory):
+    """The [buffer] table's path (None if absent) and core reach (the Scene checks its value)."""
     section = dict(section)
     table = section.pop("table", None)
+    core_reach = section.pop("core_reach_nm", 0.0)
     if section:
-        raise ValueError(f"buffer: unknown keys {sorted(section)}; allowed: ['table']")
-    if table is None:
-        return None
-    if not isinstance(table, str):
+        raise ValueError(f"buffer: unknown keys {sorted(section)}; allowed: ['core_reach_nm', 'table']")
+    if table is not None and not isinstance(table, str):
         raise ValueError(f"buffer.table: must be a file path string, got {table!r}")
-    return table if os.path.isabs(table) or base_directory is None else os.path.join(base_directory, table)
+    if table is not None and not (os.path.isabs(table) or base_directory is None):
+        table = os.path.join(base_directory, table)
+    return table, core_reach

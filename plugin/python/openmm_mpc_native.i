@@ -154,6 +154,8 @@ public:
     std::vector<double> getRegionVelocity() const;
     void setMotionCorrectionTable(const std::vector<double>& field);
     const std::vector<double>& getMotionCorrectionTable() const;
+    void setCoreReach(double reach);
+    double getCoreReach() const;
     void setSlabGeometry(double center, double atomisticWidth, double bufferWidth);
     void setSphereGeometry(double centerX, double centerY, double centerZ, double radius, double bufferWidth);
     bool usesSphereGeometry() const;

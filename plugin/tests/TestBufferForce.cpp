@@ -1,9 +1,11 @@
 // BufferForce on the Reference platform: the force is the table interpolant inside the hybrid
-// layers (0 < w < 1) and exactly zero elsewhere; the energy is minus its integral.
+// layers (0 < w < 1), widened by the core reach where one is set, and exactly zero elsewhere; the
+// energy is minus its integral.
 
 #include "BufferForce.h"
 #include "TestUtilities.h"
 #include "openmm/Context.h"
+#include "openmm/OpenMMException.h"
 #include "openmm/Platform.h"
 #include "openmm/State.h"
 #include "openmm/VerletIntegrator.h"
@@ -108,6 +110,55 @@ void testUpdateParametersInContextMovesTheLayers() {
     ASSERT_EQUAL_TOL(2.0, context.getState(State::Forces).getForces()[0][0], 1e-15);
 }
 
+void testCoreReachWidensEachLayerTowardsTheCentre() {
+    // A reach of 0.4 nm: the layers become 0.6 < |x - 3| < 2, x in (1, 2.4) and (3.6, 5); the force is the
+    // same interpolant there (one formula for every acting particle), exactly zero elsewhere.
+    const vector<double> inside = {1.5, 2.1, 2.39, 3.61, 3.9, 4.5};
+    const vector<double> outside = {0.5, 2.41, 3.0, 3.59, 5.2};
+    vector<double> xs = inside;
+    xs.insert(xs.end(), outside.begin(), outside.end());
+    std::unique_ptr<System> system(periodicSystem((int) xs.size(), 40.0, Vec3(BOX_X, 3.0, 3.0)));
+    BufferForce* force = new BufferForce(TABLE, CENTER, ATOMISTIC, BUFFER);
+    force->setCoreReach(0.4);
+    system->addForce(force);
+    vector<Vec3> positions;
+    for (size_t i = 0; i < xs.size(); i++)
+        positions.push_back(Vec3(xs[i], 0.1 * i, 0.2));
+    VerletIntegrator integrator(0.001);
+    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
+    context.setPositions(positions);
+    State state = context.getState(State::Forces);
+    for (size_t i = 0; i < inside.size(); i++) {
+        double expectedForce, energy;
+        expected(inside[i], expectedForce, energy);
+        ASSERT_NEAR_SCALED(expectedForce, state.getForces()[i][0], 4.0, 1e-14); // as in the test above
+    }
+    for (size_t i = inside.size(); i < xs.size(); i++)
+        ASSERT_EQUAL_VEC(Vec3(), state.getForces()[i], 0.0);
+    // A reach past the half-width (1 nm) takes the whole core: x = 3 (the mid-plane itself is excluded
+    // only where the distance is exactly 0) at 2.999 feels the table, and the MPC side still does not.
+    force->setCoreReach(1.5);
+    force->updateParametersInContext(context);
+    positions[0] = Vec3(2.999, 1, 1);
+    positions[1] = Vec3(0.5, 1, 1);
+    positions[2] = Vec3(5.5, 1, 1);
+    context.setPositions(positions);
+    state = context.getState(State::Forces);
+    double expectedForce, energy;
+    expected(2.999, expectedForce, energy);
+    ASSERT_NEAR_SCALED(expectedForce, state.getForces()[0][0], 4.0, 1e-14);
+    ASSERT_EQUAL_VEC(Vec3(), state.getForces()[1], 0.0);
+    ASSERT_EQUAL_VEC(Vec3(), state.getForces()[2], 0.0);
+    bool refused = false;
+    try {
+        force->setCoreReach(-0.1);
+    }
+    catch (const OpenMMException&) {
+        refused = true;
+    }
+    ASSERT(refused);
+}
+
 } // namespace
 
 int main() {
@@ -116,5 +167,6 @@ int main() {
         testEnergyIsMinusTheIntegralOfTheForce();
         testUpdateParametersInContext();
         testUpdateParametersInContextMovesTheLayers();
+        testCoreReachWidensEachLayerTowardsTheCentre();
     });
 }

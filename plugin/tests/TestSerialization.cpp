@@ -139,6 +139,16 @@ void testMotionCorrectionIsWrittenOnlyWhenSet() {
     ASSERT_EQUAL(-1.25, withField->getMotionCorrectionTable()[1]);
 }
 
+void testCoreReachIsWrittenOnlyWhenSet() {
+    BufferForce force({1.0, 2.0}, 3.0, 2.0, 1.0);
+    std::stringstream off;
+    XmlSerializer::serialize<Force>(&force, "Force", off);
+    ASSERT(off.str().find("coreReach") == std::string::npos);
+    ASSERT_EQUAL(0.0, roundTrip(force)->getCoreReach());
+    force.setCoreReach(0.3);
+    ASSERT_EQUAL(0.3, roundTrip(force)->getCoreReach());
+}
+
 void testWeightedLJForce() {
     WeightedLJForce force(0.34, 0.99774, 0.85, 0.05);
     force.setCapDistance(0.21);
@@ -174,6 +184,7 @@ int main() {
     return runTests("TestSerialization", [] {
         testMPCCollisionForce();
         testBufferForce();
+        testCoreReachIsWrittenOnlyWhenSet();
         testRemoveNetForceIsWrittenOnlyWhenSet();
         testMotionCorrectionIsWrittenOnlyWhenSet();
         testSerializationOfTheSphere();

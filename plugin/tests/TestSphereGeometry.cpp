@@ -1,6 +1,6 @@
 // The sphere region beside the slab: w(r) of RegionWeight.h at known r (periodic images included),
 // and the radial BufferForce (the table interpolant along r-hat in the shell only, -dU/dr = F, U
-// continuous). Its XML round trip is in TestSerialization.cpp.
+// continuous), also when it reaches into the core. Its XML round trip is in TestSerialization.cpp.
 
 #include "BufferForce.h"
 #include "TestUtilities.h"
@@ -114,11 +114,56 @@ void testRadialBufferForce() {
     }
 }
 
+void testCoreReach() {
+    // A reach of 0.3 nm: the force acts for 0.2 < r < 1.5 and the energy clamps r to [0.2, 1.5], so it
+    // stays continuous at the new inner edge; a reach past R (0.8 nm) takes the core down to r > 0.
+    BufferForce* force = new BufferForce(TABLE, 0.0, 0.0, 0.0);
+    force->setSphereGeometry(CENTER[0], CENTER[1], CENTER[2], RADIUS, SHELL);
+    force->setCoreReach(0.3);
+    const vector<double> radii = {0.1, 0.19, 0.21, 0.35, 0.49, 0.6, 1.3, 1.6};
+    const Vec3 u = Vec3(2.0, 2.0, -1.0) / 3.0;
+    vector<Vec3> positions;
+    for (double r : radii)
+        positions.push_back(at(r, u));
+    std::unique_ptr<System> system(periodicSystem((int) positions.size(), 39.948, Vec3(BOX[0], BOX[1], BOX[2])));
+    system->addForce(force);
+    VerletIntegrator integrator(0.002);
+    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
+    context.setPositions(positions);
+    State state = context.getState(State::Forces | State::Energy);
+    double totalEnergy = 0.0;
+    for (size_t i = 0; i < radii.size(); i++) {
+        double f, e;
+        expected(std::min(std::max(radii[i], 0.2), RADIUS + SHELL), f, e);
+        totalEnergy += e;
+        const bool acts = radii[i] > 0.2 && radii[i] < RADIUS + SHELL;
+        for (int k = 0; k < 3; k++) // tolerances as in testRadialBufferForce
+            ASSERT_NEAR_SCALED(acts ? f * u[k] : 0.0, state.getForces()[i][k], 7.0, 1e-12);
+    }
+    ASSERT_NEAR_SCALED(totalEnergy, state.getPotentialEnergy(), 7.0, 1e-12);
+    vector<Vec3> moved(positions);
+    moved[0] = at(0.2 - 1e-9, u);
+    context.setPositions(moved);
+    const double below = context.getState(State::Energy).getPotentialEnergy();
+    moved[0] = at(0.2 + 1e-9, u);
+    context.setPositions(moved);
+    ASSERT_NEAR_SCALED(below, context.getState(State::Energy).getPotentialEnergy(), 7.0, 1e-7);
+    force->setCoreReach(0.8);
+    force->updateParametersInContext(context);
+    context.setPositions(positions);
+    state = context.getState(State::Forces);
+    double f, e;
+    expected(0.1, f, e);
+    for (int k = 0; k < 3; k++)
+        ASSERT_NEAR_SCALED(f * u[k], state.getForces()[0][k], 7.0, 1e-12);
+}
+
 } // namespace
 
 int main() {
     return runTests("TestSphereGeometry", [] {
         testWeightAtKnownRadii();
         testRadialBufferForce();
+        testCoreReach();
     });
 }

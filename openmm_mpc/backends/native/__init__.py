@@ -206,7 +206,7 @@ def weighted_lj_force(lennard_jones, skin, geometry=None, weights=None, num_thre
     return force
 
 
-def buffer_force(table, geometry, remove_net_force=False):
+def buffer_force(table, geometry, remove_net_force=False, core_reach=0.0):
     """Tabulated F (kJ/mol/nm) on n+1 equally spaced nodes, applied where 0 < w < 1.
 
     A slab: F_x(x) over [0, Lx] (h = Lx / n from the Context's box); a particle's energy is
@@ -214,10 +214,12 @@ def buffer_force(table, geometry, remove_net_force=False):
     [0, L_min/2] (h = L_min / 2n); the energy is −∫₀^q F with q = r clamped to the shell.
     With ``remove_net_force`` (default False) the mean force over the layer's particles is
     subtracted from each of them at every evaluation (no net push; the energy stays the table's).
+    With ``core_reach`` (nm, default 0) the layer reaches that far into the core (``setCoreReach``).
     """
     _require()
     force = _native.BufferForce(np.ascontiguousarray(table, dtype=float), 0.0, 0.0, 0.0)
     force.setRemoveNetForce(bool(remove_net_force))
+    force.setCoreReach(float(core_reach))
     _set_region(force, geometry)
     force.setName("BufferForce")
     return force

@@ -10,9 +10,9 @@ class NativeBufferForce(BufferForceTable):
     """The C++ BufferForce behind the shared table interface (set_table, table, grid, force_on)."""
 
     def __init__(self, geometry, box_lengths, n_bins=None, remove_net_force=False, motion_correction_time=0.0,
-                 motion_correction_shape="table"):
-        super().__init__(geometry, box_lengths, n_bins)
-        self.force = buffer_force(self.table, geometry, remove_net_force)
+                 motion_correction_shape="table", core_reach=0.0):
+        super().__init__(geometry, box_lengths, n_bins, core_reach)
+        self.force = buffer_force(self.table, geometry, remove_net_force, core_reach)
         #: τ (ps) of the correction U = τ v·G for the region's velocity v (0: none).
         self.motion_correction_time = float(motion_correction_time)
         self.set_motion_correction_shape(motion_correction_shape)
@@ -29,7 +29,7 @@ class NativeBufferForce(BufferForceTable):
     def _push_field(self, table=None):
         self.force.setMotionCorrectionTable(motion_correction_field(
             self.motion_correction_shape, self.table if table is None else table, self.grid, self.geometry,
-            self.box_lengths))
+            self.box_lengths, self.core_reach))
         self._field_key = self._field_key_of(self.geometry)
 
     def _field_key_of(self, geometry):
@@ -124,4 +124,5 @@ class NativeBackend:
     def buffer_force(self, scene, n_particles=None):
         return NativeBufferForce(scene.geometry, scene.box.lengths, remove_net_force=scene.removes_buffer_net_force,
                                  motion_correction_time=scene.buffer_motion_correction_time,
-                                 motion_correction_shape=scene.buffer_motion_correction_shape)
+                                 motion_correction_shape=scene.buffer_motion_correction_shape,
+                                 core_reach=scene.buffer_core_reach)

@@ -65,4 +65,5 @@ class ReferenceBackend:
                              "backend's buffer force is a per-particle custom force); use backend='native'")
         if scene.buffer_motion_correction_time != 0.0:
             raise ValueError("region_change.motion_correction_time: needs the native backend; use backend='native'")
-        return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles if n_particles is None else n_particles)
+        return BufferForce(scene.geometry, scene.box.lengths, scene.n_particles if n_particles is None else n_particles,
+                           core_reach=scene.buffer_core_reach)

@@ -98,7 +98,8 @@ def plain_lj_force(lj, n_particles):
 
 
 def _slab_coordinate(table):
-    """F_x(x) in both layers: the energy masked to 0 < s − a/2 < b (s = |x − x_c|, minimum image)."""
+    """F_x(x) in both layers: the energy masked to 0 < s − a/2 < b (s = |x − x_c|, minimum image), a/2 less
+    the table's core reach."""
     geometry = table.geometry
     half = 0.5 * geometry.atomistic_width
     expression = (
@@ -106,12 +107,14 @@ def _slab_coordinate(table):
         "d = xw - k*bin_width; k = floor(xw/bin_width); xw = x1 - box_x*floor(x1/box_x);"
         "inside = step(s - half_width)*step(outer_edge - s)*(1 - delta(s - half_width))*(1 - delta(s - outer_edge));"
         "s = abs(dx - box_x*floor(dx/box_x + 0.5)); dx = x1 - slab_center")
-    return expression, (("bin_width", table.bin_width), ("box_x", table.extent), ("half_width", half),
+    return expression, (("bin_width", table.bin_width), ("box_x", table.extent),
+                        ("half_width", half - min(table.core_reach, half)),
                         ("outer_edge", half + geometry.buffer_width), ("slab_center", geometry.center))
 
 
 def _sphere_coordinate(table):
-    """F(r) r̂ in the shell: r clamped to [R, R + b], so the energy is constant (and continuous) outside it."""
+    """F(r) r̂ in the shell: r clamped to [R, R + b] (R less the table's core reach), so the energy is
+    constant (and continuous) outside it."""
     geometry = table.geometry
     expression = (
         "phi(k) - fx(k)*d - 0.5*slope(k)*d^2;"
@@ -120,7 +123,8 @@ def _sphere_coordinate(table):
         + "".join(f"d{axis} = d{axis}0 - box_{axis}*floor(d{axis}0/box_{axis} + 0.5); d{axis}0 = {axis}1 - center_{axis};"
                   for axis in "xyz"))
     return expression, (("bin_width", table.bin_width), ("last_node", table.n_bins - 1),
-                        ("inner_radius", geometry.atomistic_radius), ("outer_radius", geometry.outer_radius),
+                        ("inner_radius", geometry.atomistic_radius - min(table.core_reach, geometry.atomistic_radius)),
+                        ("outer_radius", geometry.outer_radius),
                         *((f"box_{axis}", length) for axis, length in zip("xyz", table.box_lengths)),
                         *((f"center_{axis}", value) for axis, value in zip("xyz", geometry.center)))
 
@@ -151,6 +155,8 @@ class BufferForce(BufferForceTable):
     n_bins : int or None
         Number of table intervals over the coordinate's range; default None: about 0.01 nm apart
         (1120 in the default box).
+    core_reach : float
+        nm into the core that the force reaches from the buffer's inner edge. Default 0.
 
     Examples
     --------
@@ -160,8 +166,8 @@ class BufferForce(BufferForceTable):
     >>> force.set_table([0.0, 2.45], [5.0, 5.0])  # 5 kJ/(mol nm) outwards in the shell
     """
 
-    def __init__(self, geometry, box_lengths, n_particles, n_bins=None):
-        super().__init__(geometry, box_lengths, n_bins)
+    def __init__(self, geometry, box_lengths, n_particles, n_bins=None, core_reach=0.0):
+        super().__init__(geometry, box_lengths, n_bins, core_reach)
         expression, parameters = COORDINATE_EXPRESSIONS[geometry.tag[1]](self)
         self.force = openmm.CustomCompoundBondForce(1, expression)
         for name, value in parameters:

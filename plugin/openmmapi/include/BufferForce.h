@@ -27,7 +27,12 @@ namespace OpenMMMPC {
  * and its force -grad U: a correction, linear in v, to the drag a moving region exerts on the fluid
  * it passes (docs/theory.md). setMotionCorrectionTable gives the correction a field G of its own in
  * place of F (U = tau v.G, G on the table's nodes, interpolated alike): a shape that need not follow
- * the table's. Call updateParametersInContext after changing any of these in a Context.
+ * the table's. With a core reach d > 0 (setCoreReach) the layer reaches d into the core: the force acts
+ * on the particles strictly inside R - d < r < R + b (sphere; the slab's half-width likewise, each layer
+ * widened towards the centre plane), R - d taken as 0 where d > R, and a sphere's r is clamped to
+ * that wider interval: a table iterated over the core's edge too, as AdResS codes let their
+ * thermodynamic force reach past the hybrid region. Call updateParametersInContext after changing
+ * any of these in a Context.
  */
 class BufferForce : public OpenMM::Force, public RegionSource {
 public:
@@ -45,6 +50,9 @@ public:
      *  force is evaluated; empty (the default): the table itself. */
     void setMotionCorrectionTable(const std::vector<double>& field);
     const std::vector<double>& getMotionCorrectionTable() const { return motionCorrectionTable; }
+    /** How far (nm, >= 0; default 0: the hybrid layer only) the force reaches into the core. */
+    void setCoreReach(double reach);
+    double getCoreReach() const { return coreReach; }
     /** Copy the table and the geometry into a Context (a region may be resized or moved during a run). */
     void updateParametersInContext(OpenMM::Context& context);
     /** Which kernel computes the force in the Context (a device kernel, or host code), for the run's log. */
@@ -58,6 +66,7 @@ private:
     double motionCorrectionTime = 0.0;
     double regionVelocity[3] = {0.0, 0.0, 0.0};
     std::vector<double> motionCorrectionTable;
+    double coreReach = 0.0;
 };
 
 } // namespace OpenMMMPC

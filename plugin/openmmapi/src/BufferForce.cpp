@@ -38,6 +38,12 @@ void BufferForce::setMotionCorrectionTable(const vector<double>& field) {
     motionCorrectionTable = field;
 }
 
+void BufferForce::setCoreReach(double reach) {
+    if (!(reach >= 0.0) || !std::isfinite(reach))
+        throw OpenMMException("BufferForce: the core reach must be finite and >= 0 nm");
+    coreReach = reach;
+}
+
 ForceImpl* BufferForce::createImpl() const {
     return new BufferForceImpl(*this);
 }

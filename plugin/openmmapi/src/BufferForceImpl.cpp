@@ -16,7 +16,11 @@ void BufferForceImpl::initialize(ContextImpl& context) {
 }
 
 void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
+    // The layer where the force acts: the region's hybrid layer, widened by the reach into the core.
     geometry = geometryOf(owner);
+    const double reach = std::min(owner.getCoreReach(), geometry.inner);
+    geometry.inner -= reach;
+    geometry.bufferWidth += reach;
     removeNetForce = owner.getRemoveNetForce();
     correction = MotionCorrection();
     correction.time = owner.getMotionCorrectionTime();
@@ -56,7 +60,7 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
     vector<int> layer; // the particles the force acts on, for removeNetForce
     const bool corrected = correction.active();
     const double tau = correction.time, *v = correction.velocity;
-    if (geometry.sphere) { // F(r) r-hat in the shell; outside it r is clamped to the shell's edges
+    if (geometry.sphere) { // F(r) r-hat in the (widened) shell; outside it r is clamped to its edges
         const double h = 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals;
         const double outer = geometry.inner + geometry.bufferWidth;
         for (size_t i = 0; i < positions.size(); i++) {

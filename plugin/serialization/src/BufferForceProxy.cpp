@@ -24,6 +24,8 @@ void BufferForceProxy::serialize(const void* object, SerializationNode& node) co
     }
     if (!force.getMotionCorrectionTable().empty()) // likewise
         writeArray(node, "MotionCorrectionTable", force.getMotionCorrectionTable());
+    if (force.getCoreReach() != 0.0) // likewise
+        node.setDoubleProperty("coreReach", force.getCoreReach());
 }
 
 void* BufferForceProxy::deserialize(const SerializationNode& node) const {
@@ -39,6 +41,7 @@ void* BufferForceProxy::deserialize(const SerializationNode& node) const {
     for (const SerializationNode& child : node.getChildren())
         if (child.getName() == "MotionCorrectionTable")
             force->setMotionCorrectionTable(readArray(node, "MotionCorrectionTable"));
+    force->setCoreReach(node.getDoubleProperty("coreReach", 0.0));
     readCommon(*force, node);
     return force.release();
 }

@@ -181,6 +181,12 @@ int main() {
     compare("slab, motion correction with its own table", slab, positions);
     sphere.setMotionCorrectionTable(field);
     compare("sphere, motion correction with its own table", sphere, positions);
+    slab.setCoreReach(0.3);
+    compare("slab, reaching into the core, motion correction with its own table", slab, positions);
+    sphere.setCoreReach(0.4);
+    compare("sphere, reaching into the core, motion correction with its own table", sphere, positions);
+    slab.setCoreReach(0.0);
+    sphere.setCoreReach(0.0);
     slab.setMotionCorrectionTable({});
     sphere.setMotionCorrectionTable({});
     slab.setMotionCorrection(0.0, 0.0, 0.0, 0.0);

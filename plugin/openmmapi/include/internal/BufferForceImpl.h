@@ -42,7 +42,7 @@ private:
     /** The motion correction's G at q, linearly interpolated as the table, and its slope dG/dq there. */
     void interpolateField(double q, double h, double& field, double& slope) const;
     const BufferForce& owner;
-    RegionGeometry geometry;
+    RegionGeometry geometry; ///< where the force acts: the hybrid layer, widened by the core reach
     bool removeNetForce = false;
     MotionCorrection correction;
     std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
