@@ -9,9 +9,11 @@ onto the table's nodes) and δ_fine = δ − (δ smoothed by a Gaussian of ``--s
 
 the Newton step for a potential U → U + gain · kT · δ_fine (δρ/ρ = −S(k) δU/kT: gain ≈ 1/S(k) on that
 scale). With ``--reach d`` the step also acts over R − d < r ≤ R, inside the core, tapered in by sin²
-over d, into a second table (``--edge-force-out``; ``--edge-force`` is its previous step's), which
-``profiles.py --edge-force`` applies. Not a part of the package: the prototype of a step the
-iteration could take, and of a force that reaches into the core's edge.
+over d: into the table itself, for a scene whose buffer force reaches that far (``[buffer]
+core_reach_nm``), or, with ``--edge-force-out``, into a second table that ``profiles.py --edge-force``
+applies (the prototype before the plugin had the reach; ``--edge-force`` is its previous step's,
+folded into the new table when there is no ``--edge-force-out``). Not a part of the package: the
+prototype of a step the iteration could take.
 
     python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
         --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
@@ -54,17 +56,19 @@ def main():
     parser.add_argument("--config", required=True, help="the sphere scene TOML the profile was measured in")
     parser.add_argument("--table", required=True, help="the table CSV the profile was measured with")
     parser.add_argument("--profile", required=True, help="profiles.py result JSON, run with --subdivide")
-    parser.add_argument("--gain", type=float, default=1.0, help="the step's gain, about 1/S(k) (default 1)")
+    parser.add_argument("--gain", type=float, default=1.0, help="the step's gain, about 1/S(k) (default 1; 0: none)")
     parser.add_argument("--smoothing", type=float, default=0.1, help="nm: what is longer is left alone (default 0.1)")
     parser.add_argument("--out", required=True, help="the new table CSV")
     parser.add_argument("--reach", type=float, default=0.0, help="nm: the step also inside the core this far (default 0)")
-    parser.add_argument("--edge-force", default=None, help="with --reach: the edge force the profile was measured with")
-    parser.add_argument("--edge-force-out", default=None, help="with --reach: the new edge force CSV")
+    parser.add_argument("--edge-force", default=None,
+                        help="the edge force the profile was measured with (profiles.py --edge-force)")
+    parser.add_argument("--edge-force-out", default=None,
+                        help="with --reach: the new edge force CSV (default: the step goes into --out)")
     args = parser.parse_args()
-    if not args.gain > 0 or not args.smoothing > 0 or not args.reach >= 0:
-        raise SystemExit("--gain, --smoothing: must be > 0; --reach: >= 0")
-    if bool(args.reach) != bool(args.edge_force_out) or (args.edge_force and not args.reach):
-        raise SystemExit("--reach: needs --edge-force-out, and --edge-force only with --reach")
+    if not args.gain >= 0 or not args.smoothing > 0 or not args.reach >= 0:
+        raise SystemExit("--gain, --reach: must be >= 0 (gain 0: no step, --edge-force folded in); --smoothing: > 0")
+    if args.edge_force_out and not args.reach:
+        raise SystemExit("--edge-force-out: only with --reach")
     prepare_outputs(args, args.out, args.edge_force_out)
     scene = openmm_mpc.Scene.from_toml(args.config)
     if not hasattr(scene.geometry, "atomistic_radius"):
@@ -83,9 +87,11 @@ def main():
                          edge.value_in_unit(unit.kilojoule_per_mole / unit.nanometer))
     stepped, edge_stepped = fine_step(grid, force, profile, scene.geometry, scene.state.temperature,
                                       scene.state.number_density, args.gain, args.smoothing, edge, args.reach)
+    if not args.edge_force_out:  # one table, for a buffer force that reaches into the core itself
+        stepped = stepped + edge_stepped
     write_table(args.out, grid, stepped, coordinate="r")
     print(f"{args.out}: largest change {np.abs(stepped - force).max():.3f} kJ/mol/nm")
-    if args.reach:
+    if args.edge_force_out:
         write_table(args.edge_force_out, grid, edge_stepped, coordinate="r")
         print(f"{args.edge_force_out}: largest value {np.abs(edge_stepped).max():.3f} kJ/mol/nm")
 
