@@ -103,12 +103,14 @@ def polymer_scene(steps):
 
 
 def with_sphere_of(scene, path):
-    """``scene`` with the sphere and buffer-force table of the scene TOML at ``path``, which must have
-    the same box, state and collision rule (ValueError otherwise): this solvent in another region."""
+    """``scene`` with the sphere and buffer-force table (and its reach into the core) of the scene TOML at
+    ``path``, which must have the same box, state and collision rule (ValueError otherwise): this solvent
+    in another region."""
     other = openmm_mpc.Scene.from_toml(path)
     if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
         raise ValueError(f"{path} must have the example's box, state and collision rule")
-    return scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table)
+    return scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table,
+                         buffer_core_reach=other.buffer_core_reach)
 
 
 #: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm) and fluid:

@@ -212,24 +212,26 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
             "farthest_bead_from_region_center_nm": farthest if kind == "coupled" else None,
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None,
             "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None,
+            "buffer_core_reach_nm": scene.buffer_core_reach if kind == "coupled" else 0.0,
             "buffer_force_table": os.path.basename(scene.buffer_force_table or "") or None}
 
 
 def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
-    buffer's net force and motion correction, the shell's width, the tether, the sphere's radius and the
-    motion correction's shape."""
+    buffer's net force and motion correction, the shell's width, the tether, the sphere's radius, the
+    motion correction's shape and how far the buffer force reaches into the core."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table")
+        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
             result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
-            result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"))
+            result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"),
+            result.get("buffer_core_reach_nm", 0.0))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape, reach = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
@@ -239,6 +241,7 @@ def label(key):
             + (f", {shell:g} nm shell" if shell != EXAMPLE_SHELL_NM else "")
             + (f", motion correction {motion_correction:g} ps" if motion_correction else "")
             + (f" ({shape} shape)" if shape != "table" else "")
+            + (f", force reaching {reach:g} nm into the core" if reach else "")
             + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else ""))
 
 
@@ -257,7 +260,7 @@ def combined(runs):
         pooled[label(key)] = {
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
             "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5], "com_tether_kJ_per_mol_nm2": key[6],
-            "atomistic_radius_nm": key[7], "buffer_motion_correction_shape": key[8],
+            "atomistic_radius_nm": key[7], "buffer_motion_correction_shape": key[8], "buffer_core_reach_nm": key[9],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
