@@ -75,6 +75,23 @@ def test_radial_update_is_minus_c_dn_dr_tapered_in_the_shell_and_zero_outside():
     np.testing.assert_array_equal(model.buffer_force.table, iteration.force)  # pushed into the force
 
 
+def test_with_a_core_reach_the_update_keeps_the_reachs_values_and_clears_only_beyond_it():
+    # A table non-zero everywhere, a reach of 0.3 nm: the update is tapered to 0 at R, so over
+    # R - 0.3 < r <= R the table keeps its values exactly; outside R - 0.3 ... R + b it is cleared.
+    scene = sphere_scene(buffer_core_reach=0.3)
+    model = build_model(scene)
+    grid = model.buffer_force.grid
+    model.buffer_force.set_table(grid, np.full(grid.size, 4.0))
+    iteration = ThermodynamicForceIteration(model, relaxation=0.5, tolerance=1e-6)
+    r = ProfileReporter(model, 1).bin_centers
+    iteration.update(FakeProfiles(r, scene.state.number_density + 1.5 * (r[-1] - r)), reference_context(model))
+    reach = (grid > R - 0.3 + 1e-9) & (grid <= R)  # the node at R - 0.3 itself is on the edge: left out
+    acting = scene.geometry.in_buffer(scene.geometry.points_at(grid), scene.box.lengths, 0.3)
+    assert reach.sum() == 29 and np.all(acting[reach])
+    np.testing.assert_array_equal(iteration.force[reach], 4.0)
+    assert np.all(iteration.force[~acting] == 0.0)
+
+
 def test_r_table_round_trip_and_the_header_names_the_coordinate(tmp_path):
     path = tmp_path / "radial.csv"
     r = np.linspace(0.0, 2.45, 30)

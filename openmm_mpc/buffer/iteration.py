@@ -285,7 +285,8 @@ class ThermodynamicForceIteration:
                 self.long_wavelength_prefactor *= 0.5
             self.force = best.force.copy()
         else:
-            # where the table acts: the buffer, and the core's edge where the force reaches into it
+            # where the table acts: the buffer, and the core's edge where the force reaches into it (the
+            # taper is 0 there, so the values a reach was given are kept, not cleared)
             in_buffer = geometry.in_buffer(geometry.points_at(self.grid), scene.box.lengths,
                                            self.model.buffer_force.core_reach)
             # The update's potential on the profile's bins, kJ/mol: c (ρ_s − n0) (+ (c_L − c)(ρ_L − n0)).
