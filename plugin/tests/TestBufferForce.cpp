@@ -34,21 +34,22 @@ void expected(double x, double& force, double& energy) {
     energy = -integral;
 }
 
+/** Particles at the given x, spread in y (0.1 nm apart) so that none overlap. */
+vector<Vec3> onALine(const vector<double>& xs) {
+    vector<Vec3> positions;
+    for (size_t i = 0; i < xs.size(); i++)
+        positions.push_back(Vec3(xs[i], 0.1 * i, 0.2));
+    return positions;
+}
+
 void testForceIsTheInterpolantInsideTheLayersOnly() {
     // inside a layer (0 < w < 1): |x - 3| in (1, 2); outside: the atomistic core, the MPC side, the edges
     const vector<double> inside = {1.25, 1.5, 1.9, 4.1, 4.5, 4.999};
     const vector<double> outside = {0.3, 0.999, 2.0, 2.5, 3.0, 3.7, 4.0, 5.0, 5.5};
     vector<double> xs = inside;
     xs.insert(xs.end(), outside.begin(), outside.end());
-    std::unique_ptr<System> system(periodicSystem((int) xs.size(), 40.0, Vec3(BOX_X, 3.0, 3.0)));
-    system->addForce(new BufferForce(TABLE, CENTER, ATOMISTIC, BUFFER));
-    vector<Vec3> positions;
-    for (size_t i = 0; i < xs.size(); i++)
-        positions.push_back(Vec3(xs[i], 0.1 * i, 0.2));
-    VerletIntegrator integrator(0.001);
-    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
-    context.setPositions(positions);
-    State state = context.getState(State::Forces | State::Energy);
+    ReferenceForceContext setup(new BufferForce(TABLE, CENTER, ATOMISTIC, BUFFER), onALine(xs), 40.0, Vec3(BOX_X, 3.0, 3.0));
+    State state = setup.context->getState(State::Forces | State::Energy);
     double totalEnergy = 0.0;
     for (size_t i = 0; i < inside.size(); i++) {
         double force, energy;
@@ -117,16 +118,11 @@ void testCoreReachWidensEachLayerTowardsTheCentre() {
     const vector<double> outside = {0.5, 2.41, 3.0, 3.59, 5.2};
     vector<double> xs = inside;
     xs.insert(xs.end(), outside.begin(), outside.end());
-    std::unique_ptr<System> system(periodicSystem((int) xs.size(), 40.0, Vec3(BOX_X, 3.0, 3.0)));
     BufferForce* force = new BufferForce(TABLE, CENTER, ATOMISTIC, BUFFER);
     force->setCoreReach(0.4);
-    system->addForce(force);
-    vector<Vec3> positions;
-    for (size_t i = 0; i < xs.size(); i++)
-        positions.push_back(Vec3(xs[i], 0.1 * i, 0.2));
-    VerletIntegrator integrator(0.001);
-    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
-    context.setPositions(positions);
+    vector<Vec3> positions = onALine(xs);
+    ReferenceForceContext setup(force, positions, 40.0, Vec3(BOX_X, 3.0, 3.0));
+    Context& context = *setup.context;
     State state = context.getState(State::Forces);
     for (size_t i = 0; i < inside.size(); i++) {
         double expectedForce, energy;

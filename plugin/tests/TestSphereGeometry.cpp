@@ -32,6 +32,14 @@ Vec3 at(double r, const Vec3& u) {
     return p;
 }
 
+/** Points at each of ``radii`` along u. */
+vector<Vec3> along(const vector<double>& radii, const Vec3& u) {
+    vector<Vec3> positions;
+    for (double r : radii)
+        positions.push_back(at(r, u));
+    return positions;
+}
+
 void testWeightAtKnownRadii() {
     const RegionGeometry sphere = RegionGeometry::ball(CENTER, RADIUS, SHELL);
     const Vec3 u = Vec3(1.0, -2.0, 2.0) / 3.0; // a unit vector off the axes
@@ -67,14 +75,9 @@ void testRadialBufferForce() {
     force->setSphereGeometry(CENTER[0], CENTER[1], CENTER[2], RADIUS, SHELL);
     const vector<double> radii = {0.1, 0.4, 0.6, 0.8, 1.0, 1.3, 1.49, 1.6, 1.9};
     const Vec3 u = Vec3(-2.0, 1.0, 2.0) / 3.0;
-    vector<Vec3> positions;
-    for (double r : radii)
-        positions.push_back(at(r, u));
-    std::unique_ptr<System> system(periodicSystem((int) positions.size(), 39.948, Vec3(BOX[0], BOX[1], BOX[2])));
-    system->addForce(force);
-    VerletIntegrator integrator(0.002);
-    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
-    context.setPositions(positions);
+    const vector<Vec3> positions = along(radii, u);
+    ReferenceForceContext setup(force, positions, 39.948, Vec3(BOX[0], BOX[1], BOX[2]));
+    Context& context = *setup.context;
     const State state = context.getState(State::Forces | State::Energy);
     double totalEnergy = 0.0;
     for (size_t i = 0; i < radii.size(); i++) {
@@ -122,14 +125,9 @@ void testCoreReach() {
     force->setCoreReach(0.3);
     const vector<double> radii = {0.1, 0.19, 0.21, 0.35, 0.49, 0.6, 1.3, 1.6};
     const Vec3 u = Vec3(2.0, 2.0, -1.0) / 3.0;
-    vector<Vec3> positions;
-    for (double r : radii)
-        positions.push_back(at(r, u));
-    std::unique_ptr<System> system(periodicSystem((int) positions.size(), 39.948, Vec3(BOX[0], BOX[1], BOX[2])));
-    system->addForce(force);
-    VerletIntegrator integrator(0.002);
-    Context context(*system, integrator, Platform::getPlatformByName("Reference"));
-    context.setPositions(positions);
+    const vector<Vec3> positions = along(radii, u);
+    ReferenceForceContext setup(force, positions, 39.948, Vec3(BOX[0], BOX[1], BOX[2]));
+    Context& context = *setup.context;
     State state = context.getState(State::Forces | State::Energy);
     double totalEnergy = 0.0;
     for (size_t i = 0; i < radii.size(); i++) {
