@@ -2,8 +2,8 @@
 same polymer in a fully atomistic box, interleaved.
 
     python benchmarks/solute_overhead.py [--steps 1000] [--repeats 3] [--threads 1]
-        [--sphere validation/scenes/polymer_sphere_tight.toml --motion-correction-time 0.4
-         [--motion-correction-shape switching]]
+        [--sphere validation/scenes/polymer_sphere_2p3.toml --motion-correction-time 0.4
+         [--motion-correction-shape table]]
 
 Native backend, CPU platform. The example's sphere is R = 2.3 nm (2.0 nm before the fourteenth
 session: ``validation/scenes/polymer_sphere_tight.toml``). Prints ms per MD step (median of the
@@ -23,12 +23,14 @@ import time
 
 import numpy as np
 
+from openmm import unit
+
 import openmm_mpc
 from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
-from polymer_in_sphere import (EPSILON, SIGMA, bead_spring_polymer, following_region,  # noqa: E402
-                              polymer_scene, with_sphere_of)
+from polymer_in_sphere import (EPSILON, MOTION_CORRECTION_SHAPE, MOTION_CORRECTION_TIME, SIGMA,  # noqa: E402
+                              bead_spring_polymer, following_region, polymer_scene, with_sphere_of)
 
 
 def ms_per_step(model, steps, threads):
@@ -45,10 +47,11 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--threads", type=int, default=1)
     parser.add_argument("--sphere", metavar="TOML", help="a scene whose sphere and table to time as well")
-    parser.add_argument("--motion-correction-time", type=float, default=0.4, metavar="PS",
-                        help="the motion correction for --sphere's shell, ps (default 0.4, the example's)")
-    parser.add_argument("--motion-correction-shape", choices=MOTION_CORRECTION_SHAPES, default="table",
-                        help="its field's shape (default table, the example's)")
+    parser.add_argument("--motion-correction-time", type=float, default=MOTION_CORRECTION_TIME.value_in_unit(
+                        unit.picosecond), metavar="PS", help="the motion correction for --sphere's shell, ps (default "
+                        "the example's)")
+    parser.add_argument("--motion-correction-shape", choices=MOTION_CORRECTION_SHAPES, default=MOTION_CORRECTION_SHAPE,
+                        help="its field's shape (default the example's)")
     args = parser.parse_args()
     if args.motion_correction_time < 0:
         parser.error("--motion-correction-time must be >= 0 ps")
@@ -72,12 +75,12 @@ def main():
         radius = sphere.geometry.atomistic_radius
         cases[f"polymer, sphere R = {radius:g} nm, the example's region"] = lambda: openmm_mpc.solvate(
             system, topology, positions, scene=sphere, sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
-    small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None,
+    small = polymer_scene(args.steps).replace(backend="native", buffer_force_table=None, buffer_core_reach=0.0,
                                                 geometry=openmm_mpc.SphereGeometry(1.4, 0.7))
     for interval in (10, 50):
         cases[f"polymer, sphere R = 1.4 nm (no table), follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
             system, topology, positions, scene=small, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
-    atomistic = scene.replace(buffer_force_table=None)
+    atomistic = scene.replace(buffer_force_table=None, buffer_core_reach=0.0)
     cases["polymer, fully atomistic box"] = lambda: openmm_mpc.solvate(
         system, topology, positions, scene=atomistic, geometry=openmm_mpc.SlabGeometry(scene.box.lengths[0], 0.0),
         sigma=SIGMA, epsilon=EPSILON, follow_interval=0)

@@ -13,9 +13,11 @@ it). A 10-bead centre of mass drifts far less than a bead in 50 steps, and each 
 millisecond (a full State and a fresh streaming selection), so following every 50 rather than every
 10 steps saves about 0.05 ms a step; the lag each interval gives is measured in
 docs/validation.md §9 and the cost in §11. The buffer force moves with the sphere; its net push is
-removed and its motion correction (``FollowAtoms(motion_correction_time=...)``, calibrated for this
-shell) keeps it from dragging the core's solvent along, which would make the polymer diffuse too fast
-(§11). Both need the native backend.
+removed and its motion correction (``FollowAtoms(motion_correction_time=...,
+motion_correction_shape="switching")``, calibrated for this shell and table) keeps it from dragging the
+core's solvent along, which would make the polymer diffuse too fast (§11). The buffer force reaches
+0.3 nm into the core (``Scene(buffer_core_reach=...)``), which keeps the density flat at the core's
+edge as well as in the core (§11). All of this needs the native backend.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
 1.42 nm from the sphere's centre in 2 ns; with the LJ cutoff (0.85 nm) on top, every solvent particle
@@ -85,11 +87,14 @@ def bead_spring_polymer(n_beads=10):
     return system, topology, positions * unit.nanometer
 
 
-#: The buffer force F(r) for this solvent and sphere: the table ``openmm-mpc equilibrate`` iterated for a
-#: 2.0 nm sphere with the same shell, moved out by 0.3 nm (iterating it again for 2.3 nm flattened
-#: nothing; docs/validation.md §11). Without it the LJ sphere around the polymer holds 20% too few
-#: solvent particles, and the polymer diffuses twice as fast.
+#: The buffer force F(r) for this solvent and sphere: iterated by ``openmm-mpc equilibrate`` with
+#: ``--atomistic-density-correction`` (the core at the nominal density), then fine-scale steps at the core's
+#: edge that reach :data:`BUFFER_CORE_REACH` into the core (validation/edge_fine_step.py; docs/validation.md
+#: §11). Without a table the LJ sphere around the polymer holds 20% too few solvent particles, and the
+#: polymer diffuses twice as fast.
 BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "polymer_in_sphere_buffer_force.csv")
+#: How far the table acts inside the core, from its edge at 2.3 nm: the reach it was made with.
+BUFFER_CORE_REACH = 0.3 * unit.nanometer
 
 
 def polymer_scene(steps):
@@ -99,7 +104,7 @@ def polymer_scene(steps):
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
     return openmm_mpc.Scene.formula_matched().replace(
         box=box, geometry=openmm_mpc.SphereGeometry(2.3 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
-        buffer_force_table=BUFFER_FORCE_TABLE)
+        buffer_force_table=BUFFER_FORCE_TABLE, buffer_core_reach=BUFFER_CORE_REACH)
 
 
 def with_sphere_of(scene, path):
@@ -113,19 +118,21 @@ def with_sphere_of(scene, path):
                          buffer_core_reach=other.buffer_core_reach)
 
 
-#: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm) and fluid:
-#: the τ at which a region moving at constant speed no longer drags the core's solvent along
-#: (docs/validation.md §11, measured for this sphere and for a 2.0 nm one; a wider shell needs less). Without
-#: it the moving shell carries the core's solvent, and the polymer with it, along, and the polymer diffuses
-#: faster than in a fully atomistic box.
-MOTION_CORRECTION_TIME = 0.4 * unit.picosecond
+#: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm), table and
+#: fluid: the τ at which a region moving at constant speed no longer drags the core's solvent along
+#: (docs/validation.md §11; a wider shell needs less), with the correction's field shaped like w's slope
+#: (:data:`MOTION_CORRECTION_SHAPE`). Without it the moving shell carries the core's solvent, and the polymer
+#: with it, along, and the polymer diffuses faster than in a fully atomistic box.
+MOTION_CORRECTION_TIME = 1.0 * unit.picosecond
+MOTION_CORRECTION_SHAPE = "switching"
 
 
 def following_region(n_solute, interval=50):
     """The sphere following the solute's first ``n_solute`` particles every ``interval`` steps, its buffer
     force without a net push and with the motion correction of :data:`MOTION_CORRECTION_TIME`."""
     return openmm_mpc.FollowAtoms(range(n_solute), interval, remove_buffer_net_force=True,
-                                  motion_correction_time=MOTION_CORRECTION_TIME)
+                                  motion_correction_time=MOTION_CORRECTION_TIME,
+                                  motion_correction_shape=MOTION_CORRECTION_SHAPE)
 
 
 def radius_of_gyration(x):

@@ -96,7 +96,7 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
         return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                                   follow_interval=follow_interval)
     box = scene.box.lengths[0]
-    scene = scene.replace(buffer_force_table=None)  # the whole box atomistic: no buffer
+    scene = scene.replace(buffer_force_table=None, buffer_core_reach=0.0)  # the whole box atomistic: no buffer
     return openmm_mpc.solvate(system, topology, positions, scene=scene, sigma=SIGMA, epsilon=EPSILON,
                               geometry=openmm_mpc.SlabGeometry(box, 0.0), follow_interval=0)
 
