@@ -44,16 +44,24 @@ from _common import minimum_image_expressions, parser_for, replacing, prepare_ou
 TOLERANCE = 0.02
 
 
+def thermostatting_atomistic_cells(scene):
+    """``scene`` with its collision thermostat acting in the atomistic cells too (--atomistic-thermostat)."""
+    if scene.collision.thermostat is None:
+        raise SystemExit("--atomistic-thermostat: the scene's collision has no thermostat")
+    return scene.replace(collision=scene.collision.replace(
+        thermostat=scene.collision.thermostat.replace(atomistic_cells=True)))
+
+
 def scene_for(box_factor, table, table_out, atomistic_thermostat=False, config=None):
     if config is not None:
         if box_factor != 1 or table == "shipped":
             raise SystemExit("--config: takes --table none or a table CSV of its own, and no --box-factor")
         scene = openmm_mpc.Scene.from_toml(config).replace(buffer_force_table=None, region_change=None)
+        scene = thermostatting_atomistic_cells(scene) if atomistic_thermostat else scene
         return scene if table == "none" else scene.replace(buffer_force_table=table)
     base = openmm_mpc.Scene.default()
     if atomistic_thermostat:
-        base = base.replace(collision=base.collision.replace(
-            thermostat=base.collision.thermostat.replace(atomistic_cells=True)))
+        base = thermostatting_atomistic_cells(base)
     length = base.box.lengths[0] * box_factor
     scene = base.replace(box=PeriodicBox(length, *base.box.lengths[1:]),
                          geometry=SlabGeometry(base.geometry.atomistic_width, base.geometry.buffer_width))
