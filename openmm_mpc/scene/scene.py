@@ -99,8 +99,8 @@ class Scene:
         along x, so a sphere refuses one.
     buffer_core_reach : float or Quantity
         How far (nm, 0 to the core's half-width or radius) the buffer force reaches into the atomistic
-        core from the buffer's inner edge, as AdResS codes let the thermodynamic force reach past
-        the hybrid region; a table iterated with a reach needs the same reach. Default 0: the buffer
+        core from the buffer's inner edge (a range of its own for the thermodynamic force, as in
+        VOTCA's AdResS iteration); a table iterated with a reach needs the same reach. Default 0: the buffer
         only. TOML ``[buffer] core_reach_nm``.
     region_change : GeometrySchedule, FollowAtoms or None
         How the region changes during the run (:mod:`openmm_mpc.scene.region_change`): a schedule

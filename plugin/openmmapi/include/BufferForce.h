@@ -30,8 +30,7 @@ namespace OpenMMMPC {
  * the table's. With a core reach d > 0 (setCoreReach) the layer reaches d into the core: the force acts
  * on the particles strictly inside R - d < r < R + b (sphere; the slab's half-width likewise, each layer
  * widened towards the centre plane), R - d taken as 0 where d > R, and a sphere's r is clamped to
- * that wider interval: a table iterated over the core's edge too, as AdResS codes let their
- * thermodynamic force reach past the hybrid region. Call updateParametersInContext after changing
+ * that wider interval: a table iterated over the core's edge too. Call updateParametersInContext after changing
  * any of these in a Context.
  */
 class BufferForce : public OpenMM::Force, public RegionSource {
