@@ -86,7 +86,8 @@ def radial_force(path, scene, n_particles):
     where it ends), r the minimum-image distance to the sphere's centre (a cubic box), on every particle."""
     if not hasattr(scene.geometry, "atomistic_radius"):
         raise SystemExit("--edge-force: needs a sphere scene (--config)")
-    r, force = (value for value in np.loadtxt(path, delimiter=",", skiprows=1).T)
+    r, force = read_table(path, coordinate="r")  # the project's reader, which checks the header
+    r, force = r.value_in_unit(unit.nanometer), force.value_in_unit(unit.kilojoule_per_mole / unit.nanometer)
     energy = -np.concatenate([[0.0], np.cumsum(0.5 * (force[1:] + force[:-1]) * np.diff(r))])
     energy -= energy[-1]
     box = scene.box.lengths[0]

@@ -33,7 +33,7 @@ def switching_weight_slope(geometry, grid, box_lengths):
 
 def _layers(geometry, extent, core_reach):
     """Each hybrid layer (widened ``core_reach`` nm into the core) as (start, length) in +q, nm."""
-    width = geometry.buffer_width + min(core_reach, geometry.inner_distance)
+    width = geometry.reached_layer(core_reach)[1]
     layers = []
     for start, end in geometry.buffer_intervals(extent, core_reach):
         if geometry.periodic_coordinate:  # a slab's layer runs outward from the core, in -x on its left: take it in +x

@@ -52,13 +52,19 @@ class SwitchedRegion:
             return (distance < inner).astype(float)
         return np.where(distance < inner, 1.0, self.switching.weight((distance - inner) / self.buffer_width))
 
+    def reached_layer(self, core_reach=0.0):
+        """(inner edge, width) in nm of the hybrid layer widened ``core_reach`` nm (>= 0) into the core, no
+        nearer the centre than 0: where a buffer force that reaches into the core acts (as the plugin's
+        BufferForce widens its layer)."""
+        reach = min(core_reach, self.inner_distance)
+        return self.inner_distance - reach, self.buffer_width + reach
+
     def in_buffer(self, positions, box_lengths, core_reach=0.0):
-        """True where 0 < w < 1, i.e. strictly inside the hybrid layer; with ``core_reach`` (nm, >= 0) the
-        layer reaches that far into the core (no nearer the centre than 0), where a buffer force that
-        reaches into the core acts."""
-        reach = min(core_reach, self.inner_distance)  # as the plugin's BufferForce widens its layer
-        depth = self.distance(positions, box_lengths) - (self.inner_distance - reach)
-        return (depth > 0.0) & (depth < self.buffer_width + reach)
+        """True where 0 < w < 1, i.e. strictly inside the hybrid layer; with ``core_reach`` inside the layer
+        widened into the core (:meth:`reached_layer`)."""
+        start, width = self.reached_layer(core_reach)
+        depth = self.distance(positions, box_lengths) - start
+        return (depth > 0.0) & (depth < width)
 
     @property
     def is_empty(self):
@@ -157,7 +163,7 @@ class SlabGeometry(SwitchedRegion, Part):
         """The two hybrid layers as (start, end) x intervals in [0, box_x), nm (may wrap), start on the
         core's side; ``core_reach`` (nm) moves each start that far into the core (at most to the centre)."""
         half = 0.5 * self.atomistic_width
-        start = max(half - core_reach, 0.0)
+        start = self.reached_layer(core_reach)[0]
         return [((self.center + sign * start) % box_x, (self.center + sign * (half + self.buffer_width)) % box_x)
                 for sign in (-1.0, 1.0)]
 
@@ -206,7 +212,7 @@ class SphereGeometry(SwitchedRegion, Part):
     def buffer_intervals(self, box_x, core_reach=0.0):
         """The hybrid shell as one (start, end) interval of r, nm (``box_x`` unused: as the slab's), its
         start ``core_reach`` nm into the core (at most to r = 0)."""
-        return [(max(self.atomistic_radius - core_reach, 0.0), self.outer_radius)]
+        return [(self.reached_layer(core_reach)[0], self.outer_radius)]
 
     def check_fits(self, box_lengths):
         """Raise ValueError unless R + buffer_width ≤ half the smallest box edge."""

@@ -108,7 +108,7 @@ def _slab_coordinate(table):
         "inside = step(s - half_width)*step(outer_edge - s)*(1 - delta(s - half_width))*(1 - delta(s - outer_edge));"
         "s = abs(dx - box_x*floor(dx/box_x + 0.5)); dx = x1 - slab_center")
     return expression, (("bin_width", table.bin_width), ("box_x", table.extent),
-                        ("half_width", half - min(table.core_reach, half)),
+                        ("half_width", geometry.reached_layer(table.core_reach)[0]),
                         ("outer_edge", half + geometry.buffer_width), ("slab_center", geometry.center))
 
 
@@ -123,7 +123,7 @@ def _sphere_coordinate(table):
         + "".join(f"d{axis} = d{axis}0 - box_{axis}*floor(d{axis}0/box_{axis} + 0.5); d{axis}0 = {axis}1 - center_{axis};"
                   for axis in "xyz"))
     return expression, (("bin_width", table.bin_width), ("last_node", table.n_bins - 1),
-                        ("inner_radius", geometry.atomistic_radius - min(table.core_reach, geometry.atomistic_radius)),
+                        ("inner_radius", geometry.reached_layer(table.core_reach)[0]),
                         ("outer_radius", geometry.outer_radius),
                         *((f"box_{axis}", length) for axis, length in zip("xyz", table.box_lengths)),
                         *((f"center_{axis}", value) for axis, value in zip("xyz", geometry.center)))
