@@ -73,3 +73,23 @@ def test_runs_of_different_set_ups_are_refused_in_one_line(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert done.returncode != 0
     assert done.stderr.strip() == "runs: they differ in fit_window_ps; pool only runs of one set-up"
+
+
+def test_a_later_window_refits_runs_made_with_another_one(tmp_path):
+    # runs made with 8-20 ps and with 12-25 ps pooled in 12-25 ps: the transverse tail there is -1.500
+    # (to 2e-3, this box); noise 1e-4 over 60 blocks puts the fit's error near 0.03, so 0.1 is 3 errors
+    paths = [write_run(tmp_path, seed, 1e-4, window=(8.0, 20.0) if seed < 3 else (12.0, 25.0)) for seed in range(6)]
+    out = tmp_path / "pooled.json"
+    command = [sys.executable, "pool_vacf_tails.py", *paths, "--out", str(out), "--figure", str(tmp_path / "p.png")]
+    done = subprocess.run(command + ["--fit-window", "12", "25"], cwd=os.path.join(ROOT, "validation"),
+                          capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    result = json.loads(out.read_text())[0]
+    assert result["fit_window_ps"] == [12.0, 25.0]
+    assert result["runs_fit_windows_ps"] == [[8.0, 20.0], [12.0, 25.0]]
+    assert result["exponent"] == pytest.approx(-1.5, abs=0.1)
+    beyond = subprocess.run(command[:-4] + ["--out", str(tmp_path / "q.json"), "--figure", str(tmp_path / "q.png"),
+                                            "--fit-window", "12", "30"],
+                            cwd=os.path.join(ROOT, "validation"), capture_output=True, text=True, timeout=120)
+    assert beyond.returncode != 0
+    assert beyond.stderr.strip().startswith("--fit-window: START and END must satisfy")

@@ -7,7 +7,9 @@ lags (all read from their JSONs, which ``vacf_tails.py`` writes with the block V
 - **Pooled C(t)/C(0)**: the mean of all runs' normalised blocks, each block weighted by its length
   in ps; the error per lag is the standard error of that weighted mean over the blocks.
 - **Exponent**: :func:`openmm_mpc.transport.tails.fit_tail` of the pooled C + 2/(3N) (the k = 0
-  term a box with conserved momentum lacks) in the runs' own fit window. Its quoted error is the
+  term a box with conserved momentum lacks) in the runs' own fit window, or in ``--fit-window``
+  where a later window was fixed after the runs were made (the runs must then agree in everything
+  but their own window, and the new one must lie within their lags). Its quoted error is the
   jackknife over runs (leave one run out, refit), which carries the run-to-run scatter that block
   errors within a run miss; the fit's own error is reported beside it.
 - **Amplitude**: the pooled C against the periodic-box transverse-mode tail
@@ -80,10 +82,10 @@ def fluid_transport(runs, nu_json=None):
     return diffusion, float(weights @ nu / weights.sum()), "transverse current of the runs"
 
 
-def analyse(runs, diffusion, nu):
-    """Exponent and amplitude of the pooled curve of ``runs`` (see the module docstring)."""
+def analyse(runs, diffusion, nu, window):
+    """Exponent and amplitude of the pooled curve of ``runs`` in ``window`` (ps; see the module docstring)."""
     first = runs[0]
-    times, window = first["t"], tuple(first["fit_window_ps"])
+    times = first["t"]
     offset = 2.0 / (3.0 * first["n_particles"])
     curve, error = pooled_curve(runs)
     fit = fit_tail(times, curve + offset, error, window)
@@ -108,6 +110,8 @@ def main():
     parser.add_argument("--nu-json", default=None, help="random_walk_viscosity.py result whose ν sets the prediction")
     parser.add_argument("--out", required=True, help="the pooled result (JSON; its curves beside it as *_curves.npz)")
     parser.add_argument("--figure", required=True, help="the pooled VACF figure (PNG)")
+    parser.add_argument("--fit-window", type=float, nargs=2, default=None, metavar=("START", "END"),
+                        help="fit in this window (ps) instead of the runs' own; default: theirs")
     args = parser.parse_args()
     if len(args.runs) < 3:
         raise SystemExit(f"runs: need at least 3 runs for a jackknife error, got {len(args.runs)}")
@@ -116,17 +120,23 @@ def main():
     except (OSError, ValueError, KeyError) as error:
         raise SystemExit(str(error)) from None
     for key in MATCHED:
+        if key == "fit_window_ps" and args.fit_window is not None:
+            continue
         if any(run.get(key) != runs[0].get(key) for run in runs):
             raise SystemExit(f"runs: they differ in {key}; pool only runs of one set-up")
     if any(not np.array_equal(run["t"], runs[0]["t"]) for run in runs):
         raise SystemExit("runs: they differ in their lags (--max-lag-ps); pool only runs of one set-up")
+    window = tuple(runs[0]["fit_window_ps"]) if args.fit_window is None else tuple(args.fit_window)
+    if args.fit_window is not None and not 0 < window[0] < window[1] <= runs[0]["t"][-1] + 1e-9:
+        raise SystemExit(f"--fit-window: START and END must satisfy 0 < START < END <= the runs' longest lag "
+                         f"({runs[0]['t'][-1]:g} ps), got {window[0]:g} {window[1]:g}")
     curves = os.path.splitext(args.out)[0] + "_curves.npz"
     prepare_outputs(args, args.out, args.figure, curves)
     diffusion, nu, nu_source = fluid_transport(runs, args.nu_json)
-    fit, amplitude, curve, error, lattice = analyse(runs, diffusion, nu)
+    fit, amplitude, curve, error, lattice = analyse(runs, diffusion, nu, window)
     if not fit.ok:
         raise SystemExit(f"pooled VACF: {fit.label()}")
-    leave_one_out = [analyse(runs[:i] + runs[i + 1:], diffusion, nu) for i in range(len(runs))]
+    leave_one_out = [analyse(runs[:i] + runs[i + 1:], diffusion, nu, window) for i in range(len(runs))]
     exponents = [item[0].exponent for item in leave_one_out if item[0].ok]
     first = runs[0]
     exponent_error = jackknife(exponents) if len(exponents) == len(runs) else None
@@ -142,7 +152,8 @@ def main():
               "amplitude_over_periodic_prediction": amplitude, "amplitude_error": amplitude_error,
               "exponent_pass": bool(exponent_error is not None and abs(fit.exponent + 1.5) <= EXPONENT_TOLERANCE),
               "amplitude_pass": bool(abs(amplitude - 1) <= AMPLITUDE_TOLERANCE),
-              "per_run_exponents": [run.get("exponent") for run in runs]}
+              "per_run_exponents": [run.get("exponent") for run in runs],
+              "runs_fit_windows_ps": sorted({tuple(run["fit_window_ps"]) for run in runs})}
     times = first["t"]
     density = first["n_particles"] / np.prod(first["box_nm"])
     continuum = np.concatenate([[np.nan], continuum_tail(times[1:], diffusion, nu, density)])
