@@ -91,3 +91,22 @@ def test_runs_in_a_larger_sphere_pool_apart_and_the_earliest_runs_without_a_radi
     pooled = solute_structure.combined([earliest, example, larger])
     assert pooled["coupled, following every 10 steps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(1.5e-3, rel=1e-12)
     assert pooled["coupled, following every 10 steps, R = 2.5 nm"]["runs"] == 1
+
+
+def test_runs_with_different_tables_pool_apart_even_under_one_file_name(tmp_path):
+    # two tables with the same name and settings but different numbers: their digests differ
+    first, second = tmp_path / "a" / "table.csv", tmp_path / "b" / "table.csv"
+    for path, value in ((first, "1.0"), (second, "2.0")):
+        path.parent.mkdir()
+        path.write_text(f"# r_nm,energy_kJ_per_mol\n2.0,{value}\n")
+    runs = [dict(made_up_run("coupled", seed, d), buffer_force_table="table.csv",
+                 buffer_force_table_sha256=solute_structure.table_digest(str(path)))
+            for seed, d, path in ((1, 1.0e-3, first), (2, 3.0e-3, first), (3, 5.0e-3, second))]
+    runs.append(made_up_run("coupled", 4, 7.0e-3))  # made before the digest was recorded: pools by the rest
+    pooled = solute_structure.combined(runs)
+    assert len(pooled) == 3
+    digest = solute_structure.table_digest(str(first))
+    assert len(digest) == 16 and digest != solute_structure.table_digest(str(second))
+    numbers = pooled[f"coupled, following every 10 steps, table {digest}"]
+    assert numbers["runs"] == 2 and numbers["com_D_corrected_nm2_per_ps"] == pytest.approx(2.0e-3, rel=1e-12)
+    assert pooled["coupled, following every 10 steps"]["runs"] == 1

@@ -63,4 +63,4 @@ def short_label(name):
     return (name.replace("coupled, following every ", "coupled,\nfollowing ").replace(" steps", "")
             .replace(", buffer net force removed", ",\nno net force").replace(", region fixed", ",\nregion fixed")
             .replace(" nm shell", " nm\nshell").replace(", motion correction ", ",\nmotion ")
-            .replace(", centre of mass tethered ", ",\ntethered "))
+            .replace(", centre of mass tethered ", ",\ntethered ").replace(", table ", ",\ntable "))

@@ -31,6 +31,7 @@ keeps what it finished); ``--redraw`` only pools and draws.
     python validation/solute_structure.py --kinds atomistic --seeds 11 12 --reuse
 """
 
+import hashlib
 import json
 import os
 import sys
@@ -70,8 +71,7 @@ def build(kind, seed, follow_interval=10, streaming=True, remove_net_force=False
     buffer-force table the coupled box takes instead of the example's (same box and fluid);
     ``motion_correction_time`` (ps, with ``remove_net_force``): the buffer force's motion correction
     (``FollowAtoms(motion_correction_time=...)``) and its field's shape (``motion_correction_shape``);
-    ``tether`` (kJ/mol/nm², coupled box with the region
-    fixed): a harmonic pull of the polymer's centre of mass to the region's centre, which keeps the
+    ``tether`` (kJ/mol/nm², coupled box with the region fixed): a harmonic pull of the polymer's centre of mass to the region's centre, which keeps the
     polymer in the core without moving the region and leaves its shape's distribution alone."""
     system, topology, positions = bead_spring_polymer()
     scene = polymer_scene(1).replace(seed=seed, backend="native", platform="CPU", mpc_streaming=streaming)
@@ -213,25 +213,33 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
             "atomistic_radius_nm": scene.geometry.atomistic_radius if kind == "coupled" else None,
             "buffer_width_nm": scene.geometry.buffer_width if kind == "coupled" else None,
             "buffer_core_reach_nm": scene.buffer_core_reach if kind == "coupled" else 0.0,
-            "buffer_force_table": os.path.basename(scene.buffer_force_table or "") or None}
+            "buffer_force_table": os.path.basename(scene.buffer_force_table or "") or None,
+            "buffer_force_table_sha256": table_digest(scene.buffer_force_table)
+            if kind == "coupled" and scene.buffer_force_table else None}
+
+
+def table_digest(path):
+    """The first 16 hex digits of the SHA-256 of a buffer-force table's bytes."""
+    with open(path, "rb") as stream:
+        return hashlib.sha256(stream.read()).hexdigest()[:16]
 
 
 def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
     buffer's net force and motion correction, the shell's width, the tether, the sphere's radius, the
-    motion correction's shape and how far the buffer force reaches into the core."""
+    motion correction's shape, its reach into the core and its table's digest (absent: runs before it)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0)
+        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
             result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
             result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"),
-            result.get("buffer_core_reach_nm", 0.0))
+            result.get("buffer_core_reach_nm", 0.0), result.get("buffer_force_table_sha256"))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape, reach = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape, reach, table = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
@@ -242,7 +250,8 @@ def label(key):
             + (f", motion correction {motion_correction:g} ps" if motion_correction else "")
             + (f" ({shape} shape)" if shape != "table" else "")
             + (f", force reaching {reach:g} nm into the core" if reach else "")
-            + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else ""))
+            + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else "")
+            + (f", table {table}" if table else ""))
 
 
 def combined(runs):
@@ -261,6 +270,7 @@ def combined(runs):
             "kind": key[0], "follow_interval": key[1], "integrator": key[2], "buffer_net_force_removed": key[3],
             "buffer_width_nm": key[4], "buffer_motion_correction_ps": key[5], "com_tether_kJ_per_mol_nm2": key[6],
             "atomistic_radius_nm": key[7], "buffer_motion_correction_shape": key[8], "buffer_core_reach_nm": key[9],
+            "buffer_force_table_sha256": key[10],
             "runs": len(members), "seeds": [r["seed"] for r in members],
             "sampled_ps": float(weights.sum()),
             "com_D_corrected_nm2_per_ps": float(weights @ d / weights.sum()),
