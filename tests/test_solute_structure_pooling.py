@@ -102,9 +102,11 @@ def test_runs_with_different_tables_pool_apart_even_under_one_file_name(tmp_path
     runs = [dict(made_up_run("coupled", seed, d), buffer_force_table="table.csv",
                  buffer_force_table_sha256=solute_structure.table_digest(str(path)))
             for seed, d, path in ((1, 1.0e-3, first), (2, 3.0e-3, first), (3, 5.0e-3, second))]
-    runs.append(made_up_run("coupled", 4, 7.0e-3))  # made before the digest was recorded: pools by the rest
+    runs.append(dict(made_up_run("coupled", 4, 6.0e-3), buffer_force_table="table.csv"))  # before the digest: by name
+    runs.append(made_up_run("coupled", 5, 7.0e-3))  # before the name was recorded: by the other settings
     pooled = solute_structure.combined(runs)
-    assert len(pooled) == 3
+    assert len(pooled) == 4
+    assert pooled["coupled, following every 10 steps, table table.csv"]["runs"] == 1
     digest = solute_structure.table_digest(str(first))
     assert len(digest) == 16 and digest != solute_structure.table_digest(str(second))
     numbers = pooled[f"coupled, following every 10 steps, table {digest}"]

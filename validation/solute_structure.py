@@ -228,14 +228,15 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
     buffer's net force and motion correction, the shell's width, the tether, the sphere's radius, the
-    motion correction's shape, its reach into the core and its table's digest (absent: runs before it)."""
+    motion correction's shape, its reach into the core and its table's digest (or name, or nothing: older runs)."""
     if result["kind"] == "atomistic":
         return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
             result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
             result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"),
-            result.get("buffer_core_reach_nm", 0.0), result.get("buffer_force_table_sha256"))
+            result.get("buffer_core_reach_nm", 0.0),
+            result.get("buffer_force_table_sha256") or result.get("buffer_force_table"))
 
 
 def label(key):
@@ -305,8 +306,7 @@ def earlier_runs(path):
     """The runs in an existing result file (none when it is not there)."""
     if not os.path.exists(path):
         return []
-    with open(path) as stream:
-        return json.load(stream)["runs"]
+    return json.load(open(path))["runs"]
 
 
 def main():

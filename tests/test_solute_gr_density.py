@@ -1,0 +1,42 @@
+"""validation/solute_gr_density.py splits a g(r) into the core's density and the structure at it.
+
+Fed made-up runs whose answer is known: a coupled box whose core is 2% denser than the atomistic
+box's and whose structure is the same has its raw g(r) 2% high and its g(r) over the core's
+density equal to the atomistic one.
+"""
+
+import os
+import sys
+
+import numpy as np
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(ROOT, "validation"))
+split = pytest.importorskip("solute_gr_density")
+
+RADII = np.linspace(0.01, 1.49, 75)
+EDGES = 3.5 * np.cbrt(np.linspace(0.0, 1.0, 51))  # equal-volume shells out to 3.5 nm
+
+
+def made_up_run(seed, core_excess, noise=1e-4):
+    rng = np.random.default_rng(seed)
+    structure = 1.0 + 0.8 * np.exp(-((RADII - 0.37) / 0.03) ** 2) * (RADII > 0.3)
+    middles = 0.5 * (EDGES[1:] + EDGES[:-1])
+    profile = np.where((middles > 1.0) & (middles < 2.2), 1.0 + core_excess, 1.0)
+    return {"kind": "coupled" if core_excess else "atomistic", "seed": seed, "follow_interval": 10,
+            "g_r_nm": RADII.tolist(), "g": ((1.0 + core_excess) * structure + rng.normal(0, noise, RADII.size)).tolist(),
+            "profile_edges_nm": EDGES.tolist(), "solvent_density_profile": profile.tolist()}
+
+
+def test_a_denser_core_lifts_the_raw_g_and_leaves_the_g_over_its_density_unchanged():
+    atomistic = split.summary([made_up_run(seed, 0.0) for seed in range(4)], (1.2, 2.0))
+    coupled = split.summary([made_up_run(seed, 0.02) for seed in range(4, 8)], (1.2, 2.0))
+    assert coupled["core_density_excess"] == pytest.approx(0.02, abs=1e-12)
+    assert atomistic["core_density_excess"] == pytest.approx(0.0, abs=1e-12)
+    raw, _, _ = split.compared(coupled, atomistic)["raw"]
+    scaled, error, z = split.compared(coupled, atomistic)["over_core_density"]
+    assert coupled["raw_tail"] - atomistic["raw_tail"] == pytest.approx(0.02, abs=5e-4)  # noise 1e-4 per bin
+    # the structure is the same: no bin beyond 5 combined errors (each error about 7e-5)
+    assert np.max(np.abs(z)) < 5
+    assert np.max(np.abs(raw)) > 0.03  # the peak (1.8) is lifted by 2% in the raw curve

@@ -1,0 +1,151 @@
+"""The polymer–solvent g(r) split into the core's density and the structure at that density (issue 15).
+
+A diagnostic of solute_structure.py's runs, not a change of their analysis. That script normalises
+g(r) by the solvent's mean number density over the whole box, so a core denser than the box's
+mean by a fraction δ lifts the whole g(r) by 1 + δ, and a tail that differs from the atomistic box's
+may be the core's density rather than the solvation structure. Here each run's g(r) is also divided
+by its own solvent density over ``--density-shells`` (default 1.2–2.0 nm from the region's centre;
+the atomistic box: from the polymer's centre of mass, which the region follows): out of reach of
+the polymer's beads (their farthest stays within 1.4 nm of the centre) and inside the 2.3 nm core
+before the buffer force, which reaches 0.3 nm into it. That density, over the mean, is δ + 1.
+
+For every variant of the files (solute_structure.variant: the atomistic box is the reference) it
+prints and writes: δ; the g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1;
+per bin, the difference from the atomistic box in combined standard errors (over runs); and a
+figure of the differences both ways.
+
+    python validation/solute_gr_density.py validation/results/solute_structure.json \\
+        validation/results/solute_structure_reach7.json          (seconds)
+"""
+
+import json
+import os
+
+import numpy as np
+
+from _common import parser_for, prepare_outputs, replacing
+from solute_structure import label, variant
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TAIL_NM = (1.0, 1.5)
+
+
+def shell_density(run, shells):
+    """The solvent's density over the box's mean in the equal-volume shells whose middles lie in ``shells`` (nm)."""
+    edges = np.asarray(run["profile_edges_nm"])
+    middles, volumes = 0.5 * (edges[1:] + edges[:-1]), np.diff(edges**3)
+    inside = (middles >= shells[0]) & (middles <= shells[1])
+    return float(np.asarray(run["solvent_density_profile"])[inside] @ volumes[inside] / volumes[inside].sum())
+
+
+def mean_and_error(rows):
+    rows = np.asarray(rows)
+    return rows.mean(0), rows.std(0, ddof=1) / np.sqrt(len(rows))
+
+
+def summary(runs, shells):
+    """Per-bin g(r), raw and over the core's density, with the runs' mean δ and the curves' errors."""
+    radii = np.asarray(runs[0]["g_r_nm"])
+    densities = np.array([shell_density(run, shells) for run in runs])
+    raw = [np.asarray(run["g"]) for run in runs]
+    scaled = [g / density for g, density in zip(raw, densities)]
+    tail = (radii >= TAIL_NM[0]) & (radii <= TAIL_NM[1])
+    out = {"runs": len(runs), "r_nm": radii}
+    out["core_density_excess"], out["core_density_error"] = mean_and_error(densities - 1.0)
+    for name, curves in (("raw", raw), ("over_core_density", scaled)):
+        out[name], out[name + "_error"] = mean_and_error(curves)
+        out[name + "_tail"], out[name + "_tail_error"] = mean_and_error([g[tail].mean() for g in curves])
+        out[name + "_first_peak"], _ = mean_and_error([g.max() for g in curves])
+    return out
+
+
+def compared(numbers, reference):
+    """The differences from the reference per bin (curve, error, z where either curve is nonzero)."""
+    result = {}
+    for name in ("raw", "over_core_density"):
+        difference = numbers[name] - reference[name]
+        error = np.hypot(numbers[name + "_error"], reference[name + "_error"])
+        z = np.where(error > 0, difference / np.where(error > 0, error, 1.0), 0.0)
+        result[name] = (difference, error, z)
+    return result
+
+
+def main():
+    parser = parser_for(__doc__, progress=False)
+    parser.add_argument("results", nargs="+", metavar="RESULT.json", help="solute_structure.py result files")
+    parser.add_argument("--density-shells", type=float, nargs=2, default=[1.2, 2.0], metavar=("FROM", "TO"),
+                        help="nm from the centre: where the core's density is read (default 1.2 2.0)")
+    parser.add_argument("--min-runs", type=int, default=8, help="variants with fewer runs are left out (default 8)")
+    parser.add_argument("--out", default=os.path.join(HERE, "results", "solute_gr_density.json"))
+    parser.add_argument("--figure", default=os.path.join(HERE, "..", "docs", "figures", "solute_gr_density.png"))
+    args = parser.parse_args()
+    if not 0 <= args.density_shells[0] < args.density_shells[1]:
+        raise SystemExit(f"--density-shells: FROM and TO with 0 <= FROM < TO nm, got {args.density_shells}")
+    if args.min_runs < 2:
+        raise SystemExit(f"--min-runs: at least 2 (an error over runs), got {args.min_runs}")
+    prepare_outputs(args, args.out, args.figure)
+    runs = []
+    for path in args.results:
+        with open(path) as stream:
+            runs += [run for run in json.load(stream)["runs"] if "profile_edges_nm" in run and "g" in run]
+    keys = sorted({variant(run) for run in runs}, key=str)
+    groups = {label(key): [run for run in runs if variant(run) == key] for key in keys}
+    groups = {name: members for name, members in groups.items() if len(members) >= args.min_runs}
+    if "atomistic" not in groups:
+        raise SystemExit(f"results: fewer than --min-runs ({args.min_runs}) atomistic runs with profiles to compare with")
+    numbers = {name: summary(members, args.density_shells) for name, members in groups.items()}
+    reference = numbers["atomistic"]
+    written = {}
+    for name, entry in numbers.items():
+        written[name] = {key: float(value) for key, value in entry.items() if np.ndim(value) == 0}
+        print(f"{name} ({entry['runs']} runs): core density {100 * entry['core_density_excess']:+.2f} ± "
+              f"{100 * entry['core_density_error']:.2f}%; tail {entry['raw_tail']:.4f} ± {entry['raw_tail_error']:.4f}, "
+              f"over the core's density {entry['over_core_density_tail']:.4f} ± {entry['over_core_density_tail_error']:.4f}")
+        if name == "atomistic":
+            continue
+        for kind, (difference, error, z) in compared(entry, reference).items():
+            worst = int(np.argmax(np.abs(z)))
+            written[name][kind + "_largest_z"] = float(z[worst])
+            written[name][kind + "_largest_z_at_nm"] = float(entry["r_nm"][worst])
+            written[name][kind + "_bins_beyond_2_errors"] = int(np.sum(np.abs(z) > 2))
+            print(f"  {kind}: largest |z| {abs(z[worst]):.1f} at {entry['r_nm'][worst]:.2f} nm; "
+                  f"{np.sum(np.abs(z) > 2)} of {np.sum(error > 0)} bins beyond 2 errors")
+    written["density_shells_nm"] = list(args.density_shells)
+    with replacing(args.out), open(args.out, "w") as stream:
+        json.dump(written, stream, indent=1)
+    with replacing(args.figure):
+        plot(numbers, args.figure)
+
+
+def plot(numbers, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    reference = numbers["atomistic"]
+    figure, axes = plt.subplots(2, 1, figsize=(8, 7.5), sharex=True)
+    for name, entry in numbers.items():
+        if name == "atomistic":
+            continue
+        for axis, kind in zip(axes, ("raw", "over_core_density")):
+            difference, error, _ = compared(entry, reference)[kind]
+            short = name.replace("coupled, following every 10 steps, buffer net force removed, ", "")
+            line = axis.plot(entry["r_nm"], difference, label=f"{short} ({entry['runs']} runs)")[0]
+            axis.fill_between(entry["r_nm"], difference - 2 * error, difference + 2 * error, alpha=0.25,
+                              color=line.get_color(), lw=0)
+    axes[0].set_ylabel("g − g_atomistic\n(over the mean density)")
+    axes[1].set_ylabel("g − g_atomistic\n(each over its core's density)")
+    for axis in axes:
+        axis.axhline(0.0, color="k", lw=0.6)
+        axis.axvspan(*TAIL_NM, color="0.9", zorder=0)
+    axes[0].set_title("coupled (region following, net force removed) − atomistic; bands ± 2 errors over runs; "
+                      "grey: the tail's 1.0–1.5 nm", fontsize=8)
+    axes[1].set_xlabel("polymer bead – solvent distance r (nm)")
+    figure.legend(*axes[0].get_legend_handles_labels(), loc="lower center", fontsize=6.5, ncol=1)
+    figure.tight_layout(rect=(0, 0.12, 1, 1))
+    figure.savefig(path, dpi=130)
+
+
+if __name__ == "__main__":
+    main()
