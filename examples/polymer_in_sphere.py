@@ -108,14 +108,15 @@ def polymer_scene(steps):
 
 
 def with_sphere_of(scene, path):
-    """``scene`` with the sphere and buffer-force table (and its reach into the core) of the scene TOML at
-    ``path``, which must have the same box, state and collision rule (ValueError otherwise): this solvent
-    in another region."""
+    """``scene`` with the sphere, buffer-force table (and its reach into the core) and cell thermostat of the
+    scene TOML at ``path``, which must have the same box, state and collision rule but for the thermostat
+    (ValueError otherwise): this solvent in another region, its buffer thermostatted as that scene's."""
     other = openmm_mpc.Scene.from_toml(path)
-    if other.box != scene.box or other.state != scene.state or other.collision != scene.collision:
-        raise ValueError(f"{path} must have the example's box, state and collision rule")
+    same_rule = other.collision.replace(thermostat=scene.collision.thermostat) == scene.collision
+    if other.box != scene.box or other.state != scene.state or not same_rule:
+        raise ValueError(f"{path} must have the example's box, state and collision rule (its thermostat may differ)")
     return scene.replace(geometry=other.geometry, buffer_force_table=other.buffer_force_table,
-                         buffer_core_reach=other.buffer_core_reach)
+                         buffer_core_reach=other.buffer_core_reach, collision=other.collision)
 
 
 #: How long the buffer force's pressure lags behind the moving region, for this shell (0.7 nm), table and

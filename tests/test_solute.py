@@ -238,6 +238,26 @@ def test_the_example_writes_the_shipped_toml_and_runs(tmp_path, capsys):
     assert 0.2 < radius_of_gyration < 1.0  # 10 beads of 0.33 nm bonds: between a globule and a straight rod
 
 
+def test_another_scenes_sphere_brings_its_table_reach_and_thermostat_but_not_another_collision_rule(tmp_path):
+    spec = importlib.util.spec_from_file_location("polymer_in_sphere", os.path.join(EXAMPLES, "polymer_in_sphere.py"))
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    scene = example.polymer_scene(1)
+    thermostat = scene.collision.thermostat.replace(passes_between_collisions=13)
+    other = scene.replace(collision=scene.collision.replace(thermostat=thermostat), buffer_core_reach=0.1,
+                          geometry=scene.geometry.replace(atomistic_radius=2.0))
+    other.to_toml(tmp_path / "other.toml")
+    taken = example.with_sphere_of(scene, str(tmp_path / "other.toml"))
+    assert taken.collision.thermostat.passes_between_collisions == 13
+    assert taken.geometry.atomistic_radius == 2.0 and taken.buffer_core_reach == 0.1
+    assert taken.replace(collision=scene.collision, geometry=scene.geometry, buffer_core_reach=scene.buffer_core_reach,
+                         buffer_force_table=scene.buffer_force_table) == scene  # nothing else taken
+    rotated = other.replace(collision=other.collision.replace(rotation_angle=90.0 * unit.degree))
+    rotated.to_toml(tmp_path / "rotated.toml")
+    with pytest.raises(ValueError, match="collision rule"):
+        example.with_sphere_of(scene, str(tmp_path / "rotated.toml"))
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_slab_follows_the_solutes_x_and_a_fully_atomistic_box_takes_a_solute(backend):
     system, topology, positions = polymer()
