@@ -42,6 +42,15 @@ inline bool reachable(const vector<RegionGeometry>& regions, const Vec3& r, cons
     return false;
 }
 
+/**
+ * With thermostat passes on the active set, the forced bound allows for speeds up to this many times a
+ * particle's present one. A pass rescales a drifting particle's speed, and one that might then reach a
+ * force before the next sync step makes the pass select the sets afresh, which rebuilds the forced LJ
+ * list. MBS draws a cell's kinetic energy anew; with about seven particles a cell (the example's 0.7 nm
+ * cells) a draw more than quadruples it in 0.3% of cells, so with 2 a pass rarely needs a new selection.
+ */
+constexpr double PASS_SPEED_ALLOWANCE = 2.0;
+
 } // namespace
 
 void ReferenceStreamingStepKernel::selectActive(long long step, long long horizonEnd, double dt, double margin,
@@ -51,6 +60,7 @@ void ReferenceStreamingStepKernel::selectActive(long long step, long long horizo
     // Forces are evaluated at steps step ... horizonEnd - 1; (horizonEnd - step) dt is one step more than
     // the flight before the last of them, which is the first part of the margin.
     const double horizon = (double) (horizonEnd - step) * dt;
+    const double forceHorizon = passesOnActive ? PASS_SPEED_ALLOWANCE * horizon : horizon;
     previousForced.swap(forced);
     active.clear();
     forced.clear();
@@ -64,9 +74,9 @@ void ReferenceStreamingStepKernel::selectActive(long long step, long long horizo
         bool force = isSolute[i] != 0, pass = false; // the solute: always (its own forces act anywhere)
         for (const Clearance& c : clearances) {
             double speed;
-            const double room = clearance(c.region, positions[i], velocities[i], box, inverseBox, speed) - speed * horizon - margin;
-            force = force || (c.force && room <= 0.0);
-            pass = pass || room <= c.passExtra;
+            const double distance = clearance(c.region, positions[i], velocities[i], box, inverseBox, speed);
+            force = force || (c.force && distance - speed * forceHorizon - margin <= 0.0);
+            pass = pass || distance - speed * horizon - margin <= c.passExtra;
         }
         if (force || pass)
             active.push_back(i);
