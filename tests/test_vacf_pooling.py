@@ -88,6 +88,9 @@ def test_a_later_window_refits_runs_made_with_another_one(tmp_path):
     assert result["fit_window_ps"] == [12.0, 25.0]
     assert result["runs_fit_windows_ps"] == [[8.0, 20.0], [12.0, 25.0]]
     assert result["exponent"] == pytest.approx(-1.5, abs=0.1)
+    # each run alone, in the same window: 10 blocks, errors about sqrt(6) larger, so 0.25 is about 3 of them
+    assert [fit["fit_window_ps"] for fit in result["per_run_exponents_in_window"]] == [[12.0, 25.0]] * 6
+    assert all(fit["exponent"] == pytest.approx(-1.5, abs=0.25) for fit in result["per_run_exponents_in_window"])
     beyond = subprocess.run(command[:-4] + ["--out", str(tmp_path / "q.json"), "--figure", str(tmp_path / "q.png"),
                                             "--fit-window", "12", "30"],
                             cwd=os.path.join(ROOT, "validation"), capture_output=True, text=True, timeout=120)

@@ -97,6 +97,12 @@ def analyse(runs, diffusion, nu, window):
     return fit, amplitude, curve, error, lattice
 
 
+def own_fit(run, window):
+    """The fit of one run's own blocks in ``window`` (its error from those blocks)."""
+    curve, error = pooled_curve([run])
+    return fit_tail(run["t"], curve + 2.0 / (3.0 * run["n_particles"]), error, window)
+
+
 def jackknife(values):
     """Jackknife standard error of leave-one-out estimates ``values``."""
     values = np.asarray(values, dtype=float)
@@ -153,6 +159,7 @@ def main():
               "exponent_pass": bool(exponent_error is not None and abs(fit.exponent + 1.5) <= EXPONENT_TOLERANCE),
               "amplitude_pass": bool(abs(amplitude - 1) <= AMPLITUDE_TOLERANCE),
               "per_run_exponents": [run.get("exponent") for run in runs],
+              "per_run_exponents_in_window": [own_fit(run, window).to_json() for run in runs],
               "runs_fit_windows_ps": sorted({tuple(run["fit_window_ps"]) for run in runs})}
     times = first["t"]
     density = first["n_particles"] / np.prod(first["box_nm"])
