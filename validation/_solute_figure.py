@@ -4,7 +4,7 @@ every run's D_com with the pooled values, and the solvent density in the region'
 import numpy as np
 
 from _common import replacing
-from solute_structure import EXAMPLE_SHELL_NM, combined, label, variant
+from _solute_pooling import EXAMPLE_SHELL_NM, by_variant, combined, label
 
 
 def plot(runs, path):
@@ -15,9 +15,9 @@ def plot(runs, path):
 
     figure, ((left, right), (third, fourth)) = plt.subplots(2, 2, figsize=(11, 8.4))
     pooled = combined(runs)
-    for position, key in enumerate(sorted({variant(result) for result in runs}, key=str)):  # combined's order
+    for position, (key, members) in enumerate(by_variant(runs).items()):  # combined's order
         numbers = pooled[label(key)]  # D_com: every run, and the combined value
-        d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in runs if variant(result) == key]
+        d = [1e3 * result["com_D_corrected_nm2_per_ps"] for result in members]
         third.plot(np.full(len(d), position) + np.linspace(-0.15, 0.15, len(d)), d, "o", ms=4, alpha=0.6)
         error = numbers["com_D_error_over_runs"] or numbers["com_D_error_over_blocks"] or 0.0
         third.errorbar(position + 0.3, 1e3 * numbers["com_D_corrected_nm2_per_ps"], 1e3 * error, fmt="ks", capsize=3)
@@ -25,8 +25,7 @@ def plot(runs, path):
     third.set_ylabel("D_com + Yeh–Hummer (10⁻³ nm²/ps)")
     third.set_xlim(-0.5, len(pooled) - 0.3)
     styles = ("-", "--", ":", "-.", (0, (5, 1)), (0, (1, 3)))
-    for key, style in zip(sorted({variant(result) for result in runs}, key=str), styles):
-        members = [result for result in runs if variant(result) == key]  # the mean over a variant's runs
+    for (key, members), style in zip(by_variant(runs).items(), styles):  # the mean over a variant's runs
         edges = np.array(members[0]["end_to_end_bin_edges_nm"])
         histogram = np.mean([result["end_to_end_histogram_per_nm"] for result in members], axis=0)
         name = f"{label(key)} ({len(members)} runs)"

@@ -82,11 +82,16 @@ def fluid_transport(runs, nu_json=None):
     return diffusion, float(weights @ nu / weights.sum()), "transverse current of the runs"
 
 
+def k0_offset(run):
+    """2/(3N): the k = 0 term of the VACF that a box with conserved momentum lacks."""
+    return 2.0 / (3.0 * run["n_particles"])
+
+
 def analyse(runs, diffusion, nu, window):
     """Exponent and amplitude of the pooled curve of ``runs`` in ``window`` (ps; see the module docstring)."""
     first = runs[0]
     times = first["t"]
-    offset = 2.0 / (3.0 * first["n_particles"])
+    offset = k0_offset(first)
     curve, error = pooled_curve(runs)
     fit = fit_tail(times, curve + offset, error, window)
     inside = (times >= window[0]) & (times <= window[1])
@@ -100,7 +105,7 @@ def analyse(runs, diffusion, nu, window):
 def own_fit(run, window):
     """The fit of one run's own blocks in ``window`` (its error from those blocks)."""
     curve, error = pooled_curve([run])
-    return fit_tail(run["t"], curve + 2.0 / (3.0 * run["n_particles"]), error, window)
+    return fit_tail(run["t"], curve + k0_offset(run), error, window)
 
 
 def jackknife(values):
@@ -153,7 +158,7 @@ def main():
               "seeds": [run["seed"] for run in runs], "sampled_ps": float(sum(run["sampled_ps"] for run in runs)),
               "n_blocks": int(sum(len(run["blocks"]) for run in runs)),
               "temperature_K": float(np.mean(temperatures)), "temperature_range_K": [min(temperatures), max(temperatures)],
-              "D_nm2_per_ps": diffusion, "nu_nm2_per_ps": nu, "nu_source": nu_source, "k0_offset": 2.0 / (3 * first["n_particles"]),
+              "D_nm2_per_ps": diffusion, "nu_nm2_per_ps": nu, "nu_source": nu_source, "k0_offset": k0_offset(first),
               **fit.to_json(), "exponent_error_blocks": exponent_error, "exponent_error_kind": "jackknife over runs",
               "amplitude_over_periodic_prediction": amplitude, "amplitude_error": amplitude_error,
               "exponent_pass": bool(exponent_error is not None and abs(fit.exponent + 1.5) <= EXPONENT_TOLERANCE),

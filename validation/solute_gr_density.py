@@ -9,7 +9,7 @@ the atomistic box: from the polymer's centre of mass, which the region follows):
 the polymer's beads (their farthest stays within 1.4 nm of the centre) and inside the 2.3 nm core
 before the buffer force, which reaches 0.3 nm into it. That density, over the mean, is δ + 1.
 
-For every variant of the files (solute_structure.variant: the atomistic box is the reference) it
+For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
 prints and writes: δ; the g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1;
 per bin, the difference from the atomistic box in combined standard errors (over runs); and a
 figure of the differences both ways.
@@ -24,7 +24,7 @@ import os
 import numpy as np
 
 from _common import parser_for, prepare_outputs, replacing
-from solute_structure import label, variant
+from _solute_pooling import by_variant, earlier_runs, label
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TAIL_NM = (1.0, 1.5)
@@ -84,13 +84,8 @@ def main():
     if args.min_runs < 2:
         raise SystemExit(f"--min-runs: at least 2 (an error over runs), got {args.min_runs}")
     prepare_outputs(args, args.out, args.figure)
-    runs = []
-    for path in args.results:
-        with open(path) as stream:
-            runs += [run for run in json.load(stream)["runs"] if "profile_edges_nm" in run and "g" in run]
-    keys = sorted({variant(run) for run in runs}, key=str)
-    groups = {label(key): [run for run in runs if variant(run) == key] for key in keys}
-    groups = {name: members for name, members in groups.items() if len(members) >= args.min_runs}
+    runs = [run for path in args.results for run in earlier_runs(path) if "profile_edges_nm" in run and "g" in run]
+    groups = {label(key): members for key, members in by_variant(runs).items() if len(members) >= args.min_runs}
     if "atomistic" not in groups:
         raise SystemExit(f"results: fewer than --min-runs ({args.min_runs}) atomistic runs with profiles to compare with")
     numbers = {name: summary(members, args.density_shells) for name, members in groups.items()}
