@@ -13,6 +13,8 @@ using std::vector;
 void BufferForceImpl::initialize(ContextImpl& context) {
     chooseKernel(context, CalcBufferForceKernel::Name());
     updateParametersInContext(context);
+    if (!onDevice)
+        team = makeWorkers(resolveThreads(context, 0));
 }
 
 void BufferForceImpl::updateParametersInContext(ContextImpl& context) {
@@ -51,66 +53,82 @@ void BufferForceImpl::computeOnSubset(ContextImpl& context, const vector<int>& i
 }
 
 double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& positions, vector<Vec3>& forces,
-                                 bool includeEnergy) const {
+                                 bool includeEnergy) {
     double box[3];
     orthorhombicBox(context, box, "BufferForce");
-    const double lx = box[0];
     const int intervals = (int) table.size() - 1;
+    // Node spacing: the table spans half the smallest edge (sphere) or the box's x (slab).
+    const double h = geometry.sphere ? 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals : box[0] / intervals;
+    const int n = (int) positions.size();
+    vector<int> layer; // the particles the force acts on (index order), for removeNetForce
     double energy = 0.0;
-    vector<int> layer; // the particles the force acts on, for removeNetForce
-    const bool corrected = correction.active();
-    const double tau = correction.time, *v = correction.velocity;
-    if (geometry.sphere) { // F(r) r-hat in the (widened) shell; outside it r is clamped to its edges
-        const double h = 0.5 * std::min(box[0], std::min(box[1], box[2])) / intervals;
-        const double outer = geometry.inner + geometry.bufferWidth;
-        for (size_t i = 0; i < positions.size(); i++) {
-            forces[i] = Vec3();
-            double d[3];
-            for (int k = 0; k < 3; k++)
-                d[k] = RegionGeometry::minimumImage(positions[i][k] - geometry.center[k], box[k]);
-            const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-            if (!includeEnergy && !(r > geometry.inner && r < outer))
-                continue; // no force here, and the clamped energy is not wanted
-            double radial;
-            energy += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
-            if (r > geometry.inner && r < outer) {
-                for (int k = 0; k < 3; k++)
-                    forces[i][k] = radial * d[k] / r;
-                if (corrected) { // U = tau G(r) (v.r-hat); -grad U = -tau [G' u r-hat + (G/r)(v - u r-hat)]
-                    double field, fieldSlope;
-                    interpolateField(r, h, field, fieldSlope);
-                    const double u = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / r;
-                    energy += tau * field * u;
-                    for (int k = 0; k < 3; k++)
-                        forces[i][k] -= tau * (fieldSlope * u * d[k] / r + field / r * (v[k] - u * d[k] / r));
-                }
-                if (removeNetForce)
-                    layer.push_back((int) i);
-            }
-        }
-        subtractMeanForce(layer, forces);
-        return energy;
+    if (includeEnergy) {
+        for (int i = 0; i < n; i++)
+            if (forceAt(positions[i], box, h, forces[i], &energy) && removeNetForce)
+                layer.push_back(i);
     }
-    const double h = lx / intervals;
-    for (size_t i = 0; i < positions.size(); i++) {
-        forces[i] = Vec3();
-        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
-        if (!geometry.inBuffer(r, box))
-            continue;
-        double x = r[0];
-        x -= lx * std::floor(x / lx);
-        energy += interpolate(x, h, forces[i][0]);
-        if (corrected) { // U = tau v_x G_x(x)
-            double field, fieldSlope;
-            interpolateField(x, h, field, fieldSlope);
-            energy += tau * v[0] * field;
-            forces[i][0] -= tau * v[0] * fieldSlope;
-        }
-        if (removeNetForce)
-            layer.push_back((int) i);
+    else {
+        threadLayers.resize(threadCount(team.get()));
+        parallel(team.get(), [&](int thread, int numThreads) {
+            const int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+            vector<int>& mine = threadLayers[thread];
+            mine.clear();
+            for (int i = begin; i < end; i++)
+                if (forceAt(positions[i], box, h, forces[i], nullptr) && removeNetForce)
+                    mine.push_back(i);
+        });
+        for (const vector<int>& mine : threadLayers)
+            layer.insert(layer.end(), mine.begin(), mine.end());
     }
     subtractMeanForce(layer, forces);
     return energy;
+}
+
+bool BufferForceImpl::forceAt(const Vec3& position, const double box[3], double h, Vec3& force, double* energy) const {
+    force = Vec3();
+    double scratch = 0.0;
+    double& sum = energy != nullptr ? *energy : scratch;
+    const bool corrected = correction.active();
+    const double tau = correction.time, *v = correction.velocity;
+    if (geometry.sphere) { // F(r) r-hat in the (widened) shell; outside it r is clamped to its edges
+        const double outer = geometry.inner + geometry.bufferWidth;
+        double d[3];
+        for (int k = 0; k < 3; k++)
+            d[k] = RegionGeometry::minimumImage(position[k] - geometry.center[k], box[k]);
+        const double r = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        const bool inShell = r > geometry.inner && r < outer;
+        if (!inShell && energy == nullptr)
+            return false; // no force here, and the clamped energy is not wanted
+        double radial;
+        sum += interpolate(std::min(std::max(r, geometry.inner), outer), h, radial);
+        if (!inShell)
+            return false;
+        for (int k = 0; k < 3; k++)
+            force[k] = radial * d[k] / r;
+        if (corrected) { // U = tau G(r) (v.r-hat); -grad U = -tau [G' u r-hat + (G/r)(v - u r-hat)]
+            double field, fieldSlope;
+            interpolateField(r, h, field, fieldSlope);
+            const double u = (v[0] * d[0] + v[1] * d[1] + v[2] * d[2]) / r;
+            sum += tau * field * u;
+            for (int k = 0; k < 3; k++)
+                force[k] -= tau * (fieldSlope * u * d[k] / r + field / r * (v[k] - u * d[k] / r));
+        }
+        return true;
+    }
+    const double r[3] = {position[0], position[1], position[2]};
+    if (!geometry.inBuffer(r, box))
+        return false;
+    const double lx = box[0];
+    double x = r[0];
+    x -= lx * std::floor(x / lx);
+    sum += interpolate(x, h, force[0]);
+    if (corrected) { // U = tau v_x G_x(x)
+        double field, fieldSlope;
+        interpolateField(x, h, field, fieldSlope);
+        sum += tau * v[0] * field;
+        force[0] -= tau * v[0] * fieldSlope;
+    }
+    return true;
 }
 
 void BufferForceImpl::subtractMeanForce(const vector<int>& layer, vector<Vec3>& forces) const {

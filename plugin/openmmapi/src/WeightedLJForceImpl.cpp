@@ -123,10 +123,12 @@ void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<int
         }
     }
     subsetWeights.resize(positions.size());
-    for (size_t i = 0; i < positions.size(); i++) {
-        const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
-        subsetWeights[i] = withSolute && subsetIsSolute[i] ? 0.0 : geometry.weight(r, box);
-    }
+    subsetKernel->forEachRange((int) positions.size(), [&](int begin, int end) {
+        for (int i = begin; i < end; i++) {
+            const double r[3] = {positions[i][0], positions[i][1], positions[i][2]};
+            subsetWeights[i] = withSolute && subsetIsSolute[i] ? 0.0 : geometry.weight(r, box);
+        }
+    });
     forces.assign(positions.size(), Vec3());
     std::fill(virial.begin(), virial.end(), 0.0);
     subsetKernel->compute(positions, subsetWeights, Vec3(box[0], box[1], box[2]), forces, virial.data());

@@ -101,7 +101,7 @@ PyObject* OpenMMMPC_MPCCollisionForce_collideInPlace(MPCCollisionForce* self, Py
     try {
         // one cached pool and collider (scratch memory) per process, used under a lock
         static std::mutex lock;
-        static std::unique_ptr<Workers> pool;
+        static std::shared_ptr<Workers> pool;
         static MPCCollider collider;
         std::lock_guard<std::mutex> guard(lock);
         if (numThreads > 1 && threadCount(pool.get()) != numThreads)

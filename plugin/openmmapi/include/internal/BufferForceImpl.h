@@ -4,6 +4,8 @@
 #include "BufferForce.h"
 #include "internal/RegionWeight.h"
 #include "internal/DeviceOrHostForceImpl.h"
+#include "Parallel.h"
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,9 +33,13 @@ public:
                          const std::vector<OpenMM::Vec3>& positions,
                          std::vector<OpenMM::Vec3>& forces, bool subsetChanged);
 private:
-    /** Forces (sized as positions, overwritten) and, with includeEnergy, the energy of the given particles. */
+    /** Forces (sized as positions, overwritten) and, with includeEnergy, the energy of the given particles.
+     *  Without the energy the particles are shared out among the threads; each one's force is the same. */
     double evaluate(OpenMM::ContextImpl& context, const std::vector<OpenMM::Vec3>& positions,
-                    std::vector<OpenMM::Vec3>& forces, bool includeEnergy) const;
+                    std::vector<OpenMM::Vec3>& forces, bool includeEnergy);
+    /** The force on the particle at r, its (clamped) energy added to *energy unless that is null; whether
+     *  the particle lies where the force acts. */
+    bool forceAt(const OpenMM::Vec3& r, const double box[3], double h, OpenMM::Vec3& force, double* energy) const;
     /** Subtract the mean of the forces on the layer's particles (indices) from each of them (no net impulse). */
     void subtractMeanForce(const std::vector<int>& layer, std::vector<OpenMM::Vec3>& forces) const;
     void copyTable();
@@ -46,6 +52,8 @@ private:
     bool removeNetForce = false;
     MotionCorrection correction;
     std::vector<double> table, cumulative; ///< cumulative: in units of the node spacing h (h follows the current box)
+    std::shared_ptr<Workers> team;          ///< the host threads (none for one)
+    std::vector<std::vector<int> > threadLayers; ///< scratch: each thread's particles of the layer, in index order
 };
 
 } // namespace OpenMMMPC

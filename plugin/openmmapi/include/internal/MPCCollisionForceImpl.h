@@ -66,7 +66,7 @@ private:
     long long lastCollisionIndex = -1;
     // The thermostat passes on a subset (thermostatPassOnSubset): a host collider of their own.
     std::unique_ptr<MPCCollider> subsetCollider;
-    std::unique_ptr<Workers> subsetPool; ///< none with one thread
+    std::shared_ptr<Workers> subsetPool; ///< none with one thread
 };
 
 } // namespace OpenMMMPC

@@ -41,9 +41,19 @@ struct RegionGeometry {
         return g;
     }
 
-    /** Minimum image of ``delta`` (np.round is round-half-even, as std::nearbyint). */
+    /**
+     * x rounded to the nearest integer, ties to even: std::nearbyint in the default rounding mode (and
+     * np.round), but inline, for the per-particle loops. Adding and subtracting 1.5 * 2^52 leaves no
+     * fraction bits for |x| < 2^51, so the adder rounds; larger |x| are whole numbers or go to nearbyint.
+     */
+    static double roundHalfEven(double x) {
+        const double shift = 6755399441055744.0; // 1.5 * 2^52
+        return std::fabs(x) < 2251799813685248.0 ? (x + shift) - shift : std::nearbyint(x);
+    }
+
+    /** Minimum image of ``delta`` (np.round is round-half-even, as roundHalfEven). */
     static double minimumImage(double delta, double box) {
-        return delta - box * std::nearbyint(delta / box);
+        return delta - box * roundHalfEven(delta / box);
     }
 
     /** Slab: minimum-image |x - center| along x. */

@@ -34,7 +34,7 @@ private:
     std::vector<int> colliding;
     std::vector<double> collidingMasses, collidingWeights;
     std::vector<OpenMM::Vec3> collidingPositions, collidingVelocities;
-    std::unique_ptr<Workers> pool; ///< none with one thread
+    std::shared_ptr<Workers> pool; ///< none with one thread
     int threads = 1;
 };
 

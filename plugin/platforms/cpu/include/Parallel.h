@@ -10,6 +10,7 @@
 #include <chrono>
 #include <exception>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -30,7 +31,9 @@ namespace OpenMMMPC {
  * stays on the workers while phases keep coming: they spin for the next phase for up to
  * lingerTime, then the task ends and the workers go back to blocking in the pool; the next run()
  * after that starts a new task. The caller takes a share of every phase rather than waiting.
- * run() must be called from one thread at a time (the owner's).
+ * The kernels of a process share one team per size (makeWorkers), so that a phase never waits for a
+ * core that another team's lingering workers hold; run() takes the team for one phase at a time, and
+ * a phase that itself calls run() has its inner phase run in turn on its own thread.
  */
 class Workers {
 public:
@@ -51,10 +54,12 @@ public:
     int size() const { return numThreads; }
 
     void run(const std::function<void(int, int)>& f) {
-        if (numThreads == 1) {
-            f(0, 1);
+        if (numThreads == 1 || insidePhase()) {
+            for (int thread = 0; thread < numThreads; thread++)
+                f(thread, numThreads);
             return;
         }
+        std::lock_guard<std::mutex> phaseLock(runLock); // callers on other threads wait their turn
         job = &f;
         error = nullptr;
         pending.store(numThreads - 1, std::memory_order_relaxed);
@@ -89,7 +94,17 @@ private:
             std::this_thread::yield(); // a long phase: leave the core to whoever needs it
     }
 
+    /** True on a thread that is running a phase of some team. */
+    static bool& insidePhase() {
+        static thread_local bool inside = false;
+        return inside;
+    }
+
     void guarded(const std::function<void(int, int)>& f, int thread) {
+        struct Mark { // set while the phase runs, also when it throws
+            Mark() { insidePhase() = true; }
+            ~Mark() { insidePhase() = false; }
+        } mark;
         try {
             f(thread, numThreads);
         }
@@ -139,7 +154,7 @@ private:
     std::atomic<unsigned> posted{0};
     std::atomic<int> pending{0};
     std::vector<unsigned> lastRun; // per worker, written by that worker only
-    std::mutex errorLock;
+    std::mutex errorLock, runLock;
     std::exception_ptr error;
 };
 
@@ -156,9 +171,20 @@ inline void parallel(Workers* workers, const std::function<void(int, int)>& f) {
         workers->run(f);
 }
 
-/** A team for ``threads`` threads in all, or none for one thread. */
-inline std::unique_ptr<Workers> makeWorkers(int threads) {
-    return threads > 1 ? std::unique_ptr<Workers>(new Workers(threads)) : nullptr;
+/** The process's team of ``threads`` threads in all (shared by every kernel that asks for that size,
+ *  and kept while one holds it), or none for one thread. */
+inline std::shared_ptr<Workers> makeWorkers(int threads) {
+    if (threads <= 1)
+        return nullptr;
+    static std::mutex registryLock;
+    static std::map<int, std::weak_ptr<Workers> > teams;
+    std::lock_guard<std::mutex> lock(registryLock);
+    std::shared_ptr<Workers> team = teams[threads].lock();
+    if (!team) {
+        team = std::make_shared<Workers>(threads);
+        teams[threads] = team;
+    }
+    return team;
 }
 
 } // namespace OpenMMMPC

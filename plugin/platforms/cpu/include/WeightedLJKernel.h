@@ -48,6 +48,7 @@
  */
 
 #include "openmm/Vec3.h"
+#include <functional>
 
 #include <memory>
 #include <vector>
@@ -88,6 +89,11 @@ public:
      */
     void setCapDistance(double capDistance);
     double getCapDistance() const;
+
+    /** Runs body(begin, end) over [0, count) in one contiguous range per thread of the instance's team
+        (inline with one thread), and returns when all are done: for the caller's per-particle work
+        beside the pairs, without a second team competing for the cores. */
+    void forEachRange(int count, const std::function<void(int, int)>& body);
 
     /** Changes the number of worker threads (incl. the calling thread); forces a list rebuild. */
     void setNumThreads(int numThreads);

@@ -101,12 +101,20 @@ void MPCCollider::binParticles(const Grid& grid, const Particles& particles, Wor
             return;
         }
         std::vector<int>* lists = &ownerLists[thread * numThreads];
-        for (int t = 0; t < numThreads; t++)
+        std::vector<int64_t> ownedFrom(numThreads + 1); // thread t owns the cells [ownedFrom[t], ownedFrom[t + 1])
+        for (int t = 0; t < numThreads; t++) {
             lists[t].clear();
+            int64_t last;
+            threadRange(grid.numCells, t, numThreads, ownedFrom[t], last);
+            ownedFrom[t + 1] = last;
+        }
         for (int i = begin; i < end; i++) {
             const uint32_t c = cellOf(i, &shifted[3 * (size_t) i]);
             cellOfParticle[i] = c;
-            lists[(int) ((((int64_t) c + 1) * numThreads - 1) / grid.numCells)].push_back(i);
+            int owner = 0; // a few comparisons, not a 64-bit division per particle
+            while ((int64_t) c >= ownedFrom[owner + 1])
+                owner++;
+            lists[owner].push_back(i);
         }
     });
     if (nonFinite)

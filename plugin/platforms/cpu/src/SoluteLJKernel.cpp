@@ -1,6 +1,7 @@
 // Solute-solvent pairs of WeightedLJForce: see SoluteLJKernel.h.
 
 #include "SoluteLJKernel.h"
+#include "internal/RegionWeight.h"
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -43,15 +44,21 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
     if (index.empty())
         return 0.0;
     const int n = (int) positions.size();
-    // Cells of edge >= rc; with fewer than 3 along an edge every cell along it is visited once.
+    // Cells of edge >= rc (a hair more, so that a rounded cell index never puts a pair within rc two
+    // cells apart); with fewer than 3 along an edge every cell along it is visited once. Multiplications
+    // by the inverses, not divisions: this binning is the kernel's O(N) part.
     int ncell[3];
-    for (int d = 0; d < 3; d++)
-        ncell[d] = std::max(1, (int) std::floor(box[d] / cutoff));
+    double inverseBox[3], cellsPerLength[3];
+    for (int d = 0; d < 3; d++) {
+        ncell[d] = std::max(1, (int) std::floor(box[d] / (cutoff * (1.0 + 1e-9))));
+        inverseBox[d] = 1.0 / box[d];
+        cellsPerLength[d] = ncell[d] / box[d];
+    }
     const int numCells = ncell[0] * ncell[1] * ncell[2];
     auto cellOf = [&](const OpenMM::Vec3& r, int c[3]) {
         for (int d = 0; d < 3; d++) {
-            const double x = r[d] - box[d] * std::floor(r[d] / box[d]);
-            c[d] = std::min(ncell[d] - 1, std::max(0, (int) (x * ncell[d] / box[d])));
+            const double x = r[d] - box[d] * std::floor(r[d] * inverseBox[d]);
+            c[d] = std::min(ncell[d] - 1, std::max(0, (int) (x * cellsPerLength[d])));
         }
     };
     cellStart.assign(numCells + 1, 0);
@@ -103,7 +110,7 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
                         double d[3];
                         for (int q = 0; q < 3; q++) {
                             const double delta = ri[q] - positions[j][q];
-                            d[q] = delta - box[q] * std::nearbyint(delta / box[q]);
+                            d[q] = RegionGeometry::minimumImage(delta, box[q]);
                         }
                         double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
                         if (!(r2 < rc2))

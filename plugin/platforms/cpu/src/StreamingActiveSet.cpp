@@ -1,7 +1,9 @@
 // The active set of MPCStreamingIntegrator: which particles need every MD step, the straight-line
-// flight of the others, the debug check and the momentum removal.
+// flight of the others, a thermostat pass on the active set, the debug check and the momentum removal.
 
 #include "StreamingStepKernel.h"
+#include "internal/MPCCollisionForceImpl.h"
+#include <algorithm>
 #include <cmath>
 
 using namespace OpenMM;
@@ -121,6 +123,63 @@ bool ReferenceStreamingStepKernel::mayFeelForce(int i, long long step, double dt
             return true;
     }
     return false;
+}
+
+bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long step, double dt, double margin,
+                                                const double box[3]) {
+    stream(drifting, driftAnchorStep, step, dt);
+    const vector<Vec3>& positions = *data.positions;
+    vector<Vec3>& velocities = *data.velocities;
+    // The active particles that collide (not a solute): those the pass sees, as the full pass on the
+    // Context collides the colliding particles only.
+    passMembers.clear();
+    for (int i : active)
+        if (!nonColliding[i])
+            passMembers.push_back(i);
+    const size_t n = passMembers.size();
+    if (n == 0)
+        return false;
+    activePositions.resize(n);
+    activeVelocities.resize(n);
+    activeMasses.resize(n);
+    forRanges(n, [&](size_t begin, size_t end) {
+        for (size_t j = begin; j < end; j++) {
+            activePositions[j] = positions[passMembers[j]];
+            activeVelocities[j] = velocities[passMembers[j]];
+            activeMasses[j] = masses[passMembers[j]];
+        }
+    });
+    for (MPCCollisionForceImpl* collision : collisions) {
+        const MPCCollisionForce& force = collision->getOwner();
+        const bool collisionStep = step > 0 && step % force.getCollisionInterval() == 0;
+        if (!collisionStep && force.getThermostatPasses() > 0 && force.isThermostatPassStep(step))
+            collision->thermostatPassOnSubset(context, step, (int) n, &activePositions[0][0], &activeVelocities[0][0],
+                                              activeMasses.data());
+    }
+    threadReselect.assign(threadCount(team.get()), 0);
+    parallel(team.get(), [&](int thread, int numThreads) {
+        const size_t begin = n * thread / numThreads, end = n * (thread + 1) / numThreads;
+        if (begin == end)
+            return;
+        bool reselect = false;
+        // walks forced alongside the pass's members (both in index order)
+        size_t f = std::lower_bound(forced.begin(), forced.end(), passMembers[begin]) - forced.begin();
+        for (size_t j = begin; j < end; j++) {
+            const int i = passMembers[j];
+            while (f < forced.size() && forced[f] < i)
+                f++;
+            const bool isForced = f < forced.size() && forced[f] == i;
+            if (isForced || velocities[i] == activeVelocities[j]) {
+                velocities[i] = activeVelocities[j];
+                continue;
+            }
+            // A drifting particle rescaled by the pass: its reach was bounded with the old speed.
+            velocities[i] = activeVelocities[j];
+            reselect = reselect || mayFeelForce(i, step, dt, margin, box);
+        }
+        threadReselect[thread] = reselect;
+    });
+    return std::find(threadReselect.begin(), threadReselect.end(), 1) != threadReselect.end();
 }
 
 long long ReferenceStreamingStepKernel::countViolations(long long step, double dt, const double box[3]) const {

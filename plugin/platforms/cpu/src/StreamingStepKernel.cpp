@@ -25,6 +25,7 @@ void ReferenceStreamingStepKernel::initialize(const System& system, const MPCStr
 void ReferenceStreamingStepKernel::makePlan(ContextImpl& context, const MPCStreamingIntegrator& integrator) {
     const int groups = integrator.getIntegrationForceGroups();
     const bool foreignOnSolute = integrator.getForeignForcesOnSolute();
+    team = makeWorkers(resolveThreads(context, 0));
     streaming = true;
     subsetForces.clear();
     regions.clear();
@@ -136,53 +137,6 @@ bool ReferenceStreamingStepKernel::isPassStep(long long step) const {
 
 bool ReferenceStreamingStepKernel::isSyncStep(long long step) const {
     return isCollisionStep(step) || (!passesOnActive && isPassStep(step));
-}
-
-bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long step, double dt, double margin,
-                                                const double box[3]) {
-    stream(drifting, driftAnchorStep, step, dt);
-    const vector<Vec3>& positions = *data.positions;
-    vector<Vec3>& velocities = *data.velocities;
-    // The active particles that collide (not a solute): those the pass sees, as the full pass on the
-    // Context collides the colliding particles only.
-    passMembers.clear();
-    for (int i : active)
-        if (!nonColliding[i])
-            passMembers.push_back(i);
-    const size_t n = passMembers.size();
-    if (n == 0)
-        return false;
-    activePositions.resize(n);
-    activeVelocities.resize(n);
-    activeMasses.resize(n);
-    for (size_t j = 0; j < n; j++) {
-        activePositions[j] = positions[passMembers[j]];
-        activeVelocities[j] = velocities[passMembers[j]];
-        activeMasses[j] = masses[passMembers[j]];
-    }
-    for (MPCCollisionForceImpl* collision : collisions) {
-        const MPCCollisionForce& force = collision->getOwner();
-        const bool collisionStep = step > 0 && step % force.getCollisionInterval() == 0;
-        if (!collisionStep && force.getThermostatPasses() > 0 && force.isThermostatPassStep(step))
-            collision->thermostatPassOnSubset(context, step, (int) n, &activePositions[0][0], &activeVelocities[0][0],
-                                              activeMasses.data());
-    }
-    bool reselect = false;
-    size_t f = 0; // walks forced alongside the pass's members (both in index order)
-    for (size_t j = 0; j < n; j++) {
-        const int i = passMembers[j];
-        while (f < forced.size() && forced[f] < i)
-            f++;
-        const bool isForced = f < forced.size() && forced[f] == i;
-        if (isForced || velocities[i] == activeVelocities[j]) {
-            velocities[i] = activeVelocities[j];
-            continue;
-        }
-        // A drifting particle rescaled by the pass: its reach was bounded with the old speed.
-        velocities[i] = activeVelocities[j];
-        reselect = reselect || mayFeelForce(i, step, dt, margin, box);
-    }
-    return reselect;
 }
 
 void ReferenceStreamingStepKernel::execute(ContextImpl& context, const MPCStreamingIntegrator& integrator, int steps) {
@@ -328,11 +282,13 @@ void ReferenceStreamingStepKernel::leapfrogActive(double dt) {
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const double velocityScale = 1.0 / dt;
-    for (size_t j = 0; j < forced.size(); j++) {
-        const int i = forced[j];
-        if (masses[i] != 0.0)
-            leapfrogOne(positions[i], velocities[i], activeForces[j], inverseMasses[i], dt, velocityScale);
-    }
+    forRanges(forced.size(), [&](size_t begin, size_t end) {
+        for (size_t j = begin; j < end; j++) {
+            const int i = forced[j];
+            if (masses[i] != 0.0)
+                leapfrogOne(positions[i], velocities[i], activeForces[j], inverseMasses[i], dt, velocityScale);
+        }
+    });
 
 }
 
@@ -340,8 +296,10 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     const vector<Vec3>& positions = *data.positions;
     const size_t n = forced.size();
     activePositions.resize(n);
-    for (size_t j = 0; j < n; j++)
-        activePositions[j] = positions[forced[j]];
+    forRanges(n, [&](size_t begin, size_t end) {
+        for (size_t j = begin; j < end; j++)
+            activePositions[j] = positions[forced[j]];
+    });
     // 0 + F1 + F2 ... in the Context's order, as OpenMM adds each force's array to a zeroed one.
     activeForces.assign(n, Vec3());
     if (evaluateForeign && useSoluteContext) {
@@ -363,8 +321,10 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     }
     for (SubsetForceImpl* force : subsetForces) {
         force->computeOnSubset(context, forced, activePositions, forceScratch, subsetChanged);
-        for (size_t j = 0; j < n; j++)
-            activeForces[j] += forceScratch[j];
+        forRanges(n, [&](size_t begin, size_t end) {
+            for (size_t j = begin; j < end; j++)
+                activeForces[j] += forceScratch[j];
+        });
     }
     subsetChanged = false;
 }

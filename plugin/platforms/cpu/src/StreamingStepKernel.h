@@ -7,6 +7,7 @@
 #include "internal/RegionWeight.h"
 #include "internal/StreamingStepKernel.h"
 #include "internal/SubsetForceImpl.h"
+#include "Parallel.h"
 #include "openmm/Context.h"
 #include "openmm/VerletIntegrator.h"
 #include "openmm/reference/ReferencePlatform.h"
@@ -110,6 +111,17 @@ private:
     /// subset; drifting: feel no force, streamed and brought current at every pass; inactive: streamed.
     std::vector<int> active, forced, drifting, inactive, previousForced;
     std::vector<OpenMM::Vec3> activePositions, activeForces, forceScratch;
+    /// The host threads for the per-particle loops over the active set (none for one), and per thread
+    /// whether a pass made a particle that may now reach a force.
+    std::shared_ptr<Workers> team;
+    std::vector<char> threadReselect;
+    /** body(begin, end) over [0, count) in a contiguous range per thread of the team. */
+    template <class F>
+    void forRanges(size_t count, F&& body) {
+        parallel(team.get(), [&](int thread, int numThreads) {
+            body(count * thread / numThreads, count * (thread + 1) / numThreads);
+        });
+    }
     bool subsetChanged = true;
     long long anchorStep = 0;      ///< the step at which the inactive particles' positions are current
     long long driftAnchorStep = 0; ///< the same for the drifting particles

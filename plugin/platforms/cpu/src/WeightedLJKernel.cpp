@@ -409,6 +409,12 @@ void WeightedLJKernel::setCapDistance(double capDistance) {
 
 double WeightedLJKernel::getCapDistance() const { return impl->rcap; }
 
+void WeightedLJKernel::forEachRange(int count, const std::function<void(int, int)>& body) {
+    parallel(impl->pool.get(), [&](int t, int numThreads) {
+        body((int) ((long long) count * t / numThreads), (int) ((long long) count * (t + 1) / numThreads));
+    });
+}
+
 void WeightedLJKernel::setNumThreads(int numThreads) { impl->setThreads(numThreads); impl->valid = false; }
 int WeightedLJKernel::getNumThreads() const { return impl->numThreads; }
 long long WeightedLJKernel::getNumRebuilds() const { return impl->rebuilds; }

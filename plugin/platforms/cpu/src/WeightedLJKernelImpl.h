@@ -34,7 +34,7 @@ struct WeightedLJKernel::Impl {
     double rc2, sig2, c48, c24, c4, uc, tiny;
     double rcap = 0.0, rcap2 = 0.0, fcap = 0.0;
     int numThreads = 0;
-    std::unique_ptr<Workers> pool;  // none with one thread
+    std::shared_ptr<Workers> pool;  // none with one thread
 
     // state of the last build
     bool valid = false;
