@@ -11,7 +11,7 @@ CXXFLAGS ?= -O2 -std=c++17 -ffp-contract=off -fPIC -Wall -Wextra -Wno-unused-par
 PLUGIN := ../..
 BUILD := build
 INC := -I$(PLUGIN)/openmmapi/include -I$(PLUGIN)/platforms/common/include -I$(PLUGIN)/platforms/common/src \
-       -I$(PLUGIN)/platforms/opencl/include -I$(PLUGIN)/platforms/cpu/src -isystem $(OPENMM)/include
+       -I$(PLUGIN)/platforms/opencl/include -I$(PLUGIN)/platforms/cpu/src -I$(PLUGIN)/platforms/cpu/include -isystem $(OPENMM)/include
 # the buffer force on the CPU side (the reference the device kernel is compared with), the device side
 SOURCES := $(addprefix $(PLUGIN)/openmmapi/src/,BufferForce.cpp BufferForceImpl.cpp DeviceOrHostForceImpl.cpp ImplUtilities.cpp WeightSource.cpp) \
            $(wildcard $(PLUGIN)/platforms/common/src/*.cpp) $(wildcard $(PLUGIN)/platforms/opencl/src/*.cpp)
