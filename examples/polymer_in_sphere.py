@@ -104,7 +104,14 @@ def polymer_scene(steps):
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
     return openmm_mpc.Scene.formula_matched().replace(
         box=box, geometry=openmm_mpc.SphereGeometry(2.3 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
-        buffer_force_table=BUFFER_FORCE_TABLE, buffer_core_reach=BUFFER_CORE_REACH)
+        buffer_force_table=BUFFER_FORCE_TABLE, buffer_core_reach=BUFFER_CORE_REACH,
+        neighbor_list_skin=NEIGHBOR_LIST_SKIN)
+
+
+#: The LJ Verlet list's skin for this scene: wider than the default 0.05 nm, so that the list of the
+#: particles that feel forces is rebuilt about a third as often, for more pairs in it (docs/validation.md §11d).
+#: A speed knob only: the forces do not depend on it.
+NEIGHBOR_LIST_SKIN = 0.15 * unit.nanometer
 
 
 def with_sphere_of(scene, path):
