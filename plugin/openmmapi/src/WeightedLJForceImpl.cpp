@@ -26,7 +26,8 @@ void WeightedLJForceImpl::initialize(ContextImpl& context) {
     const double skin = context.getPlatform().getName() == "Reference" ? 0.0 : owner.getSkin();
     kernel.reset(new WeightedLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), skin, threads));
     kernel->setCapDistance(owner.getCapDistance());
-    soluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), owner.getCapDistance()));
+    soluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(), owner.getCapDistance(),
+                                          threads));
     copySolute();
     // The streaming integrator's subset has its own list, so that a getState() over all particles
     // between its steps does not invalidate it (nor it the full one).
@@ -118,7 +119,7 @@ void WeightedLJForceImpl::computeOnSubset(ContextImpl& context, const vector<int
                 throw OpenMMException("WeightedLJForce: a solute particle is missing from the integrator's subset");
             if (!subsetSoluteKernel)
                 subsetSoluteKernel.reset(new SoluteLJKernel(owner.getSigma(), owner.getEpsilon(), owner.getCutoff(),
-                                                            owner.getCapDistance()));
+                                                            owner.getCapDistance(), numThreads));
             subsetSoluteKernel->setSolute(soluteSlots, owner.getSoluteSigmas(), owner.getSoluteEpsilons());
         }
     }

@@ -14,21 +14,25 @@
  * the pair: rcap_ij = capRatio sigma_ij, capRatio = capDistance / sigma_s. Solute pairs among
  * themselves are not computed (the solute's own forces hold them); solvent with w = 0 costs nothing.
  *
- * At every call the active solvent (w > 0) is binned into cells of edge >= rc and each solute
- * particle visits the cells around it: O(N) binning plus O(N_solute x neighbours), one thread
- * (a solute is small next to the solvent). Minimum image from the caller's coordinates, double
+ * At every call the active solvent (w > 0) in the cells around the solute particles is binned into
+ * cells of edge >= rc and each solute particle visits the cells around it: an O(N) cell pass on the
+ * team's threads, a counting sort, and O(N_solute x neighbours) pairs on the caller's thread (a
+ * solute is small next to the solvent). Minimum image from the caller's coordinates, double
  * precision, the same arithmetic as a brute-force loop.
  */
 
+#include "Parallel.h"
 #include "openmm/Vec3.h"
+#include <memory>
 #include <vector>
 
 namespace OpenMMMPC {
 
 class SoluteLJKernel {
 public:
-    /** Solvent sigma (nm), epsilon (kJ/mol), the cutoff (nm) and the solvent's cap distance (nm, 0: none). */
-    SoluteLJKernel(double sigma, double epsilon, double cutoff, double capDistance);
+    /** Solvent sigma (nm), epsilon (kJ/mol), the cutoff (nm), the solvent's cap distance (nm, 0: none) and
+     *  the threads of the cell pass (Parallel.h's shared team). */
+    SoluteLJKernel(double sigma, double epsilon, double cutoff, double capDistance, int numThreads = 1);
     /** The solute: particle indices with their own sigma (nm) and epsilon (kJ/mol). */
     void setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
                    const std::vector<double>& epsilons);
@@ -49,7 +53,9 @@ private:
     double sigma, epsilon, cutoff, capRatio;
     std::vector<int> index;
     std::vector<Pair> pair;            // mixed parameters of solute particle k with the solvent
-    std::vector<int> cellStart, cellParticles, active, cellIndex, fill;  // scratch: the binned active solvent
+    std::vector<int> cellStart, cellParticles, cellIndex, fill;  // scratch: the binned active solvent
+    std::vector<char> visited;                                    // scratch: the cells a solute particle visits
+    std::shared_ptr<Workers> team;
 };
 
 } // namespace OpenMMMPC

@@ -8,8 +8,8 @@
 
 namespace OpenMMMPC {
 
-SoluteLJKernel::SoluteLJKernel(double sigma, double epsilon, double cutoff, double capDistance)
-    : sigma(sigma), epsilon(epsilon), cutoff(cutoff), capRatio(capDistance / sigma) {}
+SoluteLJKernel::SoluteLJKernel(double sigma, double epsilon, double cutoff, double capDistance, int numThreads)
+    : sigma(sigma), epsilon(epsilon), cutoff(cutoff), capRatio(capDistance / sigma), team(makeWorkers(numThreads)) {}
 
 void SoluteLJKernel::setSolute(const std::vector<int>& indices, const std::vector<double>& sigmas,
                                const std::vector<double>& epsilons) {
@@ -61,36 +61,10 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
             c[d] = std::min(ncell[d] - 1, std::max(0, (int) (x * cellsPerLength[d])));
         }
     };
-    cellStart.assign(numCells + 1, 0);
-    std::vector<int>& members = cellParticles;
-    active.clear();     // the active solvent, in input order,
-    cellIndex.clear();  // and the cell of each (capacities kept between calls)
-    for (int j = 0; j < n; j++) {
-        if (isSolute[j] || !(weights[j] > 0.0))
-            continue;
+    // The cells a solute particle visits (its own and the neighbours): only solvent there is binned.
+    auto neighbourCells = [&](const OpenMM::Vec3& r, int offsets[3][3], int noff[3]) {
         int c[3];
-        cellOf(positions[j], c);
-        const int cell = (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
-        active.push_back(j);
-        cellIndex.push_back(cell);
-        cellStart[cell + 1]++;
-    }
-    for (int c = 0; c < numCells; c++)
-        cellStart[c + 1] += cellStart[c];
-    members.resize(active.size());
-    fill.assign(cellStart.begin(), cellStart.end() - 1);
-    for (size_t a = 0; a < active.size(); a++)
-        members[fill[cellIndex[a]]++] = active[a];
-
-    const double rc2 = cutoff * cutoff;
-    double energy = 0.0, v[6] = {0, 0, 0, 0, 0, 0};
-    for (size_t k = 0; k < index.size(); k++) {
-        const int i = index[k];
-        const Pair& p = pair[k];
-        const OpenMM::Vec3& ri = positions[i];
-        int c[3];
-        cellOf(ri, c);
-        int offsets[3][3], noff[3];
+        cellOf(r, c);
         for (int d = 0; d < 3; d++) {
             noff[d] = 0;
             if (ncell[d] >= 3)
@@ -100,6 +74,53 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
                 for (int o = 0; o < ncell[d]; o++)
                     offsets[d][noff[d]++] = o;
         }
+    };
+    visited.assign(numCells, 0);
+    for (int i : index) {
+        int offsets[3][3], noff[3];
+        neighbourCells(positions[i], offsets, noff);
+        for (int a = 0; a < noff[2]; a++)
+            for (int b = 0; b < noff[1]; b++)
+                for (int e = 0; e < noff[0]; e++)
+                    visited[(offsets[2][a] * ncell[1] + offsets[1][b]) * ncell[0] + offsets[0][e]] = 1;
+    }
+    // The cell of each active solvent particle in a visited cell, -1 for the rest (in parallel), then a
+    // counting sort that keeps the input order within each cell.
+    cellIndex.resize(n);
+    parallel(team.get(), [&](int thread, int numThreads) {
+        const int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+        for (int j = begin; j < end; j++) {
+            cellIndex[j] = -1;
+            if (isSolute[j] || !(weights[j] > 0.0))
+                continue;
+            int c[3];
+            cellOf(positions[j], c);
+            const int cell = (c[2] * ncell[1] + c[1]) * ncell[0] + c[0];
+            if (visited[cell])
+                cellIndex[j] = cell;
+        }
+    });
+    cellStart.assign(numCells + 1, 0);
+    for (int j = 0; j < n; j++)
+        if (cellIndex[j] >= 0)
+            cellStart[cellIndex[j] + 1]++;
+    for (int c = 0; c < numCells; c++)
+        cellStart[c + 1] += cellStart[c];
+    std::vector<int>& members = cellParticles;
+    members.resize(cellStart[numCells]);
+    fill.assign(cellStart.begin(), cellStart.end() - 1);
+    for (int j = 0; j < n; j++)
+        if (cellIndex[j] >= 0)
+            members[fill[cellIndex[j]]++] = j;
+
+    const double rc2 = cutoff * cutoff;
+    double energy = 0.0, v[6] = {0, 0, 0, 0, 0, 0};
+    for (size_t k = 0; k < index.size(); k++) {
+        const int i = index[k];
+        const Pair& p = pair[k];
+        const OpenMM::Vec3& ri = positions[i];
+        int offsets[3][3], noff[3];
+        neighbourCells(ri, offsets, noff);
         double fi[3] = {0, 0, 0};
         for (int a = 0; a < noff[2]; a++)
             for (int b = 0; b < noff[1]; b++)

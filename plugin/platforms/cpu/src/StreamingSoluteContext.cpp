@@ -48,10 +48,8 @@ void ReferenceStreamingStepKernel::prepareSoluteContext(ContextImpl& context, co
         soluteIntegrator.reset();
         soluteSystem = wanted;
         soluteSystemParticles = integrator.getSoluteSystemParticles();
-        soluteSlot.assign(masses.size(), -1);
         soluteContextRefused = false;
         for (size_t k = 0; k < soluteSystemParticles.size(); k++) {
-            soluteSlot[soluteSystemParticles[k]] = (int) k;
             // A particle that is not always integrated would lose its forces between selections.
             soluteContextRefused = soluteContextRefused || !isSolute[soluteSystemParticles[k]];
         }

@@ -305,10 +305,11 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     if (evaluateForeign && useSoluteContext) {
         // The solute's own forces from its private Context; they act on the solute alone.
         foreignForcesOnSolute(context);
-        for (size_t j = 0; j < n; j++) {
-            const int slot = soluteSlot[forced[j]];
-            if (slot >= 0)
-                activeForces[j] = soluteForces[slot];
+        for (size_t k = 0; k < soluteSystemParticles.size(); k++) { // every solute particle is forced
+            const size_t j = std::lower_bound(forced.begin(), forced.end(), soluteSystemParticles[k]) - forced.begin();
+            if (j == n || forced[j] != soluteSystemParticles[k])
+                throw OpenMMException("MPCStreamingIntegrator: a solute particle is not among the forced ones");
+            activeForces[j] = soluteForces[k];
         }
     }
     else if (evaluateForeign) {

@@ -89,7 +89,6 @@ private:
     std::unique_ptr<OpenMM::VerletIntegrator> soluteIntegrator;
     std::unique_ptr<OpenMM::Context> soluteContext;
     std::vector<int> soluteSystemParticles; ///< the Context's particle of each solute System particle
-    std::vector<int> soluteSlot; ///< per Context particle, its index in the solute System, or -1
     std::vector<OpenMM::Vec3> solutePositions, soluteForces;
     bool useSoluteContext = false, soluteContextRefused = false;
     std::vector<RegionGeometry> regions; ///< where the forces act
