@@ -12,8 +12,11 @@ following every 10, every 50 and every step; the example's region (every 50 step
 without a net push and with its motion correction); the polymer in a smaller sphere (R = 1.4 nm,
 following every 10 and every 50 steps); with ``--sphere TOML --motion-correction-time TAU``, the
 example's region in that scene's sphere and table (same box and fluid; TAU in ps, calibrated for
-that shell, with the correction's shape); and the polymer in the same box fully atomistic (the solvent's LJ an OpenMM
-NonbondedForce). f is the fraction of particles with w > 0 at the start.
+that shell, with the correction's shape); and the polymer in the same box fully atomistic, twice: with the plugin's
+LJ at w = 1 everywhere (WeightedLJForce and the solute kernel, VerletIntegrator: what this script called the fully
+atomistic box until the eighteenth session), and with the solvent's and the polymer–solvent LJ in one OpenMM
+NonbondedForce (the issue's reference). f is the fraction of particles with w > 0 at the start. Each case is
+timed as 'faster than' both.
 """
 
 import argparse
@@ -25,19 +28,59 @@ import numpy as np
 
 from openmm import unit
 
+import openmm
+
 import openmm_mpc
 from openmm_mpc.buffer.motion_correction import MOTION_CORRECTION_SHAPES
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "examples"))
 from polymer_in_sphere import (EPSILON, MOTION_CORRECTION_SHAPE, MOTION_CORRECTION_TIME, SIGMA,  # noqa: E402
                               bead_spring_polymer, following_region, polymer_scene, with_sphere_of)
+import benchtools  # noqa: E402
+
+NONBONDED = "polymer, fully atomistic box (OpenMM NonbondedForce)"
+PLUGIN_ATOMISTIC = "polymer, fully atomistic box (the plugin's LJ at w = 1)"
 
 
-def ms_per_step(model, steps, threads):
-    simulation = model.create_simulation(platform="CPU", properties={"Threads": str(threads)})
-    simulation.step(50)
+def nonbonded_force_box(model, n_solute, threads):
+    """A CPU Context of the fully atomistic ``model`` (its first ``n_solute`` particles the polymer) with its
+    solvent's and the polymer–solvent LJ in one NonbondedForce (Lorentz–Berthelot, as the plugin), the polymer's
+    own pair force as a CustomBondForce over its pairs with the same energy (its merged copy holds its cut; the
+    CPU platform wants every nonbonded force to agree on a cutoff), its bonds as they are."""
+    lj, forces = model.scene.lennard_jones, []
+    nonbonded = openmm.NonbondedForce()  # as benchtools.plain_nonbonded, over the solvated System's particles
+    nonbonded.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
+    nonbonded.setCutoffDistance(lj.cutoff)
+    nonbonded.setUseDispersionCorrection(False)
+    for i in range(model.system.getNumParticles()):
+        nonbonded.addParticle(0.0, *((SIGMA, EPSILON) if i < n_solute else (lj.sigma, lj.epsilon)))
+    for i in range(n_solute):
+        for j in range(i + 1, n_solute):
+            nonbonded.addException(i, j, 0.0, 1.0, 0.0)  # the polymer's own pairs are its own force's
+    forces.append(nonbonded)
+    for force in model.system.getForces():
+        if isinstance(force, openmm.CustomNonbondedForce):
+            pairs = openmm.CustomBondForce(force.getEnergyFunction())
+            for k in range(force.getNumGlobalParameters()):
+                pairs.addGlobalParameter(force.getGlobalParameterName(k), force.getGlobalParameterDefaultValue(k))
+            for i in range(n_solute):
+                for j in range(i + 1, n_solute):
+                    pairs.addBond(i, j, [])
+            forces.append(pairs)
+        elif force.getName() != "WeightedLennardJones":
+            forces.append(openmm.XmlSerializer.clone(force))
+    return benchtools.context_for(model, benchtools.system_with(model, forces), threads)
+
+
+def stepper_of(context):
+    """step(n) of the context's integrator, holding the context alive."""
+    return lambda steps: context.getIntegrator().step(steps)
+
+
+def ms_per_step(step, steps):
+    step(50)
     start = time.perf_counter()
-    simulation.step(steps)
+    step(steps)
     return 1e3 * (time.perf_counter() - start) / steps
 
 
@@ -81,20 +124,25 @@ def main():
         cases[f"polymer, sphere R = 1.4 nm (no table), follow_interval {interval}"] = lambda k=interval: openmm_mpc.solvate(
             system, topology, positions, scene=small, sigma=SIGMA, epsilon=EPSILON, follow_interval=k)
     atomistic = scene.replace(buffer_force_table=None, buffer_core_reach=0.0)
-    cases["polymer, fully atomistic box"] = lambda: openmm_mpc.solvate(
+    cases[PLUGIN_ATOMISTIC] = lambda: openmm_mpc.solvate(
         system, topology, positions, scene=atomistic, geometry=openmm_mpc.SlabGeometry(scene.box.lengths[0], 0.0),
         sigma=SIGMA, epsilon=EPSILON, follow_interval=0)
     fractions = {name: float(np.mean(build().initial_weights > 0)) for name, build in cases.items()}
-    times = {name: [] for name in cases}
+    steppers = {name: (lambda build=build: build().create_simulation(
+        platform="CPU", properties={"Threads": str(args.threads)}).step) for name, build in cases.items()}
+    steppers[NONBONDED] = lambda: stepper_of(nonbonded_force_box(cases[PLUGIN_ATOMISTIC](), system.getNumParticles(),
+                                                                 args.threads))
+    fractions[NONBONDED] = 1.0
+    times = {name: [] for name in steppers}
     for _ in range(args.repeats):  # interleaved, so that a busy machine slows every case alike
-        for name, build in cases.items():
-            times[name].append(ms_per_step(build(), args.steps, args.threads))
+        for name, stepper in steppers.items():
+            times[name].append(ms_per_step(stepper(), args.steps))
     base = np.median(times["no solute"])
-    atomistic_time = np.median(times["polymer, fully atomistic box"])
+    nonbonded, plugin = np.median(times[NONBONDED]), np.median(times[PLUGIN_ATOMISTIC])
     for name, values in times.items():
         print(f"{name:62s} f = {fractions[name]:.3f}  {np.median(values):7.3f} ms/step  "
-              f"({np.median(values) / base:.2f} x no solute, {atomistic_time / np.median(values):.2f} x faster than "
-              f"fully atomistic)")
+              f"({np.median(values) / base:.2f} x no solute; faster than fully atomistic: "
+              f"{nonbonded / np.median(values):.2f} x NonbondedForce, {plugin / np.median(values):.2f} x the plugin's LJ)")
 
 
 if __name__ == "__main__":
