@@ -33,7 +33,9 @@
  *
  * Thread safety: one instance must not be used by two threads at the same time (compute() uses
  * internal scratch state); separate instances are independent. With numThreads > 1 the instance
- * owns a team of numThreads threads (Parallel.h: the caller and OpenMM::ThreadPool workers); with one thread it runs inline.
+ * uses the process's team of numThreads threads (Parallel.h: the caller and OpenMM::ThreadPool workers,
+ * shared with the other kernels; instances used from two threads take turns per phase); with one
+ * thread it runs inline.
  *
  * Accuracy: double precision throughout, same arithmetic as a brute-force minimum-image loop on the
  * caller's coordinates; results depend on the thread count only through the summation order
