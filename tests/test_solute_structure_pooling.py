@@ -112,3 +112,13 @@ def test_runs_with_different_tables_pool_apart_even_under_one_file_name(tmp_path
     numbers = pooled[f"coupled, following every 10 steps, table {digest}"]
     assert numbers["runs"] == 2 and numbers["com_D_corrected_nm2_per_ps"] == pytest.approx(2.0e-3, rel=1e-12)
     assert pooled["coupled, following every 10 steps"]["runs"] == 1
+
+
+def test_runs_with_other_thermostat_passes_pool_apart_and_older_runs_without_the_field_stay_together():
+    runs = [made_up_run("coupled", 11, 1.0e-3), made_up_run("coupled", 12, 3.0e-3)]
+    for seed, d in ((11, 2.0e-3), (12, 4.0e-3)):
+        runs.append(dict(made_up_run("coupled", seed, d), thermostat_passes_between_collisions=13))
+    pooled = solute_structure.combined(runs)
+    assert pooled["coupled, following every 10 steps"]["com_D_corrected_nm2_per_ps"] == pytest.approx(2.0e-3, rel=1e-12)
+    passes = pooled["coupled, following every 10 steps, 13 thermostat passes"]
+    assert passes["runs"] == 2 and passes["com_D_corrected_nm2_per_ps"] == pytest.approx(3.0e-3, rel=1e-12)

@@ -27,19 +27,22 @@ def variant(result):
     """The runs that pool into one number: the kind, and for the coupled box how often its region
     follows, whether it streams (MPCStreamingIntegrator, the default) or not (VerletIntegrator), the
     buffer's net force and motion correction, the shell's width, the tether, the sphere's radius, the
-    motion correction's shape, its reach into the core and its table's digest (or name, or nothing: older runs)."""
+    motion correction's shape, its reach into the core, its table's digest (or name, or nothing: older runs)
+    and the cell thermostat's passes between collisions (older runs did not record them: None)."""
     if result["kind"] == "atomistic":
-        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0, None)
+        return ("atomistic", None, None, False, None, 0.0, 0.0, None, "table", 0.0, None, None)
     return (result["kind"], result.get("follow_interval"), result.get("integrator", "MPCStreamingIntegrator"),
             result.get("buffer_net_force_removed", False), result.get("buffer_width_nm") or EXAMPLE_SHELL_NM,
             result.get("buffer_motion_correction_ps", 0.0), result.get("com_tether_kJ_per_mol_nm2", 0.0),
             result.get("atomistic_radius_nm") or EXAMPLE_RADIUS_NM, result.get("buffer_motion_correction_shape", "table"),
             result.get("buffer_core_reach_nm", 0.0),
-            result.get("buffer_force_table_sha256") or result.get("buffer_force_table"))
+            result.get("buffer_force_table_sha256") or result.get("buffer_force_table"),
+            result.get("thermostat_passes_between_collisions"))
 
 
 def label(key):
-    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape, reach, table = key
+    kind, follow_interval, integrator, net_force_removed, shell, motion_correction, tether, radius, shape, reach, table, \
+        passes = key
     if kind == "atomistic":
         return kind
     where = f"following every {follow_interval} steps" if follow_interval else "region fixed"
@@ -51,7 +54,8 @@ def label(key):
             + (f" ({shape} shape)" if shape != "table" else "")
             + (f", force reaching {reach:g} nm into the core" if reach else "")
             + (f", centre of mass tethered ({tether:g} kJ/mol/nm2)" if tether else "")
-            + (f", table {table}" if table else ""))
+            + (f", table {table}" if table else "")
+            + (f", {passes} thermostat passes" if passes is not None else ""))
 
 
 def by_variant(runs):

@@ -211,7 +211,9 @@ def run(kind, seed, ps, equilibration_ps, follow_interval=10, streaming=True, fi
             "buffer_core_reach_nm": scene.buffer_core_reach if kind == "coupled" else 0.0,
             "buffer_force_table": os.path.basename(scene.buffer_force_table or "") or None,
             "buffer_force_table_sha256": table_digest(scene.buffer_force_table)
-            if kind == "coupled" and scene.buffer_force_table else None}
+            if kind == "coupled" and scene.buffer_force_table else None,
+            "thermostat_passes_between_collisions": scene.collision.thermostat.passes_between_collisions
+            if kind == "coupled" and scene.collision.thermostat is not None else None}
 
 
 def main():
