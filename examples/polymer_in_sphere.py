@@ -100,12 +100,22 @@ BUFFER_CORE_REACH = 0.3 * unit.nanometer
 def polymer_scene(steps):
     """Argon-like solvent at ρ* = 0.8, 150 K with its SRD-formula MPC parameters
     (:meth:`~openmm_mpc.Scene.formula_matched`, for which the table was iterated) in a 7.0 nm box
-    (10³ cells, 6,981 particles) with an atomistic sphere of 2.3 nm and a 0.7 nm buffer, and its buffer force."""
+    (10³ cells, 6,981 particles) with an atomistic sphere of 2.3 nm and a 0.7 nm buffer, its buffer force and
+    :data:`THERMOSTAT_PASSES` passes of the buffer cells' thermostat between collisions."""
     box = openmm_mpc.PeriodicBox(7.0, 7.0, 7.0)
-    return openmm_mpc.Scene.formula_matched().replace(
+    matched = openmm_mpc.Scene.formula_matched()
+    collision = matched.collision.replace(thermostat=matched.collision.thermostat.replace(
+        passes_between_collisions=THERMOSTAT_PASSES))
+    return matched.replace(
         box=box, geometry=openmm_mpc.SphereGeometry(2.3 * unit.nanometer, 0.7 * unit.nanometer), steps=steps, seed=7,
-        buffer_force_table=BUFFER_FORCE_TABLE, buffer_core_reach=BUFFER_CORE_REACH,
+        collision=collision, buffer_force_table=BUFFER_FORCE_TABLE, buffer_core_reach=BUFFER_CORE_REACH,
         neighbor_list_skin=NEIGHBOR_LIST_SKIN)
+
+
+#: The buffer cells' thermostat passes between two collisions (30 MD steps): the 0.7 nm shell makes heat
+#: between thermostat events, and with the matched scene's 2 passes its atomistic core ran 3% hot at rest;
+#: 13 passes hold it within 2% (docs/validation.md §11c–§11d).
+THERMOSTAT_PASSES = 13
 
 
 #: The LJ Verlet list's skin for this scene: wider than the default 0.05 nm, so that the list of the

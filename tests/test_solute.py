@@ -243,12 +243,13 @@ def test_another_scenes_sphere_brings_its_table_reach_and_thermostat_but_not_ano
     example = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(example)
     scene = example.polymer_scene(1)
-    thermostat = scene.collision.thermostat.replace(passes_between_collisions=13)
+    passes = scene.collision.thermostat.passes_between_collisions + 3  # not the example's
+    thermostat = scene.collision.thermostat.replace(passes_between_collisions=passes)
     other = scene.replace(collision=scene.collision.replace(thermostat=thermostat), buffer_core_reach=0.1,
                           geometry=scene.geometry.replace(atomistic_radius=2.0))
     other.to_toml(tmp_path / "other.toml")
     taken = example.with_sphere_of(scene, str(tmp_path / "other.toml"))
-    assert taken.collision.thermostat.passes_between_collisions == 13
+    assert taken.collision.thermostat.passes_between_collisions == passes
     assert taken.geometry.atomistic_radius == 2.0 and taken.buffer_core_reach == 0.1
     assert taken.replace(collision=scene.collision, geometry=scene.geometry, buffer_core_reach=scene.buffer_core_reach,
                          buffer_force_table=scene.buffer_force_table) == scene  # nothing else taken
