@@ -7,7 +7,8 @@ beads, argon-like σ, ε, m) in the default solvent (argon at ρ* = 0.8, 150 K) 
 - ``coupled``: the example's atomistic sphere (R = 2.3 nm; 2.0 nm before the fourteenth session,
   ``--shell-scene validation/scenes/polymer_sphere_tight.toml``) and 0.7 nm shell following the polymer's
   centre of mass every 10 steps, the MPC fluid beyond (native backend, CPU platform);
-- ``atomistic``: the whole box atomistic (OpenMM NonbondedForce for the solvent), NVE after the
+- ``atomistic``: the whole box atomistic (the plugin's LJ at w = 1 everywhere, VerletIntegrator: the
+  forces of a NonbondedForce with the same cutoff, the energy shifted at r_c), NVE after the
   velocities are rescaled to T every 100 steps during the start.
 
 Both start from the same placement and run ``--ps`` ps after ``--equilibration-ps``, once per seed of
