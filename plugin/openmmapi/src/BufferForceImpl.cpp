@@ -70,7 +70,8 @@ double BufferForceImpl::evaluate(ContextImpl& context, const vector<Vec3>& posit
     else {
         threadLayers.resize(threadCount(team.get()));
         parallel(team.get(), [&](int thread, int numThreads) {
-            const int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+            int begin, end;
+            threadRange(n, thread, numThreads, begin, end);
             vector<int>& mine = threadLayers[thread];
             mine.clear();
             for (int i = begin; i < end; i++)

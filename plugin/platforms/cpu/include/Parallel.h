@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <map>
@@ -158,6 +159,13 @@ private:
     std::exception_ptr error;
 };
 
+/** The part [begin, end) of ``count`` items that thread ``thread`` of ``numThreads`` handles. */
+template <class Index>
+inline void threadRange(Index count, int thread, int numThreads, Index& begin, Index& end) {
+    begin = (Index) ((int64_t) count * thread / numThreads);
+    end = (Index) ((int64_t) count * (thread + 1) / numThreads);
+}
+
 /** Threads that share a task (1 without a team). */
 inline int threadCount(Workers* workers) {
     return workers == nullptr ? 1 : workers->size();
@@ -169,6 +177,16 @@ inline void parallel(Workers* workers, const std::function<void(int, int)>& f) {
         f(0, 1);
     else
         workers->run(f);
+}
+
+/** body(begin, end) on each thread's part of [0, count) (threadRange), inline without a team. */
+template <class Index, class F>
+inline void parallelRanges(Workers* workers, Index count, F&& body) {
+    parallel(workers, [&](int thread, int numThreads) {
+        Index begin, end;
+        threadRange(count, thread, numThreads, begin, end);
+        body(begin, end);
+    });
 }
 
 /** The process's team of ``threads`` threads in all (shared by every kernel that asks for that size,

@@ -11,13 +11,6 @@
 
 namespace OpenMMMPC {
 
-/** The part [begin, end) of ``count`` items that thread ``thread`` of ``numThreads`` handles. */
-template <class Index>
-inline void threadRange(Index count, int thread, int numThreads, Index& begin, Index& end) {
-    begin = (Index) ((int64_t) count * thread / numThreads);
-    end = (Index) ((int64_t) count * (thread + 1) / numThreads);
-}
-
 /**
  * f(i) for the particles in the thread's cells, in increasing index order, so that every per-cell sum
  * adds its particles in the order numpy.bincount does. ownerLists[chunk * T + owner] holds the

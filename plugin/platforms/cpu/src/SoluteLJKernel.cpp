@@ -87,8 +87,7 @@ double SoluteLJKernel::compute(const std::vector<OpenMM::Vec3>& positions, const
     // The cell of each active solvent particle in a visited cell, -1 for the rest (in parallel), then a
     // counting sort that keeps the input order within each cell.
     cellIndex.resize(n);
-    parallel(team.get(), [&](int thread, int numThreads) {
-        const int begin = (int) ((long long) n * thread / numThreads), end = (int) ((long long) n * (thread + 1) / numThreads);
+    parallelRanges(team.get(), n, [&](int begin, int end) {
         for (int j = begin; j < end; j++) {
             cellIndex[j] = -1;
             if (isSolute[j] || !(weights[j] > 0.0))

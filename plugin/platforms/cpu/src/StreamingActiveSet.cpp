@@ -142,7 +142,7 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
     activePositions.resize(n);
     activeVelocities.resize(n);
     activeMasses.resize(n);
-    forRanges(n, [&](size_t begin, size_t end) {
+    parallelRanges(team.get(), n, [&](size_t begin, size_t end) {
         for (size_t j = begin; j < end; j++) {
             activePositions[j] = positions[passMembers[j]];
             activeVelocities[j] = velocities[passMembers[j]];
@@ -158,7 +158,8 @@ bool ReferenceStreamingStepKernel::passOnActive(ContextImpl& context, long long 
     }
     threadReselect.assign(threadCount(team.get()), 0);
     parallel(team.get(), [&](int thread, int numThreads) {
-        const size_t begin = n * thread / numThreads, end = n * (thread + 1) / numThreads;
+        size_t begin, end;
+        threadRange(n, thread, numThreads, begin, end);
         if (begin == end)
             return;
         bool reselect = false;

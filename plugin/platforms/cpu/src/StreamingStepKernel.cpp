@@ -282,7 +282,7 @@ void ReferenceStreamingStepKernel::leapfrogActive(double dt) {
     vector<Vec3>& positions = *data.positions;
     vector<Vec3>& velocities = *data.velocities;
     const double velocityScale = 1.0 / dt;
-    forRanges(forced.size(), [&](size_t begin, size_t end) {
+    parallelRanges(team.get(), forced.size(), [&](size_t begin, size_t end) {
         for (size_t j = begin; j < end; j++) {
             const int i = forced[j];
             if (masses[i] != 0.0)
@@ -296,7 +296,7 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     const vector<Vec3>& positions = *data.positions;
     const size_t n = forced.size();
     activePositions.resize(n);
-    forRanges(n, [&](size_t begin, size_t end) {
+    parallelRanges(team.get(), n, [&](size_t begin, size_t end) {
         for (size_t j = begin; j < end; j++)
             activePositions[j] = positions[forced[j]];
     });
@@ -322,7 +322,7 @@ void ReferenceStreamingStepKernel::computeActiveForces(ContextImpl& context) {
     }
     for (SubsetForceImpl* force : subsetForces) {
         force->computeOnSubset(context, forced, activePositions, forceScratch, subsetChanged);
-        forRanges(n, [&](size_t begin, size_t end) {
+        parallelRanges(team.get(), n, [&](size_t begin, size_t end) {
             for (size_t j = begin; j < end; j++)
                 activeForces[j] += forceScratch[j];
         });

@@ -114,13 +114,6 @@ private:
     /// whether a pass made a particle that may now reach a force.
     std::shared_ptr<Workers> team;
     std::vector<char> threadReselect;
-    /** body(begin, end) over [0, count) in a contiguous range per thread of the team. */
-    template <class F>
-    void forRanges(size_t count, F&& body) {
-        parallel(team.get(), [&](int thread, int numThreads) {
-            body(count * thread / numThreads, count * (thread + 1) / numThreads);
-        });
-    }
     bool subsetChanged = true;
     long long anchorStep = 0;      ///< the step at which the inactive particles' positions are current
     long long driftAnchorStep = 0; ///< the same for the drifting particles

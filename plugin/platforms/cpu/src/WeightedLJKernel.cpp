@@ -410,9 +410,7 @@ void WeightedLJKernel::setCapDistance(double capDistance) {
 double WeightedLJKernel::getCapDistance() const { return impl->rcap; }
 
 void WeightedLJKernel::forEachRange(int count, const std::function<void(int, int)>& body) {
-    parallel(impl->pool.get(), [&](int t, int numThreads) {
-        body((int) ((long long) count * t / numThreads), (int) ((long long) count * (t + 1) / numThreads));
-    });
+    parallelRanges(impl->pool.get(), count, body);
 }
 
 void WeightedLJKernel::setNumThreads(int numThreads) { impl->setThreads(numThreads); impl->valid = false; }
