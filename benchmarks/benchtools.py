@@ -181,14 +181,15 @@ def interleaved(runs, steps, repeats, log, samples=4, warmup=0, reset=None):
     return {name: statistics.median(values) for name, values in times.items()}
 
 
-def plain_nonbonded(scene):
-    """Plain OpenMM LJ written by hand: NonbondedForce on the scene's particles, cutoff, no dispersion correction."""
+def plain_nonbonded(scene, n_particles=None):
+    """Plain OpenMM LJ written by hand: NonbondedForce on the scene's particles (or ``n_particles`` of the
+    scene's LJ, e.g. a solvated System's), cutoff, no dispersion correction."""
     lj = scene.lennard_jones
     force = openmm.NonbondedForce()
     force.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
     force.setCutoffDistance(lj.cutoff)
     force.setUseDispersionCorrection(False)
-    for _ in range(scene.n_particles):
+    for _ in range(scene.n_particles if n_particles is None else n_particles):
         force.addParticle(0.0, lj.sigma, lj.epsilon)
     return force
 

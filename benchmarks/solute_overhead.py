@@ -47,14 +47,10 @@ def nonbonded_force_box(model, n_solute, threads):
     solvent's and the polymer–solvent LJ in one NonbondedForce (Lorentz–Berthelot, as the plugin), the polymer's
     own pair force as a CustomBondForce over its pairs with the same energy (its merged copy holds its cut; the
     CPU platform wants every nonbonded force to agree on a cutoff), its bonds as they are."""
-    lj, forces = model.scene.lennard_jones, []
-    nonbonded = openmm.NonbondedForce()  # as benchtools.plain_nonbonded, over the solvated System's particles
-    nonbonded.setNonbondedMethod(openmm.NonbondedForce.CutoffPeriodic)
-    nonbonded.setCutoffDistance(lj.cutoff)
-    nonbonded.setUseDispersionCorrection(False)
-    for i in range(model.system.getNumParticles()):
-        nonbonded.addParticle(0.0, *((SIGMA, EPSILON) if i < n_solute else (lj.sigma, lj.epsilon)))
+    forces = []
+    nonbonded = benchtools.plain_nonbonded(model.scene, model.system.getNumParticles())
     for i in range(n_solute):
+        nonbonded.setParticleParameters(i, 0.0, SIGMA, EPSILON)
         for j in range(i + 1, n_solute):
             nonbonded.addException(i, j, 0.0, 1.0, 0.0)  # the polymer's own pairs are its own force's
     forces.append(nonbonded)
