@@ -15,6 +15,12 @@ applies (the prototype before the plugin had the reach; ``--edge-force`` is its 
 folded into the new table when there is no ``--edge-force-out``). Not a part of the package: the
 prototype of a step the iteration could take.
 
+With ``--level-structure-factor S0`` the step also moves the core's mean density δ_core (the mean of δ
+over the sub-shells inside ``--level-core-radius``, which are of equal volume) to ρ0: a potential step
+ΔU = kT δ_core / S0 across ``--level-span a b`` (nm), put in as an outward force of sin² shape with
+∫ F dr = ΔU. It belongs where w ≈ 1, where the LJ liquid is stiff (S0 its S(k → 0)); a step where the
+fluid is soft would move that fluid instead of the core.
+
     python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
         --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
     (under a second; then profiles.py --table NEW.csv measures it)
@@ -51,6 +57,19 @@ def fine_step(grid, force, profile, geometry, temperature, density, gain, smooth
     return stepped, edge
 
 
+def level_step(grid, profile, density, temperature, structure_factor, core_radius, span):
+    """The outward force (kJ/mol/nm, on ``grid``) that lowers the core's mean density to ``density``, and ΔU."""
+    r = np.asarray(profile["sub_bin_r_nm"])
+    inside = r < core_radius
+    if not inside.any():
+        raise SystemExit("--level-core-radius: no sub-shell lies inside it")
+    core_excess = float(np.mean(np.asarray(profile["sub_bin_density_nm3"])[inside]) / density - 1.0)
+    potential_step = BOLTZMANN * temperature * core_excess / structure_factor
+    start, end = span
+    bump = np.where((grid > start) & (grid < end), np.sin(np.pi * (grid - start) / (end - start)) ** 2, 0.0)
+    return 2.0 * potential_step / (end - start) * bump, core_excess, potential_step
+
+
 def main():
     parser = parser_for(__doc__, progress=False)
     parser.add_argument("--config", required=True, help="the sphere scene TOML the profile was measured in")
@@ -64,7 +83,20 @@ def main():
                         help="the edge force the profile was measured with (profiles.py --edge-force)")
     parser.add_argument("--edge-force-out", default=None,
                         help="with --reach: the new edge force CSV (default: the step goes into --out)")
+    parser.add_argument("--level-structure-factor", type=float, default=None,
+                        help="S(0) of the core's liquid: also step the core's mean density to rho0 (default: no)")
+    parser.add_argument("--level-core-radius", type=float, default=None,
+                        help="nm: the core's mean density is taken inside it (needed with --level-structure-factor)")
+    parser.add_argument("--level-span", type=float, nargs=2, default=None, metavar=("START", "END"),
+                        help="nm: where the level's potential step is put (needed with --level-structure-factor)")
     args = parser.parse_args()
+    if args.level_structure_factor is not None:
+        if not args.level_structure_factor > 0:
+            raise SystemExit("--level-structure-factor: must be > 0")
+        if args.level_core_radius is None or args.level_span is None:
+            raise SystemExit("--level-structure-factor: needs --level-core-radius and --level-span")
+        if not 0 < args.level_span[0] < args.level_span[1]:
+            raise SystemExit("--level-span: needs 0 < START < END")
     if not args.gain >= 0 or not args.smoothing > 0 or not args.reach >= 0:
         raise SystemExit("--gain, --reach: must be >= 0 (gain 0: no step, --edge-force folded in); --smoothing: > 0")
     if args.edge_force_out and not args.reach:
@@ -89,6 +121,13 @@ def main():
                                       scene.state.number_density, args.gain, args.smoothing, edge, args.reach)
     if not args.edge_force_out:  # one table, for a buffer force that reaches into the core itself
         stepped = stepped + edge_stepped
+    if args.level_structure_factor is not None:
+        level, core_excess, potential_step = level_step(
+            grid, profile, scene.state.number_density, scene.state.temperature, args.level_structure_factor,
+            args.level_core_radius, args.level_span)
+        stepped = stepped + level
+        print(f"core's mean density {100 * core_excess:+.2f}%: a step of {potential_step:.3f} kJ/mol "
+              f"across {args.level_span[0]}-{args.level_span[1]} nm")
     write_table(args.out, grid, stepped, coordinate="r")
     print(f"{args.out}: largest change {np.abs(stepped - force).max():.3f} kJ/mol/nm")
     if args.edge_force_out:
