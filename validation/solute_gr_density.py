@@ -10,7 +10,8 @@ the polymer's beads (their farthest stays within 1.4 nm of the centre) and insid
 before the buffer force, which reaches 0.3 nm into it. That density, over the mean, is δ + 1.
 
 For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
-prints and writes: δ; the g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1;
+prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
+mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm); the g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1;
 per bin, the difference from the atomistic box in combined standard errors (over runs); and a
 figure of the differences both ways.
 
@@ -28,6 +29,9 @@ from _solute_pooling import by_variant, earlier_runs, label
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TAIL_NM = (1.0, 1.5)
+#: The region's frame: shells of the runs' profile merged this many at a time, and where they are read (nm).
+FRAME_MERGES = (1, 2, 5)
+FRAME_SPAN_NM = (1.2, 3.5)
 
 
 def shell_density(run, shells):
@@ -36,6 +40,24 @@ def shell_density(run, shells):
     middles, volumes = 0.5 * (edges[1:] + edges[:-1]), np.diff(edges**3)
     inside = (middles >= shells[0]) & (middles <= shells[1])
     return float(np.asarray(run["solvent_density_profile"])[inside] @ volumes[inside] / volumes[inside].sum())
+
+
+def region_frame(runs, merges=FRAME_MERGES, span=FRAME_SPAN_NM):
+    """The largest deviation of the runs' mean solvent density (over the box's mean) from 1 in the region's
+    frame, on its equal-volume shells merged ``merges`` at a time, over the merged shells whose middles lie
+    in ``span``: {merge: (deviation, middle in nm)}."""
+    edges = np.asarray(runs[0]["profile_edges_nm"])
+    profile = np.mean([np.asarray(run["solvent_density_profile"]) for run in runs], axis=0)
+    volumes = np.diff(edges**3)
+    largest = {}
+    for merge in merges:
+        count = len(profile) // merge * merge
+        merged = (profile[:count] * volumes[:count]).reshape(-1, merge).sum(1) / volumes[:count].reshape(-1, merge).sum(1)
+        middles = 0.5 * (edges[:count:merge] + edges[merge:count + 1:merge])
+        inside = (middles >= span[0]) & (middles <= span[1])
+        worst = int(np.argmax(np.abs(merged[inside] - 1.0)))
+        largest[merge] = (float(merged[inside][worst] - 1.0), float(middles[inside][worst]))
+    return largest
 
 
 def mean_and_error(rows):
@@ -52,6 +74,8 @@ def summary(runs, shells):
     tail = (radii >= TAIL_NM[0]) & (radii <= TAIL_NM[1])
     out = {"runs": len(runs), "r_nm": radii}
     out["core_density_excess"], out["core_density_error"] = mean_and_error(densities - 1.0)
+    for merge, (deviation, middle) in region_frame(runs).items():
+        out[f"region_frame_{merge}_largest_deviation"], out[f"region_frame_{merge}_at_nm"] = deviation, middle
     for name, curves in (("raw", raw), ("over_core_density", scaled)):
         out[name], out[name + "_error"] = mean_and_error(curves)
         out[name + "_tail"], out[name + "_tail_error"] = mean_and_error([g[tail].mean() for g in curves])
@@ -96,6 +120,9 @@ def main():
         print(f"{name} ({entry['runs']} runs): core density {100 * entry['core_density_excess']:+.2f} ± "
               f"{100 * entry['core_density_error']:.2f}%; tail {entry['raw_tail']:.4f} ± {entry['raw_tail_error']:.4f}, "
               f"over the core's density {entry['over_core_density_tail']:.4f} ± {entry['over_core_density_tail_error']:.4f}")
+        print("  region frame, largest over {}-{} nm: ".format(*FRAME_SPAN_NM) + ", ".join(
+            f"{100 * entry[f'region_frame_{m}_largest_deviation']:+.1f}% at {entry[f'region_frame_{m}_at_nm']:.2f} nm "
+            f"({m} shell{'s' if m > 1 else ''} merged)" for m in FRAME_MERGES))
         if name == "atomistic":
             continue
         for kind, (difference, error, z) in compared(entry, reference).items():
