@@ -19,7 +19,9 @@ With ``--level-structure-factor S0`` the step also moves the core's mean density
 over the sub-shells inside ``--level-core-radius``, which are of equal volume) to ρ0: a potential step
 ΔU = kT δ_core / S0 across ``--level-span a b`` (nm), put in as an outward force of sin² shape with
 ∫ F dr = ΔU. It belongs where w ≈ 1, where the LJ liquid is stiff (S0 its S(k → 0)); a step where the
-fluid is soft would move that fluid instead of the core.
+fluid is soft would move that fluid instead of the core. ``--window a b`` puts the fine step on
+a < r < b only, ramped by sin² over 0.05 nm at both ends, for a ripple that the reach's taper would
+leave out (the reach ramps the step in over all of d).
 
     python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
         --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
@@ -39,22 +41,33 @@ from openmm_mpc.buffer.iteration import read_table, write_table
 from _common import parser_for, prepare_outputs
 
 
-def fine_step(grid, force, profile, geometry, temperature, density, gain, smoothing, edge_force=None, reach=0.0):
+def fine_step(grid, force, profile, geometry, temperature, density, gain, smoothing, edge_force=None, reach=0.0,
+              window=None):
     """The stepped table on ``grid`` (nm) from ``force`` (kJ/mol/nm) and a profiles.py result ``profile``,
-    and the stepped edge force (``edge_force``, on the same grid; zero when None) over ``reach`` nm inside R."""
+    and the stepped edge force (``edge_force``, on the same grid; zero when None) over ``reach`` nm inside R.
+    With ``window`` (start, end in nm) the step acts only there, ramped in and out by sin² over
+    ``WINDOW_RAMP_NM``, and into the table whatever the shell and the reach."""
     delta = np.interp(grid, profile["sub_bin_r_nm"], np.asarray(profile["sub_bin_density_nm3"]) / density - 1.0)
     spacing = grid[1] - grid[0]
     fine = delta - gaussian_filter1d(delta, smoothing / spacing)
     step = -gain * BOLTZMANN * temperature * np.gradient(fine, spacing)
     radius = geometry.atomistic_radius
-    shell = (grid > radius) & (grid < geometry.outer_radius)
     stepped = np.array(force, dtype=float)
+    if window is not None:
+        start, end = window
+        ramp = np.clip(np.minimum(grid - start, end - grid) / WINDOW_RAMP_NM, 0.0, 1.0)
+        return stepped + np.sin(0.5 * np.pi * ramp) ** 2 * step, np.zeros_like(stepped)
+    shell = (grid > radius) & (grid < geometry.outer_radius)
     stepped[shell] += step[shell]
     edge = np.zeros_like(stepped) if edge_force is None else np.array(edge_force, dtype=float)
     if reach > 0:
         inside = (grid > radius - reach) & (grid <= radius)
         edge[inside] += np.sin(0.5 * np.pi * (grid[inside] - (radius - reach)) / reach) ** 2 * step[inside]
     return stepped, edge
+
+
+#: nm: how far a --window's step ramps in and out.
+WINDOW_RAMP_NM = 0.05
 
 
 def level_step(grid, profile, density, temperature, structure_factor, core_radius, span):
@@ -83,6 +96,8 @@ def main():
                         help="the edge force the profile was measured with (profiles.py --edge-force)")
     parser.add_argument("--edge-force-out", default=None,
                         help="with --reach: the new edge force CSV (default: the step goes into --out)")
+    parser.add_argument("--window", type=float, nargs=2, default=None, metavar=("START", "END"),
+                        help="nm: the fine step only here (ramped over 0.05 nm), wherever the shell and reach are")
     parser.add_argument("--level-structure-factor", type=float, default=None,
                         help="S(0) of the core's liquid: also step the core's mean density to rho0 (default: no)")
     parser.add_argument("--level-core-radius", type=float, default=None,
@@ -99,6 +114,9 @@ def main():
             raise SystemExit("--level-span: needs 0 < START < END")
     if not args.gain >= 0 or not args.smoothing > 0 or not args.reach >= 0:
         raise SystemExit("--gain, --reach: must be >= 0 (gain 0: no step, --edge-force folded in); --smoothing: > 0")
+    if args.window is not None and (args.reach or args.edge_force_out or
+                                    not 0 < args.window[0] < args.window[1] - 2 * WINDOW_RAMP_NM):
+        raise SystemExit("--window: START < END - 0.1 nm, and not with --reach or --edge-force-out")
     if args.edge_force_out and not args.reach:
         raise SystemExit("--edge-force-out: only with --reach")
     prepare_outputs(args, args.out, args.edge_force_out)
@@ -118,7 +136,8 @@ def main():
         edge = np.interp(grid, edge_grid.value_in_unit(unit.nanometer),
                          edge.value_in_unit(unit.kilojoule_per_mole / unit.nanometer))
     stepped, edge_stepped = fine_step(grid, force, profile, scene.geometry, scene.state.temperature,
-                                      scene.state.number_density, args.gain, args.smoothing, edge, args.reach)
+                                      scene.state.number_density, args.gain, args.smoothing, edge, args.reach,
+                                      args.window)
     if not args.edge_force_out:  # one table, for a buffer force that reaches into the core itself
         stepped = stepped + edge_stepped
     if args.level_structure_factor is not None:
