@@ -40,3 +40,20 @@ def test_a_denser_core_lifts_the_raw_g_and_leaves_the_g_over_its_density_unchang
     # the structure is the same: no bin beyond 5 combined errors (each error about 7e-5)
     assert np.max(np.abs(z)) < 5
     assert np.max(np.abs(raw)) > 0.03  # the peak (1.8) is lifted by 2% in the raw curve
+
+
+def test_the_region_frame_merges_equal_volume_shells_by_volume():
+    # one shell 5% light, the rest at the mean: alone it is -5%; merged with neighbours of the same
+    # volume it is diluted by the number merged (-2.5%, -1%), at the merged shell's middle
+    run = made_up_run(0, 0.0)
+    middles = 0.5 * (EDGES[1:] + EDGES[:-1])
+    dip = int(np.argmin(np.abs(middles - 2.3)))
+    dip -= dip % 10  # the first shell of a group of 2 and of 5
+    profile = np.ones(50)
+    profile[dip] = 0.95
+    run["solvent_density_profile"] = profile.tolist()
+    largest = split.region_frame([run, run], merges=(1, 2, 5), span=(1.2, 3.5))
+    assert largest[1] == pytest.approx((-0.05, middles[dip]), abs=1e-12)
+    assert largest[2][0] == pytest.approx(-0.025, abs=1e-12)
+    assert largest[5][0] == pytest.approx(-0.01, abs=1e-12)
+    assert largest[5][1] == pytest.approx(0.5 * (EDGES[dip] + EDGES[dip + 5]), abs=1e-12)
