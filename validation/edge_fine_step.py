@@ -21,7 +21,10 @@ over the sub-shells inside ``--level-core-radius``, which are of equal volume) t
 ∫ F dr = ΔU. It belongs where w ≈ 1, where the LJ liquid is stiff (S0 its S(k → 0)); a step where the
 fluid is soft would move that fluid instead of the core. ``--window a b`` puts the fine step on
 a < r < b only, ramped by sin² over 0.05 nm at both ends, for a ripple that the reach's taper would
-leave out (the reach ramps the step in over all of d).
+leave out (the reach ramps the step in over all of d). ``--bridge a b`` replaces the table on
+a < r < b by the straight line between its values at a and b (for a notch narrower than any profile
+resolves, such as the one the reach tables carry at R), and puts the change in ∫ F dr back as a sin²
+force over ``--level-span``, so that the potential difference across the table stays as it was.
 
     python validation/edge_fine_step.py --config validation/scenes/polymer_sphere_2p3.toml \\
         --table examples/polymer_in_sphere_buffer_force.csv --profile P.json --gain 1.0 --out NEW.csv
@@ -70,6 +73,22 @@ def fine_step(grid, force, profile, geometry, temperature, density, gain, smooth
 WINDOW_RAMP_NM = 0.05
 
 
+def bridge(grid, force, start, end):
+    """``force`` with the nodes strictly between ``start`` and ``end`` (nm) on the line between its values there,
+    and the change in ∫ F dr (kJ/mol)."""
+    first, last = int(np.argmin(np.abs(grid - start))), int(np.argmin(np.abs(grid - end)))
+    bridged = np.array(force, dtype=float)
+    bridged[first:last + 1] = np.interp(grid[first:last + 1], grid[[first, last]], bridged[[first, last]])
+    return bridged, float(np.trapezoid(bridged - force, grid))
+
+
+def sin2_force(grid, potential_step, span):
+    """An outward force of sin² shape on ``span`` (nm) whose integral is ``potential_step`` (kJ/mol)."""
+    start, end = span
+    bump = np.where((grid > start) & (grid < end), np.sin(np.pi * (grid - start) / (end - start)) ** 2, 0.0)
+    return 2.0 * potential_step / (end - start) * bump
+
+
 def level_step(grid, profile, density, temperature, structure_factor, core_radius, span):
     """The outward force (kJ/mol/nm, on ``grid``) that lowers the core's mean density to ``density``, and ΔU."""
     r = np.asarray(profile["sub_bin_r_nm"])
@@ -78,9 +97,7 @@ def level_step(grid, profile, density, temperature, structure_factor, core_radiu
         raise SystemExit("--level-core-radius: no sub-shell lies inside it")
     core_excess = float(np.mean(np.asarray(profile["sub_bin_density_nm3"])[inside]) / density - 1.0)
     potential_step = BOLTZMANN * temperature * core_excess / structure_factor
-    start, end = span
-    bump = np.where((grid > start) & (grid < end), np.sin(np.pi * (grid - start) / (end - start)) ** 2, 0.0)
-    return 2.0 * potential_step / (end - start) * bump, core_excess, potential_step
+    return sin2_force(grid, potential_step, span), core_excess, potential_step
 
 
 def main():
@@ -98,6 +115,9 @@ def main():
                         help="with --reach: the new edge force CSV (default: the step goes into --out)")
     parser.add_argument("--window", type=float, nargs=2, default=None, metavar=("START", "END"),
                         help="nm: the fine step only here (ramped over 0.05 nm), wherever the shell and reach are")
+    parser.add_argument("--bridge", type=float, nargs=2, default=None, metavar=("START", "END"),
+                        help="nm: the table on a straight line here, its change in the integral put back over "
+                             "--level-span")
     parser.add_argument("--level-structure-factor", type=float, default=None,
                         help="S(0) of the core's liquid: also step the core's mean density to rho0 (default: no)")
     parser.add_argument("--level-core-radius", type=float, default=None,
@@ -114,6 +134,8 @@ def main():
             raise SystemExit("--level-span: needs 0 < START < END")
     if not args.gain >= 0 or not args.smoothing > 0 or not args.reach >= 0:
         raise SystemExit("--gain, --reach: must be >= 0 (gain 0: no step, --edge-force folded in); --smoothing: > 0")
+    if args.bridge is not None and (args.level_span is None or not 0 < args.bridge[0] < args.bridge[1]):
+        raise SystemExit("--bridge: needs 0 < START < END and --level-span")
     if args.window is not None and (args.reach or args.edge_force_out or
                                     not 0 < args.window[0] < args.window[1] - 2 * WINDOW_RAMP_NM):
         raise SystemExit("--window: START < END - 0.1 nm, and not with --reach or --edge-force-out")
@@ -140,6 +162,11 @@ def main():
                                       args.window)
     if not args.edge_force_out:  # one table, for a buffer force that reaches into the core itself
         stepped = stepped + edge_stepped
+    if args.bridge is not None:
+        stepped, change = bridge(grid, stepped, *args.bridge)
+        stepped = stepped + sin2_force(grid, -change, args.level_span)
+        print(f"bridged {args.bridge[0]}-{args.bridge[1]} nm: the integral changed by {change:+.3f} kJ/mol, "
+              f"put back over {args.level_span[0]}-{args.level_span[1]} nm")
     if args.level_structure_factor is not None:
         level, core_excess, potential_step = level_step(
             grid, profile, scene.state.number_density, scene.state.temperature, args.level_structure_factor,
