@@ -123,15 +123,15 @@ def main():
     parser.add_argument("--level-core-radius", type=float, default=None,
                         help="nm: the core's mean density is taken inside it (needed with --level-structure-factor)")
     parser.add_argument("--level-span", type=float, nargs=2, default=None, metavar=("START", "END"),
-                        help="nm: where the level's potential step is put (needed with --level-structure-factor)")
+                        help="nm: where the level's potential step, and a --bridge's change, are put (needed with either)")
     args = parser.parse_args()
+    if args.level_span is not None and not 0 < args.level_span[0] < args.level_span[1]:
+        raise SystemExit("--level-span: needs 0 < START < END")
     if args.level_structure_factor is not None:
         if not args.level_structure_factor > 0:
             raise SystemExit("--level-structure-factor: must be > 0")
         if args.level_core_radius is None or args.level_span is None:
             raise SystemExit("--level-structure-factor: needs --level-core-radius and --level-span")
-        if not 0 < args.level_span[0] < args.level_span[1]:
-            raise SystemExit("--level-span: needs 0 < START < END")
     if not args.gain >= 0 or not args.smoothing > 0 or not args.reach >= 0:
         raise SystemExit("--gain, --reach: must be >= 0 (gain 0: no step, --edge-force folded in); --smoothing: > 0")
     if args.bridge is not None and (args.level_span is None or not 0 < args.bridge[0] < args.bridge[1]):
