@@ -90,7 +90,8 @@ def bead_spring_polymer(n_beads=10):
 #: The buffer force F(r) for this solvent and sphere: iterated by ``openmm-mpc equilibrate`` with
 #: ``--atomistic-density-correction`` (the core at the nominal density), then fine-scale steps at the core's
 #: edge that reach :data:`BUFFER_CORE_REACH` into the core (validation/edge_fine_step.py; docs/validation.md
-#: §11). Without a table the LJ sphere around the polymer holds 20% too few solvent particles, and the
+#: §11), and for the 13 thermostat passes a potential step over 2.0–2.6 nm that brings the core to the nominal
+#: density (§11e). Without a table the LJ sphere around the polymer holds 20% too few solvent particles, and the
 #: polymer diffuses twice as fast.
 BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "polymer_in_sphere_buffer_force.csv")
 #: How far the table acts inside the core, from its edge at 2.3 nm: the reach it was made with.
