@@ -11,8 +11,8 @@ before the buffer force, which reaches 0.3 nm into it. That density, over the me
 
 For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
 prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
-mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm); the g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1;
-per bin, the difference from the atomistic box in combined standard errors (over runs); and a
+mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm); the
+g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin, the difference from the atomistic box in combined standard errors (over runs); and a
 figure of the differences both ways.
 
     python validation/solute_gr_density.py validation/results/solute_structure.json \\
