@@ -114,7 +114,7 @@ def main():
     parser.add_argument("--edge-force-out", default=None,
                         help="with --reach: the new edge force CSV (default: the step goes into --out)")
     parser.add_argument("--window", type=float, nargs=2, default=None, metavar=("START", "END"),
-                        help="nm: the fine step only here (ramped over 0.05 nm), wherever the shell and reach are")
+                        help="nm: the fine step only here (ramped over 0.05 nm), whatever the shell and reach")
     parser.add_argument("--bridge", type=float, nargs=2, default=None, metavar=("START", "END"),
                         help="nm: the table on a straight line here, its change in the integral put back over "
                              "--level-span")
@@ -123,7 +123,7 @@ def main():
     parser.add_argument("--level-core-radius", type=float, default=None,
                         help="nm: the core's mean density is taken inside it (needed with --level-structure-factor)")
     parser.add_argument("--level-span", type=float, nargs=2, default=None, metavar=("START", "END"),
-                        help="nm: where the level's potential step, and a --bridge's change, are put (needed with either)")
+                        help="nm: where the level's step and a --bridge's change are put (needed with either)")
     args = parser.parse_args()
     if args.level_span is not None and not 0 < args.level_span[0] < args.level_span[1]:
         raise SystemExit("--level-span: needs 0 < START < END")

@@ -12,8 +12,8 @@ before the buffer force, which reaches 0.3 nm into it. That density, over the me
 For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
 prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
 mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm); the
-g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin, the difference from the atomistic box in combined standard errors (over runs); and a
-figure of the differences both ways.
+g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin, the difference from
+the atomistic box in combined standard errors (over runs); and a figure of the differences both ways.
 
     python validation/solute_gr_density.py validation/results/solute_structure.json \\
         validation/results/solute_structure_reach7.json          (seconds)
@@ -52,7 +52,8 @@ def region_frame(runs, merges=FRAME_MERGES, span=FRAME_SPAN_NM):
     largest = {}
     for merge in merges:
         count = len(profile) // merge * merge
-        merged = (profile[:count] * volumes[:count]).reshape(-1, merge).sum(1) / volumes[:count].reshape(-1, merge).sum(1)
+        shell_volumes = volumes[:count].reshape(-1, merge)
+        merged = (profile[:count] * volumes[:count]).reshape(-1, merge).sum(1) / shell_volumes.sum(1)
         middles = 0.5 * (edges[:count:merge] + edges[merge:count + 1:merge])
         inside = (middles >= span[0]) & (middles <= span[1])
         worst = int(np.argmax(np.abs(merged[inside] - 1.0)))
