@@ -54,12 +54,12 @@ def fine_step(grid, force, profile, geometry, temperature, density, gain, smooth
     spacing = grid[1] - grid[0]
     fine = delta - gaussian_filter1d(delta, smoothing / spacing)
     step = -gain * BOLTZMANN * temperature * np.gradient(fine, spacing)
-    radius = geometry.atomistic_radius
     stepped = np.array(force, dtype=float)
     if window is not None:
         start, end = window
         ramp = np.clip(np.minimum(grid - start, end - grid) / WINDOW_RAMP_NM, 0.0, 1.0)
         return stepped + np.sin(0.5 * np.pi * ramp) ** 2 * step, np.zeros_like(stepped)
+    radius = geometry.atomistic_radius
     shell = (grid > radius) & (grid < geometry.outer_radius)
     stepped[shell] += step[shell]
     edge = np.zeros_like(stepped) if edge_force is None else np.array(edge_force, dtype=float)
