@@ -57,3 +57,18 @@ def test_the_region_frame_merges_equal_volume_shells_by_volume():
     assert largest[2][0] == pytest.approx(-0.025, abs=1e-12)
     assert largest[5][0] == pytest.approx(-0.01, abs=1e-12)
     assert largest[5][1] == pytest.approx(0.5 * (EDGES[dip] + EDGES[dip + 5]), abs=1e-12)
+
+
+def test_the_region_frame_on_the_criterion_shells_shares_a_thin_shell_by_volume():
+    # 50 equal-volume shells onto 16: one of them 5% light, lying inside criterion shell 8 (its volume
+    # fractions 0.50-0.52 inside 0.5-0.5625), dilutes to -5% x 16/50 = -1.6% there; the rest stay at 1
+    run = made_up_run(0, 0.0)
+    profile = np.ones(50)
+    profile[25] = 0.95
+    run["solvent_density_profile"] = profile.tolist()
+    other = dict(run, solvent_density_profile=(profile + 0.001).tolist())
+    deviation, error, middle = split.on_criterion_shells([run, other])
+    targets = 3.5 * np.cbrt(np.linspace(0.0, 1.0, 17))
+    assert deviation == pytest.approx(-0.016 + 0.0005, abs=1e-12)
+    assert error == pytest.approx(0.0005, abs=1e-12)  # std of the two over sqrt(2)
+    assert middle == pytest.approx(0.5 * (targets[8] + targets[9]), abs=1e-12)

@@ -11,7 +11,8 @@ before the buffer force, which reaches 0.3 nm into it. That density, over the me
 
 For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
 prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
-mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm); the
+mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm, and
+on the 16 equal-volume shells that profiles.py's at-rest criterion reads); the
 g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin, the difference from
 the atomistic box in combined standard errors (over runs); and a figure of the differences both ways.
 
@@ -32,6 +33,8 @@ TAIL_NM = (1.0, 1.5)
 #: The region's frame: shells of the runs' profile merged this many at a time, and where they are read (nm).
 FRAME_MERGES = (1, 2, 5)
 FRAME_SPAN_NM = (1.2, 3.5)
+#: The at-rest criterion's shells (profiles.py): this many of equal volume out to the profile's outer edge.
+CRITERION_SHELLS = 16
 
 
 def shell_density(run, shells):
@@ -61,6 +64,24 @@ def region_frame(runs, merges=FRAME_MERGES, span=FRAME_SPAN_NM):
     return largest
 
 
+def on_criterion_shells(runs, count=CRITERION_SHELLS, span=FRAME_SPAN_NM):
+    """The region frame on the at-rest criterion's ``count`` equal-volume shells: each run's profile put onto
+    them by volume overlap (uniform within one of its own shells), then the largest deviation of the runs'
+    mean from 1 over the shells whose middles lie in ``span``: (deviation, its error over runs, middle nm)."""
+    edges = np.asarray(runs[0]["profile_edges_nm"])
+    targets = edges[-1] * np.cbrt(np.linspace(0.0, 1.0, count + 1))
+    volumes = np.diff(edges**3)
+    rebinned = []
+    for run in runs:
+        cumulative = np.concatenate([[0.0], np.cumsum(np.asarray(run["solvent_density_profile"]) * volumes)])
+        rebinned.append(np.diff(np.interp(targets**3, edges**3, cumulative)) / np.diff(targets**3))
+    mean, error = mean_and_error(rebinned)
+    middles = 0.5 * (targets[1:] + targets[:-1])
+    inside = np.nonzero((middles >= span[0]) & (middles <= span[1]))[0]
+    worst = inside[int(np.argmax(np.abs(mean[inside] - 1.0)))]
+    return float(mean[worst] - 1.0), float(error[worst]), float(middles[worst])
+
+
 def mean_and_error(rows):
     rows = np.asarray(rows)
     return rows.mean(0), rows.std(0, ddof=1) / np.sqrt(len(rows))
@@ -77,6 +98,8 @@ def summary(runs, shells):
     out["core_density_excess"], out["core_density_error"] = mean_and_error(densities - 1.0)
     for merge, (deviation, middle) in region_frame(runs).items():
         out[f"region_frame_{merge}_largest_deviation"], out[f"region_frame_{merge}_at_nm"] = deviation, middle
+    (out["region_frame_criterion_shells_largest_deviation"], out["region_frame_criterion_shells_error"],
+     out["region_frame_criterion_shells_at_nm"]) = on_criterion_shells(runs)
     for name, curves in (("raw", raw), ("over_core_density", scaled)):
         out[name], out[name + "_error"] = mean_and_error(curves)
         out[name + "_tail"], out[name + "_tail_error"] = mean_and_error([g[tail].mean() for g in curves])
@@ -123,7 +146,11 @@ def main():
               f"over the core's density {entry['over_core_density_tail']:.4f} ± {entry['over_core_density_tail_error']:.4f}")
         print("  region frame, largest over {}-{} nm: ".format(*FRAME_SPAN_NM) + ", ".join(
             f"{100 * entry[f'region_frame_{m}_largest_deviation']:+.1f}% at {entry[f'region_frame_{m}_at_nm']:.2f} nm "
-            f"({m} shell{'s' if m > 1 else ''} merged)" for m in FRAME_MERGES))
+            f"({m} shell{'s' if m > 1 else ''} merged)" for m in FRAME_MERGES)
+              + f"; on the at-rest criterion's {CRITERION_SHELLS} shells "
+              f"{100 * entry['region_frame_criterion_shells_largest_deviation']:+.2f} ± "
+              f"{100 * entry['region_frame_criterion_shells_error']:.2f}% at "
+              f"{entry['region_frame_criterion_shells_at_nm']:.2f} nm")
         if name == "atomistic":
             continue
         for kind, (difference, error, z) in compared(entry, reference).items():
