@@ -107,14 +107,20 @@ def test_scene_naming_a_table_applies_it(tmp_path):
     scene = make_scene()
     path = tmp_path / "force.csv"
     x = np.linspace(0, scene.box.lengths[0], 30)
-    write_table(path, x, np.full(30, 3.0))
+    geometry = scene.geometry.placed(scene.box.lengths)
+    force = np.where(geometry.in_buffer(geometry.points_at(x), scene.box.lengths), 3.0, 0.0)  # where it acts
+    assert np.count_nonzero(force) >= 8
+    write_table(path, x, force)
     named = scene.replace(buffer_force_table=str(path))
     toml = tmp_path / "scene.toml"
     named.to_toml(toml)
     loaded = Scene.from_toml(toml)
     assert loaded.buffer_force_table == str(path)
     model = build_model(loaded)
-    assert np.allclose(model.buffer_force.table, 3.0, rtol=0, atol=1e-12)  # a constant table interpolates exactly
+    expected = np.interp(model.buffer_force.grid, x, force)
+    # the file keeps 10 digits of x too (5e-10 nm at 4.9 nm): where F steps from 0 to 3 over one node spacing
+    # (0.17 nm) that moves F by its slope (18 kJ/mol/nm2) times that, 9e-9
+    assert np.allclose(model.buffer_force.table, expected, rtol=1e-9, atol=1e-8)
     with pytest.raises(ValueError, match="buffer_force_table"):
         scene.replace(buffer_force_table=str(tmp_path / "missing.csv"))
     with pytest.raises(ValueError, match="buffer_force_table"):

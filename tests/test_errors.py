@@ -6,6 +6,7 @@ import shutil
 import tomllib
 import warnings
 
+import numpy as np
 import openmm
 import pytest
 
@@ -27,10 +28,20 @@ def test_a_copy_of_the_shipped_table_under_another_name_is_refused_for_another_s
     assert Scene.default().replace(buffer_force_table=str(copy)).buffer_force_table == str(copy)
     scaled = tmp_path / "scaled.csv"
     lines = open(DEFAULT_BUFFER_FORCE_TABLE).read().splitlines()
-    scaled.write_text("\n".join([lines[0]] + [f"{x},{0.5 * float(f)}" for x, f in
-                                              (line.split(",") for line in lines[1:])]) + "\n")
+    rows = [(float(x), 0.5 * float(f)) for x, f in (line.split(",") for line in lines[1:])]
+    scaled.write_text("\n".join([lines[0]] + [f"{x},{f}" for x, f in rows]) + "\n")
+    # another table is the user's responsibility, but F where the other slab's force never acts is refused...
+    with pytest.raises(ValueError, match=r"^buffer_force_table: .*scaled.csv has F nonzero at x = .* never acts"):
+        Scene.default().replace(geometry=SlabGeometry(2.8, 1.4), buffer_force_table=str(scaled))
+    # ...and taken once it is 0 there
+    box = Scene.default().box.lengths
+    slab = SlabGeometry(2.8, 1.4).placed(box)
+    x = np.array([row[0] for row in rows])
+    acting = slab.in_buffer(slab.points_at(x), box)
+    scaled.write_text("\n".join([lines[0]] + [f"{x},{f if inside else 0.0}" for (x, f), inside in
+                                              zip(rows, acting)]) + "\n")
     other = Scene.default().replace(geometry=SlabGeometry(2.8, 1.4), buffer_force_table=str(scaled))
-    assert other.geometry.atomistic_width == 2.8  # another table: the user's responsibility
+    assert other.geometry.atomistic_width == 2.8
 
 
 @pytest.mark.parametrize("argv, start", [

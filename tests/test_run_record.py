@@ -166,9 +166,12 @@ def test_overwrite_keeps_the_table_the_new_scene_reads_from_the_old_run(tmp_path
 
     out = tmp_path / "run"
     table = tmp_path / "table.csv"
-    box_x = make_scene().box.lengths[0]
-    x = np.linspace(0.0, box_x, 11)
-    write_table(str(table), x, np.sin(x))
+    box = make_scene().box.lengths
+    x = np.linspace(0.0, box[0], 41)
+    geometry = make_scene().geometry.placed(box)
+    acting = geometry.in_buffer(geometry.points_at(x), box)  # F only where the force acts, as the scene asks
+    assert acting.sum() >= 10
+    write_table(str(table), x, np.where(acting, np.sin(x), 0.0))
     scene = make_scene(platform="Reference", steps=20, report_interval=10).replace(buffer_force_table=str(table))
     run_scene(scene, str(out))
     again = Scene.from_toml(str(out / "scene.toml"))
@@ -188,3 +191,27 @@ def test_progress_lines_carry_no_float_noise(tmp_path, capsys):
     for row in rows:
         assert row[1] == f"{int(row[0]) * 0.01:.6g}"
         assert len(row[2].replace(".", "").replace("-", "").lstrip("0")) <= 6
+
+
+def test_the_record_and_the_run_identity_keep_the_tables_reach_into_the_core(tmp_path):
+    """A scene whose buffer force reaches into the core: scene.toml keeps core_reach_nm beside the copied
+    table (before: the [buffer] section was rewritten with the table alone, so a resume pushed only in the
+    shell), and two scenes that differ only in the reach are two runs."""
+    from openmm_mpc import SphereGeometry
+    from openmm_mpc.buffer.iteration import write_table
+    from openmm_mpc.run.record import run_identity, write_scene_record
+
+    r = np.round(np.arange(0.0, 2.46, 0.01), 2)
+    table = tmp_path / "table.csv"
+    write_table(table, r * unit.nanometer, np.where((r >= 0.5) & (r <= 1.6), 1.0, 0.0) * unit.kilojoule_per_mole
+                / unit.nanometer, "r")
+    scene = make_scene(box=(4.9,) * 3).replace(geometry=SphereGeometry(0.7, 0.9), buffer_force_table=str(table),
+                                                buffer_core_reach=0.2)
+    out = tmp_path / "run"
+    out.mkdir()
+    write_scene_record(scene, str(out))
+    recorded = tomllib.loads((out / "scene.toml").read_text())["buffer"]
+    assert recorded == {"table": TABLE_FILE, "core_reach_nm": 0.2}
+    assert Scene.from_toml(str(out / "scene.toml")).buffer_core_reach == 0.2
+    assert run_identity(scene) != run_identity(scene.replace(buffer_core_reach=0.25))
+    assert run_identity(scene) == run_identity(Scene.from_toml(str(out / "scene.toml")))  # the copy, by content

@@ -245,8 +245,9 @@ def test_another_scenes_sphere_brings_its_table_reach_and_thermostat_but_not_ano
     scene = example.polymer_scene(1)
     passes = scene.collision.thermostat.passes_between_collisions + 3  # not the example's
     thermostat = scene.collision.thermostat.replace(passes_between_collisions=passes)
+    # the example's table ends at its own shell's edge (3.0 nm), so the other sphere (2.0 nm and 0.7) has none
     other = scene.replace(collision=scene.collision.replace(thermostat=thermostat), buffer_core_reach=0.1,
-                          geometry=scene.geometry.replace(atomistic_radius=2.0))
+                          geometry=scene.geometry.replace(atomistic_radius=2.0), buffer_force_table=None)
     other.to_toml(tmp_path / "other.toml")
     taken = example.with_sphere_of(scene, str(tmp_path / "other.toml"))
     assert taken.collision.thermostat.passes_between_collisions == passes
@@ -304,7 +305,10 @@ def test_the_command_line_runs_the_shipped_solute_scene(tmp_path, capsys):
     summary = json.loads((out / "summary.json").read_text())
     scene = Scene.from_toml(out / "scene.toml")  # the run directory's scene names the solute's files too
     model = openmm_mpc.build_model(scene)
-    assert scene.solute == Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml")).solute
+    shipped = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
+    assert scene.solute == shipped.solute
+    # the table's reach into the core (0.3 nm) is the run's too, so that a resume pushes where the run did
+    assert scene.buffer_core_reach == shipped.buffer_core_reach == 0.3
     # The System's particles: the solute's 10 and the solvent left after the overlapping ones were removed.
     assert summary["n_particles"] == model.system.getNumParticles() == model.n_particles
     assert 10 < scene.n_particles + 10 - model.n_particles < 10 * 8  # removed: a few per bead

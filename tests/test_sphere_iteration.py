@@ -95,12 +95,13 @@ def test_with_a_core_reach_the_update_keeps_the_reachs_values_and_clears_only_be
 def test_r_table_round_trip_and_the_header_names_the_coordinate(tmp_path):
     path = tmp_path / "radial.csv"
     r = np.linspace(0.0, 2.45, 30)
-    write_table(path, r * unit.nanometer, np.sin(r) * unit.kilocalorie_per_mole / unit.angstrom, "r")
+    shape = np.where((r >= R) & (r <= R + SHELL), np.sin(r), 0.0)  # F only where the force acts (R = 0.7, 1.6 nm)
+    write_table(path, r * unit.nanometer, shape * unit.kilocalorie_per_mole / unit.angstrom, "r")
     assert path.read_text().splitlines()[0] == TABLE_HEADERS["r"] == "r_nm,force_kJ_per_mol_nm"
     read_r, read_force = read_table(path, "r")
     # 10 significant digits in the file: 1e-9 relative.
     np.testing.assert_allclose(read_r.value_in_unit(unit.nanometer), r, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(read_force.value_in_unit(FORCE), 41.84 * np.sin(r), rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(read_force.value_in_unit(FORCE), 41.84 * shape, rtol=1e-9, atol=1e-12)
     with pytest.raises(ValueError, match="header 'x_nm"):
         read_table(path, "x")
     with pytest.raises(ValueError, match="coordinate"):
@@ -109,8 +110,10 @@ def test_r_table_round_trip_and_the_header_names_the_coordinate(tmp_path):
     # A sphere's scene takes the r table and its model holds it; a slab's refuses it, naming the header.
     scene = sphere_scene(buffer_force_table=str(path))
     table = build_model(scene).buffer_force
-    # The file's 10 digits, interpolated linearly (a convex combination keeps the 1e-9 relative).
-    np.testing.assert_allclose(table.table, np.interp(table.grid, r, 41.84 * np.sin(r)), rtol=1e-9, atol=1e-12)
+    # The file's 10 digits, interpolated linearly (a convex combination keeps the 1e-9 relative), except
+    # where F steps from 0 at the layer's edges: there the nodes' r, good to 2.5e-10 nm, move F by its slope
+    # (about 400 kJ/mol/nm2) times that, 1e-7.
+    np.testing.assert_allclose(table.table, np.interp(table.grid, r, 41.84 * shape), rtol=1e-9, atol=2e-7)
     with pytest.raises(ValueError, match="^buffer_force_table: .*holds F\\(r\\).*table F\\(x\\)"):
         make_scene().replace(buffer_force_table=str(path))
     x_path = tmp_path / "slab.csv"
@@ -175,3 +178,21 @@ def test_a_short_real_iteration_does_not_let_the_shell_deviation_grow():
     assert np.all(last.force[steep] < 0.0)
     inside = scene.geometry.in_buffer(scene.geometry.points_at(grid), scene.box.lengths)
     assert np.all(last.force[~inside] == 0.0)
+
+
+def test_a_table_with_force_where_none_acts_is_refused_by_name_and_taken_once_the_reach_covers_it(tmp_path):
+    # R = 0.7 nm: with no reach the force acts on 0.7-1.6 nm, so a value at 0.5 nm would never be felt
+    r = np.round(np.arange(0.0, 2.46, 0.01), 2)
+    force = np.where((r >= 0.5) & (r <= 1.6), 1.0, 0.0)
+    write_table(tmp_path / "t.csv", r * unit.nanometer, force * FORCE, "r")
+    with pytest.raises(ValueError, match=r"buffer_force_table: .* nonzero at r = 0\.5 nm, where the force never acts "
+                                         r"\(only 0\.7-1\.6 nm"):
+        sphere_scene(buffer_force_table=str(tmp_path / "t.csv"))
+    with pytest.raises(ValueError, match=r"nonzero at r = 0\.5 nm.*only 0\.6-1\.6 nm"):
+        sphere_scene(buffer_force_table=str(tmp_path / "t.csv"), buffer_core_reach=0.1)
+    # a node on the layer's edge shapes the force just inside it, so it counts as used
+    assert sphere_scene(buffer_force_table=str(tmp_path / "t.csv"), buffer_core_reach=0.2).buffer_core_reach == 0.2
+    beyond = np.where(r > 2.0, 1.0, 0.0)  # past the shell's outer edge (1.6 nm): the MPC side
+    write_table(tmp_path / "out.csv", r * unit.nanometer, beyond * FORCE, "r")
+    with pytest.raises(ValueError, match=r"nonzero at r = 2\.01 nm"):
+        sphere_scene(buffer_force_table=str(tmp_path / "out.csv"))

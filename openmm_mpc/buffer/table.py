@@ -113,3 +113,45 @@ class BufferForceTable:
     def force_on(self, x):
         """F that the table gives at coordinates ``x`` (nm), ignoring the buffer mask: for checks."""
         return np.interp(np.mod(x, self.extent) if self.geometry.periodic_coordinate else x, self.grid, self.table)
+
+
+#: nm: a table node this far outside the layer still shapes the force inside it (linear interpolation
+#: across the layer's edge), so only nodes beyond it count as unused.
+EDGE_TOLERANCE = 1e-9
+
+
+def first_unused_node(coordinates, forces, geometry, box_lengths, core_reach=0.0):
+    """The first coordinate (nm) of a table node with F ≠ 0 outside the layer the force acts on (the buffer
+    widened ``core_reach`` nm into the core; a node on the layer's edge counts as inside), or None.
+
+    Such a value is never felt, so a scene that names the table would lose it without a word.
+
+    Examples
+    --------
+    >>> from openmm_mpc import SphereGeometry
+    >>> box = (6.0,) * 3
+    >>> sphere = SphereGeometry(1.0, 0.5).placed(box)
+    >>> first_unused_node([0.5, 1.0, 1.2, 1.6], [0.0, 2.0, 3.0, 0.0], sphere, box) is None
+    True
+    >>> first_unused_node([0.5, 1.0, 1.2, 1.6], [1.0, 2.0, 3.0, 0.0], sphere, box)
+    0.5
+    """
+    coordinates, forces = np.asarray(coordinates, dtype=float), np.asarray(forces, dtype=float)
+    start, width = geometry.reached_layer(core_reach)
+    depth = geometry.distance(geometry.points_at(coordinates), box_lengths) - start
+    unused = (forces != 0.0) & ((depth < -EDGE_TOLERANCE) | (depth > width + EDGE_TOLERANCE))
+    return float(coordinates[unused][0]) if unused.any() else None
+
+
+def check_table_acts(path, geometry, box_lengths, core_reach=0.0):
+    """Raise ValueError naming ``buffer_force_table`` if the table file ``path`` has F ≠ 0 where the force
+    never acts (:func:`first_unused_node`) in ``geometry`` (placed) with ``core_reach`` (nm)."""
+    from openmm_mpc.buffer.iteration import read_table
+
+    q, force = (values.value_in_unit(values.unit) for values in read_table(path))
+    unused = first_unused_node(q, force, geometry, box_lengths, core_reach)
+    if unused is not None:
+        start, width = geometry.reached_layer(core_reach)
+        raise ValueError(f"buffer_force_table: {path} has F nonzero at {geometry.coordinate_name} = {unused:g} nm, "
+                         f"where the force never acts (only {start:g}-{start + width:g} nm from the region's centre); "
+                         f"make the table 0 there or widen buffer_core_reach")

@@ -53,7 +53,9 @@ def run_identity(scene):
     data.pop("execution", None)
     if scene.buffer_force_table is not None:
         with open(scene.buffer_force_table, "rb") as stream:
-            data[toml.BUFFER_SECTION] = {"table_sha256": hashlib.sha256(stream.read()).hexdigest()}
+            section = data[toml.BUFFER_SECTION]  # the table by content; its reach into the core stays
+            section["table_sha256"] = hashlib.sha256(stream.read()).hexdigest()
+            del section["table"]
     digest = hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
     return f"{digest}-seed{scene.run.seed}"
 
@@ -110,7 +112,7 @@ def write_scene_record(scene, out):
         if not (os.path.exists(copy) and os.path.samefile(copy, scene.buffer_force_table)):
             with open(scene.buffer_force_table, "rb") as stream:
                 write_atomically(copy, stream.read(), mode="wb")
-        data[toml.BUFFER_SECTION] = {"table": TABLE_FILE}
+        data[toml.BUFFER_SECTION]["table"] = TABLE_FILE  # the section's other keys (core_reach_nm) stay
     text = toml.dumps(data)
     write_atomically(os.path.join(out, SCENE_FILE), text)
     return text

@@ -23,6 +23,7 @@ import numpy as np
 from openmm import unit
 
 from openmm_mpc._units import BOLTZMANN, to_md
+from openmm_mpc.buffer.table import check_table_acts
 from openmm_mpc.physics.collision import MBSThermostat, SRDCollision, whole_cells
 from openmm_mpc.physics.geometry import GEOMETRIES, SlabGeometry
 from openmm_mpc.scene.region_change import REGION_CHANGES
@@ -94,9 +95,10 @@ class Scene:
     execution : ExecutionSettings
         Where it executes (platform, backend, threads, Verlet skin). Default ExecutionSettings().
     buffer_force_table : str or None
-        CSV file of the thermodynamic force F(x) (written by ``python -m openmm_mpc equilibrate``),
-        applied in the buffers from the start; None (default) for no force. Tables are iterated
-        along x, so a sphere refuses one.
+        CSV file of the thermodynamic force, F(x) for a slab or the outward F(r) for a sphere (its header
+        says which; written by ``python -m openmm_mpc equilibrate``), applied in the buffers from the start;
+        None (default) for no force. F must be 0 where the force never acts (beyond the buffers widened by
+        ``buffer_core_reach``): a value there would be dropped without a word, so it is refused.
     buffer_core_reach : float or Quantity
         How far (nm, 0 to the core's half-width or radius) the buffer force reaches into the atomistic
         core from the buffer's inner edge (a range of its own for the thermodynamic force, as in
@@ -170,6 +172,9 @@ class Scene:
             if self.geometry.periodic_coordinate and is_shipped_table(self.buffer_force_table):
                 self._check_shipped_table_fits()
         self._check_core_reach()
+        if self.buffer_force_table is not None:  # after the reach: where the table's F is felt
+            check_table_acts(self.buffer_force_table, self.geometry.placed(self.box.lengths), self.box.lengths,
+                             self.buffer_core_reach)
         if self.solute is not None:
             self._check_solute()
         if self.n_particles < 2:
