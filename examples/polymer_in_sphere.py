@@ -16,8 +16,8 @@ docs/validation.md §9 and the cost in §11. The buffer force moves with the sph
 removed and its motion correction (``FollowAtoms(motion_correction_time=...,
 motion_correction_shape="switching")``, calibrated for this shell and table) keeps it from dragging the
 core's solvent along, which would make the polymer diffuse too fast (§11). The buffer force reaches
-0.3 nm into the core (``Scene(buffer_core_reach=...)``), which keeps the density flat at the core's
-edge as well as in the core (§11). All of this needs the native backend.
+0.7 nm into the core (``Scene(buffer_core_reach=...)``), which keeps the density flat at the core's
+edge as well as in the core (§11, §11f). All of this needs the native backend.
 
 The sizes: in this good solvent the chain swells to R_g ≈ 0.5 to 0.8 nm, its farthest bead up to
 1.42 nm from the sphere's centre in 2 ns; with the LJ cutoff (0.85 nm) on top, every solvent particle
@@ -90,12 +90,14 @@ def bead_spring_polymer(n_beads=10):
 #: The buffer force F(r) for this solvent and sphere: iterated by ``openmm-mpc equilibrate`` with
 #: ``--atomistic-density-correction`` (the core at the nominal density), then fine-scale steps at the core's
 #: edge that reach :data:`BUFFER_CORE_REACH` into the core (validation/edge_fine_step.py; docs/validation.md
-#: §11), and for the 13 thermostat passes a potential step over 2.0–2.6 nm that brings the core to the nominal
-#: density (§11e). Without a table the LJ sphere around the polymer holds 20% too few solvent particles, and the
+#: §11), and for the 13 thermostat passes potential steps over 2.0–2.6 nm and 1.6–2.0 nm that bring the core
+#: to the nominal density at rest, so that with the polymer in it the core is as dense as in the fully atomistic
+#: box (§11e, §11f). Without a table the LJ sphere around the polymer holds 20% too few solvent particles, and the
 #: polymer diffuses twice as fast.
 BUFFER_FORCE_TABLE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "polymer_in_sphere_buffer_force.csv")
-#: How far the table acts inside the core, from its edge at 2.3 nm: the reach it was made with.
-BUFFER_CORE_REACH = 0.3 * unit.nanometer
+#: How far the table acts inside the core, from its edge at 2.3 nm: the reach it was made with (the fine steps
+#: lie within 0.3 nm of the edge, the inner level step 0.3–0.7 nm in).
+BUFFER_CORE_REACH = 0.7 * unit.nanometer
 
 
 def polymer_scene(steps):

@@ -307,8 +307,8 @@ def test_the_command_line_runs_the_shipped_solute_scene(tmp_path, capsys):
     model = openmm_mpc.build_model(scene)
     shipped = Scene.from_toml(os.path.join(EXAMPLES, "polymer_in_sphere.toml"))
     assert scene.solute == shipped.solute
-    # the table's reach into the core (0.3 nm) is the run's too, so that a resume pushes where the run did
-    assert scene.buffer_core_reach == shipped.buffer_core_reach == 0.3
+    # the table's reach into the core (0.7 nm) is the run's too, so that a resume pushes where the run did
+    assert scene.buffer_core_reach == shipped.buffer_core_reach == 0.7
     # The System's particles: the solute's 10 and the solvent left after the overlapping ones were removed.
     assert summary["n_particles"] == model.system.getNumParticles() == model.n_particles
     assert 10 < scene.n_particles + 10 - model.n_particles < 10 * 8  # removed: a few per bead
