@@ -7,7 +7,8 @@ may be the core's density rather than the solvation structure. Here each run's g
 by its own solvent density over ``--density-shells`` (default 1.2–2.0 nm from the region's centre;
 the atomistic box: from the polymer's centre of mass, which the region follows): out of reach of
 the polymer's beads (their farthest stays within 1.4 nm of the centre) and inside the 2.3 nm core
-before the buffer force, which reaches 0.3 nm into it. That density, over the mean, is δ + 1.
+before the buffer force of tables reaching 0.3 nm into it (table M of docs/validation.md §11f reaches
+0.7 nm, and its step on 1.6–2.0 nm lies in this band). That density, over the mean, is δ + 1.
 
 For every variant of the files (_solute_pooling.by_variant: the atomistic box is the reference) it
 prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
