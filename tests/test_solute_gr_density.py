@@ -10,6 +10,7 @@ import sys
 
 import numpy as np
 import pytest
+from scipy import stats
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(ROOT, "validation"))
@@ -26,7 +27,9 @@ def made_up_run(seed, core_excess, noise=1e-4):
     profile = np.where((middles > 1.0) & (middles < 2.2), 1.0 + core_excess, 1.0)
     return {"kind": "coupled" if core_excess else "atomistic", "seed": seed, "follow_interval": 10,
             "g_r_nm": RADII.tolist(), "g": ((1.0 + core_excess) * structure + rng.normal(0, noise, RADII.size)).tolist(),
-            "profile_edges_nm": EDGES.tolist(), "solvent_density_profile": profile.tolist()}
+            "profile_edges_nm": EDGES.tolist(), "solvent_density_profile": profile.tolist(),
+            "end_to_end_bin_edges_nm": [0.0, 1.0, 2.0, 3.0],
+            "end_to_end_histogram_per_nm": (np.array([0.2, 0.5, 0.3]) + rng.normal(0, noise, 3)).tolist()}
 
 
 def test_a_denser_core_lifts_the_raw_g_and_leaves_the_g_over_its_density_unchanged():
@@ -72,3 +75,19 @@ def test_the_region_frame_on_the_criterion_shells_shares_a_thin_shell_by_volume(
     assert deviation == pytest.approx(-0.016 + 0.0005, abs=1e-12)
     assert error == pytest.approx(0.0005, abs=1e-12)  # std of the two over sqrt(2)
     assert middle == pytest.approx(0.5 * (targets[8] + targets[9]), abs=1e-12)
+
+
+def test_chance_is_the_normal_for_many_runs_and_the_welch_t_for_few():
+    # many runs: each z is normal, P(|z| > 2) = 0.0455 and E z^2 = 1 per bin
+    z = np.array([0.5, -2.5, 3.0, 1.0])
+    error = np.full(4, 0.01)
+    beyond, by_chance, chi2, chi2_by_chance = split.chance(z, error, 10**9, error, 10**9)
+    assert (beyond, chi2) == (2, pytest.approx(0.25 + 6.25 + 9.0 + 1.0, abs=1e-12))
+    assert by_chance == pytest.approx(4 * 0.0455, abs=2e-4)
+    assert chi2_by_chance == pytest.approx(4.0, rel=1e-6)
+    # 9 runs each with equal errors: Welch's dof = (2e^2)^2 / (2 e^4 / 8) = 16, so E z^2 = 16/14 per bin;
+    # a bin with no error on either side is left out
+    beyond, by_chance, chi2, chi2_by_chance = split.chance(np.append(z, 0.0), np.append(error, 0.0), 9,
+                                                           np.append(error, 0.0), 9)
+    assert chi2_by_chance == pytest.approx(4 * 16 / 14, rel=1e-12)
+    assert by_chance == pytest.approx(4 * 2 * stats.t.sf(2.0, 16), rel=1e-12)

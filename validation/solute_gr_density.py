@@ -14,8 +14,10 @@ For every variant of the files (_solute_pooling.by_variant: the atomistic box is
 prints and writes: δ; the largest deviation of the solvent's density in the region's frame (the runs'
 mean profile on its equal-volume shells, alone and merged 2 and 5 at a time, over 1.2–3.5 nm, and
 on the 16 equal-volume shells that profiles.py's at-rest criterion reads); the
-g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin, the difference from
-the atomistic box in combined standard errors (over runs); and a figure of the differences both ways.
+g(r) tail over 1.0–1.5 nm and the first peak, raw and divided by δ + 1; per bin of those and of the
+end-to-end distribution, the difference from the atomistic box in combined standard errors (over
+runs), with how many bins lie beyond two and the sum of z², each beside what noise alone gives
+(``chance``); and a figure of the g(r)'s differences both ways.
 
     python validation/solute_gr_density.py validation/results/solute_structure.json \\
         validation/results/solute_structure_reach7.json          (seconds)
@@ -101,6 +103,9 @@ def summary(runs, shells):
         out[f"region_frame_{merge}_largest_deviation"], out[f"region_frame_{merge}_at_nm"] = deviation, middle
     (out["region_frame_criterion_shells_largest_deviation"], out["region_frame_criterion_shells_error"],
      out["region_frame_criterion_shells_at_nm"]) = on_criterion_shells(runs)
+    end_to_end_edges = np.asarray(runs[0]["end_to_end_bin_edges_nm"])
+    out["end_to_end_nm"] = 0.5 * (end_to_end_edges[1:] + end_to_end_edges[:-1])
+    out["end_to_end"], out["end_to_end_error"] = mean_and_error([run["end_to_end_histogram_per_nm"] for run in runs])
     for name, curves in (("raw", raw), ("over_core_density", scaled)):
         out[name], out[name + "_error"] = mean_and_error(curves)
         out[name + "_tail"], out[name + "_tail_error"] = mean_and_error([g[tail].mean() for g in curves])
@@ -108,15 +113,33 @@ def summary(runs, shells):
     return out
 
 
+#: The curves compared bin by bin with the atomistic box, and the key of each one's bin middles (nm).
+COMPARED = {"raw": "r_nm", "over_core_density": "r_nm", "end_to_end": "end_to_end_nm"}
+
+
 def compared(numbers, reference):
     """The differences from the reference per bin (curve, error, z where either curve is nonzero)."""
     result = {}
-    for name in ("raw", "over_core_density"):
+    for name in COMPARED:
         difference = numbers[name] - reference[name]
         error = np.hypot(numbers[name + "_error"], reference[name + "_error"])
         z = np.where(error > 0, difference / np.where(error > 0, error, 1.0), 0.0)
         result[name] = (difference, error, z)
     return result
+
+
+def chance(z, error, runs, reference_error, reference_runs):
+    """What noise alone gives the bins with an error, each z a Welch t (its two errors over ``runs`` and
+    ``reference_runs`` runs): (bins beyond 2, that expected, Σz², that expected). The bins are taken as
+    independent; neighbours share runs, so the true spread of both counts is wider."""
+    from scipy import stats
+
+    used = np.hypot(error, reference_error) > 0
+    a, b = np.asarray(error)[used] ** 2, np.asarray(reference_error)[used] ** 2
+    dof = (a + b) ** 2 / (a**2 / (runs - 1) + b**2 / (reference_runs - 1))
+    z = np.asarray(z)[used]
+    return (int(np.sum(np.abs(z) > 2)), float(np.sum(2 * stats.t.sf(2.0, dof))), float(np.sum(z**2)),
+            float(np.sum(np.where(dof > 2, dof / np.maximum(dof - 2, 1e-300), np.inf))))
 
 
 def main():
@@ -156,11 +179,14 @@ def main():
             continue
         for kind, (difference, error, z) in compared(entry, reference).items():
             worst = int(np.argmax(np.abs(z)))
-            written[name][kind + "_largest_z"] = float(z[worst])
-            written[name][kind + "_largest_z_at_nm"] = float(entry["r_nm"][worst])
-            written[name][kind + "_bins_beyond_2_errors"] = int(np.sum(np.abs(z) > 2))
-            print(f"  {kind}: largest |z| {abs(z[worst]):.1f} at {entry['r_nm'][worst]:.2f} nm; "
-                  f"{np.sum(np.abs(z) > 2)} of {np.sum(error > 0)} bins beyond 2 errors")
+            beyond, beyond_by_chance, chi2, chi2_by_chance = chance(
+                z, entry[kind + "_error"], entry["runs"], reference[kind + "_error"], reference["runs"])
+            at = float(entry[COMPARED[kind]][worst])
+            written[name].update({kind + "_largest_z": float(z[worst]), kind + "_largest_z_at_nm": at,
+                                  kind + "_bins_beyond_2_errors": beyond, kind + "_bins_beyond_2_by_chance": beyond_by_chance,
+                                  kind + "_sum_z2": chi2, kind + "_sum_z2_by_chance": chi2_by_chance})
+            print(f"  {kind}: largest |z| {abs(z[worst]):.1f} at {at:.2f} nm; {beyond} of {np.sum(error > 0)} bins "
+                  f"beyond 2 errors ({beyond_by_chance:.1f} by chance); sum of z^2 {chi2:.1f} ({chi2_by_chance:.1f} by chance)")
     written["density_shells_nm"] = list(args.density_shells)
     with replacing(args.out), open(args.out, "w") as stream:
         json.dump(written, stream, indent=1)
