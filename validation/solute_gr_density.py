@@ -48,40 +48,45 @@ def shell_density(run, shells):
     return float(np.asarray(run["solvent_density_profile"])[inside] @ volumes[inside] / volumes[inside].sum())
 
 
+def onto_shells(profile, edges, targets):
+    """A density ``profile`` on the shells between ``edges`` put onto the shells between ``targets`` (nm)
+    by volume overlap, uniform within each of its own shells (``targets`` a subset of ``edges``: merged)."""
+    edges, targets = np.asarray(edges), np.asarray(targets)
+    cumulative = np.concatenate([[0.0], np.cumsum(np.asarray(profile) * np.diff(edges**3))])
+    return np.diff(np.interp(targets**3, edges**3, cumulative)) / np.diff(targets**3)
+
+
+def largest_deviation(values, targets, span):
+    """The index of the shell between ``targets`` (nm) whose middle lies in ``span`` and whose value is
+    farthest from 1, and the shells' middles."""
+    middles = 0.5 * (targets[1:] + targets[:-1])
+    inside = np.nonzero((middles >= span[0]) & (middles <= span[1]))[0]
+    return inside[int(np.argmax(np.abs(values[inside] - 1.0)))], middles
+
+
 def region_frame(runs, merges=FRAME_MERGES, span=FRAME_SPAN_NM):
     """The largest deviation of the runs' mean solvent density (over the box's mean) from 1 in the region's
     frame, on its equal-volume shells merged ``merges`` at a time, over the merged shells whose middles lie
     in ``span``: {merge: (deviation, middle in nm)}."""
     edges = np.asarray(runs[0]["profile_edges_nm"])
     profile = np.mean([np.asarray(run["solvent_density_profile"]) for run in runs], axis=0)
-    volumes = np.diff(edges**3)
     largest = {}
     for merge in merges:
-        count = len(profile) // merge * merge
-        shell_volumes = volumes[:count].reshape(-1, merge)
-        merged = (profile[:count] * volumes[:count]).reshape(-1, merge).sum(1) / shell_volumes.sum(1)
-        middles = 0.5 * (edges[:count:merge] + edges[merge:count + 1:merge])
-        inside = (middles >= span[0]) & (middles <= span[1])
-        worst = int(np.argmax(np.abs(merged[inside] - 1.0)))
-        largest[merge] = (float(merged[inside][worst] - 1.0), float(middles[inside][worst]))
+        targets = edges[:len(profile) // merge * merge + 1:merge]
+        merged = onto_shells(profile, edges, targets)
+        worst, middles = largest_deviation(merged, targets, span)
+        largest[merge] = (float(merged[worst] - 1.0), float(middles[worst]))
     return largest
 
 
 def on_criterion_shells(runs, count=CRITERION_SHELLS, span=FRAME_SPAN_NM):
     """The region frame on the at-rest criterion's ``count`` equal-volume shells: each run's profile put onto
-    them by volume overlap (uniform within one of its own shells), then the largest deviation of the runs'
-    mean from 1 over the shells whose middles lie in ``span``: (deviation, its error over runs, middle nm)."""
+    them by volume overlap (:func:`onto_shells`), then the largest deviation of the runs' mean from 1 over
+    the shells whose middles lie in ``span``: (deviation, its error over runs, middle nm)."""
     edges = np.asarray(runs[0]["profile_edges_nm"])
     targets = edges[-1] * np.cbrt(np.linspace(0.0, 1.0, count + 1))
-    volumes = np.diff(edges**3)
-    rebinned = []
-    for run in runs:
-        cumulative = np.concatenate([[0.0], np.cumsum(np.asarray(run["solvent_density_profile"]) * volumes)])
-        rebinned.append(np.diff(np.interp(targets**3, edges**3, cumulative)) / np.diff(targets**3))
-    mean, error = mean_and_error(rebinned)
-    middles = 0.5 * (targets[1:] + targets[:-1])
-    inside = np.nonzero((middles >= span[0]) & (middles <= span[1]))[0]
-    worst = inside[int(np.argmax(np.abs(mean[inside] - 1.0)))]
+    mean, error = mean_and_error([onto_shells(run["solvent_density_profile"], edges, targets) for run in runs])
+    worst, middles = largest_deviation(mean, targets, span)
     return float(mean[worst] - 1.0), float(error[worst]), float(middles[worst])
 
 
